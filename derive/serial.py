@@ -1,0 +1,168 @@
+"""Kind ``serial``: chains of revolute and prismatic joints described by a DH table.
+
+Model file section ``[serial]``::
+
+    convention = "modified"          # or "standard"
+    [[serial.joints]]                # one table per joint, base to tip
+    type = "revolute"                # or "prismatic"
+    alpha = "pi/2"                   # rad   (alpha_{i-1} in the modified convention)
+    a = 0                            # length (a_{i-1} in the modified convention)
+    d = "l2"                         # length; prismatic joints add q_i here
+    theta = 0                        # rad offset; revolute joints add q_i here
+    limits = [-3.14159, 3.14159]     # q_i range (rad or length)
+
+Entries may be numbers or expressions over ``[parameters]``.  Optional
+``[serial.base]`` / ``[serial.tool]`` with ``matrix`` (4x4 rows) fix the base
+and tool frames.  Derived functions: ``link_transform_<i>``, ``fk_pose``,
+``fk_position``, ``jacobian_geometric``.
+"""
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from .dh import LINKS
+from .model import Model, exact
+from .spec import Function, Input, Output, Spec
+
+JOINT_TYPES = ("revolute", "prismatic")
+MAX_JOINTS = 16
+
+
+def parameters(model: Model) -> dict[str, sp.Expr]:
+    table = model.root.table("parameters", default={})
+    params = {}
+    for k in table.keys():
+        if not k.isidentifier():
+            raise table.error(k, "a parameter name that is an identifier", k)
+        params[k] = exact(table.float(k))
+    return params
+
+
+def _frame(model: Model, key: str) -> sp.Matrix:
+    serial = model.root.table("serial")
+    if not serial.has(key):
+        return sp.eye(4)
+    t = serial.table(key)
+    t.check_keys(["matrix"])
+    rows = t.matrix("matrix", 4, 4)
+    m = sp.Matrix([[exact(v) for v in r] for r in rows])
+    if list(m[3, :]) != [0, 0, 0, 1]:
+        raise t.error("matrix", "a homogeneous transform (last row 0, 0, 0, 1)", rows[3])
+    r = [[float(x) for x in row] for row in rows]
+    for i in range(3):
+        for j in range(3):
+            dot = sum(r[k][i] * r[k][j] for k in range(3))
+            if abs(dot - (1.0 if i == j else 0.0)) > 1e-9:
+                raise t.error("matrix", "an orthonormal rotation in the upper-left 3x3 block", rows)
+    return m
+
+
+def read_chain(model: Model):
+    """Validate the ``[serial]`` section; return (convention, joints, base, tool, params)."""
+    root = model.root
+    params = parameters(model)
+    serial = root.table("serial")
+    serial.check_keys(["convention", "joints", "base", "tool", "home"])
+    convention = serial.str("convention", choices=LINKS)
+    joints = []
+    rows = serial.tables("joints")
+    if len(rows) > MAX_JOINTS:
+        raise serial.error("joints", f"at most {MAX_JOINTS} joints", len(rows))
+    for j in rows:
+        j.check_keys(["type", "alpha", "a", "d", "theta", "limits", "name"])
+        jtype = j.str("type", choices=JOINT_TYPES)
+        entry = {"type": jtype}
+        for k in ("alpha", "a", "d", "theta"):
+            entry[k] = j.expr(k, params, default=0)
+            if entry[k].free_symbols:
+                raise j.error(k, "an expression of numbers and [parameters] only", str(entry[k]))
+        default_limits = [-math.pi, math.pi] if jtype == "revolute" else ...
+        lim = j.vector("limits", 2, default=default_limits)
+        if not lim[0] < lim[1]:
+            raise j.error("limits", "[lower, upper] with lower < upper", lim)
+        entry["limits"] = lim
+        joints.append(entry)
+    home = serial.vector("home", len(joints), default=[0.0] * len(joints))
+    return convention, joints, _frame(model, "base"), _frame(model, "tool"), home
+
+
+def derive(model: Model) -> Spec:
+    convention, joints, base, tool, home = read_chain(model)
+    n = len(joints)
+    link = LINKS[convention]
+    q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
+    length = model.root.table("units", default={}).str("length", default="m")
+    q_unit = "rad" if all(j["type"] == "revolute" for j in joints) else f"rad or {length}"
+    q_in = Input("q", q, f"joint positions q1..q{n} (revolute: rad, prismatic: {length})", q_unit)
+
+    functions = []
+    frames = [base]
+    for i, j in enumerate(joints):
+        theta = j["theta"] + (q[i] if j["type"] == "revolute" else 0)
+        d = j["d"] + (q[i] if j["type"] == "prismatic" else 0)
+        A = link(j["alpha"], j["a"], d, theta)
+        frames.append(frames[-1] * A)
+        functions.append(Function(
+            f"link_transform_{i + 1}",
+            f"Transform of frame {i + 1} in frame {i} ({convention} DH row {i + 1}).",
+            (Input("q", sp.Matrix([q[i]]), f"joint position q{i + 1}", "rad" if j["type"] == "revolute" else length),),
+            (Output("T", A, f"4x4 homogeneous transform ^{i}T_{i + 1}, row-major", length),)))
+    pose = sp.Matrix(frames[-1] * tool).applyfunc(sp.expand_trig)
+    position = pose[:3, 3]
+
+    # Geometric Jacobian from the frames' axes: revolute z_i x (p - o_i); prismatic z_i.
+    J = sp.zeros(6, n)
+    p_end = position
+    for i, j in enumerate(joints):
+        # In the modified convention joint i moves about z of frame i; in the standard one about z of frame i-1.
+        F = frames[i + 1] if convention == "modified" else frames[i]
+        z, o = F[:3, 2], F[:3, 3]
+        if j["type"] == "revolute":
+            J[:3, i] = z.cross(p_end - o)
+            J[3:, i] = z
+        else:
+            J[:3, i] = z
+    functions += [
+        Function("fk_pose", "Pose of the tool frame in the base frame.",
+                 (q_in,), (Output("T", pose, "4x4 homogeneous transform, row-major", length),)),
+        Function("fk_position", "Position of the tool-frame origin in the base frame.",
+                 (q_in,), (Output("p", position, "x, y, z", length),)),
+        Function("jacobian_geometric",
+                 "Geometric Jacobian in the base frame: rows 0-2 linear velocity of the tool origin, "
+                 "rows 3-5 angular velocity, columns q1..qn.",
+                 (q_in,), (Output("J", J, f"6x{n}, row-major (linear rows first)", f"{length}/rad, 1"),)),
+    ]
+    meta = {
+        "n_joints": n,
+        "convention": convention,
+        "joint_types": [j["type"] for j in joints],
+        "limits": [j["limits"] for j in joints],
+        "home": home,
+        "targets": _targets(model),
+    }
+    return Spec(model=model.name, kind="serial", source=model.display, source_hash=model.digest(),
+                title=model.root.str("title", default=model.name), units=_units(model),
+                functions=tuple(functions), metadata=meta)
+
+
+def _units(model: Model) -> dict[str, str]:
+    t = model.root.table("units", default={})
+    return {k: t.str(k) for k in t.keys()}
+
+
+def _targets(model: Model) -> list[dict]:
+    root = model.root
+    if not root.has("targets"):
+        return []
+    out = []
+    for t in root.tables("targets"):
+        t.check_keys(["name", "position", "paper"])
+        entry = {"name": t.str("name"), "position": t.vector("position", 3)}
+        if t.has("paper"):
+            p = t.table("paper")
+            p.check_keys(["min", "max", "mean", "std"])
+            entry["paper"] = {k: p.float(k, nonnegative=True) for k in ("min", "max", "mean", "std")}
+        out.append(entry)
+    return out

@@ -1,0 +1,111 @@
+"""The typed spec: the only thing passed from a kind's derivation to the emitter.
+
+A spec is a list of named symbolic functions.  Each function has documented
+inputs (matrices of SymPy symbols) and outputs (matrices of SymPy expressions
+in those symbols).  Arrays are row-major everywhere: an input or output of
+shape (r, c) is a flat ``double[r*c]`` with element (i, j) at ``i*c + j``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy as sp
+
+
+def _as_matrix(value) -> sp.Matrix:
+    m = sp.Matrix(value) if not isinstance(value, sp.MatrixBase) else value
+    return sp.ImmutableMatrix(m)
+
+
+@dataclass(frozen=True)
+class Input:
+    """One input array; ``symbols`` holds one distinct SymPy Symbol per element."""
+
+    name: str
+    symbols: sp.ImmutableMatrix
+    doc: str
+    unit: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "symbols", _as_matrix(self.symbols))
+        if not all(isinstance(s, sp.Symbol) for s in self.symbols):
+            raise TypeError(f"input {self.name}: every element must be a Symbol")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return tuple(self.symbols.shape)
+
+    @property
+    def size(self) -> int:
+        return self.symbols.rows * self.symbols.cols
+
+
+@dataclass(frozen=True)
+class Output:
+    """One output array of SymPy expressions over the function's input symbols."""
+
+    name: str
+    expr: sp.ImmutableMatrix
+    doc: str
+    unit: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "expr", _as_matrix(self.expr))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return tuple(self.expr.shape)
+
+    @property
+    def size(self) -> int:
+        return self.expr.rows * self.expr.cols
+
+
+@dataclass(frozen=True)
+class Function:
+    """A named function ``outputs = f(inputs)``; becomes ``int <model>_<name>(...)`` in C."""
+
+    name: str
+    doc: str
+    inputs: tuple[Input, ...]
+    outputs: tuple[Output, ...]
+
+    def __post_init__(self):
+        object.__setattr__(self, "inputs", tuple(self.inputs))
+        object.__setattr__(self, "outputs", tuple(self.outputs))
+        known = set()
+        for i in self.inputs:
+            overlap = known & set(i.symbols)
+            if overlap:
+                raise ValueError(f"{self.name}: symbols {sorted(map(str, overlap))} in two inputs")
+            known |= set(i.symbols)
+        for o in self.outputs:
+            free = set().union(*(e.free_symbols for e in o.expr)) if o.size else set()
+            missing = free - known
+            if missing:
+                raise ValueError(
+                    f"{self.name}.{o.name}: free symbols {sorted(map(str, missing))} are not inputs")
+        names = [a.name for a in (*self.inputs, *self.outputs)]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{self.name}: argument names repeat: {names}")
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Everything derived from one model file."""
+
+    model: str                 # C prefix and folder name
+    kind: str
+    source: str                # model file path, relative to the project
+    source_hash: str           # sha256 of the model file bytes plus the derive code
+    title: str
+    units: dict[str, str]
+    functions: tuple[Function, ...]
+    metadata: dict[str, Any] = field(default_factory=dict)  # JSON-able; goes to the manifest
+
+    def function(self, name: str) -> Function:
+        for f in self.functions:
+            if f.name == name:
+                return f
+        raise KeyError(f"{self.model} has no function {name!r}")

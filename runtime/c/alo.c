@@ -1,0 +1,302 @@
+/* Ant Lion Optimizer; see alo.h for the algorithm and its references. */
+#include "alo.h"
+
+#include <math.h>
+
+/* ---- random numbers: splitmix64 seeding, xoshiro256** generation ---------------------------------------- */
+
+static uint64_t splitmix64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+void mg_rng_seed(mg_rng *rng, uint64_t seed, uint64_t stream)
+{
+    uint64_t x = seed ^ (stream * 0xD1B54A32D192ED03ull);
+    int i;
+    for (i = 0; i < 4; ++i) rng->s[i] = splitmix64(&x);
+}
+
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+uint64_t mg_rng_next(mg_rng *rng)
+{
+    uint64_t *s = rng->s;
+    uint64_t result = rotl(s[1] * 5u, 7) * 9u;
+    uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return result;
+}
+
+double mg_rng_uniform(mg_rng *rng) { return (double)(mg_rng_next(rng) >> 11) * 0x1.0p-53; }
+
+/* ---- workspace ---------------------------------------------------------------------------------------------- */
+
+typedef struct {
+    double *antlions;      /* [n*dim] sorted by fitness, best first */
+    double *antlion_fit;   /* [n] */
+    double *ants;          /* [n*dim] */
+    double *ant_fit;       /* [n] */
+    double *merged;        /* [n*dim] next antlion population */
+    double *merged_fit;    /* [n] */
+    double *cumulative;    /* [n] roulette wheel */
+    double *elite;         /* [dim] */
+    int *order;            /* [n] ants sorted by fitness */
+    signed char *step_sum; /* [256] sum of the 8 +-1 steps coded by a byte (bit set = +1) */
+    signed char *step_min; /* [256] minimum partial sum within the byte */
+    signed char *step_max; /* [256] maximum partial sum within the byte */
+} alo_work;
+
+size_t mg_alo_workspace_bytes(int dim, int n_agents)
+{
+    size_t d = dim > 0 ? (size_t)dim : 0, n = n_agents > 0 ? (size_t)n_agents : 0;
+    return sizeof(double) * (3 * n * d + 4 * n + d) + sizeof(int) * n + 3 * 256;
+}
+
+static alo_work carve(void *work, size_t dim, size_t n)
+{
+    alo_work w;
+    double *p = (double *)work;
+    w.antlions = p;      p += n * dim;
+    w.antlion_fit = p;   p += n;
+    w.ants = p;          p += n * dim;
+    w.ant_fit = p;       p += n;
+    w.merged = p;        p += n * dim;
+    w.merged_fit = p;    p += n;
+    w.cumulative = p;    p += n;
+    w.elite = p;         p += dim;
+    w.order = (int *)p;
+    w.step_sum = (signed char *)(w.order + n);
+    w.step_min = w.step_sum + 256;
+    w.step_max = w.step_min + 256;
+    return w;
+}
+
+static void build_step_tables(alo_work *w)
+{
+    int b, k;
+    for (b = 0; b < 256; ++b) {
+        int s = 0, lo = 8, hi = -8;
+        for (k = 0; k < 8; ++k) {
+            s += ((b >> k) & 1) ? 1 : -1;
+            if (s < lo) lo = s;
+            if (s > hi) hi = s;
+        }
+        w->step_sum[b] = (signed char)s;
+        w->step_min[b] = (signed char)lo;
+        w->step_max[b] = (signed char)hi;
+    }
+}
+
+/* ---- random walk (eqs 6-8) ------------------------------------------------------------------------------------ */
+
+typedef struct { uint64_t word; int bytes_left; } byte_source;
+
+static unsigned next_byte(byte_source *src, mg_rng *rng)
+{
+    unsigned b;
+    if (src->bytes_left == 0) {
+        src->word = mg_rng_next(rng);
+        src->bytes_left = 8;
+    }
+    b = (unsigned)(src->word & 0xFFu);
+    src->word >>= 8;
+    --src->bytes_left;
+    return b;
+}
+
+/* Partial sum of the first r (< 8) steps coded by byte b. */
+static int partial_sum(unsigned b, int r)
+{
+    int s = 0, k;
+    for (k = 0; k < r; ++k) s += ((b >> k) & 1u) ? 1 : -1;
+    return s;
+}
+
+/* A walk of `steps` +-1 steps starting at 0: its value after `at` steps and its minimum and maximum over all
+ * steps+1 points (the cumulative sum of eq 6, with r(t) of eq 7 a fair random bit). */
+static void random_walk(const alo_work *w, byte_source *src, mg_rng *rng, int steps, int at,
+                        int *value, int *lo, int *hi)
+{
+    int s = 0, mn = 0, mx = 0, done = 0;
+    *value = 0;
+    while (done + 8 <= steps) {
+        unsigned b = next_byte(src, rng);
+        if (at >= done && at < done + 8) *value = s + partial_sum(b, at - done);
+        if (s + w->step_min[b] < mn) mn = s + w->step_min[b];
+        if (s + w->step_max[b] > mx) mx = s + w->step_max[b];
+        s += w->step_sum[b];
+        done += 8;
+    }
+    if (done < steps) {
+        unsigned b = next_byte(src, rng);
+        int k;
+        for (k = 0; done < steps; ++k, ++done) {
+            if (at == done) *value = s;
+            s += ((b >> k) & 1u) ? 1 : -1;
+            if (s < mn) mn = s;
+            if (s > mx) mx = s;
+        }
+    }
+    if (at >= steps) *value = s;
+    *lo = mn;
+    *hi = mx;
+}
+
+/* The ratio I of eqs (11)-(13) as in Mirjalili's code: 1 up to T/10, then 1 + 10^w t/T. */
+static double shrink_ratio(int t, int T, double w_last)
+{
+    double w;
+    if (20 * t > 19 * T) w = w_last;
+    else if (10 * t > 9 * T) w = 5.0;
+    else if (4 * t > 3 * T) w = 4.0;
+    else if (2 * t > T) w = 3.0;
+    else if (10 * t > T) w = 2.0;
+    else return 1.0;
+    return 1.0 + pow(10.0, w) * (double)t / (double)T;
+}
+
+/* Component by component: the walk around `antlion` at iteration t, added into out[] times 1/2 (eq 15). */
+static void add_walk(const alo_work *w, const mg_alo_params *p, byte_source *src, mg_rng *rng,
+                     const double *antlion, double ratio, int t, double *out)
+{
+    unsigned signs = next_byte(src, rng);
+    int j;
+    for (j = 0; j < p->dim; ++j) {
+        double c = p->lower[j] / ratio, d = p->upper[j] / ratio;
+        int value, lo, hi;
+        c = (signs & 1u) ? c + antlion[j] : -c + antlion[j];   /* eq (10) with the sign of the reference code */
+        d = (signs & 2u) ? d + antlion[j] : -d + antlion[j];
+        random_walk(w, src, rng, p->max_iter, t - 1, &value, &lo, &hi);
+        out[j] += 0.5 * ((double)(value - lo) * (d - c) / (double)(hi - lo) + c);   /* eq (8) */
+    }
+}
+
+/* ---- the optimiser ------------------------------------------------------------------------------------------ */
+
+static double evaluate(mg_objective f, void *ctx, const double *x)
+{
+    double v = f(x, ctx);
+    return (v == v && v < HUGE_VAL) ? v : HUGE_VAL;
+}
+
+static int roulette(const alo_work *w, int n, mg_rng *rng)
+{
+    double total = 0.0, pick;
+    int i;
+    for (i = 0; i < n; ++i) {
+        double f = w->antlion_fit[i];
+        total += f >= HUGE_VAL ? 0.0 : (f > 1e-300 ? 1.0 / f : 1e300);
+        w->cumulative[i] = total;
+    }
+    pick = mg_rng_uniform(rng) * total;
+    if (!(total > 0.0) || total >= HUGE_VAL) return 0;
+    for (i = 0; i < n; ++i)
+        if (w->cumulative[i] > pick) return i;
+    return 0;
+}
+
+static void copy(double *dst, const double *src, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) dst[i] = src[i];
+}
+
+/* Stable insertion sort of indices 0..n-1 by key. */
+static void sort_indices(int *order, const double *key, int n)
+{
+    int i, j;
+    for (i = 0; i < n; ++i) {
+        int k = i;
+        for (j = i; j > 0 && key[order[j - 1]] > key[k]; --j) order[j] = order[j - 1];
+        order[j] = k;
+    }
+}
+
+/* New antlions: the best n of the (sorted) antlions followed by the ants, stable (eq 14). */
+static void select_antlions(alo_work *w, int n, int dim)
+{
+    int a = 0, b = 0, k;
+    sort_indices(w->order, w->ant_fit, n);
+    for (k = 0; k < n; ++k) {
+        if (b >= n || (a < n && w->antlion_fit[a] <= w->ant_fit[w->order[b]])) {
+            copy(w->merged + k * dim, w->antlions + a * dim, dim);
+            w->merged_fit[k] = w->antlion_fit[a++];
+        } else {
+            copy(w->merged + k * dim, w->ants + w->order[b] * dim, dim);
+            w->merged_fit[k] = w->ant_fit[w->order[b++]];
+        }
+    }
+    copy(w->antlions, w->merged, n * dim);
+    copy(w->antlion_fit, w->merged_fit, n);
+}
+
+int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng *rng, void *work,
+               double *best_x, double *best_f, double *curve)
+{
+    alo_work w;
+    byte_source src = {0u, 0};
+    double elite_f;
+    int n, dim, i, j, t;
+
+    if (!p || !objective || !rng || !work || !best_x || !best_f || p->dim < 1 || p->n_agents < 2 ||
+        p->max_iter < 2 || !p->lower || !p->upper || !(p->w_last >= 0.0 && p->w_last < 300.0))
+        return 1;
+    for (j = 0; j < p->dim; ++j)
+        if (!(p->lower[j] < p->upper[j]) || !isfinite(p->lower[j]) || !isfinite(p->upper[j])) return 1;
+
+    n = p->n_agents;
+    dim = p->dim;
+    w = carve(work, (size_t)dim, (size_t)n);
+    build_step_tables(&w);
+
+    /* t = 1: random antlions, evaluated and sorted */
+    for (i = 0; i < n; ++i) {
+        double *x = w.ants + i * dim;
+        for (j = 0; j < dim; ++j) x[j] = p->lower[j] + mg_rng_uniform(rng) * (p->upper[j] - p->lower[j]);
+        w.ant_fit[i] = evaluate(objective, ctx, x);
+    }
+    sort_indices(w.order, w.ant_fit, n);
+    for (i = 0; i < n; ++i) {
+        copy(w.antlions + i * dim, w.ants + w.order[i] * dim, dim);
+        w.antlion_fit[i] = w.ant_fit[w.order[i]];
+    }
+    copy(w.elite, w.antlions, dim);
+    elite_f = w.antlion_fit[0];
+    if (curve) curve[0] = elite_f;
+
+    for (t = 2; t <= p->max_iter; ++t) {
+        double ratio = shrink_ratio(t, p->max_iter, p->w_last);
+        for (i = 0; i < n; ++i) {
+            double *x = w.ants + i * dim;
+            int chosen = roulette(&w, n, rng);
+            for (j = 0; j < dim; ++j) x[j] = 0.0;
+            add_walk(&w, p, &src, rng, w.antlions + chosen * dim, ratio, t, x);
+            add_walk(&w, p, &src, rng, w.elite, ratio, t, x);
+            for (j = 0; j < dim; ++j) {
+                if (x[j] > p->upper[j]) x[j] = p->upper[j];
+                if (x[j] < p->lower[j]) x[j] = p->lower[j];
+            }
+            w.ant_fit[i] = evaluate(objective, ctx, x);
+        }
+        select_antlions(&w, n, dim);
+        if (w.antlion_fit[0] < elite_f) {
+            copy(w.elite, w.antlions, dim);
+            elite_f = w.antlion_fit[0];
+        }
+        copy(w.antlions, w.elite, dim);
+        w.antlion_fit[0] = elite_f;
+        if (curve) curve[t - 1] = elite_f;
+    }
+    copy(best_x, w.elite, dim);
+    *best_f = elite_f;
+    return 0;
+}

@@ -1,0 +1,58 @@
+/* Ant Lion Optimizer (Mirjalili 2015; as used by Toz 2017, eqs (5)-(15)).
+ *
+ * Embeddable C99: no malloc (the caller passes a workspace of mg_alo_workspace_bytes() bytes), no mutable
+ * statics, libm only. Randomness comes from a caller-owned xoshiro256** state seeded by splitmix64, so the
+ * same seed gives the same run, bit for bit, on any platform with IEEE doubles.
+ *
+ * One run, for t = 2..T (t = 1 is the evaluation of the initial antlions, as in Mirjalili's code):
+ *   - each ant picks an antlion by roulette wheel on 1/fitness of the sorted antlions (eq 10 context);
+ *   - the bounds shrink, c = lb/I, d = ub/I, with I = 1 + 10^w t/T (eqs 11-12; the "1 +" and I = 1 for
+ *     t <= T/10 are what Mirjalili's reference code does) and w = 2,3,4,5 for t > 0.1T, 0.5T, 0.75T, 0.9T and
+ *     w_last for t > 0.95T (eq 13 prints 9; Mirjalili's paper and code use 6);
+ *   - each bound is moved onto the antlion with a random sign (c = +-c + antlion, d = +-d + antlion);
+ *   - per dimension a random walk of T steps, cumulative sums of +-1 (eqs 6-7), is min-max normalised into
+ *     [c, d] (eq 8) and read at step t-1;
+ *   - the ant is the mean of the walk around the roulette antlion and the walk around the elite (eq 15),
+ *     clipped to [lb, ub], and evaluated (eq 9);
+ *   - antlions and ants are merged and the best n become the antlions (eq 14); the elite is kept.
+ */
+#ifndef MG_ALO_H
+#define MG_ALO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* cdef-begin */
+/* xoshiro256** state; seed it with mg_rng_seed. */
+typedef struct { uint64_t s[4]; } mg_rng;
+
+/* Seed the generator from (seed, stream) through splitmix64; distinct streams give independent sequences. */
+void mg_rng_seed(mg_rng *rng, uint64_t seed, uint64_t stream);
+/* Next 64 random bits. */
+uint64_t mg_rng_next(mg_rng *rng);
+/* Uniform double in [0, 1) with 53 random bits. */
+double mg_rng_uniform(mg_rng *rng);
+
+/* Objective: x[dim] -> value to minimise; ctx is passed through. Non-finite values count as +infinity. */
+typedef double (*mg_objective)(const double *x, void *ctx);
+
+typedef struct {
+    int dim;               /* number of variables, >= 1 */
+    int n_agents;          /* ants = antlions, >= 2 (paper: 40) */
+    int max_iter;          /* T, >= 2 (paper: 80); fitness evaluations = n_agents * max_iter */
+    const double *lower;   /* [dim] search bounds lb, finite */
+    const double *upper;   /* [dim] search bounds ub, finite, > lower */
+    double w_last;         /* exponent w for t > 0.95 T: 6 (Mirjalili) or 9 (Toz eq 13 as printed) */
+} mg_alo_params;
+
+/* Bytes of workspace a run with these sizes needs. */
+size_t mg_alo_workspace_bytes(int dim, int n_agents);
+
+/* One ALO run. work: mg_alo_workspace_bytes(dim, n_agents) bytes, aligned for double.
+ * Outputs: best_x[dim], *best_f, curve[max_iter] (elite fitness after iteration t = 1..T; may be NULL).
+ * Returns 0 on success, 1 if a parameter is invalid (nothing written). */
+int mg_alo_run(const mg_alo_params *params, mg_objective objective, void *ctx, mg_rng *rng, void *work,
+               double *best_x, double *best_f, double *curve);
+/* cdef-end */
+
+#endif

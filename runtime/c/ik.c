@@ -1,0 +1,517 @@
+/* Numeric inverse kinematics; see ik.h. */
+#include "ik.h"
+#include "alo.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#define MAXN MG_IK_MAX_JOINTS
+#define TWO_PI 6.283185307179586476925
+
+typedef struct {
+    const mg_ik_robot *robot;
+    int dim;               /* 3 or 6 residuals */
+    double p_target[3];
+    double R_target[9];
+    double scale;          /* weight of the orientation rows (a length), so both parts share units */
+} problem;
+
+typedef struct {
+    double q[MAXN];
+    double e[6];           /* weighted residual */
+    double cost;           /* |e|^2 / 2 */
+    double position_error, orientation_error;
+} state;
+
+void mg_ik_default_options(mg_ik_options *o)
+{
+    o->max_iter = 60;
+    o->max_restarts = 30;
+    o->tol_position = 1e-11;
+    o->tol_orientation = 1e-11;
+    o->nearest = 1;
+    o->restart_seed = 0;
+}
+
+/* ---- small linear algebra -------------------------------------------------------------------------------- */
+
+/* In-place Cholesky of the m x m matrix A (lower triangle) and solve A x = b into b. Returns 0 if not SPD. */
+static int cholesky_solve(double *A, int m, double *b)
+{
+    int i, j, k;
+    for (j = 0; j < m; ++j) {
+        double s = A[j * m + j];
+        for (k = 0; k < j; ++k) s -= A[j * m + k] * A[j * m + k];
+        if (!(s > 0.0)) return 0;
+        s = sqrt(s);
+        A[j * m + j] = s;
+        for (i = j + 1; i < m; ++i) {
+            double t = A[i * m + j];
+            for (k = 0; k < j; ++k) t -= A[i * m + k] * A[j * m + k];
+            A[i * m + j] = t / s;
+        }
+    }
+    for (i = 0; i < m; ++i) {
+        double t = b[i];
+        for (k = 0; k < i; ++k) t -= A[i * m + k] * b[k];
+        b[i] = t / A[i * m + i];
+    }
+    for (i = m - 1; i >= 0; --i) {
+        double t = b[i];
+        for (k = i + 1; k < m; ++k) t -= A[k * m + i] * b[k];
+        b[i] = t / A[i * m + i];
+    }
+    return 1;
+}
+
+/* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n, row-major), through the smaller normal system.
+ * Returns 0 if the system is not positive definite. */
+static int damped_step(const double *J, int m, int n, const double *r, double lambda, double *dq)
+{
+    double A[MAXN * MAXN], b[MAXN];
+    int i, j, k;
+    if (m <= n) {
+        for (i = 0; i < m; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double s = 0.0;
+                for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
+                A[i * m + j] = s;
+            }
+            A[i * m + i] += lambda;
+            b[i] = r[i];
+        }
+        if (!cholesky_solve(A, m, b)) return 0;
+        for (k = 0; k < n; ++k) {
+            double s = 0.0;
+            for (i = 0; i < m; ++i) s += J[i * n + k] * b[i];
+            dq[k] = s;
+        }
+    } else {
+        for (i = 0; i < n; ++i) {
+            for (j = 0; j <= i; ++j) {
+                double s = 0.0;
+                for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
+                A[i * n + j] = s;
+            }
+            A[i * n + i] += lambda;
+            b[i] = 0.0;
+            for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
+        }
+        if (!cholesky_solve(A, n, b)) return 0;
+        for (k = 0; k < n; ++k) dq[k] = b[k];
+    }
+    return 1;
+}
+
+static double norm(const double *v, int n)
+{
+    double s = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+/* ---- rotations ----------------------------------------------------------------------------------------------- */
+
+void mg_rotation_vector(const double *R, double *w)
+{
+    /* Shepperd's quaternion from the largest of (trace, diagonal), then w = 2 atan2(|v|, s) v / |v|. */
+    double tr = R[0] + R[4] + R[8], q[4], vn, angle, f;
+    if (tr >= R[0] && tr >= R[4] && tr >= R[8]) {
+        double s = 2.0 * sqrt(1.0 + tr);
+        q[0] = 0.25 * s;
+        q[1] = (R[7] - R[5]) / s;
+        q[2] = (R[2] - R[6]) / s;
+        q[3] = (R[3] - R[1]) / s;
+    } else if (R[0] >= R[4] && R[0] >= R[8]) {
+        double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
+        q[0] = (R[7] - R[5]) / s;
+        q[1] = 0.25 * s;
+        q[2] = (R[1] + R[3]) / s;
+        q[3] = (R[2] + R[6]) / s;
+    } else if (R[4] >= R[8]) {
+        double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
+        q[0] = (R[2] - R[6]) / s;
+        q[1] = (R[1] + R[3]) / s;
+        q[2] = 0.25 * s;
+        q[3] = (R[5] + R[7]) / s;
+    } else {
+        double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
+        q[0] = (R[3] - R[1]) / s;
+        q[1] = (R[2] + R[6]) / s;
+        q[2] = (R[5] + R[7]) / s;
+        q[3] = 0.25 * s;
+    }
+    if (q[0] < 0.0) { q[0] = -q[0]; q[1] = -q[1]; q[2] = -q[2]; q[3] = -q[3]; }
+    vn = sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    angle = 2.0 * atan2(vn, q[0]);
+    f = vn > 1e-300 ? angle / vn : 2.0 / q[0];
+    w[0] = f * q[1];
+    w[1] = f * q[2];
+    w[2] = f * q[3];
+}
+
+/* ---- joints ------------------------------------------------------------------------------------------------- */
+
+static int wraps(const mg_ik_robot *r, int j)
+{
+    return r->revolute[j] && r->upper[j] - r->lower[j] >= TWO_PI - 1e-9;
+}
+
+static void project(const mg_ik_robot *r, double *q)
+{
+    int j;
+    for (j = 0; j < r->n; ++j) {
+        if (wraps(r, j)) {
+            double x = fmod(q[j] - r->lower[j], TWO_PI);
+            if (x < 0.0) x += TWO_PI;
+            q[j] = r->lower[j] + x;
+            if (q[j] > r->upper[j]) q[j] = r->upper[j];
+        } else if (q[j] > r->upper[j]) {
+            q[j] = r->upper[j];
+        } else if (q[j] < r->lower[j]) {
+            q[j] = r->lower[j];
+        }
+    }
+}
+
+/* a - b, angles of wrapping joints reduced to [-pi, pi]. */
+static void difference(const mg_ik_robot *r, const double *a, const double *b, double *d)
+{
+    int j;
+    for (j = 0; j < r->n; ++j) d[j] = wraps(r, j) ? remainder(a[j] - b[j], TWO_PI) : a[j] - b[j];
+}
+
+/* ---- residuals ---------------------------------------------------------------------------------------------- */
+
+/* Evaluate the residual at s->q. Returns 0, or 1 if the model failed. */
+static int evaluate(const problem *pb, state *s)
+{
+    double T[16];
+    int i;
+    if (pb->robot->fk_pose(s->q, T) != 0) return 1;
+    s->e[0] = pb->p_target[0] - T[3];
+    s->e[1] = pb->p_target[1] - T[7];
+    s->e[2] = pb->p_target[2] - T[11];
+    s->position_error = norm(s->e, 3);
+    s->orientation_error = 0.0;
+    if (pb->dim == 6) {
+        double E[9];
+        int a, b;
+        for (a = 0; a < 3; ++a)   /* E = R_target R^T */
+            for (b = 0; b < 3; ++b)
+                E[a * 3 + b] = pb->R_target[a * 3 + 0] * T[b * 4 + 0] + pb->R_target[a * 3 + 1] * T[b * 4 + 1] +
+                               pb->R_target[a * 3 + 2] * T[b * 4 + 2];
+        mg_rotation_vector(E, s->e + 3);
+        s->orientation_error = norm(s->e + 3, 3);
+        for (i = 3; i < 6; ++i) s->e[i] *= pb->scale;
+    }
+    s->cost = 0.0;
+    for (i = 0; i < pb->dim; ++i) s->cost += 0.5 * s->e[i] * s->e[i];
+    return !(s->cost < HUGE_VAL);
+}
+
+/* Weighted Jacobian of the residual's negative (rows 0..dim-1). Returns 0, or 1 if the model failed. */
+static int jacobian(const problem *pb, const double *q, double *J)
+{
+    int i, n = pb->robot->n;
+    if (pb->robot->jacobian(q, J) != 0) return 1;
+    if (pb->dim == 6)
+        for (i = 3 * n; i < 6 * n; ++i) J[i] *= pb->scale;
+    return 0;
+}
+
+static int converged(const problem *pb, const mg_ik_options *o, const state *s)
+{
+    return s->position_error < o->tol_position && (pb->dim == 3 || s->orientation_error < o->tol_orientation);
+}
+
+/* ---- Levenberg-Marquardt ------------------------------------------------------------------------------------ */
+
+/* One attempt from s->q (already within limits). Returns 0 converged, 2 not converged, 3 model failure. */
+static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state *s, int *iterations)
+{
+    const mg_ik_robot *r = pb->robot;
+    int n = r->n, m = pb->dim, it, i, j;
+    double J[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0;
+    state trial;
+
+    if (converged(pb, o, s)) return 0;
+    for (it = 0; it < o->max_iter; ++it) {
+        double pred, Jdq, gain, gnorm = 0.0, diag = 0.0;
+        int accepted = 0;
+        if (jacobian(pb, s->q, J)) return 3;
+        for (j = 0; j < n; ++j) {
+            g[j] = 0.0;
+            for (i = 0; i < m; ++i) g[j] += J[i * n + j] * s->e[i];
+        }
+        for (j = 0; j < n; ++j) {   /* joints pressed against a limit leave the step */
+            if (wraps(r, j)) continue;
+            if ((s->q[j] >= r->upper[j] && g[j] > 0.0) || (s->q[j] <= r->lower[j] && g[j] < 0.0)) {
+                for (i = 0; i < m; ++i) J[i * n + j] = 0.0;
+                g[j] = 0.0;
+            }
+        }
+        for (j = 0; j < n; ++j) gnorm += g[j] * g[j];
+        if (!(gnorm > 1e-30 * (s->cost + 1e-300))) return 2;   /* stationary point that is not a solution */
+        if (lambda < 0.0) {
+            for (i = 0; i < m * n; ++i) diag += J[i] * J[i];
+            lambda = 1e-3 * diag / (m < n ? m : n);
+        }
+        while (!accepted) {
+            ++*iterations;
+            if (!damped_step(J, m, n, s->e, lambda, dq)) {
+                lambda = lambda * nu + 1e-12;
+                nu *= 2.0;
+                continue;
+            }
+            for (j = 0; j < n; ++j) trial.q[j] = s->q[j] + dq[j];
+            project(r, trial.q);
+            difference(r, trial.q, s->q, dq);
+            if (evaluate(pb, &trial)) return 3;
+            pred = 0.0;
+            for (j = 0; j < n; ++j) pred += g[j] * dq[j];
+            for (i = 0; i < m; ++i) {
+                Jdq = 0.0;
+                for (j = 0; j < n; ++j) Jdq += J[i * n + j] * dq[j];
+                pred -= 0.5 * Jdq * Jdq;
+            }
+            if (trial.cost < s->cost) {
+                gain = pred > 0.0 ? (s->cost - trial.cost) / pred : 1.0;
+                gain = 1.0 - pow(2.0 * gain - 1.0, 3.0);
+                lambda *= gain > 1.0 / 3.0 ? gain : 1.0 / 3.0;
+                nu = 2.0;
+                *s = trial;
+                accepted = 1;
+                if (converged(pb, o, s)) return 0;
+            } else {
+                lambda *= nu;
+                nu *= 2.0;
+                if (norm(dq, n) < 1e-15 || nu > 1e15) return 2;   /* no descent left */
+            }
+            if (*iterations > 1000000) return 2;
+        }
+    }
+    return 2;
+}
+
+/* Move a converged position solution along the solution manifold towards q_seed (nearest point). */
+static void nearest_solution(const problem *pb, const mg_ik_options *o, const double *q_seed, state *s,
+                             int *iterations)
+{
+    const mg_ik_robot *r = pb->robot;
+    int n = r->n, k, i, j, polish;
+    double J[6 * MAXN], d[MAXN], dq[MAXN], res[3], best_distance;
+    state cur = *s;
+
+    difference(r, q_seed, s->q, d);
+    best_distance = norm(d, n);
+    for (k = 0; k < 50; ++k) {
+        double step, scale = 1.0, trace = 0.0;
+        ++*iterations;
+        if (jacobian(pb, cur.q, J)) return;
+        for (i = 0; i < 3 * n; ++i) trace += J[i] * J[i];
+        difference(r, q_seed, cur.q, d);
+        for (i = 0; i < 3; ++i) {   /* dq = d + J+ (e - J d) */
+            res[i] = cur.e[i];
+            for (j = 0; j < n; ++j) res[i] -= J[i * n + j] * d[j];
+        }
+        if (!damped_step(J, 3, n, res, 1e-14 * trace + 1e-300, dq)) return;
+        for (j = 0; j < n; ++j) dq[j] += d[j];
+        step = norm(dq, n);
+        if (step > 0.5) scale = 0.5 / step;
+        for (j = 0; j < n; ++j) cur.q[j] += scale * dq[j];
+        project(r, cur.q);
+        if (evaluate(pb, &cur)) return;
+        for (polish = 0; polish < 4 && !converged(pb, o, &cur); ++polish) {   /* back onto the manifold */
+            ++*iterations;
+            if (jacobian(pb, cur.q, J)) return;
+            if (!damped_step(J, 3, n, cur.e, 1e-14 * trace + 1e-300, dq)) return;
+            for (j = 0; j < n; ++j) cur.q[j] += dq[j];
+            project(r, cur.q);
+            if (evaluate(pb, &cur)) return;
+        }
+        if (!converged(pb, o, &cur)) return;
+        difference(r, q_seed, cur.q, d);
+        if (norm(d, n) < best_distance) {
+            best_distance = norm(d, n);
+            *s = cur;
+        }
+        if (scale * step < 1e-12 * (1.0 + best_distance)) return;
+    }
+}
+
+/* ---- solve ------------------------------------------------------------------------------------------------- */
+
+static int valid_robot(const mg_ik_robot *r)
+{
+    int j;
+    if (!r || r->n < 1 || r->n > MAXN || !r->fk_pose || !r->jacobian || !r->lower || !r->upper || !r->revolute)
+        return 0;
+    for (j = 0; j < r->n; ++j)
+        if (!isfinite(r->lower[j]) || !isfinite(r->upper[j]) || r->lower[j] > r->upper[j]) return 0;
+    return 1;
+}
+
+/* Fill the problem from a target; 0 if the target is not finite or not a rigid transform. */
+static int set_target(problem *pb, int dim, const double *target)
+{
+    int i, a, b;
+    pb->dim = dim;
+    pb->scale = 1.0;
+    if (dim == 3) {
+        for (i = 0; i < 3; ++i) {
+            if (!isfinite(target[i])) return 0;
+            pb->p_target[i] = target[i];
+        }
+        return 1;
+    }
+    for (i = 0; i < 16; ++i)
+        if (!isfinite(target[i])) return 0;
+    if (fabs(target[12]) + fabs(target[13]) + fabs(target[14]) + fabs(target[15] - 1.0) > 1e-9) return 0;
+    for (a = 0; a < 3; ++a) {
+        pb->p_target[a] = target[a * 4 + 3];
+        for (b = 0; b < 3; ++b) pb->R_target[a * 3 + b] = target[a * 4 + b];
+    }
+    for (a = 0; a < 3; ++a)   /* R^T R = I */
+        for (b = 0; b < 3; ++b) {
+            double s = 0.0;
+            for (i = 0; i < 3; ++i) s += pb->R_target[i * 3 + a] * pb->R_target[i * 3 + b];
+            if (fabs(s - (a == b)) > 1e-6) return 0;
+        }
+    {
+        const double *R = pb->R_target;
+        double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+                     R[2] * (R[3] * R[7] - R[4] * R[6]);
+        if (det < 0.0) return 0;
+    }
+    return 1;
+}
+
+/* Orientation weight: the ratio of the linear to the angular Jacobian norms at q (a length). */
+static double orientation_scale(const problem *pb, const double *q)
+{
+    double J[6 * MAXN], lin = 0.0, ang = 0.0, s;
+    int i, n = pb->robot->n;
+    if (pb->robot->jacobian(q, J) != 0) return 1.0;
+    for (i = 0; i < 3 * n; ++i) lin += J[i] * J[i];
+    for (i = 3 * n; i < 6 * n; ++i) ang += J[i] * J[i];
+    if (!(ang > 0.0) || !(lin > 0.0)) return 1.0;
+    s = sqrt(lin / ang);
+    return s < 1e-6 ? 1e-6 : (s > 1e6 ? 1e6 : s);
+}
+
+int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim, const double *target,
+                const double *q_seed, double *q_out, mg_ik_result *result)
+{
+    mg_ik_options defaults;
+    const mg_ik_options *o = options;
+    problem pb;
+    state s, best;
+    mg_rng rng;
+    double start[MAXN];
+    int attempt, status = 2, j, have_best = 0;
+
+    result->success = 0;
+    result->status = 1;
+    result->iterations = 0;
+    result->attempts = 0;
+    result->position_error = HUGE_VAL;
+    result->orientation_error = dim == 6 ? HUGE_VAL : 0.0;
+    if (!valid_robot(robot) || (dim != 3 && dim != 6) || !target || !q_seed || !q_out) return 1;
+    if (!o) {
+        mg_ik_default_options(&defaults);
+        o = &defaults;
+    }
+    for (j = 0; j < robot->n; ++j) {   /* a usable start even when the seed is not */
+        start[j] = isfinite(q_seed[j]) ? q_seed[j] : 0.5 * (robot->lower[j] + robot->upper[j]);
+        q_out[j] = start[j];
+    }
+    project(robot, start);
+    for (j = 0; j < robot->n; ++j) q_out[j] = start[j];
+    pb.robot = robot;
+    if (!set_target(&pb, dim, target)) return 1;
+    if (dim == 6) pb.scale = orientation_scale(&pb, start);
+
+    mg_rng_seed(&rng, o->restart_seed, 0);
+    for (attempt = 0; attempt <= o->max_restarts; ++attempt) {
+        for (j = 0; j < robot->n; ++j)
+            s.q[j] = attempt == 0 ? start[j]
+                                  : robot->lower[j] + mg_rng_uniform(&rng) * (robot->upper[j] - robot->lower[j]);
+        ++result->attempts;
+        if (evaluate(&pb, &s)) {
+            status = 3;
+            continue;
+        }
+        status = levenberg_marquardt(&pb, o, &s, &result->iterations);
+        if (status != 3 && (!have_best || s.cost < best.cost)) {
+            best = s;
+            have_best = 1;
+        }
+        if (status == 0) break;
+    }
+    if (!have_best) {
+        result->status = 3;
+        return 3;
+    }
+    if (status == 0 && dim == 3 && o->nearest && robot->n > 3)
+        nearest_solution(&pb, o, start, &best, &result->iterations);
+    for (j = 0; j < robot->n; ++j) q_out[j] = best.q[j];
+    result->success = converged(&pb, o, &best);
+    result->status = result->success ? 0 : 2;
+    result->position_error = best.position_error;
+    result->orientation_error = best.orientation_error;
+    return result->status;
+}
+
+long mg_ik_solve_batch(const mg_ik_robot *robot, const mg_ik_options *options, int dim, long count,
+                       const double *targets, const double *q_seeds, long seed_stride, double *q_out,
+                       mg_ik_result *results)
+{
+    long i, successes = 0;
+    int n = robot ? robot->n : 0, width = dim == 6 ? 16 : 3;
+    for (i = 0; i < count; ++i) {
+        mg_ik_solve(robot, options, dim, targets + i * width, q_seeds + i * seed_stride, q_out + i * n,
+                    results + i);
+        successes += results[i].success;
+    }
+    return successes;
+}
+
+/* ---- the paper's ALO study ------------------------------------------------------------------------------------ */
+
+double mg_ik_position_error(const double *q, void *ctx)
+{
+    const mg_ik_alo_objective *c = (const mg_ik_alo_objective *)ctx;
+    double p[3], dx, dy, dz;
+    if (c->robot->fk_position(q, p) != 0) return HUGE_VAL;
+    dx = p[0] - c->target[0];
+    dy = p[1] - c->target[1];
+    dz = p[2] - c->target[2];
+    return sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+int mg_ik_alo_study(const mg_ik_robot *robot, const double *target, int ants, int iterations, double w_last,
+                    uint64_t seed, int runs, void *work, double *errors, double *q_best, double *curves)
+{
+    mg_ik_alo_objective ctx;
+    mg_alo_params params;
+    mg_rng rng;
+    int run, i;
+    if (!robot || !robot->fk_position || !target || !work || !errors || !q_best || runs < 0) return 1;
+    ctx.robot = robot;
+    for (i = 0; i < 3; ++i) ctx.target[i] = target[i];
+    params.dim = robot->n;
+    params.n_agents = ants;
+    params.max_iter = iterations;
+    params.lower = robot->lower;
+    params.upper = robot->upper;
+    params.w_last = w_last;
+    for (run = 0; run < runs; ++run) {
+        mg_rng_seed(&rng, seed, (uint64_t)run);
+        if (mg_alo_run(&params, mg_ik_position_error, &ctx, &rng, work, q_best + (size_t)run * robot->n,
+                       errors + run, curves ? curves + (size_t)run * iterations : NULL))
+            return 1;
+    }
+    return 0;
+}

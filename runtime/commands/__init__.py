@@ -1,0 +1,1 @@
+"""Sub-commands of ``mechgen``: one module each, discovered automatically."""

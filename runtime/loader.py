@@ -1,0 +1,177 @@
+"""One way to load a model's compiled generated code: ``runtime.load(name_or_path)``.
+
+    m = runtime.load("toz2017_offset_wrist")
+    T = m.fk_pose(q)              # q: (6,) -> T: (4, 4)
+    T = m.fk_pose(Q)              # Q: (N, 6) -> (N, 4, 4), looped in C
+    ptr = m.fnptr("fk_pose")      # the C function, to hand to runtime C solvers
+
+A model named in ``models/`` uses ``generated/<name>/`` when that code is current
+(its manifest's model hash matches the file); any other model file, or an edited
+one, is derived, generated and compiled on demand into ``build/generated/``.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import native
+from .build import BUILD, ROOT, compile_shared, stale
+
+GENERATED = ROOT / "generated"
+MODELS = ROOT / "models"
+
+
+class ModelNotFound(LookupError):
+    pass
+
+
+class EvaluationError(ValueError):
+    """A generated function refused its input or produced a non-finite output."""
+
+
+STATUS = {1: "an input is NaN or infinite", 2: "the result is NaN or infinite (outside the function's domain)"}
+
+
+def resolve(model: str | Path) -> Path:
+    """The model file for a name in models/ or a path."""
+    p = Path(model)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ModelNotFound(f"{model}: no such model file")
+        return p.resolve()
+    candidate = MODELS / f"{model}.toml"
+    if candidate.is_file():
+        return candidate
+    for f in sorted(MODELS.glob("*.toml")):     # a model whose name differs from its file name
+        if f"name = \"{model}\"" in f.read_text():
+            return f
+    names = ", ".join(sorted(f.stem for f in MODELS.glob("*.toml")))
+    raise ModelNotFound(f"no model named {model!r} (known: {names}; or give a path to a .toml file)")
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_text(encoding="utf-8").encode()).hexdigest()
+
+
+def _generated_dir(model_file: Path) -> Path:
+    """Where current generated code for ``model_file`` lives, deriving it first if there is none."""
+    from derive.model import load_model     # derive is only needed when code must be generated
+
+    model = load_model(model_file, root=ROOT)
+    sha = _sha(model_file)
+    for base in (GENERATED, BUILD / "generated"):
+        d = base / model.name
+        man = d / f"{model.name}.json"
+        if man.exists() and json.loads(man.read_text()).get("source_sha256") == sha:
+            return d
+    from derive.__main__ import generate
+    print(f"deriving {model.display} (no current generated code) ...", file=sys.stderr, flush=True)
+    name, _, secs = generate(model_file, BUILD / "generated")
+    print(f"generated build/generated/{name} in {secs:.1f} s", file=sys.stderr, flush=True)
+    return BUILD / "generated" / name
+
+
+class Function:
+    """A generated C function with numpy in, numpy out; batches loop in C."""
+
+    def __init__(self, model: "Model", entry: dict):
+        self.model, self.entry = model, entry
+        self.name = entry["name"]
+        self.inputs, self.outputs = entry["inputs"], entry["outputs"]
+        self._c = getattr(model.lib, entry["c_name"])
+        self._batch = getattr(model.lib, entry["c_name"] + "_batch")
+        self.__doc__ = f"{entry['doc']} {entry['signature']}"
+
+    def _shape_error(self, arg, got):
+        r, c = arg["shape"]
+        want = f"({r},)" if c == 1 else f"({r}, {c})"
+        return ValueError(f"{self.model.name}.{self.name}: input '{arg['name']}' expected shape {want} "
+                          f"(or (..., {want[1:-1].rstrip(',')}) for a batch), got {got}")
+
+    def __call__(self, *args):
+        if len(args) != len(self.inputs):
+            names = ", ".join(a["name"] for a in self.inputs)
+            raise TypeError(f"{self.model.name}.{self.name} takes {len(self.inputs)} input(s) ({names}), "
+                            f"got {len(args)}")
+        arrays, batch = [], None
+        for arg, value in zip(self.inputs, args):
+            a = np.asarray(value)
+            if a.dtype.kind not in "biuf":
+                raise TypeError(f"{self.model.name}.{self.name}: input '{arg['name']}' must be real numbers, "
+                                f"got dtype {a.dtype}")
+            r, c = arg["shape"]
+            core = (r,) if c == 1 else (r, c)
+            if c == 1 and r == 1 and a.ndim == 0:
+                a = a.reshape(1)
+            if a.shape[a.ndim - len(core):] != core or a.ndim < len(core):
+                raise self._shape_error(arg, a.shape)
+            lead = a.shape[:a.ndim - len(core)]
+            if batch is None:
+                batch = lead
+            elif lead != batch:
+                raise ValueError(f"{self.model.name}.{self.name}: batch shapes differ: {batch} and {lead}")
+            arrays.append(np.ascontiguousarray(a, dtype=np.float64))
+        n = int(np.prod(batch)) if batch else 1
+        outs = []
+        for arg in self.outputs:
+            r, c = arg["shape"]
+            outs.append(np.empty(batch + ((r,) if c == 1 else (r, c))))
+        ffi = native.ffi
+        ptrs = [ffi.from_buffer("double[]", a) for a in arrays] + \
+               [ffi.from_buffer("double[]", o) for o in outs]
+        status = self._batch(n, *ptrs) if batch else self._c(*ptrs)
+        if status:
+            raise EvaluationError(f"{self.model.name}.{self.name}: {STATUS.get(status, f'status {status}')}")
+        return outs[0] if len(outs) == 1 else tuple(outs)
+
+
+class Model:
+    """A loaded model: one attribute per generated function, plus its manifest."""
+
+    def __init__(self, directory: Path, manifest: dict, lib):
+        self.directory, self.manifest, self.lib = directory, manifest, lib
+        self.name = manifest["model"]
+        self.metadata = manifest["metadata"]
+        self.functions = {e["name"]: Function(self, e) for e in manifest["functions"]}
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__["functions"][name]
+        except KeyError:
+            raise AttributeError(f"model {self.__dict__.get('name')} has no function {name!r}") from None
+
+    def __dir__(self):
+        return [*super().__dir__(), *self.functions]
+
+    def fnptr(self, name: str):
+        """The C function pointer of a generated function (for runtime C solvers)."""
+        return getattr(self.lib, self.functions[name].entry["c_name"])
+
+    def __repr__(self):
+        return f"<mechgen model {self.name} ({self.manifest['kind']}): {', '.join(self.functions)}>"
+
+
+_cache: dict[Path, Model] = {}
+
+
+def load(model: str | Path) -> Model:
+    """Load a model by name (``models/<name>.toml``) or model-file path; compile or derive as needed."""
+    model_file = resolve(model)
+    directory = _generated_dir(model_file)
+    if directory in _cache:
+        return _cache[directory]
+    manifest = json.loads((directory / f"{directory.name}.json").read_text())
+    name = manifest["model"]
+    lib_path = BUILD / f"{name}/lib{name}.so" if directory.parent == GENERATED else directory / f"lib{name}.so"
+    sources = [directory / f"{name}.c", directory / f"{name}.h"]
+    if stale(lib_path, sources):
+        compile_shared([sources[0]], lib_path)
+    header = (directory / f"{name}.h").read_text()
+    native.cdef(native.cdef_from_header(header))
+    m = Model(directory, manifest, native.ffi.dlopen(str(lib_path)))
+    _cache[directory] = m
+    return m

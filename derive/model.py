@@ -33,28 +33,37 @@ class ModelError(Exception):
 
 
 def _locate(text: str, key: str) -> int | None:
-    """Best-effort line number of a dotted key (``a.b[2].c``) in TOML text."""
-    parts = [p for p in re.split(r"\.|\[\d+\]", key) if p]
-    if not parts:
-        return None
-    leaf = re.escape(parts[-1])
-    sections = parts[:-1]
+    """Best-effort line number of a dotted key (``a.b[2].c``) in TOML text.
+
+    Walks the tables of the key in order (the k-th ``[[a.b]]`` for ``a.b[k]``);
+    for a missing key it returns the line of the table it belongs in.
+    """
+    segs = re.findall(r"([A-Za-z_][\w-]*)(?:\[(\d+)\])?", key)
     lines = text.splitlines()
-    start = 0
-    for sec in sections:
-        pat = re.compile(rf"^\s*\[+\s*([\w.\"]+\.)?{re.escape(sec)}\s*\]+")
-        for i in range(start, len(lines)):
-            if pat.match(lines[i]) or re.match(rf"^\s*{re.escape(sec)}\s*=", lines[i]):
-                start = i
-                break
-    pat = re.compile(rf"(^|[\s{{,]){leaf}\s*=")
-    for i in range(start, len(lines)):
-        if pat.search(lines[i]):
-            return i + 1
-    for i in range(start, len(lines)):
-        if re.match(rf"^\s*\[+\s*([\w.]+\.)?{leaf}\s*\]+", lines[i]):
-            return i + 1
-    return None
+    start, found = 0, None
+    for depth, (name, index) in enumerate(segs):
+        last = depth == len(segs) - 1
+        header = re.compile(rf"^\s*\[\[?\s*([\w.\"]+\.)?{re.escape(name)}\s*\]")
+        assign = re.compile(rf"(^|[\s{{,]){re.escape(name)}\s*=")
+        hits = [i for i in range(start, len(lines)) if header.match(lines[i])]
+        if index and len(hits) > int(index):
+            start = found = hits[int(index)]
+            continue
+        if last:
+            for i in range(start, len(lines)):
+                if assign.search(lines[i]):
+                    return i + 1
+                if i > start and lines[i].lstrip().startswith("[") and found is not None:
+                    break
+            return hits[0] + 1 if hits else (None if found is None else found + 1)
+        if hits:
+            start = found = hits[0]
+        else:
+            for i in range(start, len(lines)):
+                if assign.search(lines[i]):
+                    start = found = i
+                    break
+    return None if found is None else found + 1
 
 
 @dataclass

@@ -14,6 +14,7 @@ typedef struct {
     double p_target[3];
     double R_target[9];
     double scale;          /* weight of the orientation rows (a length), so both parts share units */
+    int wraps[MAXN];       /* revolute joint whose range spans a full turn: its angle wraps */
 } problem;
 
 typedef struct {
@@ -25,10 +26,11 @@ typedef struct {
 
 void mg_ik_default_options(mg_ik_options *o)
 {
-    o->max_iter = 60;
+    o->max_iter = 30;
     o->max_restarts = 30;
     o->tol_position = 1e-11;
     o->tol_orientation = 1e-11;
+    o->damping = 1e-1;
     o->nearest = 1;
     o->restart_seed = 0;
 }
@@ -38,48 +40,60 @@ void mg_ik_default_options(mg_ik_options *o)
 /* In-place Cholesky of the m x m matrix A (lower triangle) and solve A x = b into b. Returns 0 if not SPD. */
 static int cholesky_solve(double *A, int m, double *b)
 {
+    double inv[MAXN];
     int i, j, k;
     for (j = 0; j < m; ++j) {
         double s = A[j * m + j];
         for (k = 0; k < j; ++k) s -= A[j * m + k] * A[j * m + k];
         if (!(s > 0.0)) return 0;
-        s = sqrt(s);
-        A[j * m + j] = s;
+        inv[j] = 1.0 / sqrt(s);
         for (i = j + 1; i < m; ++i) {
             double t = A[i * m + j];
             for (k = 0; k < j; ++k) t -= A[i * m + k] * A[j * m + k];
-            A[i * m + j] = t / s;
+            A[i * m + j] = t * inv[j];
         }
     }
     for (i = 0; i < m; ++i) {
         double t = b[i];
         for (k = 0; k < i; ++k) t -= A[i * m + k] * b[k];
-        b[i] = t / A[i * m + i];
+        b[i] = t * inv[i];
     }
     for (i = m - 1; i >= 0; --i) {
         double t = b[i];
         for (k = i + 1; k < m; ++k) t -= A[k * m + i] * b[k];
-        b[i] = t / A[i * m + i];
+        b[i] = t * inv[i];
     }
     return 1;
 }
 
-/* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n, row-major), through the smaller normal system.
+/* The normal matrix of J (m x n, row-major) on its smaller side: J J^T (m x m) if m <= n, else J^T J.
+ * Lower triangle; the accumulation runs over the long side outermost so the sums are independent. */
+static int normal_matrix(const double *J, int m, int n, double *G)
+{
+    int i, j, k, size = m <= n ? m : n;
+    for (i = 0; i < size * size; ++i) G[i] = 0.0;
+    if (m <= n) {
+        for (k = 0; k < n; ++k)
+            for (i = 0; i < m; ++i)
+                for (j = 0; j <= i; ++j) G[i * m + j] += J[i * n + k] * J[j * n + k];
+    } else {
+        for (k = 0; k < m; ++k)
+            for (i = 0; i < n; ++i)
+                for (j = 0; j <= i; ++j) G[i * n + j] += J[k * n + i] * J[k * n + j];
+    }
+    return size;
+}
+
+/* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n) with G = normal_matrix(J).
  * Returns 0 if the system is not positive definite. */
-static int damped_step(const double *J, int m, int n, const double *r, double lambda, double *dq)
+static int damped_step(const double *J, int m, int n, const double *G, const double *r, double lambda, double *dq)
 {
     double A[MAXN * MAXN], b[MAXN];
-    int i, j, k;
+    int i, k, size = m <= n ? m : n;
+    for (i = 0; i < size * size; ++i) A[i] = G[i];
+    for (i = 0; i < size; ++i) A[i * size + i] += lambda;
     if (m <= n) {
-        for (i = 0; i < m; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double s = 0.0;
-                for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
-                A[i * m + j] = s;
-            }
-            A[i * m + i] += lambda;
-            b[i] = r[i];
-        }
+        for (i = 0; i < m; ++i) b[i] = r[i];
         if (!cholesky_solve(A, m, b)) return 0;
         for (k = 0; k < n; ++k) {
             double s = 0.0;
@@ -88,12 +102,6 @@ static int damped_step(const double *J, int m, int n, const double *r, double la
         }
     } else {
         for (i = 0; i < n; ++i) {
-            for (j = 0; j <= i; ++j) {
-                double s = 0.0;
-                for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
-                A[i * n + j] = s;
-            }
-            A[i * n + i] += lambda;
             b[i] = 0.0;
             for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
         }
@@ -153,19 +161,22 @@ void mg_rotation_vector(const double *R, double *w)
 
 /* ---- joints ------------------------------------------------------------------------------------------------- */
 
-static int wraps(const mg_ik_robot *r, int j)
+static int spans_turn(const mg_ik_robot *r, int j)
 {
     return r->revolute[j] && r->upper[j] - r->lower[j] >= TWO_PI - 1e-9;
 }
 
-static void project(const mg_ik_robot *r, double *q)
+static void project(const problem *pb, double *q)
 {
+    const mg_ik_robot *r = pb->robot;
     int j;
     for (j = 0; j < r->n; ++j) {
-        if (wraps(r, j)) {
-            double x = fmod(q[j] - r->lower[j], TWO_PI);
-            if (x < 0.0) x += TWO_PI;
-            q[j] = r->lower[j] + x;
+        if (pb->wraps[j]) {
+            double top = r->lower[j] + TWO_PI;
+            if (q[j] < r->lower[j] || q[j] >= top) {
+                q[j] = r->lower[j] + fmod(q[j] - r->lower[j], TWO_PI);
+                if (q[j] < r->lower[j]) q[j] += TWO_PI;
+            }
             if (q[j] > r->upper[j]) q[j] = r->upper[j];
         } else if (q[j] > r->upper[j]) {
             q[j] = r->upper[j];
@@ -176,10 +187,13 @@ static void project(const mg_ik_robot *r, double *q)
 }
 
 /* a - b, angles of wrapping joints reduced to [-pi, pi]. */
-static void difference(const mg_ik_robot *r, const double *a, const double *b, double *d)
+static void difference(const problem *pb, const double *a, const double *b, double *d)
 {
     int j;
-    for (j = 0; j < r->n; ++j) d[j] = wraps(r, j) ? remainder(a[j] - b[j], TWO_PI) : a[j] - b[j];
+    for (j = 0; j < pb->robot->n; ++j) {
+        d[j] = a[j] - b[j];
+        if (pb->wraps[j] && fabs(d[j]) > 0.5 * TWO_PI) d[j] -= TWO_PI * floor(d[j] / TWO_PI + 0.5);
+    }
 }
 
 /* ---- residuals ---------------------------------------------------------------------------------------------- */
@@ -232,8 +246,8 @@ static int converged(const problem *pb, const mg_ik_options *o, const state *s)
 static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state *s, int *iterations)
 {
     const mg_ik_robot *r = pb->robot;
-    int n = r->n, m = pb->dim, it, i, j;
-    double J[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0;
+    int n = r->n, m = pb->dim, it, i, j, size;
+    double J[6 * MAXN], G[MAXN * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0;
     state trial;
 
     if (converged(pb, o, s)) return 0;
@@ -246,7 +260,7 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
             for (i = 0; i < m; ++i) g[j] += J[i * n + j] * s->e[i];
         }
         for (j = 0; j < n; ++j) {   /* joints pressed against a limit leave the step */
-            if (wraps(r, j)) continue;
+            if (pb->wraps[j]) continue;
             if ((s->q[j] >= r->upper[j] && g[j] > 0.0) || (s->q[j] <= r->lower[j] && g[j] < 0.0)) {
                 for (i = 0; i < m; ++i) J[i * n + j] = 0.0;
                 g[j] = 0.0;
@@ -254,20 +268,21 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
         }
         for (j = 0; j < n; ++j) gnorm += g[j] * g[j];
         if (!(gnorm > 1e-30 * (s->cost + 1e-300))) return 2;   /* stationary point that is not a solution */
+        size = normal_matrix(J, m, n, G);
         if (lambda < 0.0) {
-            for (i = 0; i < m * n; ++i) diag += J[i] * J[i];
-            lambda = 1e-3 * diag / (m < n ? m : n);
+            for (i = 0; i < size; ++i) diag += G[i * size + i];
+            lambda = o->damping * diag / size;
         }
         while (!accepted) {
             ++*iterations;
-            if (!damped_step(J, m, n, s->e, lambda, dq)) {
+            if (!damped_step(J, m, n, G, s->e, lambda, dq)) {
                 lambda = lambda * nu + 1e-12;
                 nu *= 2.0;
                 continue;
             }
             for (j = 0; j < n; ++j) trial.q[j] = s->q[j] + dq[j];
-            project(r, trial.q);
-            difference(r, trial.q, s->q, dq);
+            project(pb, trial.q);
+            difference(pb, trial.q, s->q, dq);
             if (evaluate(pb, &trial)) return 3;
             pred = 0.0;
             for (j = 0; j < n; ++j) pred += g[j] * dq[j];
@@ -278,8 +293,9 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
             }
             if (trial.cost < s->cost) {
                 gain = pred > 0.0 ? (s->cost - trial.cost) / pred : 1.0;
-                gain = 1.0 - pow(2.0 * gain - 1.0, 3.0);
-                lambda *= gain > 1.0 / 3.0 ? gain : 1.0 / 3.0;
+                gain = 2.0 * gain - 1.0;
+                gain = 1.0 - gain * gain * gain;
+                lambda *= gain > 0.1 ? gain : 0.1;
                 nu = 2.0;
                 *s = trial;
                 accepted = 1;
@@ -301,38 +317,40 @@ static void nearest_solution(const problem *pb, const mg_ik_options *o, const do
 {
     const mg_ik_robot *r = pb->robot;
     int n = r->n, k, i, j, polish;
-    double J[6 * MAXN], d[MAXN], dq[MAXN], res[3], best_distance;
+    double J[6 * MAXN], G[MAXN * MAXN], d[MAXN], dq[MAXN], res[3], best_distance;
     state cur = *s;
 
-    difference(r, q_seed, s->q, d);
+    difference(pb, q_seed, s->q, d);
     best_distance = norm(d, n);
     for (k = 0; k < 50; ++k) {
         double step, scale = 1.0, trace = 0.0;
         ++*iterations;
         if (jacobian(pb, cur.q, J)) return;
         for (i = 0; i < 3 * n; ++i) trace += J[i] * J[i];
-        difference(r, q_seed, cur.q, d);
+        normal_matrix(J, 3, n, G);
+        difference(pb, q_seed, cur.q, d);
         for (i = 0; i < 3; ++i) {   /* dq = d + J+ (e - J d) */
             res[i] = cur.e[i];
             for (j = 0; j < n; ++j) res[i] -= J[i * n + j] * d[j];
         }
-        if (!damped_step(J, 3, n, res, 1e-14 * trace + 1e-300, dq)) return;
+        if (!damped_step(J, 3, n, G, res, 1e-14 * trace + 1e-300, dq)) return;
         for (j = 0; j < n; ++j) dq[j] += d[j];
         step = norm(dq, n);
         if (step > 0.5) scale = 0.5 / step;
         for (j = 0; j < n; ++j) cur.q[j] += scale * dq[j];
-        project(r, cur.q);
+        project(pb, cur.q);
         if (evaluate(pb, &cur)) return;
         for (polish = 0; polish < 4 && !converged(pb, o, &cur); ++polish) {   /* back onto the manifold */
             ++*iterations;
             if (jacobian(pb, cur.q, J)) return;
-            if (!damped_step(J, 3, n, cur.e, 1e-14 * trace + 1e-300, dq)) return;
+            normal_matrix(J, 3, n, G);
+            if (!damped_step(J, 3, n, G, cur.e, 1e-14 * trace + 1e-300, dq)) return;
             for (j = 0; j < n; ++j) cur.q[j] += dq[j];
-            project(r, cur.q);
+            project(pb, cur.q);
             if (evaluate(pb, &cur)) return;
         }
         if (!converged(pb, o, &cur)) return;
-        difference(r, q_seed, cur.q, d);
+        difference(pb, q_seed, cur.q, d);
         if (norm(d, n) < best_distance) {
             best_distance = norm(d, n);
             *s = cur;
@@ -423,13 +441,13 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
         mg_ik_default_options(&defaults);
         o = &defaults;
     }
-    for (j = 0; j < robot->n; ++j) {   /* a usable start even when the seed is not */
-        start[j] = isfinite(q_seed[j]) ? q_seed[j] : 0.5 * (robot->lower[j] + robot->upper[j]);
-        q_out[j] = start[j];
-    }
-    project(robot, start);
-    for (j = 0; j < robot->n; ++j) q_out[j] = start[j];
     pb.robot = robot;
+    for (j = 0; j < robot->n; ++j) {   /* a usable start even when the seed is not */
+        pb.wraps[j] = spans_turn(robot, j);
+        start[j] = isfinite(q_seed[j]) ? q_seed[j] : 0.5 * (robot->lower[j] + robot->upper[j]);
+    }
+    project(&pb, start);
+    for (j = 0; j < robot->n; ++j) q_out[j] = start[j];
     if (!set_target(&pb, dim, target)) return 1;
     if (dim == 6) pb.scale = orientation_scale(&pb, start);
 

@@ -36,10 +36,11 @@ typedef struct {
 } mg_ik_robot;
 
 typedef struct {
-    int max_iter;               /* LM iterations per attempt (default 60) */
+    int max_iter;               /* LM iterations per attempt (default 30) */
     int max_restarts;           /* further attempts from sampled configurations (default 30) */
     double tol_position;        /* success when |p - p_target| < this, model units (default 1e-11) */
     double tol_orientation;     /* and, for poses, |rotation vector| < this, rad (default 1e-11) */
+    double damping;             /* initial damping relative to the mean of diag(J^T J) (default 0.1) */
     int nearest;                /* position problems with n > 3: return the solution nearest the seed (default 1) */
     uint64_t restart_seed;      /* seed of the restart samples (default 0) */
 } mg_ik_options;

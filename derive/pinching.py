@@ -1,0 +1,350 @@
+"""Kind ``pinching``: two planar fingers with hemispherical tips pinching a rigid 2-D object under rolling.
+
+After Yoshida, Arimoto and Tahara (2010), derived here from first principles (see docs/pinching.md for the
+corrections to the paper).
+
+Frame (the paper's, Fig. 1): x to the right, y downwards, angles positive counter-clockwise *as drawn*, so a
+direction at angle a has coordinates d(a) = (cos a, -sin a) and a body turned by a maps a body vector w to
+R(a) w with R(a) = [[cos a, sin a], [-sin a, cos a]]; J = R'(0) = [[0, 1], [-1, 0]] turns a vector by +90°.
+Finger i has joints q_i (relative angles, base to tip), base point B_i and base angle beta_i: link k points
+along d(beta_i + q_i1 + ... + q_ik); the hemispherical tip of radius r_i is centred at the end O_0i of the last
+link and turns with the last link, angle p_i = sum(q_i) (+ beta_i).  The object's frame O_m-XY sits at the
+object's mass centre (x, y) and is turned by theta.  Finger i touches the object contour c_i(s_i) = (X, Y)(s_i),
+an arclength-parametrised curve in the object frame; its unit tangent b_i = R(theta) c_i'(s_i) =
+(sin(theta + theta_i), cos(theta + theta_i)), theta_i = atan2(X', Y'), and its inward normal (into the object)
+n_i = iota_i J b_i with iota_i = +1 or -1 given in the model (the paper's finger 1 has +1, finger 2 -1).
+Curvature kappa_i = X'' Y' - X' Y'' (= d theta_i / ds).
+
+Generalised coordinates q = (q_1, q_2, x, y, theta), velocities u = q'; the arclength parameters
+s = (s_1, s_2) are extra states with the rate ``s_rate``.
+
+Constraints, in this order (rows of A and the multipliers lam = (f_1, f_2, lambda_1, lambda_2)):
+
+* normal contact  Q_i = (O_0i - O_m) . n_i + l_ni + r_i = 0,  l_ni = -iota_i c_i . J c_i'   (eqs (5), (6));
+* rolling         rho_i = (v_tip,i - v_obj,i) . b_i = 0, the tangential velocities of the finger-tip material
+  point and the object material point at the contact (eqs (10), (15) -> Pfaffian (22), (23)); it integrates to
+  Rbar_i = iota_i r_i (theta + theta_i - p_i) + s_i + T_i = const (eqs (12), (20));
+* and, maintained through ``s_rate``, tangency T_i = (O_0i - P_i) . b_i = 0 (the tip centre lies on the
+  normal through the contact point P_i = O_m + R(theta) c_i(s_i); eqs (8), (9), (16), (17)).
+
+Sign conventions of the multipliers (the one place they are written down): the dynamics are
+
+    M(q) u' = F(q, u) + tau - A(q, s)ᵀ (f_1, f_2, lambda_1, lambda_2)
+
+(see derive/lagrange.py).  Then f_i is the normal force finger i presses onto the object with, along n_i:
+f_i > 0 while finger i pushes, f_i <= 0 means the contact would open.  lambda_i is the tangential (friction)
+force finger i exerts on the object along b_i (the direction of increasing s_i).  The object feels
+f_i n_i + lambda_i b_i at P_i; finger i feels the opposite at its tip.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mpmath
+import sympy as sp
+
+from . import lagrange
+from .model import Model, Table, exact
+from .spec import Function, Input, Output, Spec
+
+J = sp.Matrix([[0, 1], [-1, 0]])
+
+
+def rot(a) -> sp.Matrix:
+    """The paper's rotation by a (counter-clockwise as drawn with y down)."""
+    return sp.Matrix([[sp.cos(a), sp.sin(a)], [-sp.sin(a), sp.cos(a)]])
+
+
+def direction(a) -> sp.Matrix:
+    return rot(a) * sp.Matrix([1, 0])
+
+
+@dataclass
+class Contour:
+    X: sp.Expr           # in the symbol S
+    Y: sp.Expr
+    inward: int          # iota: inward normal = iota J c'
+    s0: sp.Expr
+    span: tuple[float, float]
+    adjust: bool = True  # may the initialisation move s_i(0)
+
+
+@dataclass
+class Finger:
+    base: sp.Matrix
+    base_angle: sp.Expr
+    lengths: list[sp.Expr]
+    masses: list[sp.Expr]
+    link_radius: sp.Expr
+    tip_radius: sp.Expr
+    q0: list[sp.Expr]
+    adjust: list[bool]
+    contour: Contour
+
+
+S = sp.Symbol("s")
+FINGER_KEYS = ["base", "base_angle", "links", "link_radius", "tip_radius", "q0", "adjust", "contour"]
+CONTOUR_KEYS = ["X", "Y", "inward", "s0", "span", "adjust"]
+
+
+def _arclength_check(t: Table, X: sp.Expr, Y: sp.Expr, span: tuple[float, float]) -> None:
+    """Refuse a contour that is not parametrised by arclength: |c'(s)| = 1 symbolically or at 41 samples."""
+    speed2 = sp.diff(X, S) ** 2 + sp.diff(Y, S) ** 2
+    if sp.simplify(speed2 - 1) == 0:
+        return
+    f = sp.lambdify(S, speed2, "mpmath")
+    with mpmath.workdps(30):
+        for k in range(41):
+            s = mpmath.mpf(span[0]) + (mpmath.mpf(span[1]) - span[0]) * k / 40
+            v = f(s)
+            if not (abs(v - 1) < 1e-12):
+                raise t.error("X", "a curve parametrised by arclength, |c'(s)| = 1 "
+                              f"(|c'({float(s):.4g})| = {float(mpmath.sqrt(abs(v))):.6g})",
+                              f"X = {t.raw('X')!r}, Y = {t.raw('Y')!r}")
+
+
+def read_contour(t: Table) -> Contour:
+    t.check_keys(CONTOUR_KEYS)
+    X, Y = t.expr("X", {"s": S}), t.expr("Y", {"s": S})
+    span = tuple(t.vector("span", 2))
+    if not span[0] < span[1]:
+        raise t.error("span", "[s_min, s_max] with s_min < s_max", list(span))
+    inward = t.int("inward")
+    if inward not in (-1, 1):
+        raise t.error("inward", "+1 (inward normal J c') or -1 (inward normal -J c')", inward)
+    s0 = t.expr("s0", {})
+    if not span[0] <= float(s0) <= span[1]:
+        raise t.error("s0", f"a value inside span {list(span)}", float(s0))
+    _arclength_check(t, X, Y, span)
+    return Contour(X, Y, inward, s0, span, t.bool("adjust", True))
+
+
+def read_finger(t: Table) -> Finger:
+    t.check_keys(FINGER_KEYS)
+    base = sp.Matrix([exact(v) for v in t.vector("base", 2)])
+    links = t.tables("links")
+    lengths, masses = [], []
+    for lt in links:
+        lt.check_keys(["length", "mass"])
+        lengths.append(exact(lt.float("length", positive=True)))
+        masses.append(exact(lt.float("mass", positive=True)))
+    n = len(links)
+    q0t = t.raw("q0")
+    if not isinstance(q0t, list) or len(q0t) != n:
+        raise t.error("q0", f"an array of {n} initial joint angles (one per link)", q0t)
+    qt = Table(t.model, t.key("q0"), q0t)
+    q0 = [qt.expr(k, {}) for k in range(n)]
+    adjust = t.raw("adjust", [True] * n)
+    if not isinstance(adjust, list) or len(adjust) != n or not all(isinstance(a, bool) for a in adjust):
+        raise t.error("adjust", f"an array of {n} booleans (joints the initialisation may move)", adjust)
+    return Finger(base, t.expr("base_angle", {}), lengths, masses,
+                  exact(t.float("link_radius", nonnegative=True)), exact(t.float("tip_radius", positive=True)),
+                  q0, adjust, read_contour(t.table("contour")))
+
+
+class System:
+    """Every symbolic quantity of a two-finger pinching model."""
+
+    def __init__(self, fingers: list[Finger], mass, inertia):
+        self.fingers = fingers
+        self.n = [len(f.lengths) for f in fingers]
+        self.qf = [sp.Matrix([sp.Symbol(f"q{i + 1}{k + 1}") for k in range(n)]) for i, n in enumerate(self.n)]
+        x, y, th = sp.symbols("x y theta")
+        self.q = sp.Matrix([*self.qf[0], *self.qf[1], x, y, th])
+        self.u = sp.Matrix([sp.Symbol(f"d{v}") for v in self.q])
+        self.s = sp.Matrix(sp.symbols("s1 s2"))
+        self.x, self.y, self.theta = x, y, th
+        om = sp.Matrix([x, y])
+        q, u = list(self.q), self.u
+        kinetic = (mass * (u[-3] ** 2 + u[-2] ** 2) + inertia * u[-1] ** 2) / 2
+        self.joints, self.tip, self.p, self.jac = [], [], [], []
+        for i, f in enumerate(fingers):
+            pts, ang = [f.base], f.base_angle
+            for k, (l, m) in enumerate(zip(f.lengths, f.masses)):
+                ang = ang + self.qf[i][k]
+                com = pts[-1] + l / 2 * direction(ang)
+                pts.append(pts[-1] + l * direction(ang))
+                vcom = com.jacobian(q) * u
+                omega = (sp.Matrix([ang]).jacobian(q) * u)[0]
+                icom = m * (l ** 2 / 12 + f.link_radius ** 2 / 4)  # solid cylinder about a transverse axis
+                kinetic += (m * (vcom.T * vcom)[0] + icom * omega ** 2) / 2
+            self.joints.append(pts)
+            self.tip.append(pts[-1])
+            self.p.append(sum(self.qf[i]))
+            self.jac.append(pts[-1].jacobian(list(self.qf[i])))
+        self.kinetic = kinetic
+        # contact geometry
+        self.c, self.cp, self.kappa, self.thc = [], [], [], []
+        self.b, self.nrm, self.P, self.ln, self.lb = [], [], [], [], []
+        self.Q, self.T, self.rho, self.Rbar = [], [], [], []
+        R = rot(th)
+        for i, f in enumerate(fingers):
+            si, ct = self.s[i], f.contour
+            c = sp.Matrix([ct.X, ct.Y]).subs(S, si)
+            cp = c.diff(si)
+            cpp = cp.diff(si)
+            b = R * cp
+            n = ct.inward * J * b
+            P = om + R * c
+            ln = -ct.inward * (c.T * J * cp)[0]
+            lb = (c.T * cp)[0]
+            r = f.tip_radius
+            self.c.append(c), self.cp.append(cp)
+            self.kappa.append(cpp[0] * cp[1] - cp[0] * cpp[1])
+            self.thc.append(sp.atan2(cp[0], cp[1]))
+            self.b.append(b), self.nrm.append(n), self.P.append(P), self.ln.append(ln), self.lb.append(lb)
+            self.Q.append(((self.tip[i] - om).T * n)[0] + ln + r)
+            self.T.append(((self.tip[i] - P).T * b)[0])
+            # material velocities at the contact: finger tip body (angle p_i) at O_0i + r n_i, object at P_i
+            pdot = (sp.Matrix([self.p[i]]).jacobian(q) * u)[0]
+            v_tip = self.tip[i].jacobian(q) * u + pdot * J * (r * n)
+            v_obj = om.jacobian(q) * u + u[-1] * J * (R * c)
+            self.rho.append(((v_tip - v_obj).T * b)[0])
+            self.Rbar.append(ct.inward * r * (th + self.thc[i] - self.p[i]) + si + self.T[i])
+
+    def rows(self) -> sp.Matrix:
+        """A(q, s): rows dQ_1/dq, dQ_2/dq (at fixed s), then the rolling rows."""
+        return lagrange.holonomic_rows(self.Q, self.q).col_join(lagrange.velocity_rows(self.rho, self.u))
+
+    def s_rate_paper(self) -> sp.Matrix:
+        """Eq. (31) corrected: s_i' = iota_i r_i (p_i' - theta') / (1 + iota_i r_i kappa_i)."""
+        out = []
+        for i, f in enumerate(self.fingers):
+            io, r = f.contour.inward, f.tip_radius
+            pdot = (sp.Matrix([self.p[i]]).jacobian(list(self.q)) * self.u)[0]
+            out.append(io * r * (pdot - self.u[-1]) / (1 + io * r * self.kappa[i]))
+        return sp.Matrix(out)
+
+    def s_rate(self, gain) -> sp.Matrix:
+        """(31) corrected plus ``gain`` * T_i / (1 + iota r kappa), which makes T_i' = -gain T_i."""
+        base = self.s_rate_paper()
+        return sp.Matrix([base[i] + gain * self.T[i] / (1 + f.contour.inward * f.tip_radius * self.kappa[i])
+                          for i, f in enumerate(self.fingers)])
+
+
+def _simplify_matrix(m: sp.Matrix) -> sp.Matrix:
+    return m.applyfunc(lambda e: sp.trigsimp(sp.expand(e)) if e != 0 else e)
+
+
+def derive(model: Model) -> Spec:
+    root = model.root
+    root.check_keys(["kind", "name", "title", "units", "fingers", "object", "control", "simulation"])
+    ftabs = root.tables("fingers")
+    if len(ftabs) != 2:
+        raise root.error("fingers", "exactly two [[fingers]] tables (a pinching pair)", f"{len(ftabs)} tables")
+    fingers = [read_finger(t) for t in ftabs]
+    ob = root.table("object")
+    ob.check_keys(["mass", "inertia", "x0", "y0", "theta0", "adjust"])
+    mass, inertia = exact(ob.float("mass", positive=True)), ob.expr("inertia", {})
+    if not float(inertia) > 0:
+        raise ob.error("inertia", "a positive moment of inertia (kg m^2)", float(inertia))
+    obj0 = [ob.expr(k, {}) for k in ("x0", "y0", "theta0")]
+    obj_adjust = ob.raw("adjust", [False, False, False])
+    if not isinstance(obj_adjust, list) or len(obj_adjust) != 3 or not all(isinstance(a, bool) for a in obj_adjust):
+        raise ob.error("adjust", "an array of 3 booleans (x, y, theta)", obj_adjust)
+    ctl = root.table("control")
+    ctl.check_keys(["f_d", "damping", "gamma"])
+    f_d = exact(ctl.float("f_d", positive=True))
+    damping = [exact(v) for v in ctl.vector("damping", 2)]
+    gamma = [exact(v) for v in ctl.vector("gamma", 2)]
+    if min(damping) < 0 or min(gamma) <= 0:
+        raise ctl.error("gamma", "damping >= 0 and gamma > 0", [float(v) for v in (*damping, *gamma)])
+    sim = root.table("simulation")
+    sim.check_keys(["duration", "alpha", "beta", "tangency_gain", "step", "rtol", "atol"])
+    sim_meta = {k: sim.float(k, positive=True) for k in ("duration", "alpha", "beta", "tangency_gain", "step",
+                                                         "rtol", "atol")}
+    units = {k: root.table("units").str(k) for k in root.table("units").keys()}
+
+    sysm = System(fingers, mass, inertia)
+    q, u, s = sysm.q, sysm.u, sysm.s
+    nq = len(q)
+    A = sysm.rows()
+    sdot = sysm.s_rate(exact(sim_meta["tangency_gain"]))
+    M = _simplify_matrix(lagrange.mass_matrix(sysm.kinetic, u))
+    kin = (u.T * M * u)[0] / 2
+    F = lagrange.forcing(kin, q, u)
+    bias = lagrange.bias(A, q, u, slow=list(zip(s, sdot)))
+    p0 = sp.Matrix(sp.symbols("p1_0 p2_0"))
+    rbar0 = sp.Matrix(sp.symbols("Rbar1_0 Rbar2_0"))
+    k = f_d / (fingers[0].tip_radius + fingers[1].tip_radius)
+    d12 = sysm.tip[0] - sysm.tip[1]
+    tau, pot = [], k * (d12.T * d12)[0] / 2
+    for i, f in enumerate(fingers):
+        r = f.tip_radius
+        e = sp.ones(sysm.n[i], 1)
+        ui = sp.Matrix(u[sum(sysm.n[:i]):sum(sysm.n[:i + 1])])
+        tau += list(-damping[i] * ui + (-1) ** (i + 1) * k * sysm.jac[i].T * d12
+                    - r * (r * (sysm.p[i] - p0[i]) / gamma[i]) * e)
+        pot += r ** 2 * (sysm.p[i] - p0[i]) ** 2 / (2 * gamma[i])
+    tau = sp.Matrix(tau + [0, 0, 0])
+    Qs, Ts = sp.Matrix(sysm.Q), sp.Matrix(sysm.T)
+    residual = Qs.col_join(sp.Matrix(sysm.Rbar) - rbar0).col_join(Ts)
+    qs = q.col_join(s)
+    contact_jac = Qs.col_join(Ts).jacobian(list(qs))
+    points = sp.Matrix([[pt[0], pt[1]] for pts in sysm.joints for pt in pts])
+    frame_vecs = lambda vs: sp.Matrix([[v[0], v[1]] for v in vs])
+
+    qdoc = (f"generalised coordinates ({', '.join(map(str, q))}): joint angles in rad, then the object's "
+            "mass centre x, y in m and its angle theta in rad")
+    I_q = Input("q", q, qdoc, "rad | m")
+    I_u = Input("u", u, "generalised velocities q' (same order as q)", "rad/s | m/s")
+    I_s = Input("s", s, "arclength parameters of the two contacts on the object contours", "m")
+    I_p0 = Input("p0", p0, "initial tip angles p_i(0) = sum of finger i's joint angles", "rad")
+    I_r0 = Input("rbar0", rbar0, "values of the integrated rolling constraints Rbar_i at t = 0", "m")
+    fns = [
+        Function("mass_matrix", "mass matrix M(q) of fingers and object", (I_q,),
+                 (Output("M", M, f"{nq}x{nq} symmetric positive definite", "kg m^2 | kg m | kg"),)),
+        Function("forcing", "velocity-product terms F(q, u) of M u' = F + tau - A^T lam", (I_q, I_u),
+                 (Output("F", F, "generalised forces", "N m | N"),)),
+        Function("constraint_jacobian", "Pfaffian constraint matrix A(q, s): rows Q1, Q2 (normal contact), "
+                 "rolling 1, rolling 2", (I_q, I_s), (Output("A", A, f"4x{nq}"),)),
+        Function("constraint_bias", "d/dt(A) u including the part through s' and the curvature; "
+                 "A u' = -bias on the constraint manifold", (I_q, I_s, I_u),
+                 (Output("bias", bias, "4 entries, rows as A", "m/s^2"),)),
+        Function("s_rate", "arclength update: eq (31) corrected, plus tangency_gain * T_i / (1 + iota r kappa)",
+                 (I_q, I_s, I_u), (Output("sdot", sdot, "s_1', s_2'", "m/s"),)),
+        Function("control", "blind-grasping control (33)-(34) as generalised forces (zero on x, y, theta)",
+                 (I_q, I_u, I_p0), (Output("tau", tau, f"{nq} generalised forces", "N m"),)),
+        Function("constraint_residual", "Q1, Q2 (normal contact), Rbar1-Rbar1(0), Rbar2-Rbar2(0) (integrated "
+                 "rolling), T1, T2 (tangency)", (I_q, I_s, I_r0), (Output("phi", residual, "6 residuals", "m"),)),
+        Function("contact_jacobian", "d(Q1, Q2, T1, T2)/d(q, s) for consistent initialisation", (I_q, I_s),
+                 (Output("G", contact_jac, f"4x{nq + 2}"),)),
+        Function("energy", "kinetic energy and the controller's potential (their sum never rises)",
+                 (I_q, I_u, I_p0), (Output("kinetic", sp.Matrix([kin]), "1/2 u^T M u", "J"),
+                                    Output("potential", sp.Matrix([pot]), "f_d |O1-O2|^2/(2(r1+r2)) + "
+                                           "sum r_i^2 (p_i-p_i(0))^2/(2 gamma_i)", "J"))),
+        Function("geometry", "points for plots and identities", (I_q, I_s),
+                 (Output("joints", points, f"{len(points) // 2}x2 finger joint points, finger 1 base to tip "
+                         "centre, then finger 2", "m"),
+                  Output("contacts", frame_vecs(sysm.P), "2x2 contact points P_i", "m"),
+                  Output("normals", frame_vecs(sysm.nrm), "2x2 inward normals n_i"),
+                  Output("tangents", frame_vecs(sysm.b), "2x2 tangents b_i"))),
+    ]
+    meta = _metadata(sysm, fingers, obj0, obj_adjust, sim_meta, f_d, damping, gamma, mass, inertia)
+    return Spec(model=model.name, kind="pinching", source=model.display, source_hash=model.digest(),
+                title=root.str("title"), units=units, functions=tuple(fns), metadata=meta)
+
+
+def _metadata(sysm, fingers, obj0, obj_adjust, sim, f_d, damping, gamma, mass, inertia) -> dict:
+    q0 = [float(v) for f in fingers for v in f.q0] + [float(v) for v in obj0]
+    adjust = [a for f in fingers for a in f.adjust] + list(obj_adjust) + [f.contour.adjust for f in fingers]
+    outline = []
+    for i, f in enumerate(fingers):
+        lo, hi = f.contour.span
+        fx = sp.lambdify(S, [f.contour.X, f.contour.Y], "math")
+        pts = [[round(float(v), 12) for v in fx(lo + (hi - lo) * k / 60)] for k in range(61)]
+        outline.append(pts if i == 0 else pts[::-1])
+    return {
+        "coordinates": [str(v) for v in sysm.q],
+        "finger_dofs": sysm.n,
+        "q0": q0, "s0": [float(f.contour.s0) for f in fingers],
+        "adjust": adjust,
+        "tip_radius": [float(f.tip_radius) for f in fingers],
+        "inward": [f.contour.inward for f in fingers],
+        "object": {"mass": float(mass), "inertia": float(inertia), "outline": outline[0] + outline[1]},
+        "control": {"f_d": float(f_d), "damping": [float(v) for v in damping], "gamma": [float(v) for v in gamma]},
+        "simulation": sim,
+        "constraints": ["Q1", "Q2", "Rbar1", "Rbar2", "T1", "T2"],
+        "multipliers": ["f1", "f2", "lambda1", "lambda2"],
+    }

@@ -1,0 +1,94 @@
+/* Constrained dynamics of two fingers pinching an object under rolling (kind `pinching`).
+ *
+ * Embeddable C99: no malloc, no mutable statics, libm only.  The model's generated functions (see
+ * generated/<model>/<model>.h and derive/pinching.py) are passed in as function pointers.
+ *
+ * State z = [q (nq), s (2), u (nq)]: generalised coordinates (finger joints, then object x, y, theta),
+ * arclength parameters of the two contacts, generalised velocities.  Multipliers lam = [f1, f2, lambda1,
+ * lambda2]: f_i > 0 is finger i's normal force on the object, lambda_i its tangential force (along b_i).
+ *
+ * Dynamics (one KKT solve per evaluation):
+ *     [ M  Aᵀ ] [ u'  ]   [ F + tau                                   ]
+ *     [ A  0  ] [ lam ] = [ -bias - 2 alpha A u - beta^2 phi          ]
+ *     q' = u,  s' = s_rate(q, s, u)
+ * phi = (Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0)): normal contact and integrated rolling; the Baumgarte
+ * terms make the constraint error obey phi'' + 2 alpha phi' + beta^2 phi = 0 (alpha = beta: critically damped,
+ * time constant 1/beta).  Tangency T_i is kept by s_rate itself (T' = -gain T, gain baked in at derivation).
+ * Every function returns an MG_PINCH_* status; on failure the state is left at the last good step.
+ */
+#ifndef MG_PINCH_H
+#define MG_PINCH_H
+
+#define MG_PINCH_MAX_Q 16
+
+/* cdef-begin */
+enum {
+    MG_PINCH_OK = 0,
+    MG_PINCH_EVAL_FAILED = 1,    /* a generated function returned non-zero (non-finite input or output) */
+    MG_PINCH_SINGULAR = 2,       /* KKT (or Newton) matrix singular to working precision */
+    MG_PINCH_CONTACT_LOST = 3,   /* f1 <= 0 or f2 <= 0: a finger would leave the object */
+    MG_PINCH_NO_CONVERGENCE = 4, /* Newton initialisation did not converge */
+    MG_PINCH_STEP_TOO_SMALL = 5, /* adaptive step fell below 1e-14 * (t_end - t0) */
+    MG_PINCH_BAD_ARGUMENT = 6
+};
+
+typedef int (*mg_pinch_fn1)(const double *a, double *out);
+typedef int (*mg_pinch_fn2)(const double *a, const double *b, double *out);
+typedef int (*mg_pinch_fn3)(const double *a, const double *b, const double *c, double *out);
+typedef int (*mg_pinch_fn3_2)(const double *a, const double *b, const double *c, double *out1, double *out2);
+
+typedef struct {
+    int nq;                              /* generalised coordinates, 4 <= nq <= MG_PINCH_MAX_Q */
+    int n1;                              /* joints of finger 1; finger 2 has nq - 3 - n1 */
+    mg_pinch_fn1 mass_matrix;            /* (q) -> M[nq*nq] */
+    mg_pinch_fn2 forcing;                /* (q, u) -> F[nq] */
+    mg_pinch_fn2 constraint_jacobian;    /* (q, s) -> A[4*nq] */
+    mg_pinch_fn3 constraint_bias;        /* (q, s, u) -> bias[4] */
+    mg_pinch_fn3 s_rate;                 /* (q, s, u) -> sdot[2] */
+    mg_pinch_fn3 control;                /* (q, u, p0) -> tau[nq] */
+    mg_pinch_fn3 constraint_residual;    /* (q, s, rbar0) -> phi[6] = Q1 Q2 R1 R2 T1 T2 */
+    mg_pinch_fn2 contact_jacobian;       /* (q, s) -> G[4*(nq+2)] = d(Q1 Q2 T1 T2)/d(q, s) */
+    mg_pinch_fn3_2 energy;               /* (q, u, p0) -> kinetic[1], potential[1] */
+    double alpha, beta;                  /* Baumgarte gains, 1/s */
+    double p0[2];                        /* tip angles at t = 0 (set by mg_pinch_init) */
+    double rbar0[2];                     /* integrated rolling constraints at t = 0 (set by mg_pinch_init) */
+} mg_pinch_model;
+
+typedef struct {
+    int status;              /* MG_PINCH_* */
+    double t;                /* time reached */
+    long steps;              /* accepted steps */
+    long rejected;           /* rejected steps (adaptive only) */
+    long evaluations;        /* right-hand-side evaluations */
+    double max_violation;    /* max |phi_k| (6 residuals, m) over all accepted steps, start included */
+    double max_energy_rise;  /* largest rise of kinetic + potential energy between accepted steps, J */
+    double energy0;          /* kinetic + potential at the start, J */
+    double lam[4];           /* f1, f2, lambda1, lambda2 at t */
+    int nsamples;            /* rows written to the sample buffer */
+} mg_pinch_report;
+
+/* Samples: each row is [t, z (2 nq + 2), lam (4), kinetic, potential, max|phi|]; mg_pinch_sample_width(nq). */
+int mg_pinch_sample_width(int nq);
+
+/* Consistent initialisation: minimum-norm Newton on (Q1, Q2, T1, T2) moving only the entries of (q, s) whose
+ * free[k] != 0; then sets m->p0 and m->rbar0.  residual[4] (may be NULL) receives the final residuals. */
+int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
+                  double *residual);
+
+/* zdot = dz/dt and lam (may be NULL) at state z. */
+int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam);
+
+/* Fixed-step classical RK4 from t = 0 to t_end with step h; z is updated in place.  A sample row is written
+ * every sample_every steps (and at the start) while capacity rows remain. */
+int mg_pinch_rk4(const mg_pinch_model *m, double *z, double t_end, double h, int sample_every,
+                 double *samples, int capacity, mg_pinch_report *report);
+
+/* Adaptive Dormand-Prince 5(4) with error per component atol + rtol |z|; first step h0.  A sample row is
+ * written after the first accepted step at or after each multiple of sample_dt. */
+int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol, double atol, double h0,
+                   double sample_dt, double *samples, int capacity, mg_pinch_report *report);
+
+const char *mg_pinch_status_text(int status);
+/* cdef-end */
+
+#endif

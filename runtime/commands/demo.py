@@ -1,0 +1,68 @@
+"""``mechgen demo``: every study of the three papers' mechanisms; JSON, plots and a report in ``--out``."""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import sys
+import time
+from pathlib import Path
+
+STUDIES = [
+    # (title, argv) — each a mechgen command run with --json; its plots land in out/ as well
+    ("Toz 2017 arm: forward kinematics at the home pose", ["fk", "toz2017_offset_wrist", "--q", "0,0,0,0,0,0"]),
+    ("Toz 2017 arm: the paper's ALO protocol (Table 3)", ["alo-table", "toz2017_offset_wrist"]),
+    ("Toz 2017 arm: LM position IK of target P1", ["ik", "toz2017_offset_wrist",
+                                                   "--position", "21.1736,-57.2067,276.4353"]),
+    ("Xu 2001 truss: every inverse-kinematics solution of the paper's pose", ["truss", "xu2001_triple_octahedron"]),
+    ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinch", "yoshida2010_pinching", "--duration", "5"]),
+]
+
+
+def add_parser(sub):
+    p = sub.add_parser("demo", help="run every study; JSON, plots and report.md in --out", description=__doc__)
+    p.add_argument("--out", default="out", help="output folder (default: out)")
+    return p
+
+
+def run(args) -> int:
+    from ..cli import main
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = ["# mechgen demo report", ""]
+    failures = 0
+    for i, (title, argv) in enumerate(STUDIES, 1):
+        print(f"[{i}/{len(STUDIES)}] {title} ...", file=sys.stderr, flush=True)
+        buf = io.StringIO()
+        t0 = time.perf_counter()
+        with contextlib.redirect_stdout(buf):
+            code = main([*argv, "--json"])
+        secs = time.perf_counter() - t0
+        stem = argv[0] + "_" + argv[1]
+        text = buf.getvalue()
+        (out / f"{stem}.json").write_text(text)
+        status = {0: "ok", 1: "ran, did not succeed"}.get(code, f"failed (exit {code})")
+        failures += code not in (0, 1)
+        print(f"      {status} in {secs:.1f} s -> {out / (stem + '.json')}", file=sys.stderr, flush=True)
+        report += [f"## {title}", "", f"`mechgen {' '.join(argv)} --json` — {status}, {secs:.2f} s", ""]
+        try:
+            report += ["```json", json.dumps(_summary(json.loads(text)), indent=1)[:3000], "```", ""]
+        except ValueError:
+            pass
+    plots = sorted(p.name for p in out.glob("*.png"))
+    report += ["## Plots", ""] + [f"![{p}]({p})" for p in plots] + [""]
+    (out / "report.md").write_text("\n".join(report))
+    print(f"report: {out / 'report.md'} ({len(plots)} plots)", file=sys.stderr)
+    return 1 if failures else 0
+
+
+def _summary(obj):
+    """Keep the report readable: long lists are cut to their first items."""
+    if isinstance(obj, dict):
+        return {k: _summary(v) for k, v in obj.items()}
+    if isinstance(obj, list) and len(obj) > 8:
+        return [_summary(v) for v in obj[:8]] + [f"... {len(obj) - 8} more"]
+    if isinstance(obj, list):
+        return [_summary(v) for v in obj]
+    return obj

@@ -1,0 +1,378 @@
+"""Every inverse-kinematics solution of the triple-octahedron VGT (Xu et al. 2001), numerically stable.
+
+The paper eliminates to one polynomial of degree 128 in y3 = tan(theta3/2).  Expanding that polynomial
+in double precision would be hopeless, so the elimination stops one step earlier:
+
+1. the generated C gives the k_ij of eqs (4) for the pose, then the coefficient arrays of the 4x4
+   Sylvester determinants (11)-(14) and the entries of the Bezout-Cayley matrix (16);
+2. det (16) = p(y1, y3), degree 16 x 16, is interpolated exactly from its values on roots of unity
+   (an orthogonal transform, so no conditioning is lost);
+3. the Sylvester matrix (18) of p and q (eq. 12) in y1 is a 20x20 matrix polynomial in y3 whose rows
+   have degrees 16 (4 rows) and 4 (16 rows).  Its determinant has degree sum = 128, and a
+   column-degree companion linearisation of the transpose gives a 128x128 eigenvalue problem whose
+   eigenvalues are the 128 roots y3 (counted with multiplicity) without ever forming the polynomial;
+4. each y3 is back-substituted through the chain of quadratics of (4) (x1 and x3 from y3, then y1,
+   x2, y2), which recovers *every* solution sharing a y3 (a repeated root of the eliminant), and all
+   candidates are polished by Newton on (4) and then, for real ones, on the original distances (3).
+
+Half-angles at infinity (an angle of pi) are avoided by solving in rotated half-angles
+tan((angle - alpha)/2) with fixed generic offsets alpha (a real Moebius change of variable that keeps
+the biquadratic form); the paper's own x, y are reported as None when they are infinite.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+NAME = "xu2001_triple_octahedron"
+# Generic offsets of the six half-angle variables (psi1..3, theta1..3) [rad]: any values work except
+# ones that put a solution exactly at infinity; these are fixed so that runs are reproducible.
+OFFSETS = np.array([0.4142, -0.7321, 1.2361, -0.2679, 0.8284, -1.1623])
+# Equation i of (4) couples half-angle a (its x) with b (its y); indices into psi1..3, theta1..3.
+PAIRS = ((0, 3), (0, 5), (2, 5), (2, 4), (1, 4), (1, 3))
+
+
+class PoseWarning(UserWarning):
+    pass
+
+
+def nearest_pose(T) -> tuple[np.ndarray, float]:
+    """The pose with the rotation nearest (Frobenius, via SVD) to T's 3x3 block; and that distance."""
+    T = np.asarray(T, dtype=float).reshape(4, 4)
+    U, _, Vt = np.linalg.svd(T[:3, :3])
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
+    R = U @ D @ Vt
+    out = T.copy()
+    out[:3, :3] = R
+    out[3] = [0, 0, 0, 1]
+    return out, float(np.linalg.norm(R - T[:3, :3]))
+
+
+def _moebius(tau: float) -> np.ndarray:
+    """M with c' = c @ M: coefficients [t^2, t, 1] of a quadratic in t = tan(a/2) rewritten in
+    t' = tan((a - alpha)/2), tau = tan(alpha/2), homogeneously (t : 1) = (t' + tau : 1 - tau t')."""
+    return np.array([[1.0, 2 * tau, tau * tau], [-tau, 1 - tau * tau, tau], [tau * tau, -2 * tau, 1.0]])
+
+
+def rotate_k(k: np.ndarray, offsets=OFFSETS) -> np.ndarray:
+    """The k_ij of eqs (4) in the rotated half-angles (each row is a 3x3 form in [x^2, x, 1] x [y^2, y, 1])."""
+    M = [_moebius(math.tan(a / 2)) for a in offsets]
+    out = np.empty_like(k)
+    for i, (a, b) in enumerate(PAIRS):
+        out[i] = (M[a].T @ k[i].reshape(3, 3) @ M[b]).ravel()
+    return out
+
+
+def det_bivariate(entries: np.ndarray, degree: int) -> np.ndarray:
+    """Coefficients c[i, j] (u^i v^j) of det of a matrix of bivariate polynomials, by exact interpolation
+    on (degree+1)^2 roots of unity.  entries: (n, n, du+1, dv+1) ascending coefficient arrays."""
+    n = degree + 1
+    pad = np.zeros(entries.shape[:2] + (n, n))
+    pad[:, :, :entries.shape[2], :entries.shape[3]] = entries
+    values = np.fft.fft2(pad)                         # values at (w^a, w^b), w = exp(-2 pi i / n)
+    d = np.linalg.det(np.moveaxis(values, (0, 1), (2, 3)))
+    return np.fft.ifft2(d).real
+
+
+def sylvester_18(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
+    """Eq (18) as matrix coefficients M_j (y3^j), 20x20 each, columns y1^19 .. 1.
+
+    p[i, j], q[i, j]: coefficient of y1^i y3^j.  Rows 0-3: p times y1^3..1; rows 4-19: q times y1^15..1.
+    """
+    dp, dq = p.shape[0] - 1, q.shape[0] - 1
+    size = dp + dq
+    deg = max(p.shape[1], q.shape[1]) - 1
+    M = np.zeros((deg + 1, size, size))
+    for shift in range(dq):
+        for i in range(dp + 1):                       # y1^(dp - i + dq - 1 - shift) ... column index
+            M[:p.shape[1], shift, shift + i] = p[dp - i]
+    for shift in range(dp):
+        for i in range(dq + 1):
+            M[:q.shape[1], dq + shift, shift + i] = q[dq - i]
+    return M
+
+
+def companion_roots(M: np.ndarray, row_degrees) -> np.ndarray:
+    """Roots of det(sum_j lam^j M[j]) where row r has degree row_degrees[r], as eigenvalues of a
+    (sum of degrees)-square matrix (Wolovich's column companion of the transpose).
+
+    With P = M^T and w a null vector of P(lam), the states w_r lam^k (k < d_r) obey
+    lam * state_k = state_{k+1}, and the top coefficients H give lam * state_last = -H^-1 (rest).
+    A generalised eigenproblem is used when H is ill-conditioned (roots near infinity).
+    """
+    n = M.shape[1]
+    d = np.asarray(row_degrees)
+    off = np.concatenate([[0], np.cumsum(d)])
+    N = int(off[-1])
+    P = np.transpose(M, (0, 2, 1))
+    H = np.stack([P[d[r], :, r] for r in range(n)], axis=1)
+    C = np.zeros((n, N))                               # sum over the lower coefficients, all states
+    for r in range(n):
+        for k in range(d[r]):
+            C[:, off[r] + k] = P[k, :, r]
+    A = np.zeros((N, N))
+    for r in range(n):
+        for k in range(d[r] - 1):
+            A[off[r] + k, off[r] + k + 1] = 1.0
+    last = off[1:] - 1
+    s = np.linalg.svd(H, compute_uv=False)
+    if s[-1] > 1e-10 * s[0]:
+        A[last] = -np.linalg.solve(H, C)
+        return sla.eigvals(A, check_finite=False, overwrite_a=True)
+    B = np.eye(N)
+    B[last] = 0.0
+    B[last[:, None], last[None, :]] = H
+    A[last] = -C
+    return sla.eigvals(A, B, check_finite=False, overwrite_a=True, overwrite_b=True)
+
+
+def _quadratic_roots(a, b, c):
+    """Both roots of a t^2 + b t + c (complex, vectorised), cancellation-free."""
+    disc = np.sqrt(b * b - 4 * a * c + 0j)
+    sgn = np.where((np.conj(b) * disc).real >= 0, 1.0, -1.0)
+    q = -0.5 * (b + sgn * disc)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = q / a
+        r2 = c / q
+    return r1, r2
+
+
+def _roots_x(K, y):
+    """Both roots x of the biquadratic with 3x3 form K (rows x^2, x, 1; columns y^2, y, 1) at y."""
+    a, b, c = (K[i, 0] * y * y + K[i, 1] * y + K[i, 2] for i in range(3))
+    return np.stack(_quadratic_roots(a, b, c), axis=-1)
+
+
+def _roots_y(K, x):
+    a, b, c = (K[0, j] * x * x + K[1, j] * x + K[2, j] for j in range(3))
+    return np.stack(_quadratic_roots(a, b, c), axis=-1)
+
+
+def back_substitute(kr: np.ndarray, y3: np.ndarray):
+    """For each y3, all 32 chains x1, x3 <- y3 (eqs 2, 3 of (4)); y1 <- x1 (eq 1); x2 <- y1 (eq 6);
+    y2 <- x2 (eq 5).  Returns z (n, 32, 6) = rotated [x1, x2, x3, y1, y2, y3] and the relative
+    residual (n, 32) of the one equation not used, eq 4 (x3, y2)."""
+    K = kr.reshape(6, 3, 3)
+    y3 = np.asarray(y3, dtype=complex)
+    x1 = _roots_x(K[1], y3)                   # (n, 2)
+    y1 = _roots_y(K[0], x1)                   # (n, 2, 2)
+    x2 = _roots_x(K[5], y1)                   # (n, 2, 2, 2)
+    y2 = _roots_y(K[4], x2)                   # (n, 2, 2, 2, 2)
+    x3 = _roots_x(K[2], y3)                   # (n, 2)
+    shape = (y3.size, 2, 2, 2, 2, 2)
+    parts = [x1[:, :, None, None, None, None], x2[..., None, None], x3[:, None, None, None, None, :],
+             y1[..., None, None, None], y2[..., None], y3[:, None, None, None, None, None]]
+    z = np.stack([np.broadcast_to(v, shape) for v in parts], axis=-1).reshape(y3.size, 32, 6)
+    with np.errstate(all="ignore"):
+        res = relative_residual(kr, z.reshape(-1, 6))[:, 3].reshape(y3.size, 32)
+    return z, res
+
+
+def _monomials(t):
+    return np.stack([t * t, t, np.ones_like(t)], axis=-1)
+
+
+def relative_residual(kr, z):
+    """|E_i| / sum |terms| of the six biquadratics (4) at points z (m, 6)."""
+    out = np.empty((z.shape[0], 6))
+    K = kr.reshape(6, 3, 3)
+    for i, (a, b) in enumerate(PAIRS):
+        ma, mb = _monomials(z[:, a]), _monomials(z[:, b])
+        val = np.einsum("ma,ab,mb->m", ma, K[i], mb)
+        scale = np.einsum("ma,ab,mb->m", np.abs(ma), np.abs(K[i]), np.abs(mb))
+        out[:, i] = np.abs(val) / np.maximum(scale, 1e-300)
+    return out
+
+
+def newton_biquadratic(kr, z, iterations=8):
+    """Newton on the six biquadratics (4) in the rotated half-angles, vectorised over rows of z."""
+    K = kr.reshape(6, 3, 3)
+    z = z.astype(complex)
+    rows = np.arange(6)
+    for _ in range(iterations):
+        F = np.empty((z.shape[0], 6), complex)
+        J = np.zeros((z.shape[0], 6, 6), complex)
+        for i, (a, b) in enumerate(PAIRS):
+            ma, mb = _monomials(z[:, a]), _monomials(z[:, b])
+            da = np.stack([2 * z[:, a], np.ones_like(z[:, a]), np.zeros_like(z[:, a])], axis=-1)
+            db = np.stack([2 * z[:, b], np.ones_like(z[:, b]), np.zeros_like(z[:, b])], axis=-1)
+            F[:, i] = np.einsum("ma,ab,mb->m", ma, K[i], mb)
+            J[:, i, a] = np.einsum("ma,ab,mb->m", da, K[i], mb)
+            J[:, i, b] = np.einsum("ma,ab,mb->m", ma, K[i], db)
+        with np.errstate(all="ignore"):
+            ok = np.abs(np.linalg.det(J)) > 0
+            step = np.zeros_like(z)
+            if ok.any():
+                step[ok] = np.linalg.solve(J[ok], F[ok][..., None])[..., 0]
+        z = z - np.where(np.isfinite(step), step, 0)
+    del rows
+    return z
+
+
+@dataclass
+class Solution:
+    angles: np.ndarray          # psi1..3, theta1..3 [rad], complex for complex solutions
+    residual: float             # max_i ||Q - P| - m_i| [model length units] (real solutions)
+    multiplicity: int = 1
+    lengths: np.ndarray | None = None
+    feasible: bool = True
+    note: str = ""
+
+    @property
+    def is_real(self) -> bool:
+        return not np.iscomplexobj(self.angles)
+
+
+@dataclass
+class Result:
+    pose: np.ndarray
+    complex_count: int
+    solutions: list             # every distinct solution (complex ones included)
+    real: list                  # the real ones, sorted
+    seconds: float
+    rotation_correction: float
+    eigen_method: str = ""
+    stats: dict = field(default_factory=dict)
+
+
+class Solver:
+    """All inverse-kinematics solutions for one compiled model (generated functions from runtime.load)."""
+
+    def __init__(self, model=NAME):
+        from . import load
+        self.m = load(model)
+        meta = self.m.metadata
+        self.links = np.array(meta["middle_links"])
+        self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
+
+    # --- the elimination -------------------------------------------------------------------------
+    def eliminant_roots(self, kr: np.ndarray) -> np.ndarray:
+        """The 128 roots y3 (rotated) of det (18), with multiplicity, as eigenvalues."""
+        m = self.m
+        # normalise each equation: the eliminant's roots do not change, the numbers stay O(1)
+        kr = kr / np.abs(kr).max(axis=1, keepdims=True)
+        q = m.sylvester_x1(kr)                          # eq (12): y1^i y3^j
+        r13 = m.sylvester_x3(kr)                        # eq (13): y2^i y3^j
+        r14 = m.sylvester_x2(kr)                        # eq (14): y2^i y1^j
+        entries = m.bezout_y2(r13 / np.abs(r13).max(), r14 / np.abs(r14).max()).reshape(4, 4, 5, 5)
+        p = det_bivariate(entries, 16)                  # eq (17): det (16), y1^i y3^j
+        p /= np.abs(p).max()
+        q = q / np.abs(q).max()
+        M = sylvester_18(p, q)                          # eq (18), coefficients of y3^j
+        return companion_roots(M, [16] * 4 + [4] * 16)
+
+    # --- everything --------------------------------------------------------------------------------
+    def solve(self, T) -> Result:
+        T = np.asarray(T, dtype=float).reshape(4, 4)
+        if not np.all(np.isfinite(T)):
+            raise ValueError("the pose has a non-finite entry")
+        pose, corr = nearest_pose(T)
+        if corr > 1e-12:
+            warnings.warn(f"the pose's rotation part is not a rotation (distance {corr:.3g} in Frobenius "
+                          f"norm to the nearest one, used instead)", PoseWarning, stacklevel=2)
+        t0 = time.perf_counter()
+        k = self.m.biquadratic_coefficients(pose)
+        kr = rotate_k(k)
+        y3 = self.eliminant_roots(kr)
+        finite = np.isfinite(y3)
+        sols = self._recover(kr, pose, y3[finite])
+        seconds = time.perf_counter() - t0
+        real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
+        count = sum(s.multiplicity for s in sols)
+        return Result(pose, count, sols, real, seconds, corr,
+                      stats={"eigenvalues": int(y3.size), "finite_eigenvalues": int(finite.sum()),
+                             "distinct": len(sols)})
+
+    def _recover(self, kr, pose, y3):
+        zz, res = back_substitute(kr, y3)
+        # Candidates: for every eigenvalue its best chains (all chains within 1e3 of the best one, so
+        # that a y3 shared by several solutions yields all of them), polished on (4).
+        best = np.nanmin(np.where(np.isfinite(res), res, np.inf), axis=1, keepdims=True)
+        pick = (res <= np.maximum(best * 1e3, 1e-8)) & np.isfinite(res)
+        cand = zz[pick]
+        cand = newton_biquadratic(kr, cand)
+        ok = np.all(np.isfinite(cand), axis=1)
+        cand = cand[ok]
+        rr = relative_residual(kr, cand).max(axis=1)
+        cand = cand[rr < 1e-9]
+        angles = 2 * np.arctan(cand) + OFFSETS
+        distinct = _cluster(angles)
+        sols = []
+        for a in distinct:
+            sols.append(self._finish(pose, a))
+        # multiplicity: eigenvalues per distinct y3 value, shared among the solutions with that y3
+        self._multiplicities(sols, y3)
+        return sols
+
+    def _finish(self, pose, a):
+        if np.max(np.abs(a.imag)) < 1e-7:
+            r = a.real.copy()
+            for _ in range(6):
+                res, J = self.m.constraint_residual(pose, r)
+                if np.max(np.abs(res)) < 1e-13 * self.scale:
+                    break
+                try:
+                    r = r - np.linalg.lstsq(J, res, rcond=None)[0]
+                except np.linalg.LinAlgError:
+                    break
+            res, _ = self.m.constraint_residual(pose, r)
+            resid = float(np.max(np.abs(res)))
+            if resid < 1e-9:
+                r = (r + np.pi) % (2 * np.pi) - np.pi
+                lengths = self.m.actuator_lengths(r)
+                s = Solution(r, resid, lengths=lengths)
+                tiny = lengths < 1e-6 * self.scale
+                if tiny.any():
+                    s.feasible = False
+                    names = ", ".join(f"l{i + 1}" for i in np.flatnonzero(tiny))
+                    s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
+                return s
+        return Solution(a, float("nan"))
+
+    @staticmethod
+    def _multiplicities(sols, y3):
+        """Give each eigenvalue to the solution whose y3 is nearest: a root of the eliminant of
+        multiplicity k shared by k distinct solutions gives each 1; fewer distinct solutions than
+        eigenvalues at a y3 means a multiple solution of (4) itself."""
+        if not sols:
+            return
+        ys = np.array([np.tan((s.angles[5] - OFFSETS[5]) / 2) for s in sols])
+        owner = np.argmin(np.abs(y3[:, None] - ys[None, :]), axis=1)
+        counts = np.bincount(owner, minlength=len(sols))
+        groups: dict[int, list[int]] = {}
+        for i, yv in enumerate(ys):                     # solutions sharing (numerically) one y3
+            key = next((g for g in groups if abs(ys[g] - yv) < 1e-6 * (1 + abs(yv))), i)
+            groups.setdefault(key, []).append(i)
+        for members in groups.values():
+            total = int(counts[members].sum())
+            base, extra = divmod(total, len(members))
+            for j, i in enumerate(members):
+                sols[i].multiplicity = base + (1 if j < extra else 0)
+
+
+def _cluster(angles: np.ndarray, tol=1e-6) -> list[np.ndarray]:
+    """Distinct points among complex angle 6-vectors (angles compared modulo 2 pi)."""
+    out: list[np.ndarray] = []
+    for a in angles:
+        for b in out:
+            d = a - b
+            d = d - 2 * np.pi * np.round(d.real / (2 * np.pi))
+            if np.max(np.abs(d)) < tol:
+                break
+        else:
+            out.append(a)
+    return out
+
+
+def half_angles(angles) -> list:
+    """The paper's x_i = tan(psi_i/2), y_i = tan(theta_i/2) (None at an angle of pi)."""
+    out = []
+    for a in np.asarray(angles, dtype=float):
+        c = math.cos(a / 2)
+        out.append(None if abs(c) < 1e-12 else math.tan(a / 2))
+    return out

@@ -1,0 +1,93 @@
+"""generated/ is current, reproducible, and clean C: pedantic, sanitized, prefixed, allocation-free."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+
+GEN = ROOT / "generated"
+MODELS = sorted(p.name for p in GEN.iterdir() if (p / f"{p.name}.json").exists())
+LIBM = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "log", "sqrt",
+        "pow", "fabs", "sincos", "cbrt", "hypot", "floor", "ceil", "fmod", "copysign"}
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+
+
+def cc():
+    return os.environ.get("CC") or shutil.which("cc") or "gcc"
+
+
+def derive(*args, seed="0"):
+    return subprocess.run([sys.executable, "-m", "derive", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True, env={**os.environ, "PYTHONHASHSEED": seed})
+
+
+def test_regeneration_is_byte_identical_under_other_hash_seeds(tmp_path):
+    serial = [ROOT / "models/toz2017_offset_wrist.toml", ROOT / "models/puma560.toml"]
+    for seed in ("1", "4242"):
+        res = derive("--out", tmp_path / seed, *serial, seed=seed)
+        assert res.returncode == 0, res.stderr
+    for name in ("toz2017_offset_wrist", "puma560"):
+        for f in sorted((GEN / name).iterdir()):
+            for seed in ("1", "4242"):
+                assert (tmp_path / seed / name / f.name).read_bytes() == f.read_bytes(), (seed, f)
+
+
+def test_check_generated_reports_stale_code(tmp_path):
+    out = tmp_path / "gen"
+    shutil.copytree(GEN / "puma560", out / "puma560")
+    c = out / "puma560" / "puma560.c"
+    c.write_text(c.read_text().replace("return 0;", "return 0; /* edited */", 1))
+    res = derive("--check", "--out", out, ROOT / "models/puma560.toml")
+    assert res.returncode == 1
+    assert "make regen" in res.stdout and "edited" in res.stdout
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_generated_c_is_strict_c99_without_state_or_allocation(name, tmp_path):
+    obj = tmp_path / f"{name}.o"
+    subprocess.run([cc(), *STRICT, "-O2", "-c", str(GEN / name / f"{name}.c"), "-o", str(obj)], check=True)
+    syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
+    defined, undefined = [], []
+    for line in filter(None, syms):
+        parts = line.split()
+        kind, sym = parts[-2], parts[-1]
+        (undefined if kind == "U" else defined).append((kind, sym))
+    assert all(sym.startswith(name + "_") for kind, sym in defined if kind.isupper()), defined
+    assert not [s for k, s in defined if k in "DdBbCG"], "mutable static data"
+    assert {s for _, s in undefined} <= LIBM, {s for _, s in undefined} - LIBM
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_generated_c_under_address_and_undefined_sanitizers(name, tmp_path):
+    """Every function (and its batch form, and NULL outputs) on seeded inputs, ASan + UBSan."""
+    man = json.loads((GEN / name / f"{name}.json").read_text())
+    lines = ["#include <stdio.h>", "#include <stdlib.h>", f'#include "{name}.h"', "int main(void) {",
+             "  int k, fails = 0; srand(7);"]
+    for f in man["functions"]:
+        args = [a for a in f["inputs"] + f["outputs"]]
+        lines.append("  {")
+        for a in args:
+            lines.append(f"    double {a['name']}[{3 * a['size']}];")
+        for a in f["inputs"]:
+            lines.append(f"    for (k = 0; k < {3 * a['size']}; ++k) {a['name']}[k] = rand() / (double)RAND_MAX - 0.5;")
+        call_args = ", ".join(a["name"] for a in args)
+        null_args = ", ".join([a["name"] for a in f["inputs"]] + ["0"] * len(f["outputs"]))
+        lines.append(f"    fails += {f['c_name']}({call_args}) > 1;")
+        lines.append(f"    fails += {f['c_name']}({null_args}) > 1;")
+        lines.append(f"    fails += {f['c_name']}_batch(3, {call_args}) > 1;")
+        lines.append("  }")
+    lines += ['  printf("ok %d\\n", fails);', "  return 0;", "}"]
+    main = tmp_path / "main.c"
+    main.write_text("\n".join(lines) + "\n")
+    exe = tmp_path / "a.out"
+    subprocess.run([cc(), *STRICT, "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                    f"-I{GEN / name}", str(main), str(GEN / name / f"{name}.c"), "-o", str(exe), "-lm"],
+                   check=True)
+    res = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.startswith("ok"), res.stderr[-3000:]

@@ -9,6 +9,7 @@ import hashlib
 import importlib.util
 import json
 import tempfile
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -107,8 +108,18 @@ class Arg:
         return self.rows * self.cols
 
     @property
+    def doc_lines(self):
+        shape = f" ({self.rows}x{self.cols})" if self.cols > 1 else ""
+        unit = f" [{self.unit}]" if self.unit else ""
+        return wrap(f"{'in ' if self.is_input else 'out'} {self.name}[{self.size}]{shape}: {self.doc}{unit}", 92)
+
+    @property
     def shape_text(self):
         return f"{self.rows}" if self.cols == 1 else f"{self.rows}x{self.cols}"
+
+
+def wrap(text: str, width: int = 96) -> list[str]:
+    return textwrap.wrap(text, width) or [""]
 
 
 @dataclass
@@ -127,10 +138,25 @@ class Kernel:
     input_names: dict[sp.Symbol, tuple[str, int, int, int]]  # symbol -> (arg, flat index, i, j)
 
     @property
+    def doc_lines(self):
+        return wrap(f"{self.c_name}: {self.doc}")
+
+    @property
     def signature(self):
         ins = ",".join(f"{a.name}[{a.shape_text}]" for a in self.inputs)
         outs = ",".join(f"{a.name}[{a.shape_text}]" for a in self.outputs)
         return f"({ins})->({outs})"
+
+
+def _used_temps(temps, reduced):
+    """Drop CSE temporaries nothing reads (SymPy can leave some behind)."""
+    needed = set().union(*(e.free_symbols for e in reduced)) if reduced else set()
+    kept = []
+    for sym, e in reversed(temps):
+        if sym in needed:
+            kept.append((sym, e))
+            needed |= e.free_symbols
+    return kept[::-1]
 
 
 def _kernel(spec: Spec, fn: Function) -> Kernel:
@@ -143,6 +169,7 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
     flat = [list(o.expr) for o in fn.outputs]   # sympy Matrix iterates row-major
     allexprs = [e for out in flat for e in out]
     temps, reduced = sp.cse(allexprs, symbols=sp.numbered_symbols("t"), order="canonical")
+    temps = _used_temps(temps, reduced)
     results, k = [], 0
     for out in flat:
         results.append(reduced[k:k + len(out)])

@@ -289,7 +289,7 @@ def derive(model: Model) -> Spec:
             "mass centre x, y in m and its angle theta in rad")
     I_q = Input("q", q, qdoc, "rad | m")
     I_u = Input("u", u, "generalised velocities q' (same order as q)", "rad/s | m/s")
-    I_s = Input("s", s, "arclength parameters of the two contacts on the object contours", "m")
+    I_s = Input("arc", s, "arclength parameters of the two contacts on the object contours", "m")
     I_p0 = Input("p0", p0, "initial tip angles p_i(0) = sum of finger i's joint angles", "rad")
     I_r0 = Input("rbar0", rbar0, "values of the integrated rolling constraints Rbar_i at t = 0", "m")
     fns = [

@@ -94,8 +94,12 @@ def derive(model: Model) -> Spec:
     link = LINKS[convention]
     q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
     length = model.root.table("units", default={}).str("length", default="m")
-    q_unit = "rad" if all(j["type"] == "revolute" for j in joints) else f"rad or {length}"
-    q_in = Input("q", q, f"joint positions q1..q{n} (revolute: rad, prismatic: {length})", q_unit)
+    kinds = {j["type"] for j in joints}
+    if kinds == {"revolute"}:
+        q_in = Input("q", q, f"joint angles q1..q{n}", "rad")
+    else:
+        which = ", ".join(f"q{i + 1} {'rad' if j['type'] == 'revolute' else length}" for i, j in enumerate(joints))
+        q_in = Input("q", q, f"joint positions ({which})")
 
     functions = []
     frames = [base]
@@ -126,13 +130,15 @@ def derive(model: Model) -> Spec:
             J[:3, i] = z
     functions += [
         Function("fk_pose", "Pose of the tool frame in the base frame.",
-                 (q_in,), (Output("T", pose, "4x4 homogeneous transform, row-major", length),)),
+                 (q_in,), (Output("T", pose, f"homogeneous transform: rotation in T[4*i+j], i,j<3 (unitless), position in T[3], "
+                                        f"T[7], T[11] [{length}], last row 0 0 0 1"),)),
         Function("fk_position", "Position of the tool-frame origin in the base frame.",
                  (q_in,), (Output("p", position, "x, y, z", length),)),
         Function("jacobian_geometric",
                  "Geometric Jacobian in the base frame: rows 0-2 linear velocity of the tool origin, "
                  "rows 3-5 angular velocity, columns q1..qn.",
-                 (q_in,), (Output("J", J, f"6x{n}, row-major (linear rows first)", f"{length}/rad, 1"),)),
+                 (q_in,), (Output("J", J, f"row-major J[{n}*i+k]: rows 0-2 d(position)/dq_k [{length}/rad or 1], "
+                                   f"rows 3-5 angular velocity per dq_k [1 or 1/{length}]"),)),
     ]
     meta = {
         "n_joints": n,
@@ -142,9 +148,13 @@ def derive(model: Model) -> Spec:
         "home": home,
         "targets": _targets(model),
     }
+    notes = [f"{convention} DH table baked in ({'alpha_{i-1}, a_{i-1}' if convention == 'modified' else 'alpha_i, a_i'}, d_i, theta_i offset; q adds to theta (revolute) or d (prismatic)):"]
+    for i, j in enumerate(joints):
+        notes.append(f"  {i + 1}: {j['type']:<9} alpha={j['alpha']}, a={j['a']}, d={j['d']}, theta={j['theta']}, "
+                     f"limits=[{j['limits'][0]:.6g}, {j['limits'][1]:.6g}]")
     return Spec(model=model.name, kind="serial", source=model.display, source_hash=model.digest(),
                 title=model.root.str("title", default=model.name), units=_units(model),
-                functions=tuple(functions), metadata=meta)
+                functions=tuple(functions), metadata=meta, notes=tuple(notes))
 
 
 def _units(model: Model) -> dict[str, str]:

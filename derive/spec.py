@@ -7,10 +7,16 @@ shape (r, c) is a flat ``double[r*c]`` with element (i, j) at ``i*c + j``.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
+
+# C keywords and names the emitter uses for its own locals (mg_*) and CSE temporaries (t0, t1, ...).
+RESERVED = frozenset("""auto break case char const continue default do double else enum extern float for goto if
+inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
+volatile while ca""".split())
 
 
 def _as_matrix(value) -> sp.Matrix:
@@ -89,6 +95,9 @@ class Function:
         names = [a.name for a in (*self.inputs, *self.outputs)]
         if len(set(names)) != len(names):
             raise ValueError(f"{self.name}: argument names repeat: {names}")
+        for n in [self.name, *names]:
+            if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", n) or n in RESERVED or re.fullmatch(r"mg_\w*|t\d+", n):
+                raise ValueError(f"{self.name}: {n!r} is not usable as a C name (reserved: C keywords, mg_*, t<N>)")
 
 
 @dataclass(frozen=True)
@@ -103,6 +112,7 @@ class Spec:
     units: dict[str, str]
     functions: tuple[Function, ...]
     metadata: dict[str, Any] = field(default_factory=dict)  # JSON-able; goes to the manifest
+    notes: tuple[str, ...] = ()   # lines for the header comment (e.g. the parameter table baked in)
 
     def function(self, name: str) -> Function:
         for f in self.functions:

@@ -189,29 +189,44 @@ def relative_residual(kr, z):
     return out
 
 
+def _system(K, z):
+    """Values (m, 6) and Jacobians (m, 6, 6) of the six biquadratics (4) at rows of z."""
+    F = np.empty((z.shape[0], 6), complex)
+    J = np.zeros((z.shape[0], 6, 6), complex)
+    one, zero = np.ones(z.shape[0]), np.zeros(z.shape[0])
+    for i, (a, b) in enumerate(PAIRS):
+        ma, mb = _monomials(z[:, a]), _monomials(z[:, b])
+        da = np.stack([2 * z[:, a], one, zero], axis=-1)
+        db = np.stack([2 * z[:, b], one, zero], axis=-1)
+        Kb = mb @ K[i].T                       # (m, 3): K @ y-monomials
+        F[:, i] = np.sum(ma * Kb, axis=1)
+        J[:, i, a] = np.sum(da * Kb, axis=1)
+        J[:, i, b] = np.sum((ma @ K[i]) * db, axis=1)
+    return F, J
+
+
 def newton_biquadratic(kr, z, iterations=8):
     """Newton on the six biquadratics (4) in the rotated half-angles, vectorised over rows of z."""
     K = kr.reshape(6, 3, 3)
     z = z.astype(complex)
-    rows = np.arange(6)
     for _ in range(iterations):
-        F = np.empty((z.shape[0], 6), complex)
-        J = np.zeros((z.shape[0], 6, 6), complex)
-        for i, (a, b) in enumerate(PAIRS):
-            ma, mb = _monomials(z[:, a]), _monomials(z[:, b])
-            da = np.stack([2 * z[:, a], np.ones_like(z[:, a]), np.zeros_like(z[:, a])], axis=-1)
-            db = np.stack([2 * z[:, b], np.ones_like(z[:, b]), np.zeros_like(z[:, b])], axis=-1)
-            F[:, i] = np.einsum("ma,ab,mb->m", ma, K[i], mb)
-            J[:, i, a] = np.einsum("ma,ab,mb->m", da, K[i], mb)
-            J[:, i, b] = np.einsum("ma,ab,mb->m", ma, K[i], db)
+        F, J = _system(K, z)
         with np.errstate(all="ignore"):
-            ok = np.abs(np.linalg.det(J)) > 0
-            step = np.zeros_like(z)
-            if ok.any():
-                step[ok] = np.linalg.solve(J[ok], F[ok][..., None])[..., 0]
+            bad = ~(np.isfinite(J).all(axis=(1, 2)) & np.isfinite(F).all(axis=1))
+            J[bad], F[bad] = np.eye(6), 0.0
+            try:
+                step = np.linalg.solve(J, F[..., None])[..., 0]
+            except np.linalg.LinAlgError:     # an exactly singular Jacobian somewhere: least squares
+                step = np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, F)])
         z = z - np.where(np.isfinite(step), step, 0)
-    del rows
     return z
+
+
+def reciprocal_condition(kr, z):
+    """1/cond of the Jacobian of (4) at rows of z: small for a multiple (singular) solution."""
+    _, J = _system(kr.reshape(6, 3, 3), z)
+    sv = np.linalg.svd(J, compute_uv=False)
+    return sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
 
 
 @dataclass
@@ -290,23 +305,27 @@ class Solver:
 
     def _recover(self, kr, pose, y3):
         zz, res = back_substitute(kr, y3)
-        # Candidates: for every eigenvalue its best chains (all chains within 1e3 of the best one, so
-        # that a y3 shared by several solutions yields all of them), polished on (4).
-        best = np.nanmin(np.where(np.isfinite(res), res, np.inf), axis=1, keepdims=True)
-        pick = (res <= np.maximum(best * 1e3, 1e-8)) & np.isfinite(res)
-        cand = zz[pick]
-        cand = newton_biquadratic(kr, cand)
-        ok = np.all(np.isfinite(cand), axis=1)
-        cand = cand[ok]
-        rr = relative_residual(kr, cand).max(axis=1)
-        cand = cand[rr < 1e-9]
+        res = np.where(np.isfinite(res), res, np.inf)
+        # Candidates: an accurate eigenvalue (its best chain fits eq. 4 to 1e-8) gives its best chain; an
+        # inaccurate one (a y3 shared by several solutions is a multiple eigenvalue, known only to about
+        # eps^(1/multiplicity)) gives every chain within 1e3 of its best, since several fit about
+        # equally well.  All are polished by Newton on (4).
+        best = res.min(axis=1, keepdims=True)
+        pick = res <= np.where(best < 1e-8, best, 1e3 * best)
+        cand = zz[pick & np.isfinite(res)]
+        cand = newton_biquadratic(kr, cand, 3)
+        cand = cand[np.all(np.isfinite(cand), axis=1)]
+        cand = cand[_distinct(2 * np.arctan(cand), 1e-5)]          # many chains lead to one solution
+        cand = newton_biquadratic(kr, cand, 4)
+        good = np.all(np.isfinite(cand), axis=1)
+        good[good] = relative_residual(kr, cand[good]).max(axis=1) < 1e-10
+        cand = cand[good]
         angles = 2 * np.arctan(cand) + OFFSETS
-        distinct = _cluster(angles)
-        sols = []
-        for a in distinct:
-            sols.append(self._finish(pose, a))
-        # multiplicity: eigenvalues per distinct y3 value, shared among the solutions with that y3
-        self._multiplicities(sols, y3)
+        keep = _distinct(angles)
+        rcond = reciprocal_condition(kr, cand[keep]) if keep.size else np.zeros(0)
+        sols = [self._finish(pose, a) for a in angles[keep]]
+        self._multiplicities(sols, rcond, np.tan((np.array([s.angles[5] for s in sols]) - OFFSETS[5]) / 2)
+                             if sols else np.zeros(0), y3)
         return sols
 
     def _finish(self, pose, a):
@@ -335,38 +354,56 @@ class Solver:
         return Solution(a, float("nan"))
 
     @staticmethod
-    def _multiplicities(sols, y3):
-        """Give each eigenvalue to the solution whose y3 is nearest: a root of the eliminant of
-        multiplicity k shared by k distinct solutions gives each 1; fewer distinct solutions than
-        eigenvalues at a y3 means a multiple solution of (4) itself."""
+    def _multiplicities(sols, rcond, ys, y3):
+        """Multiplicity of each solution, so that they add up to the 128 eigenvalues.
+
+        Solutions whose y3 agree form a group; the eigenvalues nearest to a group's y3 are its total
+        multiplicity (a root of the eliminant shared by k distinct solutions counts k).  Nonsingular
+        solutions count 1; what is left over goes to the group's singular (multiple) solutions.
+        """
         if not sols:
             return
-        ys = np.array([np.tan((s.angles[5] - OFFSETS[5]) / 2) for s in sols])
-        owner = np.argmin(np.abs(y3[:, None] - ys[None, :]), axis=1)
-        counts = np.bincount(owner, minlength=len(sols))
-        groups: dict[int, list[int]] = {}
-        for i, yv in enumerate(ys):                     # solutions sharing (numerically) one y3
-            key = next((g for g in groups if abs(ys[g] - yv) < 1e-6 * (1 + abs(yv))), i)
-            groups.setdefault(key, []).append(i)
-        for members in groups.values():
-            total = int(counts[members].sum())
-            base, extra = divmod(total, len(members))
-            for j, i in enumerate(members):
-                sols[i].multiplicity = base + (1 if j < extra else 0)
+        groups: list[list[int]] = []
+        heads: list[complex] = []
+        for i, yv in enumerate(complex(v) for v in ys):
+            for g, h in zip(groups, heads):
+                if abs(h - yv) < 1e-6 * (1 + abs(yv)):
+                    g.append(i)
+                    break
+            else:
+                groups.append([i])
+                heads.append(yv)
+        centre = np.array(heads)
+        owner = np.argmin(np.abs(y3[:, None] - centre[None, :]), axis=1)
+        counts = np.bincount(owner, minlength=len(groups))
+        for g, total in zip(groups, counts):
+            singular = [i for i in g if rcond[i] < 1e-5]
+            for i in g:
+                sols[i].multiplicity = 1
+            extra = int(total) - len(g)
+            if extra > 0 and singular:
+                base, rest = divmod(extra, len(singular))
+                for j, i in enumerate(singular):
+                    sols[i].multiplicity += base + (1 if j < rest else 0)
 
 
-def _cluster(angles: np.ndarray, tol=1e-6) -> list[np.ndarray]:
-    """Distinct points among complex angle 6-vectors (angles compared modulo 2 pi)."""
-    out: list[np.ndarray] = []
-    for a in angles:
-        for b in out:
-            d = a - b
-            d = d - 2 * np.pi * np.round(d.real / (2 * np.pi))
-            if np.max(np.abs(d)) < tol:
-                break
-        else:
-            out.append(a)
-    return out
+def _distinct(angles: np.ndarray, tol=1e-6) -> np.ndarray:
+    """Indices of the distinct rows among complex angle 6-vectors (compared through exp(i angle)).
+
+    Rows are first compared through one generic linear combination (equal rows give equal values),
+    and only the pairs that agree there are compared in full."""
+    if len(angles) == 0:
+        return np.zeros(0, int)
+    f = np.exp(1j * angles)
+    w = np.array([0.31, -0.57, 0.73, 0.11, -0.89, 0.43]) * (1 + 0.6j)
+    proj = f @ w
+    close = np.abs(proj[:, None] - proj[None, :]) < 4 * tol
+    keep = []
+    for i in range(len(f)):
+        js = np.flatnonzero(close[i, :i])
+        if js.size == 0 or not any(np.abs(f[j] - f[i]).max() < tol for j in js):
+            keep.append(i)
+    return np.array(keep, int)
 
 
 def half_angles(angles) -> list:

@@ -68,21 +68,21 @@ def test_generated_c_under_address_and_undefined_sanitizers(name, tmp_path):
     """Every function (and its batch form, and NULL outputs) on seeded inputs, ASan + UBSan."""
     man = json.loads((GEN / name / f"{name}.json").read_text())
     lines = ["#include <stdio.h>", "#include <stdlib.h>", f'#include "{name}.h"', "int main(void) {",
-             "  int k, fails = 0; srand(7);"]
+             "  int mg_k, mg_fails = 0; srand(7);"]
     for f in man["functions"]:
         args = [a for a in f["inputs"] + f["outputs"]]
         lines.append("  {")
         for a in args:
             lines.append(f"    double {a['name']}[{3 * a['size']}];")
         for a in f["inputs"]:
-            lines.append(f"    for (k = 0; k < {3 * a['size']}; ++k) {a['name']}[k] = rand() / (double)RAND_MAX - 0.5;")
+            lines.append(f"    for (mg_k = 0; mg_k < {3 * a['size']}; ++mg_k) {a['name']}[mg_k] = rand() / (double)RAND_MAX - 0.5;")
         call_args = ", ".join(a["name"] for a in args)
         null_args = ", ".join([a["name"] for a in f["inputs"]] + ["0"] * len(f["outputs"]))
-        lines.append(f"    fails += {f['c_name']}({call_args}) > 1;")
-        lines.append(f"    fails += {f['c_name']}({null_args}) > 1;")
-        lines.append(f"    fails += {f['c_name']}_batch(3, {call_args}) > 1;")
+        lines.append(f"    mg_fails += {f['c_name']}({call_args}) > 1;")
+        lines.append(f"    mg_fails += {f['c_name']}({null_args}) > 1;")
+        lines.append(f"    mg_fails += {f['c_name']}_batch(3, {call_args}) > 1;")
         lines.append("  }")
-    lines += ['  printf("ok %d\\n", fails);', "  return 0;", "}"]
+    lines += ['  printf("ok %d\\n", mg_fails);', "  return 0;", "}"]
     main = tmp_path / "main.c"
     main.write_text("\n".join(lines) + "\n")
     exe = tmp_path / "a.out"

@@ -9,8 +9,8 @@
 /* (q[1])->(T[4x4]); total ops: 3 */
 int toz2017_offset_wrist_link_transform_1(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 1; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = sin(q[0]);
     if (T) {
@@ -34,22 +34,22 @@ int toz2017_offset_wrist_link_transform_1(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_link_transform_1_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_link_transform_1_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_link_transform_1(q + i * 1, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_link_transform_1(q + mg_i * 1, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[1])->(T[4x4]); total ops: 5 */
 int toz2017_offset_wrist_link_transform_2(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 1; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = sin(q[0]);
     if (T) {
@@ -73,22 +73,22 @@ int toz2017_offset_wrist_link_transform_2(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_link_transform_2_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_link_transform_2_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_link_transform_2(q + i * 1, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_link_transform_2(q + mg_i * 1, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[1])->(T[4x4]); total ops: 4 */
 int toz2017_offset_wrist_link_transform_3(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 1; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = -sin(q[0]);
     if (T) {
@@ -112,22 +112,22 @@ int toz2017_offset_wrist_link_transform_3(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_link_transform_3_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_link_transform_3_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_link_transform_3(q + i * 1, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_link_transform_3(q + mg_i * 1, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[1])->(T[4x4]); total ops: 3 */
 int toz2017_offset_wrist_link_transform_4(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 1; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = sin(q[0]);
     if (T) {
@@ -151,22 +151,22 @@ int toz2017_offset_wrist_link_transform_4(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_link_transform_4_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_link_transform_4_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_link_transform_4(q + i * 1, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_link_transform_4(q + mg_i * 1, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[1])->(T[4x4]); total ops: 4 */
 int toz2017_offset_wrist_link_transform_5(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 1; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = -sin(q[0]);
     if (T) {
@@ -190,22 +190,22 @@ int toz2017_offset_wrist_link_transform_5(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_link_transform_5_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_link_transform_5_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_link_transform_5(q + i * 1, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_link_transform_5(q + mg_i * 1, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[1])->(T[4x4]); total ops: 5 */
 int toz2017_offset_wrist_link_transform_6(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 1; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = sin(q[0]);
     if (T) {
@@ -229,22 +229,22 @@ int toz2017_offset_wrist_link_transform_6(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_link_transform_6_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_link_transform_6_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_link_transform_6(q + i * 1, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_link_transform_6(q + mg_i * 1, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[6])->(T[4x4]); total ops: 130 */
 int toz2017_offset_wrist_fk_pose(const double *q, double *T)
 {
-    int i;
-    for (i = 0; i < 6; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = sin(q[5]);
     const double t1 = sin(q[3]);
     const double t2 = sin(q[0]);
@@ -310,22 +310,22 @@ int toz2017_offset_wrist_fk_pose(const double *q, double *T)
     return 0;
 }
 
-int toz2017_offset_wrist_fk_pose_batch(long n, const double *q, double *T)
+int toz2017_offset_wrist_fk_pose_batch(long mg_n, const double *q, double *T)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_fk_pose(q + i * 6, T ? T + i * 16 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_fk_pose(q + mg_i * 6, T ? T + mg_i * 16 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[6])->(p[3]); total ops: 83 */
 int toz2017_offset_wrist_fk_position(const double *q, double *p)
 {
-    int i;
-    for (i = 0; i < 6; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = sin(q[0]);
     const double t1 = sin(q[2]);
     const double t2 = t0*t1;
@@ -355,22 +355,22 @@ int toz2017_offset_wrist_fk_position(const double *q, double *p)
     return 0;
 }
 
-int toz2017_offset_wrist_fk_position_batch(long n, const double *q, double *p)
+int toz2017_offset_wrist_fk_position_batch(long mg_n, const double *q, double *p)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_fk_position(q + i * 6, p ? p + i * 3 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_fk_position(q + mg_i * 6, p ? p + mg_i * 3 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[6])->(J[6x6]); total ops: 139 */
 int toz2017_offset_wrist_jacobian_geometric(const double *q, double *J)
 {
-    int i;
-    for (i = 0; i < 6; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = sin(q[0]);
     const double t2 = sin(q[1]);
@@ -462,13 +462,13 @@ int toz2017_offset_wrist_jacobian_geometric(const double *q, double *J)
     return 0;
 }
 
-int toz2017_offset_wrist_jacobian_geometric_batch(long n, const double *q, double *J)
+int toz2017_offset_wrist_jacobian_geometric_batch(long mg_n, const double *q, double *J)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = toz2017_offset_wrist_jacobian_geometric(q + i * 6, J ? J + i * 36 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = toz2017_offset_wrist_jacobian_geometric(q + mg_i * 6, J ? J + mg_i * 36 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }

@@ -9,8 +9,8 @@
 /* (pose[4x4])->(k[6x9]); total ops: 171 */
 int xu2001_triple_octahedron_biquadratic_coefficients(const double *pose, double *k)
 {
-    int i;
-    for (i = 0; i < 16; ++i) if (!isfinite(pose[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 16; ++mg_i) if (!isfinite(pose[mg_i])) return MECHGEN_EINPUT;
     const double t0 = 1350.0*pose[5];
     const double t1 = (pose[11]*pose[11]);
     const double t2 = (pose[3]*pose[3]);
@@ -162,23 +162,23 @@ int xu2001_triple_octahedron_biquadratic_coefficients(const double *pose, double
     return 0;
 }
 
-int xu2001_triple_octahedron_biquadratic_coefficients_batch(long n, const double *pose, double *k)
+int xu2001_triple_octahedron_biquadratic_coefficients_batch(long mg_n, const double *pose, double *k)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_biquadratic_coefficients(pose + i * 16, k ? k + i * 54 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_biquadratic_coefficients(pose + mg_i * 16, k ? k + mg_i * 54 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (pose[4x4],angles[6])->(residual[6],jacobian[6x6]); total ops: 325 */
 int xu2001_triple_octahedron_constraint_residual(const double *pose, const double *angles, double *residual, double *jacobian)
 {
-    int i;
-    for (i = 0; i < 16; ++i) if (!isfinite(pose[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 6; ++i) if (!isfinite(angles[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 16; ++mg_i) if (!isfinite(pose[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(angles[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(angles[3]);
     const double t1 = sqrt(3.0);
     const double t2 = 15.0*t1;
@@ -315,31 +315,31 @@ int xu2001_triple_octahedron_constraint_residual(const double *pose, const doubl
         jacobian[35] = 0.0;
     }
     if (residual) {
-        for (i = 0; i < 6; ++i) if (!isfinite(residual[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(residual[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (jacobian) {
-        for (i = 0; i < 36; ++i) if (!isfinite(jacobian[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 36; ++mg_i) if (!isfinite(jacobian[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int xu2001_triple_octahedron_constraint_residual_batch(long n, const double *pose, const double *angles, double *residual, double *jacobian)
+int xu2001_triple_octahedron_constraint_residual_batch(long mg_n, const double *pose, const double *angles, double *residual, double *jacobian)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_constraint_residual(pose + i * 16, angles + i * 6, residual ? residual + i * 6 : 0, jacobian ? jacobian + i * 36 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_constraint_residual(pose + mg_i * 16, angles + mg_i * 6, residual ? residual + mg_i * 6 : 0, jacobian ? jacobian + mg_i * 36 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (pose[4x4],angles[6])->(points[6x3]); total ops: 99 */
 int xu2001_triple_octahedron_joint_positions(const double *pose, const double *angles, double *points)
 {
-    int i;
-    for (i = 0; i < 16; ++i) if (!isfinite(pose[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 6; ++i) if (!isfinite(angles[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 16; ++mg_i) if (!isfinite(pose[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(angles[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(angles[1]);
     const double t1 = sqrt(3.0);
     const double t2 = ((15.0/2.0))*t1;
@@ -378,22 +378,22 @@ int xu2001_triple_octahedron_joint_positions(const double *pose, const double *a
     return 0;
 }
 
-int xu2001_triple_octahedron_joint_positions_batch(long n, const double *pose, const double *angles, double *points)
+int xu2001_triple_octahedron_joint_positions_batch(long mg_n, const double *pose, const double *angles, double *points)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_joint_positions(pose + i * 16, angles + i * 6, points ? points + i * 18 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_joint_positions(pose + mg_i * 16, angles + mg_i * 6, points ? points + mg_i * 18 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (angles[6])->(lengths[6]); total ops: 113 */
 int xu2001_triple_octahedron_actuator_lengths(const double *angles, double *lengths)
 {
-    int i;
-    for (i = 0; i < 6; ++i) if (!isfinite(angles[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(angles[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(angles[1]);
     const double t1 = ((45.0/2.0))*t0;
     const double t2 = sqrt(3.0);
@@ -426,29 +426,29 @@ int xu2001_triple_octahedron_actuator_lengths(const double *angles, double *leng
         lengths[5] = sqrt(((t16 + t21)*(t16 + t21)) + ((t17 - t22)*(t17 - t22)) + ((-t14 - t20 - 15.0)*(-t14 - t20 - 15.0)));
     }
     if (lengths) {
-        for (i = 0; i < 6; ++i) if (!isfinite(lengths[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(lengths[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int xu2001_triple_octahedron_actuator_lengths_batch(long n, const double *angles, double *lengths)
+int xu2001_triple_octahedron_actuator_lengths_batch(long mg_n, const double *angles, double *lengths)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_actuator_lengths(angles + i * 6, lengths ? lengths + i * 6 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_actuator_lengths(angles + mg_i * 6, lengths ? lengths + mg_i * 6 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (pose[4x4],angles[6],target[6])->(residual[12],jacobian[12x12]); total ops: 774 */
 int xu2001_triple_octahedron_fk_residual(const double *pose, const double *angles, const double *target, double *residual, double *jacobian)
 {
-    int i;
-    for (i = 0; i < 16; ++i) if (!isfinite(pose[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 6; ++i) if (!isfinite(angles[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 6; ++i) if (!isfinite(target[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 16; ++mg_i) if (!isfinite(pose[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(angles[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(target[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(angles[3]);
     const double t1 = sqrt(3.0);
     const double t2 = 15.0*t1;
@@ -791,30 +791,30 @@ int xu2001_triple_octahedron_fk_residual(const double *pose, const double *angle
         jacobian[143] = 0.0;
     }
     if (residual) {
-        for (i = 0; i < 12; ++i) if (!isfinite(residual[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 12; ++mg_i) if (!isfinite(residual[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (jacobian) {
-        for (i = 0; i < 144; ++i) if (!isfinite(jacobian[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 144; ++mg_i) if (!isfinite(jacobian[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int xu2001_triple_octahedron_fk_residual_batch(long n, const double *pose, const double *angles, const double *target, double *residual, double *jacobian)
+int xu2001_triple_octahedron_fk_residual_batch(long mg_n, const double *pose, const double *angles, const double *target, double *residual, double *jacobian)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_fk_residual(pose + i * 16, angles + i * 6, target + i * 6, residual ? residual + i * 12 : 0, jacobian ? jacobian + i * 144 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_fk_residual(pose + mg_i * 16, angles + mg_i * 6, target + mg_i * 6, residual ? residual + mg_i * 12 : 0, jacobian ? jacobian + mg_i * 144 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (k[6x9])->(q[5x5]); total ops: 1225 */
 int xu2001_triple_octahedron_sylvester_x1(const double *k, double *q)
 {
-    int i;
-    for (i = 0; i < 54; ++i) if (!isfinite(k[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 54; ++mg_i) if (!isfinite(k[mg_i])) return MECHGEN_EINPUT;
     const double t0 = (k[5]*k[5]);
     const double t1 = k[17]*t0;
     const double t2 = (k[14]*k[14]);
@@ -932,22 +932,22 @@ int xu2001_triple_octahedron_sylvester_x1(const double *k, double *q)
     return 0;
 }
 
-int xu2001_triple_octahedron_sylvester_x1_batch(long n, const double *k, double *q)
+int xu2001_triple_octahedron_sylvester_x1_batch(long mg_n, const double *k, double *q)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_sylvester_x1(k + i * 54, q ? q + i * 25 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_sylvester_x1(k + mg_i * 54, q ? q + mg_i * 25 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (k[6x9])->(r13[5x5]); total ops: 1222 */
 int xu2001_triple_octahedron_sylvester_x3(const double *k, double *r13)
 {
-    int i;
-    for (i = 0; i < 54; ++i) if (!isfinite(k[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 54; ++mg_i) if (!isfinite(k[mg_i])) return MECHGEN_EINPUT;
     const double t0 = (k[32]*k[32]);
     const double t1 = k[26]*t0;
     const double t2 = (k[23]*k[23]);
@@ -1075,22 +1075,22 @@ int xu2001_triple_octahedron_sylvester_x3(const double *k, double *r13)
     return 0;
 }
 
-int xu2001_triple_octahedron_sylvester_x3_batch(long n, const double *k, double *r13)
+int xu2001_triple_octahedron_sylvester_x3_batch(long mg_n, const double *k, double *r13)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_sylvester_x3(k + i * 54, r13 ? r13 + i * 25 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_sylvester_x3(k + mg_i * 54, r13 ? r13 + mg_i * 25 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (k[6x9])->(r14[5x5]); total ops: 1221 */
 int xu2001_triple_octahedron_sylvester_x2(const double *k, double *r14)
 {
-    int i;
-    for (i = 0; i < 54; ++i) if (!isfinite(k[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 54; ++mg_i) if (!isfinite(k[mg_i])) return MECHGEN_EINPUT;
     const double t0 = (k[50]*k[50]);
     const double t1 = k[38]*k[44];
     const double t2 = (k[41]*k[41]);
@@ -1217,23 +1217,23 @@ int xu2001_triple_octahedron_sylvester_x2(const double *k, double *r14)
     return 0;
 }
 
-int xu2001_triple_octahedron_sylvester_x2_batch(long n, const double *k, double *r14)
+int xu2001_triple_octahedron_sylvester_x2_batch(long mg_n, const double *k, double *r14)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_sylvester_x2(k + i * 54, r14 ? r14 + i * 25 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_sylvester_x2(k + mg_i * 54, r14 ? r14 + mg_i * 25 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (r13[5x5],r14[5x5])->(entries[16x25]); total ops: 905 */
 int xu2001_triple_octahedron_bezout_y2(const double *r13, const double *r14, double *entries)
 {
-    int i;
-    for (i = 0; i < 25; ++i) if (!isfinite(r13[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 25; ++i) if (!isfinite(r14[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 25; ++mg_i) if (!isfinite(r13[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 25; ++mg_i) if (!isfinite(r14[mg_i])) return MECHGEN_EINPUT;
     const double t0 = -r13[10]*r14[20] + r13[20]*r14[10];
     const double t1 = -r13[11]*r14[20] + r13[21]*r14[10];
     const double t2 = -r13[12]*r14[20] + r13[22]*r14[10];
@@ -1839,13 +1839,13 @@ int xu2001_triple_octahedron_bezout_y2(const double *r13, const double *r14, dou
     return 0;
 }
 
-int xu2001_triple_octahedron_bezout_y2_batch(long n, const double *r13, const double *r14, double *entries)
+int xu2001_triple_octahedron_bezout_y2_batch(long mg_n, const double *r13, const double *r14, double *entries)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = xu2001_triple_octahedron_bezout_y2(r13 + i * 25, r14 + i * 25, entries ? entries + i * 400 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = xu2001_triple_octahedron_bezout_y2(r13 + mg_i * 25, r14 + mg_i * 25, entries ? entries + mg_i * 400 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }

@@ -9,8 +9,8 @@
 /* (q[8])->(M[8x8]); total ops: 41 */
 int yoshida2010_pinching_mass_matrix(const double *q, double *M)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[1]);
     const double t1 = cos(q[2]);
     const double t2 = ((1521.0/100000000.0))*t1;
@@ -91,23 +91,23 @@ int yoshida2010_pinching_mass_matrix(const double *q, double *M)
     return 0;
 }
 
-int yoshida2010_pinching_mass_matrix_batch(long n, const double *q, double *M)
+int yoshida2010_pinching_mass_matrix_batch(long mg_n, const double *q, double *M)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_mass_matrix(q + i * 8, M ? M + i * 64 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_mass_matrix(q + mg_i * 8, M ? M + mg_i * 64 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[8],u[8])->(F[8]); total ops: 87 */
 int yoshida2010_pinching_forcing(const double *q, const double *u, double *F)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 8; ++i) if (!isfinite(u[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(u[mg_i])) return MECHGEN_EINPUT;
     const double t0 = sin(q[1] + q[2]);
     const double t1 = ((507.0/40000000.0))*t0;
     const double t2 = sin(q[1]);
@@ -138,23 +138,23 @@ int yoshida2010_pinching_forcing(const double *q, const double *u, double *F)
     return 0;
 }
 
-int yoshida2010_pinching_forcing_batch(long n, const double *q, const double *u, double *F)
+int yoshida2010_pinching_forcing_batch(long mg_n, const double *q, const double *u, double *F)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_forcing(q + i * 8, u + i * 8, F ? F + i * 8 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_forcing(q + mg_i * 8, u + mg_i * 8, F ? F + mg_i * 8 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
-/* (q[8],s[2])->(A[4x8]); total ops: 163 */
-int yoshida2010_pinching_constraint_jacobian(const double *q, const double *s, double *A)
+/* (q[8],arc[2])->(A[4x8]); total ops: 163 */
+int yoshida2010_pinching_constraint_jacobian(const double *q, const double *arc, double *A)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(s[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(arc[mg_i])) return MECHGEN_EINPUT;
     const double t0 = q[0] + q[1];
     const double t1 = sin(t0);
     const double t2 = q[2] + t0;
@@ -163,12 +163,12 @@ int yoshida2010_pinching_constraint_jacobian(const double *q, const double *s, d
     const double t5 = ((39.0/1000.0))*t1 + t4;
     const double t6 = t5 + ((13.0/200.0))*sin(q[0]);
     const double t7 = sin(q[7]);
-    const double t8 = sqrt(10000.0*(s[0]*s[0]) + 1.0);
+    const double t8 = sqrt(10000.0*(arc[0]*arc[0]) + 1.0);
     const double t9 = (1.0/(t8));
-    const double t10 = 100.0*s[0];
+    const double t10 = 100.0*arc[0];
     const double t11 = t10*t9;
     const double t12 = cos(q[7]);
-    const double t13 = s[0]*t9;
+    const double t13 = arc[0]*t9;
     const double t14 = 10000.0*t13 + 100.0;
     const double t15 = t10 + t8;
     const double t16 = (1.0/(t15));
@@ -228,35 +228,35 @@ int yoshida2010_pinching_constraint_jacobian(const double *q, const double *s, d
         A[28] = t12*(-t30 + t40) + t7*(t22 - t28);
         A[29] = t32;
         A[30] = -t12;
-        A[31] = t12*(s[1]*t7 + ((3.0/200.0))*t12) + t7*(-s[1]*t12 + ((3.0/200.0))*t7);
+        A[31] = t12*(arc[1]*t7 + ((3.0/200.0))*t12) + t7*(-arc[1]*t12 + ((3.0/200.0))*t7);
     }
     if (A) {
-        for (i = 0; i < 32; ++i) if (!isfinite(A[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 32; ++mg_i) if (!isfinite(A[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int yoshida2010_pinching_constraint_jacobian_batch(long n, const double *q, const double *s, double *A)
+int yoshida2010_pinching_constraint_jacobian_batch(long mg_n, const double *q, const double *arc, double *A)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_constraint_jacobian(q + i * 8, s + i * 2, A ? A + i * 32 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_constraint_jacobian(q + mg_i * 8, arc + mg_i * 2, A ? A + mg_i * 32 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
-/* (q[8],s[2],u[8])->(bias[4]); total ops: 440 */
-int yoshida2010_pinching_constraint_bias(const double *q, const double *s, const double *u, double *bias)
+/* (q[8],arc[2],u[8])->(bias[4]); total ops: 436 */
+int yoshida2010_pinching_constraint_bias(const double *q, const double *arc, const double *u, double *bias)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(s[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 8; ++i) if (!isfinite(u[i])) return MECHGEN_EINPUT;
-    const double t0 = 100.0*s[0];
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(arc[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(u[mg_i])) return MECHGEN_EINPUT;
+    const double t0 = 100.0*arc[0];
     const double t1 = cos(q[7]);
-    const double t2 = (s[0]*s[0]);
+    const double t2 = (arc[0]*arc[0]);
     const double t3 = 10000.0*t2;
     const double t4 = t3 + 1.0;
     const double t5 = sqrt(t4);
@@ -266,7 +266,7 @@ int yoshida2010_pinching_constraint_bias(const double *q, const double *s, const
     const double t9 = ((1.0/100.0))*t8;
     const double t10 = t0 + t5;
     const double t11 = (1.0/(t10));
-    const double t12 = 10000.0*s[0]*t6 + 100.0;
+    const double t12 = 10000.0*arc[0]*t6 + 100.0;
     const double t13 = t11*t12;
     const double t14 = t0*t7 + t13*t9;
     const double t15 = u[5]*t14;
@@ -304,7 +304,7 @@ int yoshida2010_pinching_constraint_bias(const double *q, const double *s, const
     const double t47 = ((1.0/10000.0))*t13;
     const double t48 = t11*(-100000000.0*t45 + 10000.0*t6);
     const double t49 = -(t12*t12)/(t10*t10);
-    const double t50 = (1.0/(-s[0]*t6*(((1.0/100.0))*t48 + ((1.0/100.0))*t49) + t47*(-t46 + 100.0*t6) + 1.0));
+    const double t50 = (1.0/(-arc[0]*t6*(((1.0/100.0))*t48 + ((1.0/100.0))*t49) + t47*(-t46 + 100.0*t6) + 1.0));
     const double t51 = ((1.0/100.0))*t5 + (-3.0/100.0);
     const double t52 = log(t10);
     const double t53 = ((1.0/100.0))*t1;
@@ -334,9 +334,9 @@ int yoshida2010_pinching_constraint_bias(const double *q, const double *s, const
     const double t77 = u[2]*t76;
     const double t78 = t14*t30 + t18*t33;
     const double t79 = u[1]*t78 + t77;
-    const double t80 = s[0]*t16 - t1*t47;
+    const double t80 = arc[0]*t16 - t1*t47;
     const double t81 = t23 + t80;
-    const double t82 = s[0]*t7;
+    const double t82 = arc[0]*t7;
     const double t83 = t47*t8;
     const double t84 = t82 + t83;
     const double t85 = -t25 + t84;
@@ -351,7 +351,6 @@ int yoshida2010_pinching_constraint_bias(const double *q, const double *s, const
     const double t94 = t14*(10000.0*t1*t2*t44 - t7 - t8*t92 - t8*t93) + t18*(-t1*t92 - t1*t93 - t3*t44*t8 + t6*t8);
     const double t95 = ((13.0/200.0))*t1*t65 - t67*t8;
     const double t96 = u[4]*t95;
-    const double t97 = s[1]*t1 - (3.0/200.0)*t8;
     if (bias) {
         bias[0] = u[0]*(u[0]*(t18*t37 + t24*t39) + u[7]*t40 + t36) + u[1]*(u[0]*t34 + u[7]*t35 + t36) + u[2]*(u[0]*t27 + u[1]*t27 + u[7]*t29 + t28) + u[7]*t15 + u[7]*t19 + u[7]*(u[0]*t40 + u[1]*t35 + u[2]*t29 + u[7]*(t14*t43 + t17*t42) + t15 + t19) + t56*(u[0]*(t37*t61 + t38*t58) + u[1]*(t30*t61 + t32*t58) + u[2]*(t23*t61 + t25*t58) + u[7]*(t42*t61 + t43*t59) + u[5]*t59 + u[6]*t60);
         bias[1] = u[3]*(u[3]*(t71*t8 - t74) + u[7]*t75 + t69) + u[4]*(u[3]*t68 + u[7]*t70 + t69) - u[7]*t62 - u[7]*t63 + u[7]*(u[3]*t75 + u[4]*t70 + u[7]*(t1*(t72 - q[5] + (63.0/1000.0)) - t8*(-t71 - q[6])) - t62 - t63);
@@ -359,41 +358,41 @@ int yoshida2010_pinching_constraint_bias(const double *q, const double *s, const
         bias[3] = u[3]*(u[3]*(t1*t71 + t73*t8) + t96) + u[4]*(u[3]*t95 + t96) + u[7]*(u[3]*(t1*(-t71 + ((1.0/100.0))*t8) - t8*(((1.0/100.0))*t1 - t72)) + u[4]*(t1*(-t66 + t9) - t8*(t53 - t67)) - u[5]*t1 + u[6]*t8);
     }
     if (bias) {
-        for (i = 0; i < 4; ++i) if (!isfinite(bias[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 4; ++mg_i) if (!isfinite(bias[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int yoshida2010_pinching_constraint_bias_batch(long n, const double *q, const double *s, const double *u, double *bias)
+int yoshida2010_pinching_constraint_bias_batch(long mg_n, const double *q, const double *arc, const double *u, double *bias)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_constraint_bias(q + i * 8, s + i * 2, u + i * 8, bias ? bias + i * 4 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_constraint_bias(q + mg_i * 8, arc + mg_i * 2, u + mg_i * 8, bias ? bias + mg_i * 4 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
-/* (q[8],s[2],u[8])->(sdot[2]); total ops: 142 */
-int yoshida2010_pinching_s_rate(const double *q, const double *s, const double *u, double *sdot)
+/* (q[8],arc[2],u[8])->(sdot[2]); total ops: 142 */
+int yoshida2010_pinching_s_rate(const double *q, const double *arc, const double *u, double *sdot)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(s[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 8; ++i) if (!isfinite(u[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(arc[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(u[mg_i])) return MECHGEN_EINPUT;
     const double t0 = ((1.0/100.0))*u[7];
-    const double t1 = (s[0]*s[0]);
+    const double t1 = (arc[0]*arc[0]);
     const double t2 = 10000.0*t1 + 1.0;
     const double t3 = sqrt(t2);
     const double t4 = (1.0/(t3));
-    const double t5 = 10000.0*s[0]*t4 + 100.0;
-    const double t6 = 100.0*s[0];
+    const double t5 = 10000.0*arc[0]*t4 + 100.0;
+    const double t6 = 100.0*arc[0];
     const double t7 = t3 + t6;
     const double t8 = (1.0/(t7));
     const double t9 = t1/pow(t2, (3.0/2.0));
     const double t10 = ((1.0/100.0))*t8;
-    const double t11 = (1.0/(-s[0]*t4*(t10*(10000.0*t4 - 100000000.0*t9) - (1.0/100.0)*(t5*t5)/(t7*t7)) + ((1.0/10000.0))*t5*t8*(100.0*t4 - 1000000.0*t9) + 1.0));
+    const double t11 = (1.0/(-arc[0]*t4*(t10*(10000.0*t4 - 100000000.0*t9) - (1.0/100.0)*(t5*t5)/(t7*t7)) + ((1.0/10000.0))*t5*t8*(100.0*t4 - 1000000.0*t9) + 1.0));
     const double t12 = sin(q[7]);
     const double t13 = t4*t6;
     const double t14 = cos(q[7]);
@@ -404,32 +403,32 @@ int yoshida2010_pinching_s_rate(const double *q, const double *s, const double *
     const double t19 = q[3] + q[4];
     if (sdot) {
         sdot[0] = t11*(20.0*(-t12*t13 + ((1.0/100.0))*t14*t5*t8)*(t12*t17 - t14*t18 - q[6] + ((13.0/200.0))*sin(q[0]) + ((39.0/1000.0))*sin(t15) + ((13.0/500.0))*sin(t16)) + 20.0*(t10*t12*t5 + t13*t14)*(-t12*t18 - t14*t17 - q[5] - (13.0/200.0)*cos(q[0]) - (39.0/1000.0)*cos(t15) - (13.0/500.0)*cos(t16))) + t11*(((1.0/100.0))*u[0] + ((1.0/100.0))*u[1] + ((1.0/100.0))*u[2] - t0);
-        sdot[1] = -(1.0/100.0)*u[3] - (1.0/100.0)*u[4] + t0 + 20.0*t12*(-s[1]*t12 - (3.0/200.0)*t14 - q[5] + ((13.0/200.0))*cos(q[3]) + ((13.0/200.0))*cos(t19) + (63.0/1000.0)) + 20.0*t14*(-s[1]*t14 + ((3.0/200.0))*t12 - q[6] - (13.0/200.0)*sin(q[3]) - (13.0/200.0)*sin(t19));
+        sdot[1] = -(1.0/100.0)*u[3] - (1.0/100.0)*u[4] + t0 + 20.0*t12*(-arc[1]*t12 - (3.0/200.0)*t14 - q[5] + ((13.0/200.0))*cos(q[3]) + ((13.0/200.0))*cos(t19) + (63.0/1000.0)) + 20.0*t14*(-arc[1]*t14 + ((3.0/200.0))*t12 - q[6] - (13.0/200.0)*sin(q[3]) - (13.0/200.0)*sin(t19));
     }
     if (sdot) {
-        for (i = 0; i < 2; ++i) if (!isfinite(sdot[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(sdot[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int yoshida2010_pinching_s_rate_batch(long n, const double *q, const double *s, const double *u, double *sdot)
+int yoshida2010_pinching_s_rate_batch(long mg_n, const double *q, const double *arc, const double *u, double *sdot)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_s_rate(q + i * 8, s + i * 2, u + i * 8, sdot ? sdot + i * 2 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_s_rate(q + mg_i * 8, arc + mg_i * 2, u + mg_i * 8, sdot ? sdot + mg_i * 2 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[8],u[8],p0[2])->(tau[8]); total ops: 124 */
 int yoshida2010_pinching_control(const double *q, const double *u, const double *p0, double *tau)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 8; ++i) if (!isfinite(u[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(p0[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(u[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(p0[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[0]);
     const double t1 = q[0] + q[1];
     const double t2 = cos(t1);
@@ -466,30 +465,30 @@ int yoshida2010_pinching_control(const double *q, const double *u, const double 
     return 0;
 }
 
-int yoshida2010_pinching_control_batch(long n, const double *q, const double *u, const double *p0, double *tau)
+int yoshida2010_pinching_control_batch(long mg_n, const double *q, const double *u, const double *p0, double *tau)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_control(q + i * 8, u + i * 8, p0 + i * 2, tau ? tau + i * 8 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_control(q + mg_i * 8, u + mg_i * 8, p0 + mg_i * 2, tau ? tau + mg_i * 8 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
-/* (q[8],s[2],rbar0[2])->(phi[6]); total ops: 142 */
-int yoshida2010_pinching_constraint_residual(const double *q, const double *s, const double *rbar0, double *phi)
+/* (q[8],arc[2],rbar0[2])->(phi[6]); total ops: 142 */
+int yoshida2010_pinching_constraint_residual(const double *q, const double *arc, const double *rbar0, double *phi)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(s[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(rbar0[i])) return MECHGEN_EINPUT;
-    const double t0 = 100.0*s[0];
-    const double t1 = sqrt(10000.0*(s[0]*s[0]) + 1.0);
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(arc[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(rbar0[mg_i])) return MECHGEN_EINPUT;
+    const double t0 = 100.0*arc[0];
+    const double t1 = sqrt(10000.0*(arc[0]*arc[0]) + 1.0);
     const double t2 = t0 + t1;
     const double t3 = log(t2);
     const double t4 = (1.0/(t1));
-    const double t5 = s[0]*t4;
+    const double t5 = arc[0]*t4;
     const double t6 = ((1.0/100.0))*t1 + (-3.0/100.0);
     const double t7 = 10000.0*t5 + 100.0;
     const double t8 = (1.0/(t2));
@@ -510,53 +509,53 @@ int yoshida2010_pinching_constraint_residual(const double *q, const double *s, c
     const double t23 = ((1.0/100.0))*q[7];
     const double t24 = ((1.0/100.0))*t3;
     const double t25 = t16*(t13*t6 - t15*t24 + t17) + t18*(-t12 - t13*t24 - t15*t6);
-    const double t26 = t13*(-s[1]*t13 - (3.0/200.0)*t15 + ((13.0/200.0))*t21 + ((13.0/200.0))*t22 - q[5] + (63.0/1000.0)) + t15*(-s[1]*t15 + ((3.0/200.0))*t13 - t20);
+    const double t26 = t13*(-arc[1]*t13 - (3.0/200.0)*t15 + ((13.0/200.0))*t21 + ((13.0/200.0))*t22 - q[5] + (63.0/1000.0)) + t15*(-arc[1]*t15 + ((3.0/200.0))*t13 - t20);
     if (phi) {
         phi[0] = -t12*t16 - t17*t18 + t3*t5 - t6*t9 + (1.0/100.0);
         phi[1] = -t13*t20 - t15*(((13.0/200.0))*t21 + ((13.0/200.0))*t22 - q[5] + (63.0/1000.0)) + (1.0/40.0);
-        phi[2] = -rbar0[0] - (1.0/100.0)*q[0] - (1.0/100.0)*q[1] - (1.0/100.0)*q[2] + s[0] + t23 + t25 + ((1.0/100.0))*atan2(t14, t9);
-        phi[3] = -rbar0[1] + ((1.0/100.0))*q[3] + ((1.0/100.0))*q[4] + s[1] - t23 + t26;
+        phi[2] = -rbar0[0] - (1.0/100.0)*q[0] - (1.0/100.0)*q[1] - (1.0/100.0)*q[2] + arc[0] + t23 + t25 + ((1.0/100.0))*atan2(t14, t9);
+        phi[3] = -rbar0[1] + ((1.0/100.0))*q[3] + ((1.0/100.0))*q[4] + arc[1] - t23 + t26;
         phi[4] = t25;
         phi[5] = t26;
     }
     if (phi) {
-        for (i = 0; i < 6; ++i) if (!isfinite(phi[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(phi[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int yoshida2010_pinching_constraint_residual_batch(long n, const double *q, const double *s, const double *rbar0, double *phi)
+int yoshida2010_pinching_constraint_residual_batch(long mg_n, const double *q, const double *arc, const double *rbar0, double *phi)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_constraint_residual(q + i * 8, s + i * 2, rbar0 + i * 2, phi ? phi + i * 6 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_constraint_residual(q + mg_i * 8, arc + mg_i * 2, rbar0 + mg_i * 2, phi ? phi + mg_i * 6 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
-/* (q[8],s[2])->(G[4x10]); total ops: 213 */
-int yoshida2010_pinching_contact_jacobian(const double *q, const double *s, double *G)
+/* (q[8],arc[2])->(G[4x10]); total ops: 213 */
+int yoshida2010_pinching_contact_jacobian(const double *q, const double *arc, double *G)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(s[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(arc[mg_i])) return MECHGEN_EINPUT;
     const double t0 = q[0] + q[1];
     const double t1 = q[2] + t0;
     const double t2 = ((13.0/500.0))*sin(t1);
     const double t3 = t2 + ((39.0/1000.0))*sin(t0);
     const double t4 = t3 + ((13.0/200.0))*sin(q[0]);
     const double t5 = sin(q[7]);
-    const double t6 = (s[0]*s[0]);
+    const double t6 = (arc[0]*arc[0]);
     const double t7 = 10000.0*t6;
     const double t8 = t7 + 1.0;
     const double t9 = sqrt(t8);
     const double t10 = (1.0/(t9));
-    const double t11 = 100.0*s[0];
+    const double t11 = 100.0*arc[0];
     const double t12 = t10*t11;
     const double t13 = cos(q[7]);
-    const double t14 = 10000.0*s[0]*t10 + 100.0;
+    const double t14 = 10000.0*arc[0]*t10 + 100.0;
     const double t15 = t11 + t9;
     const double t16 = (1.0/(t15));
     const double t17 = t12*t5 - (1.0/100.0)*t13*t14*t16;
@@ -595,8 +594,8 @@ int yoshida2010_pinching_contact_jacobian(const double *q, const double *s, doub
     const double t50 = t13*t30 + t48*t5;
     const double t51 = t25 + t49;
     const double t52 = -t26 - t50;
-    const double t53 = s[1]*t5 + ((3.0/200.0))*t13;
-    const double t54 = s[1]*t13 - (3.0/200.0)*t5;
+    const double t53 = arc[1]*t5 + ((3.0/200.0))*t13;
+    const double t54 = arc[1]*t13 - (3.0/200.0)*t5;
     if (G) {
         G[0] = t18*t4 + t21*t24;
         G[1] = t18*t3 + t20*t24;
@@ -640,29 +639,29 @@ int yoshida2010_pinching_contact_jacobian(const double *q, const double *s, doub
         G[39] = -(t13*t13) - (t5*t5);
     }
     if (G) {
-        for (i = 0; i < 40; ++i) if (!isfinite(G[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 40; ++mg_i) if (!isfinite(G[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int yoshida2010_pinching_contact_jacobian_batch(long n, const double *q, const double *s, double *G)
+int yoshida2010_pinching_contact_jacobian_batch(long mg_n, const double *q, const double *arc, double *G)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_contact_jacobian(q + i * 8, s + i * 2, G ? G + i * 40 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_contact_jacobian(q + mg_i * 8, arc + mg_i * 2, G ? G + mg_i * 40 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
 /* (q[8],u[8],p0[2])->(kinetic[1],potential[1]); total ops: 140 */
 int yoshida2010_pinching_energy(const double *q, const double *u, const double *p0, double *kinetic, double *potential)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 8; ++i) if (!isfinite(u[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(p0[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(u[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(p0[mg_i])) return MECHGEN_EINPUT;
     const double t0 = cos(q[4]);
     const double t1 = ((169.0/2000000.0))*t0 + (679.0/12000000.0);
     const double t2 = cos(q[2]);
@@ -687,23 +686,23 @@ int yoshida2010_pinching_energy(const double *q, const double *u, const double *
     return 0;
 }
 
-int yoshida2010_pinching_energy_batch(long n, const double *q, const double *u, const double *p0, double *kinetic, double *potential)
+int yoshida2010_pinching_energy_batch(long mg_n, const double *q, const double *u, const double *p0, double *kinetic, double *potential)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_energy(q + i * 8, u + i * 8, p0 + i * 2, kinetic ? kinetic + i * 1 : 0, potential ? potential + i * 1 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_energy(q + mg_i * 8, u + mg_i * 8, p0 + mg_i * 2, kinetic ? kinetic + mg_i * 1 : 0, potential ? potential + mg_i * 1 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }
 
-/* (q[8],s[2])->(joints[7x2],contacts[2x2],normals[2x2],tangents[2x2]); total ops: 97 */
-int yoshida2010_pinching_geometry(const double *q, const double *s, double *joints, double *contacts, double *normals, double *tangents)
+/* (q[8],arc[2])->(joints[7x2],contacts[2x2],normals[2x2],tangents[2x2]); total ops: 97 */
+int yoshida2010_pinching_geometry(const double *q, const double *arc, double *joints, double *contacts, double *normals, double *tangents)
 {
-    int i;
-    for (i = 0; i < 8; ++i) if (!isfinite(q[i])) return MECHGEN_EINPUT;
-    for (i = 0; i < 2; ++i) if (!isfinite(s[i])) return MECHGEN_EINPUT;
+    int mg_i;
+    for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(arc[mg_i])) return MECHGEN_EINPUT;
     const double t0 = ((13.0/200.0))*cos(q[0]);
     const double t1 = ((13.0/200.0))*sin(q[0]);
     const double t2 = q[0] + q[1];
@@ -714,15 +713,15 @@ int yoshida2010_pinching_geometry(const double *q, const double *s, double *join
     const double t7 = ((13.0/200.0))*sin(q[3]);
     const double t8 = q[3] + q[4];
     const double t9 = cos(q[7]);
-    const double t10 = sqrt(10000.0*(s[0]*s[0]) + 1.0);
+    const double t10 = sqrt(10000.0*(arc[0]*arc[0]) + 1.0);
     const double t11 = ((1.0/100.0))*t10 + (-3.0/100.0);
     const double t12 = sin(q[7]);
-    const double t13 = 100.0*s[0];
+    const double t13 = 100.0*arc[0];
     const double t14 = t10 + t13;
     const double t15 = ((1.0/100.0))*log(t14);
     const double t16 = (1.0/(t10));
     const double t17 = t13*t16;
-    const double t18 = 10000.0*s[0]*t16 + 100.0;
+    const double t18 = 10000.0*arc[0]*t16 + 100.0;
     const double t19 = (1.0/(t14));
     const double t20 = -t12*t17 + ((1.0/100.0))*t18*t19*t9;
     const double t21 = ((1.0/100.0))*t12*t18*t19 + t17*t9;
@@ -745,8 +744,8 @@ int yoshida2010_pinching_geometry(const double *q, const double *s, double *join
     if (contacts) {
         contacts[0] = t11*t9 + t12*t15 + q[5];
         contacts[1] = -t11*t12 + t15*t9 + q[6];
-        contacts[2] = s[1]*t12 + ((3.0/200.0))*t9 + q[5];
-        contacts[3] = s[1]*t9 - (3.0/200.0)*t12 + q[6];
+        contacts[2] = arc[1]*t12 + ((3.0/200.0))*t9 + q[5];
+        contacts[3] = arc[1]*t9 - (3.0/200.0)*t12 + q[6];
     }
     if (normals) {
         normals[0] = t20;
@@ -761,27 +760,27 @@ int yoshida2010_pinching_geometry(const double *q, const double *s, double *join
         tangents[3] = t9;
     }
     if (joints) {
-        for (i = 0; i < 14; ++i) if (!isfinite(joints[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 14; ++mg_i) if (!isfinite(joints[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (contacts) {
-        for (i = 0; i < 4; ++i) if (!isfinite(contacts[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 4; ++mg_i) if (!isfinite(contacts[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (normals) {
-        for (i = 0; i < 4; ++i) if (!isfinite(normals[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 4; ++mg_i) if (!isfinite(normals[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (tangents) {
-        for (i = 0; i < 4; ++i) if (!isfinite(tangents[i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 4; ++mg_i) if (!isfinite(tangents[mg_i])) return MECHGEN_EOUTPUT;
     }
     return 0;
 }
 
-int yoshida2010_pinching_geometry_batch(long n, const double *q, const double *s, double *joints, double *contacts, double *normals, double *tangents)
+int yoshida2010_pinching_geometry_batch(long mg_n, const double *q, const double *arc, double *joints, double *contacts, double *normals, double *tangents)
 {
-    long i;
-    int status = 0;
-    for (i = 0; i < n; ++i) {
-        const int s = yoshida2010_pinching_geometry(q + i * 8, s + i * 2, joints ? joints + i * 14 : 0, contacts ? contacts + i * 4 : 0, normals ? normals + i * 4 : 0, tangents ? tangents + i * 4 : 0);
-        if (s && !status) status = s;
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_geometry(q + mg_i * 8, arc + mg_i * 2, joints ? joints + mg_i * 14 : 0, contacts ? contacts + mg_i * 4 : 0, normals ? normals + mg_i * 4 : 0, tangents ? tangents + mg_i * 4 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
     }
-    return status;
+    return mg_status;
 }

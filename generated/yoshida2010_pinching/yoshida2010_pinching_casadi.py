@@ -75,9 +75,9 @@ def forcing():
 
 
 def constraint_jacobian():
-    """Pfaffian constraint matrix A(q, s): rows Q1, Q2 (normal contact), rolling 1, rolling 2 (q[8],s[2])->(A[4x8])"""
+    """Pfaffian constraint matrix A(q, s): rows Q1, Q2 (normal contact), rolling 1, rolling 2 (q[8],arc[2])->(A[4x8])"""
     q = ca.SX.sym("q", 8, 1)
-    s = ca.SX.sym("s", 2, 1)
+    arc = ca.SX.sym("arc", 2, 1)
     t0 = q[0] + q[1]
     t1 = ca.sin(t0)
     t2 = q[2] + t0
@@ -86,12 +86,12 @@ def constraint_jacobian():
     t5 = ((39/1000))*t1 + t4
     t6 = t5 + ((13/200))*ca.sin(q[0])
     t7 = ca.sin(q[7])
-    t8 = ca.sqrt(10000*s[0]**2 + 1)
+    t8 = ca.sqrt(10000*arc[0]**2 + 1)
     t9 = t8**(-1)
-    t10 = 100*s[0]
+    t10 = 100*arc[0]
     t11 = t10*t9
     t12 = ca.cos(q[7])
-    t13 = s[0]*t9
+    t13 = arc[0]*t9
     t14 = 10000*t13 + 100
     t15 = t10 + t8
     t16 = t15**(-1)
@@ -141,19 +141,19 @@ def constraint_jacobian():
     out_A[3, 4] = t12*(-t30 + t40) + t7*(t22 - t28)
     out_A[3, 5] = t32
     out_A[3, 6] = -t12
-    out_A[3, 7] = t12*(s[1]*t7 + ((3/200))*t12) + t7*(-s[1]*t12 + ((3/200))*t7)
-    return ca.Function("yoshida2010_pinching_constraint_jacobian", [q, s], [out_A],
-                       ["q", "s"], ["A"])
+    out_A[3, 7] = t12*(arc[1]*t7 + ((3/200))*t12) + t7*(-arc[1]*t12 + ((3/200))*t7)
+    return ca.Function("yoshida2010_pinching_constraint_jacobian", [q, arc], [out_A],
+                       ["q", "arc"], ["A"])
 
 
 def constraint_bias():
-    """d/dt(A) u including the part through s' and the curvature; A u' = -bias on the constraint manifold (q[8],s[2],u[8])->(bias[4])"""
+    """d/dt(A) u including the part through s' and the curvature; A u' = -bias on the constraint manifold (q[8],arc[2],u[8])->(bias[4])"""
     q = ca.SX.sym("q", 8, 1)
-    s = ca.SX.sym("s", 2, 1)
+    arc = ca.SX.sym("arc", 2, 1)
     u = ca.SX.sym("u", 8, 1)
-    t0 = 100*s[0]
+    t0 = 100*arc[0]
     t1 = ca.cos(q[7])
-    t2 = s[0]**2
+    t2 = arc[0]**2
     t3 = 10000*t2
     t4 = t3 + 1
     t5 = ca.sqrt(t4)
@@ -163,7 +163,7 @@ def constraint_bias():
     t9 = ((1/100))*t8
     t10 = t0 + t5
     t11 = t10**(-1)
-    t12 = 10000*s[0]*t6 + 100
+    t12 = 10000*arc[0]*t6 + 100
     t13 = t11*t12
     t14 = t0*t7 + t13*t9
     t15 = u[5]*t14
@@ -201,7 +201,7 @@ def constraint_bias():
     t47 = ((1/10000))*t13
     t48 = t11*(-100000000*t45 + 10000*t6)
     t49 = -t12**2/t10**2
-    t50 = (-s[0]*t6*(((1/100))*t48 + ((1/100))*t49) + t47*(-t46 + 100*t6) + 1)**(-1)
+    t50 = (-arc[0]*t6*(((1/100))*t48 + ((1/100))*t49) + t47*(-t46 + 100*t6) + 1)**(-1)
     t51 = ((1/100))*t5 + (-3/100)
     t52 = ca.log(t10)
     t53 = ((1/100))*t1
@@ -231,9 +231,9 @@ def constraint_bias():
     t77 = u[2]*t76
     t78 = t14*t30 + t18*t33
     t79 = u[1]*t78 + t77
-    t80 = s[0]*t16 - t1*t47
+    t80 = arc[0]*t16 - t1*t47
     t81 = t23 + t80
-    t82 = s[0]*t7
+    t82 = arc[0]*t7
     t83 = t47*t8
     t84 = t82 + t83
     t85 = -t25 + t84
@@ -248,33 +248,32 @@ def constraint_bias():
     t94 = t14*(10000*t1*t2*t44 - t7 - t8*t92 - t8*t93) + t18*(-t1*t92 - t1*t93 - t3*t44*t8 + t6*t8)
     t95 = ((13/200))*t1*t65 - t67*t8
     t96 = u[4]*t95
-    t97 = s[1]*t1 - (3/200)*t8
     out_bias = ca.SX.zeros(4, 1)
     out_bias[0, 0] = u[0]*(u[0]*(t18*t37 + t24*t39) + u[7]*t40 + t36) + u[1]*(u[0]*t34 + u[7]*t35 + t36) + u[2]*(u[0]*t27 + u[1]*t27 + u[7]*t29 + t28) + u[7]*t15 + u[7]*t19 + u[7]*(u[0]*t40 + u[1]*t35 + u[2]*t29 + u[7]*(t14*t43 + t17*t42) + t15 + t19) + t56*(u[0]*(t37*t61 + t38*t58) + u[1]*(t30*t61 + t32*t58) + u[2]*(t23*t61 + t25*t58) + u[7]*(t42*t61 + t43*t59) + u[5]*t59 + u[6]*t60)
     out_bias[1, 0] = u[3]*(u[3]*(t71*t8 - t74) + u[7]*t75 + t69) + u[4]*(u[3]*t68 + u[7]*t70 + t69) - u[7]*t62 - u[7]*t63 + u[7]*(u[3]*t75 + u[4]*t70 + u[7]*(t1*(t72 - q[5] + (63/1000)) - t8*(-t71 - q[6])) - t62 - t63)
     out_bias[2, 0] = u[0]*(u[0]*(t14*t37 + t18*t39) + t79) + u[1]*(u[0]*t78 + t79) + u[2]*(u[0]*t76 + u[1]*t76 + t77) + u[7]*(u[0]*(t18*t91 + t24*t90 + t87) + u[1]*(t18*t89 + t24*t88 + t87) + u[2]*(t18*t86 + t24*t81 + t87) + u[7]*(t14*t55 + t24*t55) + u[5]*t17 + u[6]*t14) + t56*(u[0]*(t58*t90 + t60*t91 + t94) + u[1]*(t58*t88 + t60*t89 + t94) + u[2]*(t58*t81 + t60*t86 + t94) + u[7]*(t14*t17 + t14*t18 + t54*t60 + t55*t58) + u[5]*t61 + u[6]*t59)
     out_bias[3, 0] = u[3]*(u[3]*(t1*t71 + t73*t8) + t96) + u[4]*(u[3]*t95 + t96) + u[7]*(u[3]*(t1*(-t71 + ((1/100))*t8) - t8*(((1/100))*t1 - t72)) + u[4]*(t1*(-t66 + t9) - t8*(t53 - t67)) - u[5]*t1 + u[6]*t8)
-    return ca.Function("yoshida2010_pinching_constraint_bias", [q, s, u], [out_bias],
-                       ["q", "s", "u"], ["bias"])
+    return ca.Function("yoshida2010_pinching_constraint_bias", [q, arc, u], [out_bias],
+                       ["q", "arc", "u"], ["bias"])
 
 
 def s_rate():
-    """arclength update: eq (31) corrected, plus tangency_gain * T_i / (1 + iota r kappa) (q[8],s[2],u[8])->(sdot[2])"""
+    """arclength update: eq (31) corrected, plus tangency_gain * T_i / (1 + iota r kappa) (q[8],arc[2],u[8])->(sdot[2])"""
     q = ca.SX.sym("q", 8, 1)
-    s = ca.SX.sym("s", 2, 1)
+    arc = ca.SX.sym("arc", 2, 1)
     u = ca.SX.sym("u", 8, 1)
     t0 = ((1/100))*u[7]
-    t1 = s[0]**2
+    t1 = arc[0]**2
     t2 = 10000*t1 + 1
     t3 = ca.sqrt(t2)
     t4 = t3**(-1)
-    t5 = 10000*s[0]*t4 + 100
-    t6 = 100*s[0]
+    t5 = 10000*arc[0]*t4 + 100
+    t6 = 100*arc[0]
     t7 = t3 + t6
     t8 = t7**(-1)
     t9 = t1/t2**((3/2))
     t10 = ((1/100))*t8
-    t11 = (-s[0]*t4*(t10*(10000*t4 - 100000000*t9) - (1/100)*t5**2/t7**2) + ((1/10000))*t5*t8*(100*t4 - 1000000*t9) + 1)**(-1)
+    t11 = (-arc[0]*t4*(t10*(10000*t4 - 100000000*t9) - (1/100)*t5**2/t7**2) + ((1/10000))*t5*t8*(100*t4 - 1000000*t9) + 1)**(-1)
     t12 = ca.sin(q[7])
     t13 = t4*t6
     t14 = ca.cos(q[7])
@@ -285,9 +284,9 @@ def s_rate():
     t19 = q[3] + q[4]
     out_sdot = ca.SX.zeros(2, 1)
     out_sdot[0, 0] = t11*(20*(-t12*t13 + ((1/100))*t14*t5*t8)*(t12*t17 - t14*t18 - q[6] + ((13/200))*ca.sin(q[0]) + ((39/1000))*ca.sin(t15) + ((13/500))*ca.sin(t16)) + 20*(t10*t12*t5 + t13*t14)*(-t12*t18 - t14*t17 - q[5] - (13/200)*ca.cos(q[0]) - (39/1000)*ca.cos(t15) - (13/500)*ca.cos(t16))) + t11*(((1/100))*u[0] + ((1/100))*u[1] + ((1/100))*u[2] - t0)
-    out_sdot[1, 0] = -(1/100)*u[3] - (1/100)*u[4] + t0 + 20*t12*(-s[1]*t12 - (3/200)*t14 - q[5] + ((13/200))*ca.cos(q[3]) + ((13/200))*ca.cos(t19) + (63/1000)) + 20*t14*(-s[1]*t14 + ((3/200))*t12 - q[6] - (13/200)*ca.sin(q[3]) - (13/200)*ca.sin(t19))
-    return ca.Function("yoshida2010_pinching_s_rate", [q, s, u], [out_sdot],
-                       ["q", "s", "u"], ["sdot"])
+    out_sdot[1, 0] = -(1/100)*u[3] - (1/100)*u[4] + t0 + 20*t12*(-arc[1]*t12 - (3/200)*t14 - q[5] + ((13/200))*ca.cos(q[3]) + ((13/200))*ca.cos(t19) + (63/1000)) + 20*t14*(-arc[1]*t14 + ((3/200))*t12 - q[6] - (13/200)*ca.sin(q[3]) - (13/200)*ca.sin(t19))
+    return ca.Function("yoshida2010_pinching_s_rate", [q, arc, u], [out_sdot],
+                       ["q", "arc", "u"], ["sdot"])
 
 
 def control():
@@ -329,16 +328,16 @@ def control():
 
 
 def constraint_residual():
-    """Q1, Q2 (normal contact), Rbar1-Rbar1(0), Rbar2-Rbar2(0) (integrated rolling), T1, T2 (tangency) (q[8],s[2],rbar0[2])->(phi[6])"""
+    """Q1, Q2 (normal contact), Rbar1-Rbar1(0), Rbar2-Rbar2(0) (integrated rolling), T1, T2 (tangency) (q[8],arc[2],rbar0[2])->(phi[6])"""
     q = ca.SX.sym("q", 8, 1)
-    s = ca.SX.sym("s", 2, 1)
+    arc = ca.SX.sym("arc", 2, 1)
     rbar0 = ca.SX.sym("rbar0", 2, 1)
-    t0 = 100*s[0]
-    t1 = ca.sqrt(10000*s[0]**2 + 1)
+    t0 = 100*arc[0]
+    t1 = ca.sqrt(10000*arc[0]**2 + 1)
     t2 = t0 + t1
     t3 = ca.log(t2)
     t4 = t1**(-1)
-    t5 = s[0]*t4
+    t5 = arc[0]*t4
     t6 = ((1/100))*t1 + (-3/100)
     t7 = 10000*t5 + 100
     t8 = t2**(-1)
@@ -359,37 +358,37 @@ def constraint_residual():
     t23 = ((1/100))*q[7]
     t24 = ((1/100))*t3
     t25 = t16*(t13*t6 - t15*t24 + t17) + t18*(-t12 - t13*t24 - t15*t6)
-    t26 = t13*(-s[1]*t13 - (3/200)*t15 + ((13/200))*t21 + ((13/200))*t22 - q[5] + (63/1000)) + t15*(-s[1]*t15 + ((3/200))*t13 - t20)
+    t26 = t13*(-arc[1]*t13 - (3/200)*t15 + ((13/200))*t21 + ((13/200))*t22 - q[5] + (63/1000)) + t15*(-arc[1]*t15 + ((3/200))*t13 - t20)
     out_phi = ca.SX.zeros(6, 1)
     out_phi[0, 0] = -t12*t16 - t17*t18 + t3*t5 - t6*t9 + (1/100)
     out_phi[1, 0] = -t13*t20 - t15*(((13/200))*t21 + ((13/200))*t22 - q[5] + (63/1000)) + (1/40)
-    out_phi[2, 0] = -rbar0[0] - (1/100)*q[0] - (1/100)*q[1] - (1/100)*q[2] + s[0] + t23 + t25 + ((1/100))*ca.atan2(t14, t9)
-    out_phi[3, 0] = -rbar0[1] + ((1/100))*q[3] + ((1/100))*q[4] + s[1] - t23 + t26
+    out_phi[2, 0] = -rbar0[0] - (1/100)*q[0] - (1/100)*q[1] - (1/100)*q[2] + arc[0] + t23 + t25 + ((1/100))*ca.atan2(t14, t9)
+    out_phi[3, 0] = -rbar0[1] + ((1/100))*q[3] + ((1/100))*q[4] + arc[1] - t23 + t26
     out_phi[4, 0] = t25
     out_phi[5, 0] = t26
-    return ca.Function("yoshida2010_pinching_constraint_residual", [q, s, rbar0], [out_phi],
-                       ["q", "s", "rbar0"], ["phi"])
+    return ca.Function("yoshida2010_pinching_constraint_residual", [q, arc, rbar0], [out_phi],
+                       ["q", "arc", "rbar0"], ["phi"])
 
 
 def contact_jacobian():
-    """d(Q1, Q2, T1, T2)/d(q, s) for consistent initialisation (q[8],s[2])->(G[4x10])"""
+    """d(Q1, Q2, T1, T2)/d(q, s) for consistent initialisation (q[8],arc[2])->(G[4x10])"""
     q = ca.SX.sym("q", 8, 1)
-    s = ca.SX.sym("s", 2, 1)
+    arc = ca.SX.sym("arc", 2, 1)
     t0 = q[0] + q[1]
     t1 = q[2] + t0
     t2 = ((13/500))*ca.sin(t1)
     t3 = t2 + ((39/1000))*ca.sin(t0)
     t4 = t3 + ((13/200))*ca.sin(q[0])
     t5 = ca.sin(q[7])
-    t6 = s[0]**2
+    t6 = arc[0]**2
     t7 = 10000*t6
     t8 = t7 + 1
     t9 = ca.sqrt(t8)
     t10 = t9**(-1)
-    t11 = 100*s[0]
+    t11 = 100*arc[0]
     t12 = t10*t11
     t13 = ca.cos(q[7])
-    t14 = 10000*s[0]*t10 + 100
+    t14 = 10000*arc[0]*t10 + 100
     t15 = t11 + t9
     t16 = t15**(-1)
     t17 = t12*t5 - (1/100)*t13*t14*t16
@@ -428,8 +427,8 @@ def contact_jacobian():
     t50 = t13*t30 + t48*t5
     t51 = t25 + t49
     t52 = -t26 - t50
-    t53 = s[1]*t5 + ((3/200))*t13
-    t54 = s[1]*t13 - (3/200)*t5
+    t53 = arc[1]*t5 + ((3/200))*t13
+    t54 = arc[1]*t13 - (3/200)*t5
     out_G = ca.SX.zeros(4, 10)
     out_G[0, 0] = t18*t4 + t21*t24
     out_G[0, 1] = t18*t3 + t20*t24
@@ -456,8 +455,8 @@ def contact_jacobian():
     out_G[3, 6] = -t13
     out_G[3, 7] = t13*t53 + t13*(t42 + t43 - t53 - q[5] + (63/1000)) - t5*t54 - t5*(-t47 - t54)
     out_G[3, 9] = -t13**2 - t5**2
-    return ca.Function("yoshida2010_pinching_contact_jacobian", [q, s], [out_G],
-                       ["q", "s"], ["G"])
+    return ca.Function("yoshida2010_pinching_contact_jacobian", [q, arc], [out_G],
+                       ["q", "arc"], ["G"])
 
 
 def energy():
@@ -489,9 +488,9 @@ def energy():
 
 
 def geometry():
-    """points for plots and identities (q[8],s[2])->(joints[7x2],contacts[2x2],normals[2x2],tangents[2x2])"""
+    """points for plots and identities (q[8],arc[2])->(joints[7x2],contacts[2x2],normals[2x2],tangents[2x2])"""
     q = ca.SX.sym("q", 8, 1)
-    s = ca.SX.sym("s", 2, 1)
+    arc = ca.SX.sym("arc", 2, 1)
     t0 = ((13/200))*ca.cos(q[0])
     t1 = ((13/200))*ca.sin(q[0])
     t2 = q[0] + q[1]
@@ -502,15 +501,15 @@ def geometry():
     t7 = ((13/200))*ca.sin(q[3])
     t8 = q[3] + q[4]
     t9 = ca.cos(q[7])
-    t10 = ca.sqrt(10000*s[0]**2 + 1)
+    t10 = ca.sqrt(10000*arc[0]**2 + 1)
     t11 = ((1/100))*t10 + (-3/100)
     t12 = ca.sin(q[7])
-    t13 = 100*s[0]
+    t13 = 100*arc[0]
     t14 = t10 + t13
     t15 = ((1/100))*ca.log(t14)
     t16 = t10**(-1)
     t17 = t13*t16
-    t18 = 10000*s[0]*t16 + 100
+    t18 = 10000*arc[0]*t16 + 100
     t19 = t14**(-1)
     t20 = -t12*t17 + ((1/100))*t18*t19*t9
     t21 = ((1/100))*t12*t18*t19 + t17*t9
@@ -529,8 +528,8 @@ def geometry():
     out_contacts = ca.SX.zeros(2, 2)
     out_contacts[0, 0] = t11*t9 + t12*t15 + q[5]
     out_contacts[0, 1] = -t11*t12 + t15*t9 + q[6]
-    out_contacts[1, 0] = s[1]*t12 + ((3/200))*t9 + q[5]
-    out_contacts[1, 1] = s[1]*t9 - (3/200)*t12 + q[6]
+    out_contacts[1, 0] = arc[1]*t12 + ((3/200))*t9 + q[5]
+    out_contacts[1, 1] = arc[1]*t9 - (3/200)*t12 + q[6]
     out_normals = ca.SX.zeros(2, 2)
     out_normals[0, 0] = t20
     out_normals[0, 1] = -t21
@@ -541,8 +540,8 @@ def geometry():
     out_tangents[0, 1] = t20
     out_tangents[1, 0] = t12
     out_tangents[1, 1] = t9
-    return ca.Function("yoshida2010_pinching_geometry", [q, s], [out_joints, out_contacts, out_normals, out_tangents],
-                       ["q", "s"], ["joints", "contacts", "normals", "tangents"])
+    return ca.Function("yoshida2010_pinching_geometry", [q, arc], [out_joints, out_contacts, out_normals, out_tangents],
+                       ["q", "arc"], ["joints", "contacts", "normals", "tangents"])
 
 
 def functions():

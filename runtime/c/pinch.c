@@ -1,0 +1,317 @@
+/* Constrained dynamics of two fingers pinching an object; see pinch.h for the equations and conventions. */
+#include "pinch.h"
+
+#include <math.h>
+#include <string.h>
+
+#define MAXQ MG_PINCH_MAX_Q
+#define MAXK (MAXQ + 4)
+#define MAXZ (2 * MAXQ + 2)
+
+const char *mg_pinch_status_text(int status)
+{
+    switch (status) {
+    case MG_PINCH_OK: return "ok";
+    case MG_PINCH_EVAL_FAILED: return "a generated function returned a non-finite value";
+    case MG_PINCH_SINGULAR: return "the KKT matrix is singular";
+    case MG_PINCH_CONTACT_LOST: return "contact lost: a normal force f_i fell to zero or below";
+    case MG_PINCH_NO_CONVERGENCE: return "consistent initialisation did not converge";
+    case MG_PINCH_STEP_TOO_SMALL: return "adaptive step size underflow";
+    case MG_PINCH_BAD_ARGUMENT: return "bad argument";
+    default: return "unknown status";
+    }
+}
+
+int mg_pinch_sample_width(int nq) { return 1 + (2 * nq + 2) + 4 + 3; }
+
+/* Solve a x = b in place (a is n x n row-major, overwritten) by LU with partial pivoting. */
+static int lu_solve(int n, double *a, double *b)
+{
+    double scale = 0.0;
+    for (int i = 0; i < n * n; ++i)
+        if (fabs(a[i]) > scale) scale = fabs(a[i]);
+    if (!(scale > 0.0)) return MG_PINCH_SINGULAR;
+    for (int k = 0; k < n; ++k) {
+        int p = k;
+        for (int i = k + 1; i < n; ++i)
+            if (fabs(a[i * n + k]) > fabs(a[p * n + k])) p = i;
+        if (!(fabs(a[p * n + k]) > 1e-14 * scale)) return MG_PINCH_SINGULAR;
+        if (p != k) {
+            for (int j = 0; j < n; ++j) {
+                double t = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = t;
+            }
+            double t = b[k]; b[k] = b[p]; b[p] = t;
+        }
+        for (int i = k + 1; i < n; ++i) {
+            double f = a[i * n + k] / a[k * n + k];
+            if (f == 0.0) continue;
+            for (int j = k + 1; j < n; ++j) a[i * n + j] -= f * a[k * n + j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        double s = b[i];
+        for (int j = i + 1; j < n; ++j) s -= a[i * n + j] * b[j];
+        b[i] = s / a[i * n + i];
+    }
+    for (int i = 0; i < n; ++i)
+        if (!isfinite(b[i])) return MG_PINCH_SINGULAR;
+    return MG_PINCH_OK;
+}
+
+static int valid(const mg_pinch_model *m)
+{
+    return m && m->nq >= 4 && m->nq <= MAXQ && m->n1 >= 1 && m->n1 <= m->nq - 4 && m->mass_matrix &&
+           m->forcing && m->constraint_jacobian && m->constraint_bias && m->s_rate && m->control &&
+           m->constraint_residual && m->contact_jacobian && m->energy;
+}
+
+int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
+                  double *residual)
+{
+    if (!valid(m) || !q || !s || !free_mask) return MG_PINCH_BAD_ARGUMENT;
+    const int nq = m->nq, nz = nq + 2;
+    double phi[6], G[4 * (MAXQ + 2)], zero[2] = {0.0, 0.0};
+    int status = MG_PINCH_NO_CONVERGENCE;
+    for (int it = 0; it <= max_iter; ++it) {
+        if (m->constraint_residual(q, s, zero, phi)) return MG_PINCH_EVAL_FAILED;
+        double g[4] = {phi[0], phi[1], phi[4], phi[5]}, worst = 0.0;
+        for (int i = 0; i < 4; ++i) worst = fmax(worst, fabs(g[i]));
+        if (residual) memcpy(residual, g, sizeof g);
+        if (worst <= tol) { status = MG_PINCH_OK; break; }
+        if (it == max_iter) break;
+        if (m->contact_jacobian(q, s, G)) return MG_PINCH_EVAL_FAILED;
+        double ggt[16], y[4] = {g[0], g[1], g[2], g[3]};
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j) {
+                double acc = 0.0;
+                for (int k = 0; k < nz; ++k)
+                    if (free_mask[k]) acc += G[i * nz + k] * G[j * nz + k];
+                ggt[i * 4 + j] = acc;
+            }
+        if (lu_solve(4, ggt, y)) return MG_PINCH_SINGULAR;
+        for (int k = 0; k < nz; ++k) {
+            if (!free_mask[k]) continue;
+            double d = 0.0;
+            for (int i = 0; i < 4; ++i) d += G[i * nz + k] * y[i];
+            if (k < nq) q[k] -= d; else s[k - nq] -= d;
+        }
+    }
+    if (status) return status;
+    m->p0[0] = m->p0[1] = 0.0;
+    for (int k = 0; k < nq - 3; ++k) m->p0[k < m->n1 ? 0 : 1] += q[k];
+    if (m->constraint_residual(q, s, zero, phi)) return MG_PINCH_EVAL_FAILED;
+    m->rbar0[0] = phi[2];
+    m->rbar0[1] = phi[3];
+    return MG_PINCH_OK;
+}
+
+int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam)
+{
+    const int nq = m->nq, nk = nq + 4;
+    const double *q = z, *s = z + nq, *u = z + nq + 2;
+    double K[MAXK * MAXK], rhs[MAXK], M[MAXQ * MAXQ], A[4 * MAXQ], F[MAXQ], tau[MAXQ], bias[4], phi[6];
+    if (m->mass_matrix(q, M) || m->forcing(q, u, F) || m->constraint_jacobian(q, s, A) ||
+        m->constraint_bias(q, s, u, bias) || m->control(q, u, m->p0, tau) ||
+        m->constraint_residual(q, s, m->rbar0, phi) || m->s_rate(q, s, u, zdot + nq))
+        return MG_PINCH_EVAL_FAILED;
+    memset(K, 0, sizeof(double) * (size_t)(nk * nk));
+    for (int i = 0; i < nq; ++i) {
+        for (int j = 0; j < nq; ++j) K[i * nk + j] = M[i * nq + j];
+        for (int r = 0; r < 4; ++r) K[i * nk + nq + r] = K[(nq + r) * nk + i] = A[r * nq + i];
+        rhs[i] = F[i] + tau[i];
+    }
+    for (int r = 0; r < 4; ++r) {
+        double au = 0.0;
+        for (int j = 0; j < nq; ++j) au += A[r * nq + j] * u[j];
+        rhs[nq + r] = -bias[r] - 2.0 * m->alpha * au - m->beta * m->beta * phi[r];
+    }
+    int st = lu_solve(nk, K, rhs);
+    if (st) return st;
+    memcpy(zdot, u, sizeof(double) * (size_t)nq);
+    memcpy(zdot + nq + 2, rhs, sizeof(double) * (size_t)nq);
+    if (lam) memcpy(lam, rhs + nq, 4 * sizeof(double));
+    if (!(rhs[nq] > 0.0) || !(rhs[nq + 1] > 0.0)) return MG_PINCH_CONTACT_LOST;
+    return MG_PINCH_OK;
+}
+
+/* Energy and constraint violation at z; returns 0 or MG_PINCH_EVAL_FAILED. */
+static int observe(const mg_pinch_model *m, const double *z, double *kin, double *pot, double *viol)
+{
+    const int nq = m->nq;
+    double phi[6];
+    if (m->energy(z, z + nq + 2, m->p0, kin, pot) || m->constraint_residual(z, z + nq, m->rbar0, phi))
+        return MG_PINCH_EVAL_FAILED;
+    *viol = 0.0;
+    for (int i = 0; i < 6; ++i) *viol = fmax(*viol, fabs(phi[i]));
+    return MG_PINCH_OK;
+}
+
+typedef struct {
+    double e_prev;
+    double *samples;
+    int capacity, width;
+} tracker;
+
+static int record(const mg_pinch_model *m, tracker *tr, mg_pinch_report *rep, double t, const double *z,
+                  const double *lam, int sample)
+{
+    double kin, pot, viol;
+    if (observe(m, z, &kin, &pot, &viol)) return MG_PINCH_EVAL_FAILED;
+    const int nz = 2 * m->nq + 2;
+    rep->max_violation = fmax(rep->max_violation, viol);
+    if (rep->steps == 0) rep->energy0 = kin + pot;
+    else rep->max_energy_rise = fmax(rep->max_energy_rise, kin + pot - tr->e_prev);
+    tr->e_prev = kin + pot;
+    rep->t = t;
+    memcpy(rep->lam, lam, 4 * sizeof(double));
+    if (sample && tr->samples && rep->nsamples < tr->capacity) {
+        double *row = tr->samples + (long)rep->nsamples * tr->width;
+        row[0] = t;
+        memcpy(row + 1, z, sizeof(double) * (size_t)nz);
+        memcpy(row + 1 + nz, lam, 4 * sizeof(double));
+        row[5 + nz] = kin;
+        row[6 + nz] = pot;
+        row[7 + nz] = viol;
+        rep->nsamples++;
+    }
+    return MG_PINCH_OK;
+}
+
+static void start(mg_pinch_report *rep, tracker *tr, const mg_pinch_model *m, double *samples, int capacity)
+{
+    memset(rep, 0, sizeof *rep);
+    tr->e_prev = 0.0;
+    tr->samples = samples;
+    tr->capacity = capacity;
+    tr->width = mg_pinch_sample_width(m->nq);
+}
+
+static void axpy(int n, double *out, const double *z, double h, const double *k)
+{
+    for (int i = 0; i < n; ++i) out[i] = z[i] + h * k[i];
+}
+
+/* The first failure among the stages; inside a step, a stage's lost contact is not yet a failure. */
+static int stage(int sofar, int st)
+{
+    if (sofar != MG_PINCH_OK) return sofar;
+    return st == MG_PINCH_CONTACT_LOST ? MG_PINCH_OK : st;
+}
+
+int mg_pinch_rk4(const mg_pinch_model *m, double *z, double t_end, double h, int sample_every,
+                 double *samples, int capacity, mg_pinch_report *report)
+{
+    mg_pinch_report local;
+    mg_pinch_report *rep = report ? report : &local;
+    tracker tr;
+    if (!valid(m) || !z || !(h > 0.0) || !(t_end >= 0.0) || sample_every < 1) return MG_PINCH_BAD_ARGUMENT;
+    start(rep, &tr, m, samples, capacity);
+    const int nz = 2 * m->nq + 2;
+    const long nsteps = (long)ceil(t_end / h - 1e-9);
+    double k1[MAXZ], k2[MAXZ], k3[MAXZ], k4[MAXZ], tmp[MAXZ], lam[4];
+    int st = mg_pinch_rhs(m, z, k1, lam);
+    rep->evaluations = 1;
+    if (st == MG_PINCH_OK) st = record(m, &tr, rep, 0.0, z, lam, 1);
+    for (long n = 0; st == MG_PINCH_OK && n < nsteps; ++n) {
+        const double t = n * h, dt = fmin(h, t_end - t);
+        axpy(nz, tmp, z, dt / 2, k1);
+        st = stage(MG_PINCH_OK, mg_pinch_rhs(m, tmp, k2, NULL));
+        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt / 2, k2); st = stage(st, mg_pinch_rhs(m, tmp, k3, NULL)); }
+        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt, k3); st = stage(st, mg_pinch_rhs(m, tmp, k4, NULL)); }
+        if (st != MG_PINCH_OK) break;
+        for (int i = 0; i < nz; ++i) tmp[i] = z[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+        st = mg_pinch_rhs(m, tmp, k1, lam);
+        rep->evaluations += 4;
+        if (st != MG_PINCH_OK && st != MG_PINCH_CONTACT_LOST) break;
+        memcpy(z, tmp, sizeof(double) * (size_t)nz);
+        rep->steps++;
+        int rs = record(m, &tr, rep, t + dt, z, lam, (n + 1) % sample_every == 0 || n + 1 == nsteps);
+        if (rs) st = rs;
+    }
+    rep->status = st;
+    return st;
+}
+
+/* Dormand-Prince 5(4) tableau. */
+static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
+static const double A21 = 1.0 / 5;
+static const double A31 = 3.0 / 40, A32 = 9.0 / 40;
+static const double A41 = 44.0 / 45, A42 = -56.0 / 15, A43 = 32.0 / 9;
+static const double A51 = 19372.0 / 6561, A52 = -25360.0 / 2187, A53 = 64448.0 / 6561, A54 = -212.0 / 729;
+static const double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247, A64 = 49.0 / 176,
+                    A65 = -5103.0 / 18656;
+static const double B1 = 35.0 / 384, B3 = 500.0 / 1113, B4 = 125.0 / 192, B5 = -2187.0 / 6784, B6 = 11.0 / 84;
+static const double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920, E5 = -17253.0 / 339200,
+                    E6 = 22.0 / 525, E7 = -1.0 / 40;
+
+int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol, double atol, double h0,
+                   double sample_dt, double *samples, int capacity, mg_pinch_report *report)
+{
+    mg_pinch_report local;
+    mg_pinch_report *rep = report ? report : &local;
+    tracker tr;
+    if (!valid(m) || !z || !(t_end >= 0.0) || !(rtol > 0.0) || !(atol > 0.0) || !(h0 > 0.0) ||
+        !(sample_dt > 0.0))
+        return MG_PINCH_BAD_ARGUMENT;
+    (void)C2; (void)C3; (void)C4; (void)C5;  /* autonomous system: stage times are not needed */
+    start(rep, &tr, m, samples, capacity);
+    const int nz = 2 * m->nq + 2;
+    double k[7][MAXZ], y[MAXZ], lam[4], lam7[4];
+    double t = 0.0, h = h0, next_sample = sample_dt;
+    int st = mg_pinch_rhs(m, z, k[0], lam);
+    rep->evaluations = 1;
+    if (st == MG_PINCH_OK) st = record(m, &tr, rep, 0.0, z, lam, 1);
+    while (st == MG_PINCH_OK && t < t_end) {
+        if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_PINCH_STEP_TOO_SMALL; break; }
+        const double dt = fmin(h, t_end - t);
+        int s2 = MG_PINCH_OK;
+        for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * A21 * k[0][i];
+        s2 = stage(s2, mg_pinch_rhs(m, y, k[1], NULL));
+        for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * (A31 * k[0][i] + A32 * k[1][i]);
+        s2 = stage(s2, mg_pinch_rhs(m, y, k[2], NULL));
+        for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
+        s2 = stage(s2, mg_pinch_rhs(m, y, k[3], NULL));
+        for (int i = 0; i < nz; ++i)
+            y[i] = z[i] + dt * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
+        s2 = stage(s2, mg_pinch_rhs(m, y, k[4], NULL));
+        for (int i = 0; i < nz; ++i)
+            y[i] = z[i] + dt * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i]);
+        s2 = stage(s2, mg_pinch_rhs(m, y, k[5], NULL));
+        for (int i = 0; i < nz; ++i)
+            y[i] = z[i] + dt * (B1 * k[0][i] + B3 * k[2][i] + B4 * k[3][i] + B5 * k[4][i] + B6 * k[5][i]);
+        int s7 = mg_pinch_rhs(m, y, k[6], lam7);
+        rep->evaluations += 6;
+        double err = 0.0;
+        if (s2 == MG_PINCH_OK && (s7 == MG_PINCH_OK || s7 == MG_PINCH_CONTACT_LOST)) {
+            for (int i = 0; i < nz; ++i) {
+                double e = dt * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] +
+                                 E7 * k[6][i]);
+                double sc = atol + rtol * fmax(fabs(z[i]), fabs(y[i]));
+                err = fmax(err, fabs(e) / sc);
+            }
+        } else {
+            err = INFINITY;  /* a stage failed (singular / non-finite): retry with a smaller step */
+        }
+        if (err <= 1.0) {
+            t += dt;
+            memcpy(z, y, sizeof(double) * (size_t)nz);
+            memcpy(k[0], k[6], sizeof(double) * (size_t)nz);
+            memcpy(lam, lam7, sizeof lam);
+            rep->steps++;
+            int sample = t >= next_sample - 1e-12 * sample_dt || t >= t_end;
+            while (next_sample <= t + 1e-12 * sample_dt) next_sample += sample_dt;
+            st = record(m, &tr, rep, t, z, lam, sample);
+            if (st == MG_PINCH_OK && s7 == MG_PINCH_CONTACT_LOST) st = MG_PINCH_CONTACT_LOST;
+            double fac = err > 0.0 ? 0.9 * pow(err, -0.2) : 5.0;
+            h = dt * fmin(5.0, fmax(0.2, fac));
+        } else {
+            rep->rejected++;
+            h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.25);
+            int failed = s2 != MG_PINCH_OK ? s2 : stage(MG_PINCH_OK, s7);
+            if (failed != MG_PINCH_OK && h < 1e-14 * t_end) { st = failed; break; }
+        }
+    }
+    rep->status = st;
+    return st;
+}

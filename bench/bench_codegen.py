@@ -5,7 +5,6 @@ loop), the CasADi Function called from Python, and SymPy lambdify (NumPy).  Rati
 """
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -22,17 +21,10 @@ sys.path.insert(0, str(ROOT))
 
 from derive.kinds import module_for  # noqa: E402
 from derive.model import load_model  # noqa: E402
+import runtime  # noqa: E402
 from runtime.build import CFLAGS  # noqa: E402
 
 FLAGS = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
-
-
-def casadi_module(name):
-    path = ROOT / "generated" / name / f"{name}_casadi.py"
-    spec = importlib.util.spec_from_file_location(f"{name}_casadi_bench", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def per_call_python(fn, arg, number=2000):
@@ -43,8 +35,8 @@ def per_call_python(fn, arg, number=2000):
 def bench_model(name: str, tmp: Path) -> dict:
     man = json.loads((ROOT / "generated" / name / f"{name}.json").read_text())
     n = man["metadata"]["n_joints"]
-    mod = casadi_module(name)
-    fk, jac = mod.fk_pose(), mod.jacobian_geometric()
+    m = runtime.load(name)
+    fk, jac = m.casadi("fk_pose"), m.casadi("jacobian_geometric")
     q = ca.SX.sym("q", n)
     cg = ca.CodeGenerator("casadi_gen.c", {"with_header": False})
     cg.add(ca.Function("ca_fk_pose", [q], [fk(q)]))

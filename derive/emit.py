@@ -89,7 +89,8 @@ def _casadi_call(ca_name):
 
 
 for _name, _ca in {"sin": "sin", "cos": "cos", "tan": "tan", "asin": "asin", "acos": "acos", "atan": "atan",
-                   "atan2": "atan2", "sinh": "sinh", "cosh": "cosh", "tanh": "tanh", "exp": "exp",
+                   "atan2": "atan2", "sinh": "sinh", "cosh": "cosh", "tanh": "tanh", "asinh": "asinh",
+                   "acosh": "acosh", "atanh": "atanh", "exp": "exp",
                    "log": "log", "sqrt": "sqrt", "Abs": "fabs", "sign": "sign"}.items():
     setattr(_CasadiPrinter, f"_print_{_name}", _casadi_call(_ca))
 

@@ -4,6 +4,7 @@
     T = m.fk_pose(q)              # q: (6,) -> T: (4, 4)
     T = m.fk_pose(Q)              # Q: (N, 6) -> (N, 4, 4), looped in C
     ptr = m.fnptr("fk_pose")      # the C function, to hand to runtime C solvers
+    f = m.casadi("fk_pose")       # the same function as a casadi.Function over SX
 
 A model named in ``models/`` uses ``generated/<name>/`` when that code is current
 (its manifest's model hash matches the file); any other model file, or an edited
@@ -137,6 +138,7 @@ class Model:
         self.name = manifest["model"]
         self.metadata = manifest["metadata"]
         self.functions = {e["name"]: Function(self, e) for e in manifest["functions"]}
+        self._casadi = None
 
     def __getattr__(self, name):
         try:
@@ -150,6 +152,22 @@ class Model:
     def fnptr(self, name: str):
         """The C function pointer of a generated function (for runtime C solvers)."""
         return getattr(self.lib, self.functions[name].entry["c_name"])
+
+    def casadi_module(self):
+        """The generated CasADi module (``<model>_casadi.py``): one builder per function, ``functions()``."""
+        if self._casadi is None:
+            import importlib.util
+            path = self.directory / f"{self.name}_casadi.py"
+            spec = importlib.util.spec_from_file_location(f"mechgen_generated_{self.name}_casadi", path)
+            self._casadi = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(self._casadi)
+        return self._casadi
+
+    def casadi(self, name: str):
+        """A generated function rebuilt as a ``casadi.Function`` over SX (differentiable by CasADi)."""
+        if name not in self.functions:
+            raise AttributeError(f"model {self.name} has no function {name!r}")
+        return getattr(self.casadi_module(), name)()
 
     def __repr__(self):
         return f"<mechgen model {self.name} ({self.manifest['kind']}): {', '.join(self.functions)}>"

@@ -206,11 +206,15 @@ def _system(K, z):
 
 
 def newton_biquadratic(kr, z, iterations=8):
-    """Newton on the six biquadratics (4) in the rotated half-angles, vectorised over rows of z."""
+    """Newton on the six biquadratics (4) in the rotated half-angles, vectorised over rows of z;
+    rows stop once their step is below 1e-15 relative (multiple solutions converge only linearly)."""
     K = kr.reshape(6, 3, 3)
     z = z.astype(complex)
+    active = np.ones(z.shape[0], bool)
     for _ in range(iterations):
-        F, J = _system(K, z)
+        if not active.any():
+            break
+        F, J = _system(K, z[active])
         with np.errstate(all="ignore"):
             bad = ~(np.isfinite(J).all(axis=(1, 2)) & np.isfinite(F).all(axis=1))
             J[bad], F[bad] = np.eye(6), 0.0
@@ -218,7 +222,11 @@ def newton_biquadratic(kr, z, iterations=8):
                 step = np.linalg.solve(J, F[..., None])[..., 0]
             except np.linalg.LinAlgError:     # an exactly singular Jacobian somewhere: least squares
                 step = np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, F)])
-        z = z - np.where(np.isfinite(step), step, 0)
+            step = np.where(np.isfinite(step), step, 0)
+            z[active] -= step
+            done = np.abs(step).max(axis=1) <= 1e-15 * (1 + np.abs(z[active]).max(axis=1))
+        idx = np.flatnonzero(active)
+        active[idx[done | bad]] = False
     return z
 
 
@@ -260,7 +268,9 @@ class Solver:
 
     def __init__(self, model=NAME):
         from . import load
-        self.m = load(model)
+        self.m = load(model) if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__") else model
+        if self.m.manifest["kind"] != "vgt":
+            raise ValueError(f"{self.m.name} is a {self.m.manifest['kind']} model, not a vgt")
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
@@ -304,21 +314,25 @@ class Solver:
                              "distinct": len(sols)})
 
     def _recover(self, kr, pose, y3):
+        # 1. each eigenvalue's best chain, polished by Newton on (4).  A simple root gives its solution
+        #    at once; a y3 shared by several solutions is a multiple eigenvalue, known only to about
+        #    eps^(1/multiplicity): its chains within 1e3 of the best fit about equally well and converge to some of
+        #    those solutions ...
         zz, res = back_substitute(kr, y3)
         res = np.where(np.isfinite(res), res, np.inf)
-        # Candidates: an accurate eigenvalue (its best chain fits eq. 4 to 1e-8) gives its best chain; an
-        # inaccurate one (a y3 shared by several solutions is a multiple eigenvalue, known only to about
-        # eps^(1/multiplicity)) gives every chain within 1e3 of its best, since several fit about
-        # equally well.  All are polished by Newton on (4).
         best = res.min(axis=1, keepdims=True)
-        pick = res <= np.where(best < 1e-8, best, 1e3 * best)
-        cand = zz[pick & np.isfinite(res)]
-        cand = newton_biquadratic(kr, cand, 3)
-        cand = cand[np.all(np.isfinite(cand), axis=1)]
-        cand = cand[_distinct(2 * np.arctan(cand), 1e-5)]          # many chains lead to one solution
-        cand = newton_biquadratic(kr, cand, 4)
+        first = zz[np.isfinite(res) & (res <= 1e3 * best)]
+        first = newton_biquadratic(kr, first, 30)
+        first = first[np.all(np.isfinite(first), axis=1)]
+        first = first[relative_residual(kr, first).max(axis=1) < 1e-8]
+        # 2. ... whose now exact y3 is back-substituted again: every chain that fits there is a
+        #    solution with that y3, so all solutions of a multiple root are recovered, each once.
+        y3s = first[_distinct(2 * np.arctan(first[:, 5:6]), 1e-9), 5]
+        zz, res = back_substitute(kr, y3s)
+        more = zz[np.isfinite(res) & (res < 1e-6)]
+        cand = newton_biquadratic(kr, np.concatenate([first, more]), 30)
         good = np.all(np.isfinite(cand), axis=1)
-        good[good] = relative_residual(kr, cand[good]).max(axis=1) < 1e-10
+        good[good] = relative_residual(kr, cand[good]).max(axis=1) < 1e-9
         cand = cand[good]
         angles = 2 * np.arctan(cand) + OFFSETS
         keep = _distinct(angles)
@@ -396,7 +410,7 @@ def _distinct(angles: np.ndarray, tol=1e-6) -> np.ndarray:
         return np.zeros(0, int)
     f = np.exp(1j * angles)
     w = np.array([0.31, -0.57, 0.73, 0.11, -0.89, 0.43]) * (1 + 0.6j)
-    proj = f @ w
+    proj = f @ w[:f.shape[1]]
     close = np.abs(proj[:, None] - proj[None, :]) < 4 * tol
     keep = []
     for i in range(len(f)):
@@ -413,3 +427,55 @@ def half_angles(angles) -> list:
         c = math.cos(a / 2)
         out.append(None if abs(c) < 1e-12 else math.tan(a / 2))
     return out
+
+
+class Native:
+    """The runtime C of runtime/c/vgt.c (tracking step, trajectory, forward kinematics) for one model."""
+
+    STATUS = {0: "converged", 1: "invalid input", 2: "not converged", 3: "model evaluation failed",
+              4: "singular Jacobian (branch point)"}
+
+    def __init__(self, m):
+        from . import native
+        self.ffi, self.lib, self.m = native.ffi, native.lib(), m
+        f = self.ffi.new("mg_vgt_model *")
+        f.constraint_residual = self.ffi.cast("mg_vgt_constraint_fn", m.fnptr("constraint_residual"))
+        f.fk_residual = self.ffi.cast("mg_vgt_fk_fn", m.fnptr("fk_residual"))
+        f.actuator_lengths = self.ffi.cast("mg_vgt_lengths_fn", m.fnptr("actuator_lengths"))
+        self.model = f
+        self._rep = self.ffi.new("mg_vgt_report *")
+
+    def _buf(self, a):
+        return self.ffi.from_buffer("double[]", a)
+
+    def track_step(self, pose, angles, max_iter=20, tol=1e-11):
+        """(angles, lengths, report dict) of this cycle's pose, starting from the previous angles."""
+        pose = np.ascontiguousarray(pose, dtype=float).reshape(16)
+        q = np.array(angles, dtype=float).reshape(6)
+        lengths = np.empty(6)
+        self.lib.mg_vgt_track_step(self.model, self._buf(pose), self._buf(q), self._buf(lengths),
+                                   max_iter, tol, self._rep)
+        return q, lengths, self._report(self._rep)
+
+    def track(self, poses, angles_start, max_iter=20, tol=1e-11):
+        """Angles (n, 6), lengths (n, 6) and per-step status (n,) along a pose trajectory (n, 4, 4)."""
+        poses = np.ascontiguousarray(poses, dtype=float).reshape(-1, 16)
+        n = poses.shape[0]
+        start = np.ascontiguousarray(angles_start, dtype=float).reshape(6)
+        q, L = np.empty((n, 6)), np.empty((n, 6))
+        reps = self.ffi.new("mg_vgt_report[]", max(n, 1))
+        self.lib.mg_vgt_track(self.model, n, self._buf(poses), self._buf(start), self._buf(q), self._buf(L),
+                              max_iter, tol, reps)
+        return q, L, np.array([reps[i].status for i in range(n)])
+
+    def forward(self, lengths, pose_start, angles_start, max_iter=30, tol=1e-11):
+        """(pose, angles, report dict): the pose whose actuators have ``lengths``, near the start."""
+        L = np.ascontiguousarray(lengths, dtype=float).reshape(6)
+        T = np.array(pose_start, dtype=float).reshape(16)
+        q = np.array(angles_start, dtype=float).reshape(6)
+        self.lib.mg_vgt_forward(self.model, self._buf(L), self._buf(T), self._buf(q), max_iter, tol, self._rep)
+        return T.reshape(4, 4), q, self._report(self._rep)
+
+    def _report(self, rep):
+        return {"status": rep.status, "message": self.STATUS.get(rep.status, str(rep.status)),
+                "iterations": rep.iterations, "residual": rep.residual}

@@ -1,8 +1,6 @@
 """Generated C vs SymPy in high precision vs the generated CasADi functions, serial models."""
 from __future__ import annotations
 
-import importlib.util
-
 import mpmath
 import numpy as np
 import pytest
@@ -18,11 +16,7 @@ N_POINTS = 200
 
 
 def casadi_module(name):
-    path = ROOT / "generated" / name / f"{name}_casadi.py"
-    spec = importlib.util.spec_from_file_location(f"{name}_casadi_test", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return runtime.load(name).casadi_module()
 
 
 def assert_close_rel(got, ref, rtol=1e-12):

@@ -98,57 +98,47 @@ static void build_step_tables(alo_work *w)
 
 /* ---- random walk (eqs 6-8) ------------------------------------------------------------------------------------ */
 
-typedef struct { uint64_t word; int bytes_left; } byte_source;
+enum { LANES = 8 };   /* walks advanced together, one random byte each from one 64-bit draw */
 
-static unsigned next_byte(byte_source *src, mg_rng *rng)
+/* `count` (<= LANES) independent walks of `steps` +-1 steps from 0 (the cumulative sums of eq 6, r(t) of eq 7 a
+ * fair random bit): value[l] after `at` (< steps) steps, lo[l] and hi[l] the minimum and maximum over all
+ * steps+1 points. Eight steps at a time through the byte tables; the sum of the first r steps of byte b is
+ * step_sum[b & (2^r - 1)] + 8 - r. */
+static void random_walks(const alo_work *w, mg_rng *rng, int count, int steps, int at, int *value, int *lo,
+                         int *hi)
 {
-    unsigned b;
-    if (src->bytes_left == 0) {
-        src->word = mg_rng_next(rng);
-        src->bytes_left = 8;
-    }
-    b = (unsigned)(src->word & 0xFFu);
-    src->word >>= 8;
-    --src->bytes_left;
-    return b;
-}
-
-/* Partial sum of the first r (< 8) steps coded by byte b. */
-static int partial_sum(unsigned b, int r)
-{
-    int s = 0, k;
-    for (k = 0; k < r; ++k) s += ((b >> k) & 1u) ? 1 : -1;
-    return s;
-}
-
-/* A walk of `steps` +-1 steps starting at 0: its value after `at` steps and its minimum and maximum over all
- * steps+1 points (the cumulative sum of eq 6, with r(t) of eq 7 a fair random bit). */
-static void random_walk(const alo_work *w, byte_source *src, mg_rng *rng, int steps, int at,
-                        int *value, int *lo, int *hi)
-{
-    int s = 0, mn = 0, mx = 0, done = 0;
-    *value = 0;
-    while (done + 8 <= steps) {
-        unsigned b = next_byte(src, rng);
-        if (at >= done && at < done + 8) *value = s + partial_sum(b, at - done);
-        if (s + w->step_min[b] < mn) mn = s + w->step_min[b];
-        if (s + w->step_max[b] > mx) mx = s + w->step_max[b];
-        s += w->step_sum[b];
-        done += 8;
-    }
-    if (done < steps) {
-        unsigned b = next_byte(src, rng);
-        int k;
-        for (k = 0; done < steps; ++k, ++done) {
-            if (at == done) *value = s;
-            s += ((b >> k) & 1u) ? 1 : -1;
-            if (s < mn) mn = s;
-            if (s > mx) mx = s;
+    int s[LANES] = {0}, v[LANES] = {0}, mn[LANES] = {0}, mx[LANES] = {0}, l, done;
+    const signed char *sum = w->step_sum, *smin = w->step_min, *smax = w->step_max;
+    for (done = 0; done + 8 <= steps; done += 8) {
+        int r = at - done, here = r >= 0 && r < 8;
+        uint64_t bits = mg_rng_next(rng);
+        for (l = 0; l < count; ++l) {
+            unsigned b = (unsigned)(bits >> (8 * l)) & 0xFFu;
+            int low = s[l] + smin[b], high = s[l] + smax[b];
+            if (here) v[l] = s[l] + sum[b & ((1u << r) - 1u)] + 8 - r;
+            mn[l] = low < mn[l] ? low : mn[l];
+            mx[l] = high > mx[l] ? high : mx[l];
+            s[l] += sum[b];
         }
     }
-    if (at >= steps) *value = s;
-    *lo = mn;
-    *hi = mx;
+    if (done < steps) {
+        uint64_t bits = mg_rng_next(rng);
+        for (l = 0; l < count; ++l) {
+            unsigned b = (unsigned)(bits >> (8 * l)) & 0xFFu;
+            int k, d;
+            for (k = 0, d = done; d < steps; ++k, ++d) {
+                if (at == d) v[l] = s[l];
+                s[l] += ((b >> k) & 1u) ? 1 : -1;
+                mn[l] = s[l] < mn[l] ? s[l] : mn[l];
+                mx[l] = s[l] > mx[l] ? s[l] : mx[l];
+            }
+        }
+    }
+    for (l = 0; l < count; ++l) {
+        value[l] = v[l];
+        lo[l] = mn[l];
+        hi[l] = mx[l];
+    }
 }
 
 /* The ratio I of eqs (11)-(13) as in Mirjalili's code: 1 up to T/10, then 1 + 10^w t/T. */
@@ -164,19 +154,22 @@ static double shrink_ratio(int t, int T, double w_last)
     return 1.0 + pow(10.0, w) * (double)t / (double)T;
 }
 
-/* Component by component: the walk around `antlion` at iteration t, added into out[] times 1/2 (eq 15). */
-static void add_walk(const alo_work *w, const mg_alo_params *p, byte_source *src, mg_rng *rng,
-                     const double *antlion, double ratio, int t, double *out)
+/* The walk around `antlion` at iteration t, component by component, added into out[] times 1/2 (eq 15). */
+static void add_walk(const alo_work *w, const mg_alo_params *p, mg_rng *rng, const double *antlion, double ratio,
+                     int t, double *out)
 {
-    unsigned signs = next_byte(src, rng);
-    int j;
-    for (j = 0; j < p->dim; ++j) {
-        double c = p->lower[j] / ratio, d = p->upper[j] / ratio;
-        int value, lo, hi;
-        c = (signs & 1u) ? c + antlion[j] : -c + antlion[j];   /* eq (10) with the sign of the reference code */
-        d = (signs & 2u) ? d + antlion[j] : -d + antlion[j];
-        random_walk(w, src, rng, p->max_iter, t - 1, &value, &lo, &hi);
-        out[j] += 0.5 * ((double)(value - lo) * (d - c) / (double)(hi - lo) + c);   /* eq (8) */
+    unsigned signs = (unsigned)(mg_rng_next(rng) >> 62);
+    int value[LANES], lo[LANES], hi[LANES], j0, l;
+    for (j0 = 0; j0 < p->dim; j0 += LANES) {
+        int count = p->dim - j0 < LANES ? p->dim - j0 : LANES;
+        random_walks(w, rng, count, p->max_iter, t - 1, value, lo, hi);
+        for (l = 0; l < count; ++l) {
+            int j = j0 + l;
+            double c = p->lower[j] / ratio, d = p->upper[j] / ratio;
+            c = (signs & 1u) ? c + antlion[j] : -c + antlion[j];   /* eq (10), signs as in the reference code */
+            d = (signs & 2u) ? d + antlion[j] : -d + antlion[j];
+            out[j] += 0.5 * ((double)(value[l] - lo[l]) * (d - c) / (double)(hi[l] - lo[l]) + c);   /* eq (8) */
+        }
     }
 }
 
@@ -188,16 +181,23 @@ static double evaluate(mg_objective f, void *ctx, const double *x)
     return (v == v && v < HUGE_VAL) ? v : HUGE_VAL;
 }
 
-static int roulette(const alo_work *w, int n, mg_rng *rng)
+/* Roulette wheel on 1/fitness of the sorted antlions: the cumulative weights, once per iteration. */
+static void roulette_weights(const alo_work *w, int n)
 {
-    double total = 0.0, pick;
+    double total = 0.0;
     int i;
     for (i = 0; i < n; ++i) {
         double f = w->antlion_fit[i];
         total += f >= HUGE_VAL ? 0.0 : (f > 1e-300 ? 1.0 / f : 1e300);
         w->cumulative[i] = total;
     }
-    pick = mg_rng_uniform(rng) * total;
+}
+
+/* The first antlion whose cumulative weight exceeds a uniform pick of the total (0 if there is no weight). */
+static int roulette(const alo_work *w, int n, mg_rng *rng)
+{
+    double total = w->cumulative[n - 1], pick = mg_rng_uniform(rng) * total;
+    int i;
     if (!(total > 0.0) || total >= HUGE_VAL) return 0;
     for (i = 0; i < n; ++i)
         if (w->cumulative[i] > pick) return i;
@@ -243,7 +243,6 @@ int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng
                double *best_x, double *best_f, double *curve)
 {
     alo_work w;
-    byte_source src = {0u, 0};
     double elite_f;
     int n, dim, i, j, t;
 
@@ -275,12 +274,13 @@ int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng
 
     for (t = 2; t <= p->max_iter; ++t) {
         double ratio = shrink_ratio(t, p->max_iter, p->w_last);
+        roulette_weights(&w, n);
         for (i = 0; i < n; ++i) {
             double *x = w.ants + i * dim;
             int chosen = roulette(&w, n, rng);
             for (j = 0; j < dim; ++j) x[j] = 0.0;
-            add_walk(&w, p, &src, rng, w.antlions + chosen * dim, ratio, t, x);
-            add_walk(&w, p, &src, rng, w.elite, ratio, t, x);
+            add_walk(&w, p, rng, w.antlions + chosen * dim, ratio, t, x);
+            add_walk(&w, p, rng, w.elite, ratio, t, x);
             for (j = 0; j < dim; ++j) {
                 if (x[j] > p->upper[j]) x[j] = p->upper[j];
                 if (x[j] < p->lower[j]) x[j] = p->lower[j];

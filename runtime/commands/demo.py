@@ -10,7 +10,8 @@ from pathlib import Path
 
 STUDIES = [
     # (title, argv) — each a mechgen command run with --json; its plots land in out/ as well
-    ("Toz 2017 arm: forward kinematics at the home pose", ["fk", "toz2017_offset_wrist", "--q", "0,0,0,0,0,0"]),
+    ("Toz 2017 arm: forward kinematics at the home pose", ["fk", "toz2017_offset_wrist", "--q", "0,0.3,-0.5,0.4,0.6,0",
+                                                                  "--plot", "{out}/toz2017_offset_wrist_fk.png"]),
     ("Toz 2017 arm: the paper's ALO protocol (Table 3)", ["alo-table", "toz2017_offset_wrist"]),
     ("Toz 2017 arm: LM position IK of target P1", ["ik", "toz2017_offset_wrist",
                                                    "--position", "21.1736,-57.2067,276.4353"]),
@@ -36,6 +37,7 @@ def run(args) -> int:
         print(f"[{i}/{len(STUDIES)}] {title} ...", file=sys.stderr, flush=True)
         buf = io.StringIO()
         t0 = time.perf_counter()
+        argv = [a.replace("{out}", str(out)) for a in argv]
         with contextlib.redirect_stdout(buf):
             code = main([*argv, "--json"])
         secs = time.perf_counter() - t0

@@ -12,6 +12,7 @@ def add_parser(sub):
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a model name in models/ or a path to a model file")
     p.add_argument("--q", required=True, help="joint positions, comma-separated (rad; prismatic: model length)")
+    p.add_argument("--plot", metavar="PNG", help="also draw the arm at q into this PNG file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p
 
@@ -24,6 +25,9 @@ def run(args) -> int:
     q = np.array(floats(args.q, n, f"--q ({n} joint positions of {m.name})"))
     T = m.fk_pose(q)
     J = m.jacobian_geometric(q)
+    if args.plot:
+        from ..plots import serial_chain
+        serial_chain(m, q, args.plot)
     if args.json:
         emit_json({"model": m.name, "q": q.tolist(), "pose": T.tolist(), "jacobian": J.tolist(),
                    "units": m.manifest["units"]})

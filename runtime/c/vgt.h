@@ -1,0 +1,54 @@
+/* Forward kinematics and branch tracking of the triple-octahedron VGT (kind "vgt"), over generated kernels.
+ *
+ * Unknowns: angles[6] = psi1, psi2, psi3, theta1, theta2, theta3 (rad) and the pose T (row-major 4x4, model
+ * length units) of the top frame in the base frame.
+ *  - mg_vgt_track_step: the per-cycle step of a controller. Given the pose of this cycle and the angles of
+ *    the previous one, Newton on eqs (3) (6 x 6, generated Jacobian) gives this cycle's angles on the same
+ *    branch, then the actuator lengths l1..l6 to command.
+ *  - mg_vgt_forward: actuator lengths -> pose. Newton on the 12 equations (3) and l_i(angles) = lengths_i
+ *    over (angles, pose); the pose is updated on SE(3) as T <- T exp(xi), xi = (v, w) in the top frame.
+ * Both start from the values passed in (the previous solution) and so stay on its assembly branch.
+ *
+ * Embeddable C99: fixed-size stack arrays, no malloc, no mutable statics, libm only.
+ */
+#ifndef MG_VGT_H
+#define MG_VGT_H
+
+/* cdef-begin */
+/* Generated kernels (derive/vgt.py) of model m: m_constraint_residual, m_fk_residual, m_actuator_lengths. */
+typedef int (*mg_vgt_constraint_fn)(const double *pose, const double *angles, double *residual,
+                                    double *jacobian);                 /* residual[6] mm, jacobian[36] */
+typedef int (*mg_vgt_fk_fn)(const double *pose, const double *angles, const double *target,
+                            double *residual, double *jacobian);       /* residual[12], jacobian[144] */
+typedef int (*mg_vgt_lengths_fn)(const double *angles, double *lengths);  /* lengths[6] */
+
+typedef struct {
+    mg_vgt_constraint_fn constraint_residual;
+    mg_vgt_fk_fn fk_residual;
+    mg_vgt_lengths_fn actuator_lengths;
+} mg_vgt_model;
+
+typedef struct {
+    int status;        /* 0 converged, 1 invalid input, 2 not converged, 3 model evaluation failed,
+                          4 singular Jacobian (a branch point: tracking cannot continue) */
+    int iterations;    /* Newton iterations used */
+    double residual;   /* max |residual| at the answer, model length units */
+} mg_vgt_report;
+
+/* One tracking step: pose[16] of this cycle; angles[6] in: previous solution, out: this one;
+ * lengths[6] out (may be NULL). Converged when max |residual| < tol (model units). Returns report->status. */
+int mg_vgt_track_step(const mg_vgt_model *model, const double *pose, double *angles, double *lengths,
+                      int max_iter, double tol, mg_vgt_report *report);
+
+/* Track a trajectory of n poses (poses[16*n]): angles[6*n] out, angles_start[6] the solution at the start;
+ * lengths[6*n] out (may be NULL); reports[n] out (may be NULL). Returns the number of steps that converged. */
+long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const double *angles_start,
+                  double *angles, double *lengths, int max_iter, double tol, mg_vgt_report *reports);
+
+/* Forward kinematics: lengths[6] wanted; pose[16] and angles[6] in: start (e.g. the previous cycle),
+ * out: the answer. Returns report->status. */
+int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
+                   int max_iter, double tol, mg_vgt_report *report);
+/* cdef-end */
+
+#endif

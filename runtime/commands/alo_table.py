@@ -1,0 +1,128 @@
+"""``mechgen alo-table MODEL``: the paper's ALO protocol (Toz 2017, Table 3) on the model's targets.
+
+For every target of the model file: ``--runs`` Ant Lion Optimizer runs (``--ants`` ants, ``--iterations``
+iterations, run r seeded by (``--seed``, r)) minimising the position error of eq (19) through the generated
+``fk_position``, in C. Prints min / max / mean / std of the final error beside the paper's Table 3 and the time
+per run; writes the analogues of Fig. 2 (final error per trial) and Fig. 3a (best error against iteration).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..cli import UsageError, emit_json
+from ..ik import Solver
+from ..loader import load
+
+STATS = ("min", "max", "mean", "std")
+
+
+def add_parser(sub):
+    p = sub.add_parser("alo-table", help="the paper's ALO statistics (Toz 2017 Table 3, Figs. 2 and 3a)",
+                       description=__doc__)
+    p.add_argument("model", metavar="MODEL", help="a serial model with [[targets]] in its model file")
+    p.add_argument("--runs", type=int, default=30, help="runs per target (paper: 30)")
+    p.add_argument("--ants", type=int, default=40, help="ants = antlions (paper: 40)")
+    p.add_argument("--iterations", type=int, default=80, help="iterations T (paper: 80)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--w-last", type=float, default=6.0,
+                   help="exponent w of I = 1 + 10^w t/T for t > 0.95 T: 6 as in Mirjalili's paper and code "
+                        "(default), 9 as printed in Toz's eq (13)")
+    p.add_argument("--out", default="out", help="folder for the figures (default out/)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def statistics(errors: np.ndarray) -> dict:
+    """min, max, mean and sample standard deviation (as MATLAB's std) of the final errors."""
+    return {"min": float(errors.min()), "max": float(errors.max()), "mean": float(errors.mean()),
+            "std": float(errors.std(ddof=1)) if errors.size > 1 else 0.0}
+
+
+def run(args) -> int:
+    m = load(args.model)
+    if m.manifest["kind"] != "serial":
+        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; alo-table takes a serial arm")
+    targets = m.metadata.get("targets") or []
+    if not targets:
+        raise UsageError(f"{m.name}: the model file has no [[targets]]")
+    if args.runs < 1 or args.ants < 2 or args.iterations < 2:
+        raise UsageError("--runs must be >= 1, --ants and --iterations >= 2")
+    if not 0 <= args.seed < 2**64:
+        raise UsageError("--seed must be in [0, 2^64)")
+    if not 0 <= args.w_last < 300:
+        raise UsageError("--w-last must be in [0, 300)")
+    solver = Solver(m)
+    unit = m.manifest["units"].get("length", "")
+
+    rows, curves_by_target = [], {}
+    for t in targets:
+        errors, _, curves, seconds = solver.alo_study(t["position"], runs=args.runs, ants=args.ants,
+                                                      iterations=args.iterations, seed=args.seed,
+                                                      w_last=args.w_last)
+        rows.append({"name": t["name"], "target": list(t["position"]), **statistics(errors),
+                     "seconds_per_run": seconds / args.runs, "paper": t.get("paper"),
+                     "errors": errors.tolist()})
+        curves_by_target[t["name"]] = curves
+
+    figures = [] if args.no_plots else _plots(Path(args.out), m.name, rows, curves_by_target, unit)
+    if args.json:
+        emit_json({"model": m.name, "runs": args.runs, "ants": args.ants, "iterations": args.iterations,
+                   "seed": args.seed, "w_last": args.w_last, "units": m.manifest["units"], "targets": rows,
+                   "figures": [str(f) for f in figures]})
+        return 0
+    print(f"{m.name}: ALO, {args.ants} ants, {args.iterations} iterations, {args.runs} runs per target, "
+          f"seed {args.seed}; final position error [{unit}], ours | paper (Table 3)")
+    print(f"{'target':8s}" + "".join(f"{s:>22s}" for s in STATS) + f"{'ms/run':>10s}")
+    for r in rows:
+        paper = r["paper"] or {}
+        cells = "".join(f"{r[s]:>11.3e}|{paper[s]:<10.3e}" if s in paper else f"{r[s]:>11.3e}|{'-':<10s}"
+                        for s in STATS)
+        print(f"{r['name']:8s}{cells}{r['seconds_per_run'] * 1e3:>10.3f}")
+    for f in figures:
+        print(f"wrote {f}")
+    return 0
+
+
+def _plots(out: Path, name: str, rows: list[dict], curves: dict, unit: str) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in rows:
+        trials = np.arange(1, len(r["errors"]) + 1)
+        ax.semilogy(trials, r["errors"], marker="o", ms=3, lw=1, label=r["name"])
+    ax.set_xlabel("trial")
+    ax.set_ylabel(f"final position error [{unit}]")
+    ax.set_title(f"{name}: ALO final error per trial (cf. Toz 2017 Fig. 2)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    files.append(out / f"{name}_alo_fig2_final_error.png")
+    fig.savefig(files[-1], dpi=120)
+    plt.close(fig)
+
+    first = rows[0]["name"]
+    c = curves[first]
+    best = int(np.argmin(c[:, -1]))
+    iterations = np.arange(1, c.shape[1] + 1)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.fill_between(iterations, np.percentile(c, 10, axis=0), np.percentile(c, 90, axis=0), alpha=0.25,
+                    label="10-90 % of runs")
+    ax.semilogy(iterations, np.median(c, axis=0), lw=1, label="median run")
+    ax.semilogy(iterations, c[best], lw=2, label=f"best run ({c[best, -1]:.2e} {unit})")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel(f"best position error [{unit}]")
+    ax.set_title(f"{name}: ALO convergence on {first} (cf. Toz 2017 Fig. 3a)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    files.append(out / f"{name}_alo_fig3a_convergence.png")
+    fig.savefig(files[-1], dpi=120)
+    plt.close(fig)
+    return files

@@ -1,0 +1,119 @@
+"""``mechgen truss MODEL [--pose 16 numbers] [--json]``: every inverse-kinematics solution of a VGT truss.
+
+Solves eqs (3) of Xu et al. (2001) for all 128 complex solutions (counted with multiplicity) at the pose
+(the model's own pose when --pose is omitted), lists the real ones with their actuator lengths, and draws
+each real configuration into out/<model>_truss.png.
+"""
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..cli import UsageError, emit_json, floats
+from ..loader import load
+
+
+def add_parser(sub):
+    p = sub.add_parser("truss", help="VGT truss: every inverse-kinematics solution and actuator lengths",
+                       description=__doc__)
+    p.add_argument("model", metavar="MODEL", help="a vgt model name in models/ or a path to a model file")
+    p.add_argument("--pose", help="16 comma-separated numbers: the 4x4 pose of the top frame, row-major "
+                                  "(default: the model's [pose] T)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--out", default="out", help="folder for the picture (default out/)")
+    p.add_argument("--no-plot", action="store_true", help="do not draw the picture")
+    return p
+
+
+def _solution_json(s, vgt):
+    a = s.angles
+    return {"psi": a[:3].tolist(), "theta": a[3:].tolist(), "lengths": s.lengths.tolist(),
+            "residual": s.residual, "feasible": s.feasible, "note": s.note, "multiplicity": s.multiplicity,
+            "x": vgt.half_angles(a[:3]), "y": vgt.half_angles(a[3:])}
+
+
+def run(args) -> int:
+    from .. import vgt
+    m = load(args.model)
+    if m.manifest["kind"] != "vgt":
+        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; truss takes a vgt model")
+    given = np.array(floats(args.pose, 16, "--pose (4x4 row-major)") if args.pose else m.metadata["pose"])
+    given = given.reshape(4, 4)
+    if not np.allclose(given[3], [0, 0, 0, 1]):
+        raise UsageError(f"--pose: the last row must be 0, 0, 0, 1, got {given[3].tolist()}")
+    if abs(np.linalg.det(given[:3, :3])) < 1e-6:
+        raise UsageError("--pose: the rotation part is singular (not close to any rotation)")
+    solver = vgt.Solver(m)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", vgt.PoseWarning)
+        res = solver.solve(given)
+    notes = [str(w.message) for w in caught if issubclass(w.category, vgt.PoseWarning)]
+    real = res.real
+    message = (f"{len(real)} real solution(s)" if real else
+               "the pose is outside the workspace: no real solution (all solutions are complex)")
+    picture = None
+    if real and not args.no_plot:
+        picture = draw(m, res, Path(args.out) / f"{m.name}_truss.png")
+    out = {"model": m.name, "pose": res.pose.tolist(), "pose_given": given.tolist(),
+           "rotation_correction": res.rotation_correction, "warnings": notes,
+           "complex_count": res.complex_count, "distinct_solutions": len(res.solutions),
+           "real_count": len(real), "real_solutions": [_solution_json(s, vgt) for s in real],
+           "infeasible_count": sum(not s.feasible for s in real), "message": message,
+           "seconds": res.seconds, "picture": str(picture) if picture else None, "units": m.manifest["units"]}
+    if args.json:
+        emit_json(out)
+        return 0
+    for n in notes:
+        print(f"warning: {n}")
+    print(f"{m.name}: {res.complex_count} complex solutions (with multiplicity; {len(res.solutions)} distinct), "
+          f"{message}; solved in {res.seconds * 1e3:.1f} ms")
+    if real:
+        print(f"{'#':>3} {'psi1..3 [deg]':>26} {'theta1..3 [deg]':>26}  {'l1..l6 [' + m.manifest['units'].get('length', '') + ']':>44}  residual")
+        for i, s in enumerate(real, 1):
+            d = np.degrees(s.angles)
+            flag = "" if s.feasible else "  infeasible: " + s.note
+            print(f"{i:>3} {d[0]:8.3f} {d[1]:8.3f} {d[2]:8.3f} {d[3]:8.3f} {d[4]:8.3f} {d[5]:8.3f}  "
+                  + " ".join(f"{v:7.3f}" for v in s.lengths) + f"  {s.residual:.1e}{flag}")
+    if picture:
+        print(f"picture: {picture}")
+    return 0
+
+
+def draw(m, res, path: Path) -> Path:
+    """One 3-D panel per real configuration: fixed triangles, actuated triangles (thick), links."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meta = m.metadata
+    tri = {k: np.array(v) for k, v in meta["triangles"].items()}
+    R, t = res.pose[:3, :3], res.pose[:3, 3]
+    fixed = {"A1": tri["A1"], "B1": tri["B1"], "C1": tri["C1"],
+             "A4": R @ tri["A4"] + t, "B4": R @ tri["B4"] + t, "C4": R @ tri["C4"] + t}
+    links = [("A1", "A2"), ("C1", "A2"), ("A1", "B2"), ("B1", "B2"), ("B1", "C2"), ("C1", "C2"),
+             *[tuple(p) for p in meta["loop"]],
+             ("A3", "A4"), ("A3", "B4"), ("B3", "B4"), ("B3", "C4"), ("C3", "C4"), ("C3", "A4")]
+    n = len(res.real)
+    cols = min(n, 6)
+    rows = -(-n // cols)
+    fig = plt.figure(figsize=(2.6 * cols, 2.8 * rows))
+    for i, s in enumerate(res.real):
+        pts = dict(fixed)
+        pts.update(zip(("A2", "B2", "C2", "A3", "B3", "C3"), m.joint_positions(res.pose, s.angles)))
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        for names, style in ((("A1", "B1", "C1"), "k-"), (("A4", "B4", "C4"), "k-"),
+                             (("A2", "B2", "C2"), "r-"), (("A3", "B3", "C3"), "r-")):
+            loop = np.array([pts[p] for p in names + names[:1]])
+            ax.plot(*loop.T, style, lw=2)
+        for a, b in links:
+            seg = np.array([pts[a], pts[b]])
+            ax.plot(*seg.T, color="tab:blue", lw=0.8)
+        ax.set_title(f"#{i + 1}" + ("" if s.feasible else " (collapsed)"), fontsize=8)
+        ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
+    fig.suptitle(f"{m.name}: {n} real configurations (actuators red)", fontsize=10)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path

@@ -47,7 +47,9 @@ check-generated: $(STAMP)
 demo: all
 	$(VENV)/bin/mechgen demo --out out
 
-test: all check-generated
+# check before building: `make all` would otherwise regenerate stale code and hide it
+test: check-generated
+	$(MAKE) --no-print-directory all
 	$(VPY) -m pytest -q
 
 bench: all

@@ -1,0 +1,66 @@
+#include "linalg.h"
+
+#include <math.h>
+
+int mg_lu_solve(int n, double *A, double *b)
+{
+    double scale = 0.0;
+    int i, j, k;
+    for (i = 0; i < n * n; ++i)
+        if (fabs(A[i]) > scale) scale = fabs(A[i]);
+    if (!(scale > 0.0)) return 1;
+    for (k = 0; k < n; ++k) {
+        int p = k;
+        for (i = k + 1; i < n; ++i)
+            if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
+        if (!(fabs(A[p * n + k]) > 1e-14 * scale)) return 1;
+        if (p != k) {
+            double t;
+            for (j = k; j < n; ++j) {
+                t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t;
+            }
+            t = b[k]; b[k] = b[p]; b[p] = t;
+        }
+        for (i = k + 1; i < n; ++i) {
+            const double f = A[i * n + k] / A[k * n + k];
+            if (f == 0.0) continue;
+            for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (i = n - 1; i >= 0; --i) {
+        double s = b[i];
+        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        b[i] = s / A[i * n + i];
+        if (!isfinite(b[i])) return 1;
+    }
+    return 0;
+}
+
+int mg_cholesky_solve(int n, double *A, double *b)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        double s = A[j * n + j];
+        for (k = 0; k < j; ++k) s -= A[j * n + k] * A[j * n + k];
+        if (!(s > 0.0)) return 1;
+        s = sqrt(s);
+        A[j * n + j] = s;
+        for (i = j + 1; i < n; ++i) {
+            double t = A[i * n + j];
+            for (k = 0; k < j; ++k) t -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = t / s;
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        double t = b[i];
+        for (k = 0; k < i; ++k) t -= A[i * n + k] * b[k];
+        b[i] = t / A[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        double t = b[i];
+        for (k = i + 1; k < n; ++k) t -= A[k * n + i] * b[k];
+        b[i] = t / A[i * n + i];
+    }
+    return 0;
+}

@@ -251,9 +251,10 @@ def derive(model: Model) -> Spec:
     if min(damping) < 0 or min(gamma) <= 0:
         raise ctl.error("gamma", "damping >= 0 and gamma > 0", [float(v) for v in (*damping, *gamma)])
     sim = root.table("simulation")
-    sim.check_keys(["duration", "alpha", "beta", "tangency_gain", "step", "rtol", "atol"])
-    sim_meta = {k: sim.float(k, positive=True) for k in ("duration", "alpha", "beta", "tangency_gain", "step",
-                                                         "rtol", "atol")}
+    sim_keys = ["duration", "alpha", "beta", "adaptive_alpha", "adaptive_beta", "tangency_gain", "step", "rtol",
+                "atol"]
+    sim.check_keys(sim_keys)
+    sim_meta = {k: sim.float(k, positive=True) for k in sim_keys}
     units = {k: root.table("units").str(k) for k in root.table("units").keys()}
 
     sysm = System(fingers, mass, inertia)
@@ -314,6 +315,14 @@ def derive(model: Model) -> Spec:
                  (I_q, I_u, I_p0), (Output("kinetic", sp.Matrix([kin]), "1/2 u^T M u", "J"),
                                     Output("potential", sp.Matrix([pot]), "f_d |O1-O2|^2/(2(r1+r2)) + "
                                            "sum r_i^2 (p_i-p_i(0))^2/(2 gamma_i)", "J"))),
+        Function("dynamics_terms", "everything one KKT evaluation needs, with shared subexpressions: M, "
+                 "F + tau, A, bias, the six constraint residuals, s' and the controller's potential",
+                 (I_q, I_s, I_u, I_p0, I_r0),
+                 (Output("M", M, f"{nq}x{nq} mass matrix"), Output("rhs", F + tau, "forcing + control"),
+                  Output("A", A, f"4x{nq} constraint matrix"), Output("bias", bias, "d/dt(A) u"),
+                  Output("phi", residual, "Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0), T1, T2", "m"),
+                  Output("sdot", sdot, "arclength rates", "m/s"),
+                  Output("potential", sp.Matrix([pot]), "controller potential", "J"))),
         Function("geometry", "points for plots and identities", (I_q, I_s),
                  (Output("joints", points, f"{len(points) // 2}x2 finger joint points, finger 1 base to tip "
                          "centre, then finger 2", "m"),

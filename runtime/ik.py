@@ -154,25 +154,32 @@ class Solver:
                            raw["orientation_error"].copy(), raw["iterations"].copy(), seconds)
 
     # -- the paper's Ant Lion Optimizer --------------------------------------------------------------------------
-    def alo_study(self, target, runs=30, ants=40, iterations=80, seed=0, w_last=6.0):
+    def alo_study(self, target, runs=30, ants=40, iterations=80, seed=0, w_last=6.0, reference_code=False):
         """``runs`` ALO runs on the position target (run r seeded by (seed, r)), bounds the joint limits.
+        ``reference_code`` reproduces Mirjalili's MATLAB code (antlion fitness frozen at its initial values for
+        the roulette wheel and the merge with the ants; see runtime/c/alo.h).
         Returns (errors (runs,), q (runs, n), curves (runs, iterations): best error after each iteration,
-        seconds: wall time of all runs)."""
+        seconds: wall time of all runs, in C)."""
         if ants < 2 or iterations < 2 or runs < 1:
             raise ValueError("ALO needs ants >= 2, iterations >= 2 and runs >= 1")
         target = np.ascontiguousarray(np.asarray(target, float).reshape(3))
         errors, q = np.empty(runs), np.empty((runs, self.n))
         curves = np.empty((runs, iterations))
+        params = native.ffi.new("mg_alo_params *")
+        params.dim, params.n_agents, params.max_iter = self.n, ants, iterations
+        params.w_last, params.reference_code = float(w_last), int(bool(reference_code))
+        params.lower = params.upper = native.ffi.NULL
         work = native.ffi.new("char[]", int(self.lib.mg_alo_workspace_bytes(self.n, ants)))
         t0 = time.perf_counter()
-        status = self.lib.mg_ik_alo_study(self._robot, _ptr(target), ants, iterations, float(w_last), seed, runs,
-                                          work, _ptr(errors), _ptr(q), _ptr(curves))
+        status = self.lib.mg_ik_alo_study(self._robot, _ptr(target), params, seed, runs, work, _ptr(errors),
+                                          _ptr(q), _ptr(curves))
         seconds = time.perf_counter() - t0
         if status:
             raise ValueError("invalid ALO parameters")
         return errors, q, curves, seconds
 
-    def alo_solve(self, position, ants=40, iterations=80, seed=0, w_last=6.0) -> Result:
-        """One ALO run on a position target, as a Result (success when the error is below 1e-3 model units)."""
-        errors, q, curves, seconds = self.alo_study(position, 1, ants, iterations, seed, w_last)
-        return Result(q[0], bool(errors[0] < 1e-3), float(errors[0]), None, iterations, 1, seconds)
+    def alo_solve(self, position, ants=40, iterations=80, seed=0, w_last=6.0, reference_code=False,
+                  tol=1e-3) -> Result:
+        """One ALO run on a position target, as a Result; success when the error is below ``tol`` (model units)."""
+        errors, q, curves, seconds = self.alo_study(position, 1, ants, iterations, seed, w_last, reference_code)
+        return Result(q[0], bool(errors[0] < tol), float(errors[0]), None, iterations, 1, seconds)

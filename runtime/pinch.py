@@ -13,10 +13,8 @@ import numpy as np
 from . import native
 from .loader import load
 
-FUNCTIONS = {  # struct field -> (generated function, cffi type)
-    "mass_matrix": "mg_pinch_fn1", "forcing": "mg_pinch_fn2", "constraint_jacobian": "mg_pinch_fn2",
-    "constraint_bias": "mg_pinch_fn3", "s_rate": "mg_pinch_fn3", "control": "mg_pinch_fn3",
-    "constraint_residual": "mg_pinch_fn3", "contact_jacobian": "mg_pinch_fn2", "energy": "mg_pinch_fn3_2",
+FUNCTIONS = {  # struct field (= generated function) -> cffi type
+    "dynamics_terms": "mg_pinch_fn5_7", "constraint_residual": "mg_pinch_fn3", "contact_jacobian": "mg_pinch_fn2",
 }
 
 
@@ -100,7 +98,8 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     duration = sim["duration"] if duration is None else duration
     if not (np.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be a finite number >= 0, got {duration}")
-    st = model_struct(m, sim["alpha"] if alpha is None else alpha, sim["beta"] if beta is None else beta)
+    key = "" if method == "rk4" else "adaptive_"
+    st = model_struct(m, sim[key + "alpha"] if alpha is None else alpha, sim[key + "beta"] if beta is None else beta)
     nq = st.nq
     q = ffi.new("double[]", list(meta["q0"] if q0 is None else q0))
     s = ffi.new("double[]", list(meta["s0"] if s0 is None else s0))
@@ -144,3 +143,34 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     if code and raise_on_failure:
         raise PinchError(f"{m.name}: run stopped at t = {rep.t:.6g} s: {result.status_text}", result)
     return result
+
+
+def equilibrium_identities(m, q, s, lam, p0) -> dict:
+    """Residuals of the identities a rest state must satisfy (all zero at equilibrium, units N or N m).
+
+    With u = u' = 0 the equations give  sum_i (f_i n_i + lambda_i b_i) = 0  and zero moment about the mass
+    centre (object rows (25)-(27)); finger i's rows give  f_i n_i + lambda_i b_i = -(-1)^i f_d/(r1+r2)
+    (O_01 - O_02)  (the contact force balances the controller's opposing force; needs J_i of rank 2) and,
+    because e_i is not in the range of J_iᵀ for the 3-link finger (and through the object balance for
+    the 2-link one),  lambda_i = iota_i r_i (p_i - p_i(0)) / gamma_i.
+    """
+    meta = m.metadata
+    joints, contacts, normals, tangents = m.geometry(np.asarray(q, float), np.asarray(s, float))
+    f, lt = lam[:2], lam[2:]
+    n1 = meta["finger_dofs"][0]
+    tips = [joints[n1], joints[-1]]
+    force = [f[i] * normals[i] + lt[i] * tangents[i] for i in range(2)]
+    centre = np.asarray(q[-3:-1], float)
+    moment = sum((contacts[i] - centre)[0] * force[i][1] - (contacts[i] - centre)[1] * force[i][0] for i in range(2))
+    ctl = meta["control"]
+    k = ctl["f_d"] / sum(meta["tip_radius"])
+    p = [float(np.sum(q[:n1])), float(np.sum(q[n1:len(q) - 3]))]
+    lam_rel = [lt[i] - meta["inward"][i] * meta["tip_radius"][i] * (p[i] - p0[i]) / ctl["gamma"][i]
+               for i in range(2)]
+    opposing = [force[0] + k * (tips[0] - tips[1]), force[1] - k * (tips[0] - tips[1])]
+    return {
+        "net_force": float(np.linalg.norm(force[0] + force[1])),
+        "net_moment": float(abs(moment)),
+        "lambda_minus_N": [float(v) for v in lam_rel],
+        "contact_force_minus_opposing": [float(np.linalg.norm(v)) for v in opposing],
+    }

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.optimize import linear_sum_assignment
 
 NAME = "xu2001_triple_octahedron"
 # Generic offsets of the six half-angle variables (psi1..3, theta1..3) [rad]: any values work except
@@ -39,6 +40,24 @@ PAIRS = ((0, 3), (0, 5), (2, 5), (2, 4), (1, 4), (1, 3))
 
 class PoseWarning(UserWarning):
     pass
+
+
+def single_thread_blas() -> None:
+    """Run OpenBLAS on one thread: for the 128x128 eigenproblem threads cost 5-10x more than they
+    give (measured on 2 cores).  Best effort: finds the OpenBLAS that numpy/scipy loaded (Linux)."""
+    import ctypes
+    try:
+        libs = {line.split()[-1] for line in open("/proc/self/maps") if "openblas" in line.lower()}
+    except OSError:
+        return
+    for path in libs:
+        lib = ctypes.CDLL(path)
+        for name in ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
+                     "openblas_set_num_threads"):
+            fn = getattr(lib, name, None)
+            if fn is not None:
+                fn(1)
+                break
 
 
 def nearest_pose(T) -> tuple[np.ndarray, float]:
@@ -131,6 +150,29 @@ def companion_roots(M: np.ndarray, row_degrees) -> np.ndarray:
     return sla.eigvals(A, B, check_finite=False, overwrite_a=True, overwrite_b=True)
 
 
+def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 1) -> np.ndarray:
+    """Newton on det(sum_j lam^j M[j]) = 0 from each eigenvalue, with det'/det = trace(M^-1 M').
+
+    The eigenvalue solver's backward error is relative to the whole linearisation; evaluating the
+    20x20 matrix itself is better conditioned, so one step gains several digits on simple roots.
+    Steps that would not be finite (an exactly singular M) keep the eigenvalue."""
+    lam = lam[np.isfinite(lam)].astype(complex)
+    j = np.arange(M.shape[0])
+    for _ in range(steps):
+        with np.errstate(all="ignore"):
+            pw = lam[:, None] ** j[None, :]
+            dpw = np.where(j[None, :] > 0, j[None, :] * lam[:, None] ** np.maximum(j - 1, 0)[None, :], 0)
+            Mv = np.einsum("nj,jab->nab", pw, M)
+            Md = np.einsum("nj,jab->nab", dpw, M)
+            try:
+                tr = np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
+            except np.linalg.LinAlgError:
+                break
+            step = 1.0 / tr
+        lam = lam - np.where(np.isfinite(step) & (np.abs(step) < 0.1 * (1 + np.abs(lam))), step, 0)
+    return lam
+
+
 def _quadratic_roots(a, b, c):
     """Both roots of a t^2 + b t + c (complex, vectorised), cancellation-free."""
     disc = np.sqrt(b * b - 4 * a * c + 0j)
@@ -207,7 +249,7 @@ def _system(K, z):
 
 def newton_biquadratic(kr, z, iterations=8):
     """Newton on the six biquadratics (4) in the rotated half-angles, vectorised over rows of z;
-    rows stop once their step is below 1e-15 relative (multiple solutions converge only linearly)."""
+    rows stop once their step is below 1e-13 relative (multiple solutions converge only linearly)."""
     K = kr.reshape(6, 3, 3)
     z = z.astype(complex)
     active = np.ones(z.shape[0], bool)
@@ -224,7 +266,7 @@ def newton_biquadratic(kr, z, iterations=8):
                 step = np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, F)])
             step = np.where(np.isfinite(step), step, 0)
             z[active] -= step
-            done = np.abs(step).max(axis=1) <= 1e-15 * (1 + np.abs(z[active]).max(axis=1))
+            done = np.abs(step).max(axis=1) <= 1e-13 * (1 + np.abs(z[active]).max(axis=1))
         idx = np.flatnonzero(active)
         active[idx[done | bad]] = False
     return z
@@ -271,13 +313,14 @@ class Solver:
         self.m = load(model) if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__") else model
         if self.m.manifest["kind"] != "vgt":
             raise ValueError(f"{self.m.name} is a {self.m.manifest['kind']} model, not a vgt")
+        single_thread_blas()
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
 
     # --- the elimination -------------------------------------------------------------------------
-    def eliminant_roots(self, kr: np.ndarray) -> np.ndarray:
-        """The 128 roots y3 (rotated) of det (18), with multiplicity, as eigenvalues."""
+    def eliminant_roots(self, kr: np.ndarray):
+        """The 128 roots y3 (rotated) of det (18), with multiplicity, as eigenvalues; and (18) itself."""
         m = self.m
         # normalise each equation: the eliminant's roots do not change, the numbers stay O(1)
         kr = kr / np.abs(kr).max(axis=1, keepdims=True)
@@ -289,7 +332,7 @@ class Solver:
         p /= np.abs(p).max()
         q = q / np.abs(q).max()
         M = sylvester_18(p, q)                          # eq (18), coefficients of y3^j
-        return companion_roots(M, [16] * 4 + [4] * 16)
+        return companion_roots(M, [16] * 4 + [4] * 16), M
 
     # --- everything --------------------------------------------------------------------------------
     def solve(self, T) -> Result:
@@ -303,37 +346,43 @@ class Solver:
         t0 = time.perf_counter()
         k = self.m.biquadratic_coefficients(pose)
         kr = rotate_k(k)
-        y3 = self.eliminant_roots(kr)
+        y3, M = self.eliminant_roots(kr)
         finite = np.isfinite(y3)
-        sols = self._recover(kr, pose, y3[finite])
+        sols = self._recover(kr, pose, refine_roots(M, y3[finite]))
         seconds = time.perf_counter() - t0
         real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
-        count = sum(s.multiplicity for s in sols)
-        return Result(pose, count, sols, real, seconds, corr,
-                      stats={"eigenvalues": int(y3.size), "finite_eigenvalues": int(finite.sum()),
-                             "distinct": len(sols)})
+        # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
+        # those at infinity included (infinite eigenvalues)
+        return Result(pose, int(y3.size), sols, real, seconds, corr,
+                      stats={"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
+                             "multiplicity_sum": sum(s.multiplicity for s in sols)})
 
     def _recover(self, kr, pose, y3):
-        # 1. each eigenvalue's best chain, polished by Newton on (4).  A simple root gives its solution
-        #    at once; a y3 shared by several solutions is a multiple eigenvalue, known only to about
-        #    eps^(1/multiplicity): its chains within 1e3 of the best fit about equally well and converge to some of
-        #    those solutions ...
         zz, res = back_substitute(kr, y3)
         res = np.where(np.isfinite(res), res, np.inf)
+        # 1. Each eigenvalue's best chain, polished by Newton on (4): a simple, well-conditioned root
+        #    gives its solution at once.  A y3 shared by several solutions is a multiple eigenvalue,
+        #    known only to about eps^(1/multiplicity), and roots near such a cluster are disturbed
+        #    too: when even the best chain fits eq. 4 worse than 1e-8, every chain within 1e3 of it
+        #    fits about as well, and all are polished.
         best = res.min(axis=1, keepdims=True)
-        first = zz[np.isfinite(res) & (res <= 1e3 * best)]
-        first = newton_biquadratic(kr, first, 30)
-        first = first[np.all(np.isfinite(first), axis=1)]
-        first = first[relative_residual(kr, first).max(axis=1) < 1e-8]
-        # 2. ... whose now exact y3 is back-substituted again: every chain that fits there is a
-        #    solution with that y3, so all solutions of a multiple root are recovered, each once.
-        y3s = first[_distinct(2 * np.arctan(first[:, 5:6]), 1e-9), 5]
-        zz, res = back_substitute(kr, y3s)
-        more = zz[np.isfinite(res) & (res < 1e-6)]
-        cand = newton_biquadratic(kr, np.concatenate([first, more]), 30)
-        good = np.all(np.isfinite(cand), axis=1)
-        good[good] = relative_residual(kr, cand[good]).max(axis=1) < 1e-9
-        cand = cand[good]
+        pick = np.isfinite(res) & ((res == best) | ((best > 1e-8) & (res <= 1e3 * best)))
+        found = self._with_shared_y3(kr, self._polish(kr, zz[pick]))
+        # 3. Chains may converge to solutions found already.  The eigenvalues left over once every
+        #    solution has taken its nearest one are tried again with every chain within 1e3 of their best.
+        for _ in range(3):
+            lost = _unmatched(y3, found[:, 5])
+            if not lost.any():
+                break
+            r = res[lost]
+            starts = zz[lost][np.isfinite(r) & (r <= 1e3 * r.min(axis=1, keepdims=True))]
+            new = self._with_shared_y3(kr, self._polish(kr, starts))
+            merged = np.concatenate([found, new])
+            merged = merged[_distinct(2 * np.arctan(merged), 1e-7)]
+            if len(merged) == len(found):
+                break
+            found = merged
+        cand = found
         angles = 2 * np.arctan(cand) + OFFSETS
         keep = _distinct(angles)
         rcond = reciprocal_condition(kr, cand[keep]) if keep.size else np.zeros(0)
@@ -341,6 +390,24 @@ class Solver:
         self._multiplicities(sols, rcond, np.tan((np.array([s.angles[5] for s in sols]) - OFFSETS[5]) / 2)
                              if sols else np.zeros(0), y3)
         return sols
+
+    @staticmethod
+    def _polish(kr, z, tol=1e-9):
+        """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""
+        z = newton_biquadratic(kr, z, 40)
+        z = z[np.all(np.isfinite(z), axis=1)]
+        z = z[relative_residual(kr, z).max(axis=1) < tol]
+        return z[_distinct(2 * np.arctan(z), 1e-7)]
+
+    def _with_shared_y3(self, kr, found):
+        """2. Back-substitute again at each (now exact) y3 of ``found``: every chain that fits there
+        is a solution with that y3, so all solutions of a multiple root are recovered, each once."""
+        if len(found) == 0:
+            return found
+        y3s = found[_distinct(2 * np.arctan(found[:, 5:6]), 1e-9), 5]
+        zz, res = back_substitute(kr, y3s)
+        more = zz[np.isfinite(res) & (res < 1e-6)]
+        return self._polish(kr, np.concatenate([found, more]))
 
     def _finish(self, pose, a):
         if np.max(np.abs(a.imag)) < 1e-7:
@@ -401,23 +468,42 @@ class Solver:
                     sols[i].multiplicity += base + (1 if j < rest else 0)
 
 
-def _distinct(angles: np.ndarray, tol=1e-6) -> np.ndarray:
-    """Indices of the distinct rows among complex angle 6-vectors (compared through exp(i angle)).
+def _unmatched(y3, ys):
+    """Eigenvalues y3 left over when each solution (its y3 in ys) takes one, nearest first
+    (an optimal assignment of the relative distances); all True when there are no solutions."""
+    lost = np.ones(y3.size, bool)
+    if ys.size:
+        cost = np.abs(y3[:, None] - ys[None, :]) / (1 + np.abs(ys[None, :]))
+        rows, _ = linear_sum_assignment(cost)
+        lost[rows] = False
+    return lost
 
-    Rows are first compared through one generic linear combination (equal rows give equal values),
-    and only the pairs that agree there are compared in full."""
-    if len(angles) == 0:
+
+_PROBE = np.array([0.31, -0.57, 0.73, 0.11, -0.89, 0.43]) * (1 + 0.6j)
+
+
+def _distinct(angles: np.ndarray, tol=1e-6) -> np.ndarray:
+    """Indices of the distinct rows among complex angle vectors (compared through exp(i angle)).
+
+    Rows are first compared through one generic linear combination (equal rows give equal values);
+    only pairs that agree there are compared in full.  The first row of each set of equal ones stays."""
+    n = len(angles)
+    if n == 0:
         return np.zeros(0, int)
     f = np.exp(1j * angles)
-    w = np.array([0.31, -0.57, 0.73, 0.11, -0.89, 0.43]) * (1 + 0.6j)
-    proj = f @ w[:f.shape[1]]
-    close = np.abs(proj[:, None] - proj[None, :]) < 4 * tol
-    keep = []
-    for i in range(len(f)):
-        js = np.flatnonzero(close[i, :i])
-        if js.size == 0 or not any(np.abs(f[j] - f[i]).max() < tol for j in js):
-            keep.append(i)
-    return np.array(keep, int)
+    proj = f @ _PROBE[:f.shape[1]]
+    order = np.argsort(proj.real)
+    pr = proj.real[order]
+    dup = np.zeros(n, bool)
+    # candidate pairs: neighbours in the sorted projection closer than the tolerance
+    window = np.searchsorted(pr, pr + 4 * tol, side="right")
+    for shift in range(1, int((window - np.arange(n)).max(initial=1))):
+        i = order[:n - shift]
+        j = order[shift:]
+        near = (np.abs(proj[i] - proj[j]) < 4 * tol) & (np.abs(f[i] - f[j]).max(axis=1) < tol)
+        later = np.maximum(i, j)[near]
+        dup[later] = True
+    return np.flatnonzero(~dup)
 
 
 def half_angles(angles) -> list:

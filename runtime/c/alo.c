@@ -43,6 +43,7 @@ double mg_rng_uniform(mg_rng *rng) { return (double)(mg_rng_next(rng) >> 11) * 0
 typedef struct {
     double *antlions;      /* [n*dim] sorted by fitness, best first */
     double *antlion_fit;   /* [n] */
+    double *frozen_fit;    /* [n] fitness of the initial sorted antlions (reference_code) */
     double *ants;          /* [n*dim] */
     double *ant_fit;       /* [n] */
     double *merged;        /* [n*dim] next antlion population */
@@ -58,7 +59,7 @@ typedef struct {
 size_t mg_alo_workspace_bytes(int dim, int n_agents)
 {
     size_t d = dim > 0 ? (size_t)dim : 0, n = n_agents > 0 ? (size_t)n_agents : 0;
-    return sizeof(double) * (3 * n * d + 4 * n + d) + sizeof(int) * n + 3 * 256;
+    return sizeof(double) * (3 * n * d + 5 * n + d) + sizeof(int) * n + 3 * 256;
 }
 
 static alo_work carve(void *work, size_t dim, size_t n)
@@ -67,6 +68,7 @@ static alo_work carve(void *work, size_t dim, size_t n)
     double *p = (double *)work;
     w.antlions = p;      p += n * dim;
     w.antlion_fit = p;   p += n;
+    w.frozen_fit = p;    p += n;
     w.ants = p;          p += n * dim;
     w.ant_fit = p;       p += n;
     w.merged = p;        p += n * dim;
@@ -182,12 +184,12 @@ static double evaluate(mg_objective f, void *ctx, const double *x)
 }
 
 /* Roulette wheel on 1/fitness of the sorted antlions: the cumulative weights, once per iteration. */
-static void roulette_weights(const alo_work *w, int n)
+static void roulette_weights(const alo_work *w, const double *fitness, int n)
 {
     double total = 0.0;
     int i;
     for (i = 0; i < n; ++i) {
-        double f = w->antlion_fit[i];
+        double f = fitness[i];
         total += f >= HUGE_VAL ? 0.0 : (f > 1e-300 ? 1.0 / f : 1e300);
         w->cumulative[i] = total;
     }
@@ -221,15 +223,15 @@ static void sort_indices(int *order, const double *key, int n)
     }
 }
 
-/* New antlions: the best n of the (sorted) antlions followed by the ants, stable (eq 14). */
-static void select_antlions(alo_work *w, int n, int dim)
+/* New antlions: the best n of the antlions (sorted, with fitness `fit`) followed by the ants, stable (eq 14). */
+static void select_antlions(alo_work *w, const double *fit, int n, int dim)
 {
     int a = 0, b = 0, k;
     sort_indices(w->order, w->ant_fit, n);
     for (k = 0; k < n; ++k) {
-        if (b >= n || (a < n && w->antlion_fit[a] <= w->ant_fit[w->order[b]])) {
+        if (b >= n || (a < n && fit[a] <= w->ant_fit[w->order[b]])) {
             copy(w->merged + k * dim, w->antlions + a * dim, dim);
-            w->merged_fit[k] = w->antlion_fit[a++];
+            w->merged_fit[k] = fit[a++];
         } else {
             copy(w->merged + k * dim, w->ants + w->order[b] * dim, dim);
             w->merged_fit[k] = w->ant_fit[w->order[b++]];
@@ -268,13 +270,15 @@ int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng
         copy(w.antlions + i * dim, w.ants + w.order[i] * dim, dim);
         w.antlion_fit[i] = w.ant_fit[w.order[i]];
     }
+    copy(w.frozen_fit, w.antlion_fit, n);
     copy(w.elite, w.antlions, dim);
     elite_f = w.antlion_fit[0];
     if (curve) curve[0] = elite_f;
 
     for (t = 2; t <= p->max_iter; ++t) {
         double ratio = shrink_ratio(t, p->max_iter, p->w_last);
-        roulette_weights(&w, n);
+        const double *fit = p->reference_code ? w.frozen_fit : w.antlion_fit;
+        roulette_weights(&w, fit, n);
         for (i = 0; i < n; ++i) {
             double *x = w.ants + i * dim;
             int chosen = roulette(&w, n, rng);
@@ -287,7 +291,7 @@ int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng
             }
             w.ant_fit[i] = evaluate(objective, ctx, x);
         }
-        select_antlions(&w, n, dim);
+        select_antlions(&w, fit, n, dim);
         if (w.antlion_fit[0] < elite_f) {
             copy(w.elite, w.antlions, dim);
             elite_f = w.antlion_fit[0];

@@ -15,6 +15,9 @@
  *   - the ant is the mean of the walk around the roulette antlion and the walk around the elite (eq 15),
  *     clipped to [lb, ub], and evaluated (eq 9);
  *   - antlions and ants are merged and the best n become the antlions (eq 14); the elite is kept.
+ * reference_code = 1 reproduces a quirk of Mirjalili's MATLAB code: the antlion fitness it uses for the roulette
+ * wheel and for the merge with the ants stays that of the initial sorted antlions (by rank) for the whole run
+ * (the variable sorted_antlion_fitness is never updated), so ants replace antlions far more often.
  */
 #ifndef MG_ALO_H
 #define MG_ALO_H
@@ -43,6 +46,7 @@ typedef struct {
     const double *lower;   /* [dim] search bounds lb, finite */
     const double *upper;   /* [dim] search bounds ub, finite, > lower */
     double w_last;         /* exponent w for t > 0.95 T: 6 (Mirjalili) or 9 (Toz eq 13 as printed) */
+    int reference_code;    /* 0: as both papers describe; 1: frozen antlion fitness as in Mirjalili's code */
 } mg_alo_params;
 
 /* Bytes of workspace a run with these sizes needs. */

@@ -18,7 +18,10 @@
 
 #include <stdint.h>
 
+#include "alo.h"
+
 /* cdef-begin */
+/* (declarations of alo.h, which this block uses, come first: runtime/native.py reads headers in name order) */
 enum { MG_IK_MAX_JOINTS = 16 };
 
 /* Generated kernels: q[n] -> T[16] (fk_pose, row-major 4x4), p[3] (fk_position) or J[6*n] (jacobian_geometric,
@@ -77,11 +80,12 @@ typedef struct {
 } mg_ik_alo_objective;
 double mg_ik_position_error(const double *q, void *ctx);
 
-/* The paper's protocol on one target: `runs` ALO runs with seeds (seed, stream r), bounds the joint limits.
- * work: mg_alo_workspace_bytes(n, ants) bytes. Outputs errors[runs], q_best[runs*n], curves[runs*iterations]
- * (best error after each iteration; may be NULL). Returns 0, or 1 on invalid input. */
-int mg_ik_alo_study(const mg_ik_robot *robot, const double *target, int ants, int iterations, double w_last,
-                    uint64_t seed, int runs, void *work, double *errors, double *q_best, double *curves);
+/* The paper's protocol on one target: `runs` ALO runs with seeds (seed, stream r). params gives n_agents,
+ * max_iter, w_last and initial_roulette; its dim is the robot's n and, when params->lower is NULL, the bounds
+ * are the joint limits. work: mg_alo_workspace_bytes(n, n_agents) bytes. Outputs errors[runs], q_best[runs*n],
+ * curves[runs*max_iter] (best error after each iteration; may be NULL). Returns 0, or 1 on invalid input. */
+int mg_ik_alo_study(const mg_ik_robot *robot, const double *target, const mg_alo_params *params, uint64_t seed,
+                    int runs, void *work, double *errors, double *q_best, double *curves);
 /* cdef-end */
 
 #endif

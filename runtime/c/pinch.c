@@ -61,9 +61,8 @@ static int lu_solve(int n, double *a, double *b)
 
 static int valid(const mg_pinch_model *m)
 {
-    return m && m->nq >= 4 && m->nq <= MAXQ && m->n1 >= 1 && m->n1 <= m->nq - 4 && m->mass_matrix &&
-           m->forcing && m->constraint_jacobian && m->constraint_bias && m->s_rate && m->control &&
-           m->constraint_residual && m->contact_jacobian && m->energy;
+    return m && m->nq >= 5 && m->nq <= MAXQ && m->n1 >= 1 && m->n1 <= m->nq - 4 && m->dynamics_terms &&
+           m->constraint_residual && m->contact_jacobian;
 }
 
 int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
@@ -106,20 +105,28 @@ int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask,
     return MG_PINCH_OK;
 }
 
-int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam)
+/* The right-hand side; obs (may be NULL) receives kinetic energy, potential and max |phi| at z. */
+static int eval_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam, double *obs)
 {
     const int nq = m->nq, nk = nq + 4;
     const double *q = z, *s = z + nq, *u = z + nq + 2;
-    double K[MAXK * MAXK], rhs[MAXK], M[MAXQ * MAXQ], A[4 * MAXQ], F[MAXQ], tau[MAXQ], bias[4], phi[6];
-    if (m->mass_matrix(q, M) || m->forcing(q, u, F) || m->constraint_jacobian(q, s, A) ||
-        m->constraint_bias(q, s, u, bias) || m->control(q, u, m->p0, tau) ||
-        m->constraint_residual(q, s, m->rbar0, phi) || m->s_rate(q, s, u, zdot + nq))
+    double K[MAXK * MAXK], rhs[MAXK], M[MAXQ * MAXQ], A[4 * MAXQ], F[MAXQ], bias[4], phi[6], pot;
+    if (m->dynamics_terms(q, s, u, m->p0, m->rbar0, M, F, A, bias, phi, zdot + nq, &pot))
         return MG_PINCH_EVAL_FAILED;
+    if (obs) {
+        double kin = 0.0, viol = 0.0;
+        for (int i = 0; i < nq; ++i)
+            for (int j = 0; j < nq; ++j) kin += 0.5 * u[i] * M[i * nq + j] * u[j];
+        for (int i = 0; i < 6; ++i) viol = fmax(viol, fabs(phi[i]));
+        obs[0] = kin;
+        obs[1] = pot;
+        obs[2] = viol;
+    }
     memset(K, 0, sizeof(double) * (size_t)(nk * nk));
     for (int i = 0; i < nq; ++i) {
         for (int j = 0; j < nq; ++j) K[i * nk + j] = M[i * nq + j];
         for (int r = 0; r < 4; ++r) K[i * nk + nq + r] = K[(nq + r) * nk + i] = A[r * nq + i];
-        rhs[i] = F[i] + tau[i];
+        rhs[i] = F[i];
     }
     for (int r = 0; r < 4; ++r) {
         double au = 0.0;
@@ -135,16 +142,10 @@ int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double 
     return MG_PINCH_OK;
 }
 
-/* Energy and constraint violation at z; returns 0 or MG_PINCH_EVAL_FAILED. */
-static int observe(const mg_pinch_model *m, const double *z, double *kin, double *pot, double *viol)
+int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam)
 {
-    const int nq = m->nq;
-    double phi[6];
-    if (m->energy(z, z + nq + 2, m->p0, kin, pot) || m->constraint_residual(z, z + nq, m->rbar0, phi))
-        return MG_PINCH_EVAL_FAILED;
-    *viol = 0.0;
-    for (int i = 0; i < 6; ++i) *viol = fmax(*viol, fabs(phi[i]));
-    return MG_PINCH_OK;
+    if (!valid(m) || !z || !zdot) return MG_PINCH_BAD_ARGUMENT;
+    return eval_rhs(m, z, zdot, lam, NULL);
 }
 
 typedef struct {
@@ -153,16 +154,16 @@ typedef struct {
     int capacity, width;
 } tracker;
 
-static int record(const mg_pinch_model *m, tracker *tr, mg_pinch_report *rep, double t, const double *z,
-                  const double *lam, int sample)
+/* Book-keeping after an accepted step: obs = (kinetic, potential, max|phi|) at z, from eval_rhs. */
+static void record(const mg_pinch_model *m, tracker *tr, mg_pinch_report *rep, double t, const double *z,
+                   const double *lam, const double *obs, int sample)
 {
-    double kin, pot, viol;
-    if (observe(m, z, &kin, &pot, &viol)) return MG_PINCH_EVAL_FAILED;
     const int nz = 2 * m->nq + 2;
-    rep->max_violation = fmax(rep->max_violation, viol);
-    if (rep->steps == 0) rep->energy0 = kin + pot;
-    else rep->max_energy_rise = fmax(rep->max_energy_rise, kin + pot - tr->e_prev);
-    tr->e_prev = kin + pot;
+    const double e = obs[0] + obs[1];
+    rep->max_violation = fmax(rep->max_violation, obs[2]);
+    if (rep->steps == 0) rep->energy0 = e;
+    else rep->max_energy_rise = fmax(rep->max_energy_rise, e - tr->e_prev);
+    tr->e_prev = e;
     rep->t = t;
     memcpy(rep->lam, lam, 4 * sizeof(double));
     if (sample && tr->samples && rep->nsamples < tr->capacity) {
@@ -170,12 +171,9 @@ static int record(const mg_pinch_model *m, tracker *tr, mg_pinch_report *rep, do
         row[0] = t;
         memcpy(row + 1, z, sizeof(double) * (size_t)nz);
         memcpy(row + 1 + nz, lam, 4 * sizeof(double));
-        row[5 + nz] = kin;
-        row[6 + nz] = pot;
-        row[7 + nz] = viol;
+        memcpy(row + 5 + nz, obs, 3 * sizeof(double));
         rep->nsamples++;
     }
-    return MG_PINCH_OK;
 }
 
 static void start(mg_pinch_report *rep, tracker *tr, const mg_pinch_model *m, double *samples, int capacity)
@@ -209,25 +207,24 @@ int mg_pinch_rk4(const mg_pinch_model *m, double *z, double t_end, double h, int
     start(rep, &tr, m, samples, capacity);
     const int nz = 2 * m->nq + 2;
     const long nsteps = (long)ceil(t_end / h - 1e-9);
-    double k1[MAXZ], k2[MAXZ], k3[MAXZ], k4[MAXZ], tmp[MAXZ], lam[4];
-    int st = mg_pinch_rhs(m, z, k1, lam);
+    double k1[MAXZ], k2[MAXZ], k3[MAXZ], k4[MAXZ], tmp[MAXZ], lam[4], obs[3];
+    int st = eval_rhs(m, z, k1, lam, obs);
     rep->evaluations = 1;
-    if (st == MG_PINCH_OK) st = record(m, &tr, rep, 0.0, z, lam, 1);
+    if (st == MG_PINCH_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
     for (long n = 0; st == MG_PINCH_OK && n < nsteps; ++n) {
         const double t = n * h, dt = fmin(h, t_end - t);
         axpy(nz, tmp, z, dt / 2, k1);
-        st = stage(MG_PINCH_OK, mg_pinch_rhs(m, tmp, k2, NULL));
-        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt / 2, k2); st = stage(st, mg_pinch_rhs(m, tmp, k3, NULL)); }
-        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt, k3); st = stage(st, mg_pinch_rhs(m, tmp, k4, NULL)); }
+        st = stage(MG_PINCH_OK, eval_rhs(m, tmp, k2, NULL, NULL));
+        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt / 2, k2); st = stage(st, eval_rhs(m, tmp, k3, NULL, NULL)); }
+        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt, k3); st = stage(st, eval_rhs(m, tmp, k4, NULL, NULL)); }
         if (st != MG_PINCH_OK) break;
         for (int i = 0; i < nz; ++i) tmp[i] = z[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
-        st = mg_pinch_rhs(m, tmp, k1, lam);
+        st = eval_rhs(m, tmp, k1, lam, obs);
         rep->evaluations += 4;
         if (st != MG_PINCH_OK && st != MG_PINCH_CONTACT_LOST) break;
         memcpy(z, tmp, sizeof(double) * (size_t)nz);
         rep->steps++;
-        int rs = record(m, &tr, rep, t + dt, z, lam, (n + 1) % sample_every == 0 || n + 1 == nsteps);
-        if (rs) st = rs;
+        record(m, &tr, rep, t + dt, z, lam, obs, (n + 1) % sample_every == 0 || n + 1 == nsteps);
     }
     rep->status = st;
     return st;
@@ -257,30 +254,30 @@ int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol
     (void)C2; (void)C3; (void)C4; (void)C5;  /* autonomous system: stage times are not needed */
     start(rep, &tr, m, samples, capacity);
     const int nz = 2 * m->nq + 2;
-    double k[7][MAXZ], y[MAXZ], lam[4], lam7[4];
+    double k[7][MAXZ], y[MAXZ], lam[4], lam7[4], obs[3], obs7[3];
     double t = 0.0, h = h0, next_sample = sample_dt;
-    int st = mg_pinch_rhs(m, z, k[0], lam);
+    int st = eval_rhs(m, z, k[0], lam, obs);
     rep->evaluations = 1;
-    if (st == MG_PINCH_OK) st = record(m, &tr, rep, 0.0, z, lam, 1);
+    if (st == MG_PINCH_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
     while (st == MG_PINCH_OK && t < t_end) {
         if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_PINCH_STEP_TOO_SMALL; break; }
         const double dt = fmin(h, t_end - t);
         int s2 = MG_PINCH_OK;
         for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * A21 * k[0][i];
-        s2 = stage(s2, mg_pinch_rhs(m, y, k[1], NULL));
+        s2 = stage(s2, eval_rhs(m, y, k[1], NULL, NULL));
         for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * (A31 * k[0][i] + A32 * k[1][i]);
-        s2 = stage(s2, mg_pinch_rhs(m, y, k[2], NULL));
+        s2 = stage(s2, eval_rhs(m, y, k[2], NULL, NULL));
         for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
-        s2 = stage(s2, mg_pinch_rhs(m, y, k[3], NULL));
+        s2 = stage(s2, eval_rhs(m, y, k[3], NULL, NULL));
         for (int i = 0; i < nz; ++i)
             y[i] = z[i] + dt * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
-        s2 = stage(s2, mg_pinch_rhs(m, y, k[4], NULL));
+        s2 = stage(s2, eval_rhs(m, y, k[4], NULL, NULL));
         for (int i = 0; i < nz; ++i)
             y[i] = z[i] + dt * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i]);
-        s2 = stage(s2, mg_pinch_rhs(m, y, k[5], NULL));
+        s2 = stage(s2, eval_rhs(m, y, k[5], NULL, NULL));
         for (int i = 0; i < nz; ++i)
             y[i] = z[i] + dt * (B1 * k[0][i] + B3 * k[2][i] + B4 * k[3][i] + B5 * k[4][i] + B6 * k[5][i]);
-        int s7 = mg_pinch_rhs(m, y, k[6], lam7);
+        int s7 = eval_rhs(m, y, k[6], lam7, obs7);
         rep->evaluations += 6;
         double err = 0.0;
         if (s2 == MG_PINCH_OK && (s7 == MG_PINCH_OK || s7 == MG_PINCH_CONTACT_LOST)) {
@@ -298,11 +295,12 @@ int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol
             memcpy(z, y, sizeof(double) * (size_t)nz);
             memcpy(k[0], k[6], sizeof(double) * (size_t)nz);
             memcpy(lam, lam7, sizeof lam);
+            memcpy(obs, obs7, sizeof obs);
             rep->steps++;
             int sample = t >= next_sample - 1e-12 * sample_dt || t >= t_end;
             while (next_sample <= t + 1e-12 * sample_dt) next_sample += sample_dt;
-            st = record(m, &tr, rep, t, z, lam, sample);
-            if (st == MG_PINCH_OK && s7 == MG_PINCH_CONTACT_LOST) st = MG_PINCH_CONTACT_LOST;
+            record(m, &tr, rep, t, z, lam, obs, sample);
+            if (s7 == MG_PINCH_CONTACT_LOST) st = MG_PINCH_CONTACT_LOST;
             double fac = err > 0.0 ? 0.9 * pow(err, -0.2) : 5.0;
             h = dt * fmin(5.0, fmax(0.2, fac));
         } else {

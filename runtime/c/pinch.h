@@ -32,23 +32,19 @@ enum {
     MG_PINCH_BAD_ARGUMENT = 6
 };
 
-typedef int (*mg_pinch_fn1)(const double *a, double *out);
 typedef int (*mg_pinch_fn2)(const double *a, const double *b, double *out);
 typedef int (*mg_pinch_fn3)(const double *a, const double *b, const double *c, double *out);
-typedef int (*mg_pinch_fn3_2)(const double *a, const double *b, const double *c, double *out1, double *out2);
+typedef int (*mg_pinch_fn5_7)(const double *q, const double *arc, const double *u, const double *p0,
+                              const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi,
+                              double *sdot, double *potential);
 
 typedef struct {
-    int nq;                              /* generalised coordinates, 4 <= nq <= MG_PINCH_MAX_Q */
+    int nq;                              /* generalised coordinates, 5 <= nq <= MG_PINCH_MAX_Q */
     int n1;                              /* joints of finger 1; finger 2 has nq - 3 - n1 */
-    mg_pinch_fn1 mass_matrix;            /* (q) -> M[nq*nq] */
-    mg_pinch_fn2 forcing;                /* (q, u) -> F[nq] */
-    mg_pinch_fn2 constraint_jacobian;    /* (q, s) -> A[4*nq] */
-    mg_pinch_fn3 constraint_bias;        /* (q, s, u) -> bias[4] */
-    mg_pinch_fn3 s_rate;                 /* (q, s, u) -> sdot[2] */
-    mg_pinch_fn3 control;                /* (q, u, p0) -> tau[nq] */
-    mg_pinch_fn3 constraint_residual;    /* (q, s, rbar0) -> phi[6] = Q1 Q2 R1 R2 T1 T2 */
-    mg_pinch_fn2 contact_jacobian;       /* (q, s) -> G[4*(nq+2)] = d(Q1 Q2 T1 T2)/d(q, s) */
-    mg_pinch_fn3_2 energy;               /* (q, u, p0) -> kinetic[1], potential[1] */
+    mg_pinch_fn5_7 dynamics_terms;       /* (q, arc, u, p0, rbar0) -> M[nq*nq], F+tau[nq], A[4*nq], bias[4],
+                                            phi[6], sdot[2], potential[1] */
+    mg_pinch_fn3 constraint_residual;    /* (q, arc, rbar0) -> phi[6] = Q1 Q2 R1 R2 T1 T2 */
+    mg_pinch_fn2 contact_jacobian;       /* (q, arc) -> G[4*(nq+2)] = d(Q1 Q2 T1 T2)/d(q, arc) */
     double alpha, beta;                  /* Baumgarte gains, 1/s */
     double p0[2];                        /* tip angles at t = 0 (set by mg_pinch_init) */
     double rbar0[2];                     /* integrated rolling constraints at t = 0 (set by mg_pinch_init) */

@@ -16,19 +16,23 @@ from ..ik import Solver
 from ..loader import load
 
 STATS = ("min", "max", "mean", "std")
+PAPER = {"runs": 30, "ants": 40, "iterations": 80}     # Toz 2017, section 4.2
 
 
 def add_parser(sub):
     p = sub.add_parser("alo-table", help="the paper's ALO statistics (Toz 2017 Table 3, Figs. 2 and 3a)",
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a serial model with [[targets]] in its model file")
-    p.add_argument("--runs", type=int, default=30, help="runs per target (paper: 30)")
-    p.add_argument("--ants", type=int, default=40, help="ants = antlions (paper: 40)")
-    p.add_argument("--iterations", type=int, default=80, help="iterations T (paper: 80)")
+    p.add_argument("--runs", type=int, help="runs per target (default: the model's [alo] runs, else 30 as the paper)")
+    p.add_argument("--ants", type=int, help="ants = antlions (default: the model's [alo] ants, else 40)")
+    p.add_argument("--iterations", type=int, help="iterations T (default: the model's [alo] iterations, else 80)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--w-last", type=float, default=6.0,
                    help="exponent w of I = 1 + 10^w t/T for t > 0.95 T: 6 as in Mirjalili's paper and code "
                         "(default), 9 as printed in Toz's eq (13)")
+    p.add_argument("--reference-code", action="store_true",
+                   help="reproduce Mirjalili's MATLAB code, whose roulette wheel and antlion/ant merge keep using "
+                        "the fitness of the initial antlions (default: current fitness, as the papers describe)")
     p.add_argument("--out", default="out", help="folder for the figures (default out/)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -48,6 +52,10 @@ def run(args) -> int:
     targets = m.metadata.get("targets") or []
     if not targets:
         raise UsageError(f"{m.name}: the model file has no [[targets]]")
+    study = {**PAPER, **(m.metadata.get("alo") or {})}
+    for key in PAPER:
+        if getattr(args, key) is None:
+            setattr(args, key, int(study[key]))
     if args.runs < 1 or args.ants < 2 or args.iterations < 2:
         raise UsageError("--runs must be >= 1, --ants and --iterations >= 2")
     if not 0 <= args.seed < 2**64:
@@ -61,7 +69,8 @@ def run(args) -> int:
     for t in targets:
         errors, _, curves, seconds = solver.alo_study(t["position"], runs=args.runs, ants=args.ants,
                                                       iterations=args.iterations, seed=args.seed,
-                                                      w_last=args.w_last)
+                                                      w_last=args.w_last,
+                                                      reference_code=args.reference_code)
         rows.append({"name": t["name"], "target": list(t["position"]), **statistics(errors),
                      "seconds_per_run": seconds / args.runs, "paper": t.get("paper"),
                      "errors": errors.tolist()})
@@ -70,7 +79,8 @@ def run(args) -> int:
     figures = [] if args.no_plots else _plots(Path(args.out), m.name, rows, curves_by_target, unit)
     if args.json:
         emit_json({"model": m.name, "runs": args.runs, "ants": args.ants, "iterations": args.iterations,
-                   "seed": args.seed, "w_last": args.w_last, "units": m.manifest["units"], "targets": rows,
+                   "seed": args.seed, "w_last": args.w_last, "reference_code": args.reference_code,
+                   "units": m.manifest["units"], "targets": rows,
                    "figures": [str(f) for f in figures]})
         return 0
     print(f"{m.name}: ALO, {args.ants} ants, {args.iterations} iterations, {args.runs} runs per target, "

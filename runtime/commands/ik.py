@@ -18,11 +18,13 @@ def add_parser(sub):
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a model name in models/ or a path to a model file")
     target = p.add_mutually_exclusive_group(required=True)
-    target.add_argument("--position", help="tool position x,y,z (model length unit)")
-    target.add_argument("--pose", help="tool pose: 16 comma-separated numbers, the 4x4 transform row-major")
+    target.add_argument("--position", help="tool position x,y,z (model length unit); write --position=-1,2,3 "
+                                           "when the first number is negative")
+    target.add_argument("--pose", help="tool pose: 16 comma-separated numbers, the 4x4 transform row-major "
+                                       "(--pose=... when the first is negative)")
     p.add_argument("--method", choices=["lm", "alo"], default="lm",
                    help="lm: Levenberg-Marquardt (default); alo: one Ant Lion Optimizer run (position only)")
-    p.add_argument("--seed-q", help="start configuration, and for position targets on redundant arms the "
+    p.add_argument("--seed-q", help="start configuration (--seed-q=... when the first is negative), and for position targets on redundant arms the "
                                     "configuration the solution stays nearest to (default: the model's home)")
     p.add_argument("--tol", type=float, default=None,
                    help="success tolerance on the position error, model units "
@@ -60,11 +62,13 @@ def run(args) -> int:
             raise UsageError("--ants and --iterations must be at least 2")
         if not 0 <= args.seed < 2**64:
             raise UsageError("--seed must be in [0, 2^64)")
-        result = solver.alo_solve(position, ants=args.ants, iterations=args.iterations, seed=args.seed)
-        tol = 1e-3 if args.tol is None else args.tol
-        result.success = result.position_error < tol
+        result = solver.alo_solve(position, ants=args.ants, iterations=args.iterations, seed=args.seed,
+                                  tol=1e-3 if args.tol is None else args.tol)
     else:
         options = {} if args.tol is None else {"tol_position": args.tol, "tol_orientation": args.tol}
+        # solved twice (deterministic, same answer): the second timing leaves out one-time costs of the
+        # process (page faults, lazy binding), which are not the solver's
+        solver.solve(position=position, pose=pose, seed_q=seed_q, **options)
         result = solver.solve(position=position, pose=pose, seed_q=seed_q, **options)
 
     out = {"model": m.name, "method": args.method, **result.as_dict(),

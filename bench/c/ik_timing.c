@@ -1,0 +1,92 @@
+/* Per-solve wall time of mg_ik_solve over a list of targets (driver for bench/bench_ik.py).
+ *
+ * Compiled with the model's generated C and runtime/c/{ik,alo}.c, with -DFK_POSE=<model>_fk_pose
+ * -DFK_POSITION=<model>_fk_position -DJACOBIAN=<model>_jacobian_geometric.
+ * Usage: ik_timing DIM N COUNT NEAREST in.bin out.bin
+ *   in.bin: lower[N] upper[N] revolute[N] seed_q[N] targets[COUNT * (DIM == 3 ? 3 : 16)]   (doubles)
+ *   out.bin: per target seconds, success, position_error, orientation_error, iterations, q[N]  (doubles)
+ * Every target is solved once untimed (warm-up), then timed one solve at a time.
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "ik.h"
+
+int FK_POSE(const double *q, double *T);
+int FK_POSITION(const double *q, double *p);
+int JACOBIAN(const double *q, double *J);
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int read_doubles(FILE *f, double *x, size_t count)
+{
+    return fread(x, sizeof(double), count, f) == count;
+}
+
+int main(int argc, char **argv)
+{
+    int dim, n, nearest, revolute[MG_IK_MAX_JOINTS], j;
+    long count, i, width;
+    double lower[MG_IK_MAX_JOINTS], upper[MG_IK_MAX_JOINTS], rev[MG_IK_MAX_JOINTS], seed[MG_IK_MAX_JOINTS];
+    double *targets, *out, q[MG_IK_MAX_JOINTS];
+    mg_ik_robot robot;
+    mg_ik_options options;
+    mg_ik_result result;
+    FILE *f;
+
+    if (argc != 7) {
+        fprintf(stderr, "usage: %s DIM N COUNT NEAREST in.bin out.bin\n", argv[0]);
+        return 2;
+    }
+    dim = atoi(argv[1]);
+    n = atoi(argv[2]);
+    count = atol(argv[3]);
+    nearest = atoi(argv[4]);
+    width = dim == 3 ? 3 : 16;
+    if (n < 1 || n > MG_IK_MAX_JOINTS || count < 1 || (dim != 3 && dim != 6)) return 2;
+    targets = malloc(sizeof(double) * (size_t)(count * width));
+    out = malloc(sizeof(double) * (size_t)(count * (5 + n)));
+    f = fopen(argv[5], "rb");
+    if (!targets || !out || !f || !read_doubles(f, lower, (size_t)n) || !read_doubles(f, upper, (size_t)n) ||
+        !read_doubles(f, rev, (size_t)n) || !read_doubles(f, seed, (size_t)n) ||
+        !read_doubles(f, targets, (size_t)(count * width))) {
+        fprintf(stderr, "cannot read %s\n", argv[5]);
+        return 2;
+    }
+    fclose(f);
+    for (j = 0; j < n; ++j) revolute[j] = rev[j] != 0.0;
+    robot.n = n;
+    robot.fk_pose = FK_POSE;
+    robot.fk_position = FK_POSITION;
+    robot.jacobian = JACOBIAN;
+    robot.lower = lower;
+    robot.upper = upper;
+    robot.revolute = revolute;
+    mg_ik_default_options(&options);
+    options.nearest = nearest;
+
+    for (i = 0; i < count; ++i) mg_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
+    for (i = 0; i < count; ++i) {
+        double *o = out + i * (5 + n), t0 = now();
+        mg_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
+        o[0] = now() - t0;
+        o[1] = result.success;
+        o[2] = result.position_error;
+        o[3] = result.orientation_error;
+        o[4] = result.iterations;
+        for (j = 0; j < n; ++j) o[5 + j] = q[j];
+    }
+    f = fopen(argv[6], "wb");
+    if (!f || fwrite(out, sizeof(double), (size_t)(count * (5 + n)), f) != (size_t)(count * (5 + n))) return 2;
+    fclose(f);
+    free(targets);
+    free(out);
+    return 0;
+}

@@ -3,7 +3,8 @@
   - the runtime C (runtime/c/pinch.c) over the generated C: fixed-step RK4 at 1 kHz, and adaptive
     Dormand-Prince 5(4) (model tolerances rtol 1e-8, atol 1e-11);
   - the generated CasADi functions in a CasADi CVODES integrator (runtime/pinch_casadi.py), integrator call
-    alone and with building the integrator (expression graph, Jacobians) included;
+    alone and with building the integrator (expression graph, Jacobians) included; and in CasADi's fixed-step
+    ``rk`` integrator (RK4 at 1 kHz, the C RK4's scheme: like for like);
   - SciPy solve_ivp (RK45, same tolerances) on SymPy-lambdified NumPy functions (runtime/pinch_sympy.py).
 
 Each C and CasADi timing is the best of several runs; ratios are to the C RK4 run.  Also prints how far each
@@ -49,15 +50,16 @@ def main(argv=None) -> int:
     rows["C RK4 1 kHz"] = best(lambda: c_run("rk4"), 7)
     rows["C Dormand-Prince 5(4)"] = best(lambda: c_run("dopri"), 7)
 
-    def cas_run():
+    def cas_run(method):
         t0 = time.perf_counter()
-        r = pinch_casadi.simulate(m, DURATION)
+        r = pinch_casadi.simulate(m, DURATION, method=method)
         total = time.perf_counter() - t0
         return r.seconds, r.z[-1], f"{total:.3f} s with integrator construction"
 
-    cas = best(cas_run, 3)
+    cas = best(lambda: cas_run("cvodes"), 3)
     rows["CasADi CVODES (integrator call)"] = cas
     rows["CasADi CVODES (incl. construction)"] = (float(cas[2].split()[0]), cas[1], "")
+    rows["CasADi rk, RK4 1 kHz (integrator call)"] = best(lambda: cas_run("rk4"), 2)
     if not args.no_scipy:
         from scipy.integrate import solve_ivp
         from runtime import pinch_sympy

@@ -14,7 +14,7 @@ Model file section ``[serial]``::
 Entries may be numbers or expressions over ``[parameters]``.  Optional
 ``[serial.base]`` / ``[serial.tool]`` with ``matrix`` (4x4 rows) fix the base
 and tool frames.  Derived functions: ``link_transform_<i>``, ``fk_pose``,
-``fk_position``, ``jacobian_geometric``.
+``fk_position``, ``jacobian_geometric`` and ``fk_pose_jacobian`` (both at once).
 """
 from __future__ import annotations
 
@@ -128,17 +128,21 @@ def derive(model: Model) -> Spec:
             J[3:, i] = z
         else:
             J[:3, i] = z
+    T_out = Output("T", pose, f"homogeneous transform: rotation in T[4*i+j], i,j<3 (unitless), position in "
+                               f"T[3], T[7], T[11] [{length}], last row 0 0 0 1")
+    J_out = Output("J", J, f"row-major J[{n}*i+k]: rows 0-2 d(position)/dq_k [{length}/rad or 1], "
+                           f"rows 3-5 angular velocity per dq_k [1 or 1/{length}]")
     functions += [
+        Function("fk_pose_jacobian", "fk_pose and jacobian_geometric in one call (shared subexpressions), "
+                 "what an IK iteration needs.", (q_in,), (T_out, J_out)),
         Function("fk_pose", "Pose of the tool frame in the base frame.",
-                 (q_in,), (Output("T", pose, f"homogeneous transform: rotation in T[4*i+j], i,j<3 (unitless), position in T[3], "
-                                        f"T[7], T[11] [{length}], last row 0 0 0 1"),)),
+                 (q_in,), (T_out,)),
         Function("fk_position", "Position of the tool-frame origin in the base frame.",
                  (q_in,), (Output("p", position, "x, y, z", length),)),
         Function("jacobian_geometric",
                  "Geometric Jacobian in the base frame: rows 0-2 linear velocity of the tool origin, "
                  "rows 3-5 angular velocity, columns q1..qn.",
-                 (q_in,), (Output("J", J, f"row-major J[{n}*i+k]: rows 0-2 d(position)/dq_k [{length}/rad or 1], "
-                                   f"rows 3-5 angular velocity per dq_k [1 or 1/{length}]"),)),
+                 (q_in,), (J_out,)),
     ]
     meta = {
         "n_joints": n,
@@ -147,6 +151,7 @@ def derive(model: Model) -> Spec:
         "limits": [j["limits"] for j in joints],
         "home": home,
         "targets": _targets(model),
+        "alo": _alo(model),
     }
     notes = [f"{convention} DH table baked in ({'alpha_{i-1}, a_{i-1}' if convention == 'modified' else 'alpha_i, a_i'}, d_i, theta_i offset; q adds to theta (revolute) or d (prismatic)):"]
     for i, j in enumerate(joints):
@@ -160,6 +165,15 @@ def derive(model: Model) -> Spec:
 def _units(model: Model) -> dict[str, str]:
     t = model.root.table("units", default={})
     return {k: t.str(k) for k in t.keys()}
+
+
+def _alo(model: Model) -> dict:
+    """Optional ``[alo]`` study defaults (Toz 2017 section 4.2: 40 ants, 80 iterations, 30 runs)."""
+    if not model.root.has("alo"):
+        return {}
+    t = model.root.table("alo")
+    t.check_keys(["ants", "iterations", "runs"])
+    return {k: t.int(k, minimum=1) for k in ("ants", "iterations", "runs") if t.has(k)}
 
 
 def _targets(model: Model) -> list[dict]:

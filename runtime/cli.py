@@ -12,6 +12,7 @@ import importlib
 import json
 import math
 import pkgutil
+import re
 import sys
 
 from . import commands
@@ -49,11 +50,26 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+_NUMBER_LIST = re.compile(r"^-(\d|\.\d|inf|nan)", re.I)
+
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``--position -48,1,2`` -> ``--position=-48,1,2``: argparse would take -48,... for an option."""
+    out = []
+    for tok in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NUMBER_LIST.match(tok):
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 def main(argv=None) -> int:
     from derive.model import ModelError
     from .build import BuildError
     from .loader import EvaluationError, ModelNotFound
 
+    argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
     args = parser().parse_args(argv)
     try:
         return int(args._run(args) or 0)

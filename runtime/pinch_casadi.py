@@ -63,16 +63,26 @@ def initial_state(m, tol=1e-14, iters=50):
 
 
 def simulate(model, duration: float | None = None, sample_dt: float = 0.01, rtol: float = 1e-10,
-             atol: float = 1e-12) -> CasadiResult:
+             atol: float = 1e-12, method: str = "cvodes") -> CasadiResult:
+    """``method="cvodes"`` (BDF, adaptive) or ``"rk4"`` (CasADi's fixed-step ``rk`` plugin at the model's step,
+    the same scheme and Baumgarte gains as the C RK4, for like-for-like timing)."""
     m = load(model) if isinstance(model, str) or not hasattr(model, "casadi") else model
     sim = m.metadata["simulation"]
     duration = sim["duration"] if duration is None else duration
     q, s, p0, rbar0 = initial_state(m)
     nq = len(q)
-    z, zdot, lam = _ode(m, p0, rbar0, sim["adaptive_alpha"], sim["adaptive_beta"])
+    key = "adaptive_" if method == "cvodes" else ""
+    z, zdot, lam = _ode(m, p0, rbar0, sim[key + "alpha"], sim[key + "beta"])
     grid = np.linspace(0.0, duration, int(round(duration / sample_dt)) + 1)
-    integ = ca.integrator("pinch", "cvodes", {"x": z, "ode": zdot}, 0.0, grid[1:],
-                          {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
+    if method == "cvodes":
+        integ = ca.integrator("pinch", "cvodes", {"x": z, "ode": zdot}, 0.0, grid[1:],
+                              {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
+    elif method == "rk4":
+        per = max(1, int(round(sample_dt / sim["step"])))
+        integ = ca.integrator("pinch", "rk", {"x": z, "ode": zdot}, 0.0, grid[1:],
+                              {"number_of_finite_elements": per})
+    else:
+        raise ValueError(f"method must be 'cvodes' or 'rk4', got {method!r}")
     z0 = np.concatenate([q, s, np.zeros(nq)])
     t0 = time.perf_counter()
     out = integ(x0=z0)

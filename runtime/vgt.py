@@ -150,26 +150,35 @@ def companion_roots(M: np.ndarray, row_degrees) -> np.ndarray:
     return sla.eigvals(A, B, check_finite=False, overwrite_a=True, overwrite_b=True)
 
 
-def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 1) -> np.ndarray:
-    """Newton on det(sum_j lam^j M[j]) = 0 from each eigenvalue, with det'/det = trace(M^-1 M').
+def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 8) -> np.ndarray:
+    """Aberth-Ehrlich iterations on det(sum_j lam^j M[j]) = 0 from the eigenvalues, all at once.
 
-    The eigenvalue solver's backward error is relative to the whole linearisation; evaluating the
-    20x20 matrix itself is better conditioned, so one step gains several digits on simple roots.
-    Steps that would not be finite (an exactly singular M) keep the eigenvalue."""
+    det'/det = tr(M^-1 M') is evaluated on the 20x20 matrix itself, which is better conditioned than
+    the 128x128 linearisation, and each root is pushed away from the others (the Aberth term), so a
+    simple root next to a cluster of a multiple one is not drawn into it.  Non-finite steps keep the
+    current value."""
     lam = lam[np.isfinite(lam)].astype(complex)
+    if lam.size == 0:
+        return lam
     j = np.arange(M.shape[0])
+    flat = M.reshape(M.shape[0], -1)
     for _ in range(steps):
         with np.errstate(all="ignore"):
             pw = lam[:, None] ** j[None, :]
-            dpw = np.where(j[None, :] > 0, j[None, :] * lam[:, None] ** np.maximum(j - 1, 0)[None, :], 0)
-            Mv = np.einsum("nj,jab->nab", pw, M)
-            Md = np.einsum("nj,jab->nab", dpw, M)
+            dpw = np.where(j > 0, j * lam[:, None] ** np.maximum(j - 1, 0), 0)
+            Mv = (pw @ flat).reshape(-1, *M.shape[1:])
+            Md = (dpw @ flat).reshape(-1, *M.shape[1:])
             try:
-                tr = np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
+                g = np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
             except np.linalg.LinAlgError:
                 break
-            step = 1.0 / tr
-        lam = lam - np.where(np.isfinite(step) & (np.abs(step) < 0.1 * (1 + np.abs(lam))), step, 0)
+            D = lam[:, None] - lam[None, :]
+            np.fill_diagonal(D, np.inf)
+            step = 1.0 / (g - np.sum(1.0 / D, axis=1))
+        ok = np.isfinite(step) & (np.abs(step) < 0.5 * (1 + np.abs(lam)))
+        lam = lam - np.where(ok, step, 0)
+        if np.all(np.abs(step[ok]) < 1e-14 * (1 + np.abs(lam[ok]))):
+            break
     return lam
 
 
@@ -360,18 +369,21 @@ class Solver:
     def _recover(self, kr, pose, y3):
         zz, res = back_substitute(kr, y3)
         res = np.where(np.isfinite(res), res, np.inf)
-        # 1. Each eigenvalue's best chain, polished by Newton on (4): a simple, well-conditioned root
-        #    gives its solution at once.  A y3 shared by several solutions is a multiple eigenvalue,
-        #    known only to about eps^(1/multiplicity), and roots near such a cluster are disturbed
-        #    too: when even the best chain fits eq. 4 worse than 1e-8, every chain within 1e3 of it
-        #    fits about as well, and all are polished.
-        best = res.min(axis=1, keepdims=True)
-        pick = np.isfinite(res) & ((res == best) | ((best > 1e-8) & (res <= 1e3 * best)))
-        found = self._with_shared_y3(kr, self._polish(kr, zz[pick]))
+        # 1. Each (refined) eigenvalue's best chain, polished by Newton on (4).  A simple root gives its
+        #    solution at once.  A y3 shared by several solutions is a multiple eigenvalue, known only
+        #    to about eps^(1/multiplicity); its chain converges to one of those solutions ...
+        #    When even the best chain fits eq. 4 worse than 1e-8, the next three are tried as well.
+        order = np.argsort(res, axis=1)[:, :4]
+        rs = np.take_along_axis(res, order, axis=1)
+        pick = np.isfinite(rs) & ((np.arange(4) == 0) | (rs[:, :1] > 1e-8))
+        found = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz, order[..., None], axis=1)[pick]))
         # 3. Chains may converge to solutions found already.  The eigenvalues left over once every
-        #    solution has taken its nearest one are tried again with every chain within 1e3 of their best.
+        #    solution has taken its nearest one, and accurate ones with no solution at their y3, are
+        #    tried again with every chain within 1e3 of their best.
+        accurate = res.min(axis=1) < 1e-8
         for _ in range(3):
-            lost = _unmatched(y3, found[:, 5])
+            # left over in the assignment, or accurate yet with no solution at its y3
+            lost = _unmatched(y3, found[:, 5]) | (accurate & ~_near(y3, found[:, 5], 1e-6))
             if not lost.any():
                 break
             r = res[lost]
@@ -394,14 +406,14 @@ class Solver:
     @staticmethod
     def _polish(kr, z, tol=1e-9):
         """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""
-        z = newton_biquadratic(kr, z, 40)
+        z = newton_biquadratic(kr, z, 25)
         z = z[np.all(np.isfinite(z), axis=1)]
         z = z[relative_residual(kr, z).max(axis=1) < tol]
         return z[_distinct(2 * np.arctan(z), 1e-7)]
 
     def _with_shared_y3(self, kr, found):
-        """2. Back-substitute again at each (now exact) y3 of ``found``: every chain that fits there
-        is a solution with that y3, so all solutions of a multiple root are recovered, each once."""
+        """2. ... so back-substitute again at each (now exact) y3 of ``found``: every chain that fits
+        there is a solution with that y3, so all solutions of a multiple root are recovered, each once."""
         if len(found) == 0:
             return found
         y3s = found[_distinct(2 * np.arctan(found[:, 5:6]), 1e-9), 5]
@@ -466,6 +478,13 @@ class Solver:
                 base, rest = divmod(extra, len(singular))
                 for j, i in enumerate(singular):
                     sols[i].multiplicity += base + (1 if j < rest else 0)
+
+
+def _near(y3, ys, rel):
+    """Which of y3 have some ys within rel (relative)."""
+    if ys.size == 0:
+        return np.zeros(y3.size, bool)
+    return (np.abs(y3[:, None] - ys[None, :]) <= rel * (1 + np.abs(ys[None, :]))).any(axis=1)
 
 
 def _unmatched(y3, ys):

@@ -284,6 +284,30 @@ ARMS = {
 }
 
 
+
+
+def _snake(n=16):
+    """The largest arm the solvers take (MG_IK_MAX_JOINTS): alternating twists, one prismatic joint."""
+    rows = [f"""
+        [[serial.joints]]
+        type = "{'prismatic' if i == 7 else 'revolute'}"
+        alpha = "{'pi/2' if i % 2 == 0 else '-pi/2'}"
+        a = {0.1 + 0.01 * i:.2f}""" + ("\n        limits = [0.0, 0.3]" if i == 7 else "") for i in range(n)]
+    return f"""
+        kind = "serial"
+        name = "ik_test_snake{n}"
+        title = "IK test arm: {n} joints"
+        [units]
+        length = "m"
+        angle = "rad"
+        [serial]
+        convention = "standard"
+    """ + "".join(rows) + "\n"
+
+
+ARMS["ik_test_snake16"] = _snake(16)
+
+
 @pytest.fixture(scope="module", params=sorted(ARMS))
 def arm(request, tmp_path_factory):
     path = tmp_path_factory.mktemp("models") / f"{request.param}.toml"
@@ -344,6 +368,8 @@ def test_cli_ik_unreachable_exits_1():
     ["--pose", ",".join(["2"] + ["0"] * 4 + ["1"] + ["0"] * 4 + ["1"] + ["0"] * 4 + ["1"])],
     ["--position", "1,2,3", "--seed-q", "0,0"],
     ["--pose", ",".join(["1"] + ["0"] * 4 + ["1"] + ["0"] * 4 + ["1"] + ["0"] * 4 + ["1"]), "--method", "alo"],
+    ["--position", "1,2,3", "--method", "alo", "--seed-q", "0,0,0,0,0,0"],
+    ["--position", "1,2,3", "--tol", "-1"],
 ])
 def test_cli_ik_malformed_exits_2(args):
     res = run_cli("ik", TOZ, *args, check=2)
@@ -366,8 +392,8 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
         "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{root / 'runtime/c'}",
         f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position", f"-DJACOBIAN={name}_jacobian_geometric"]
     c_files = [str(root / "runtime/c/ik.c"), str(root / "runtime/c/alo.c"), str(src)]
-    probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")], input="int main(void){return 0;}",
-                           capture_output=True, text=True)
+    probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")],
+                           input="int main(void){return 0;}", capture_output=True, text=True)
     if probe.returncode != 0:
         pytest.skip("the C compiler has no sanitizers")
     env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=0"}

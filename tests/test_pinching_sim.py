@@ -135,3 +135,31 @@ def test_non_finite_state_is_refused():
     assert lib.mg_pinch_rhs(st, z, zd, ffi.NULL) == lib.MG_PINCH_EVAL_FAILED
     rep = ffi.new("mg_pinch_report *")
     assert lib.mg_pinch_dopri(st, z, 1.0, 1e-8, 1e-11, 1e-4, 0.1, ffi.NULL, 0, rep) == lib.MG_PINCH_EVAL_FAILED
+
+
+def test_singular_kkt_stops_with_a_report():
+    """A constraint matrix with two equal rows makes the KKT matrix singular: MG_PINCH_SINGULAR, no NaN."""
+    m, lib, ffi, st, qs = _struct_and_state()
+    real = st.dynamics_terms
+
+    def broken(q, arc, u, p0, rbar0, M, rhs, A, bias, phi, sdot, pot):
+        status = real(q, arc, u, p0, rbar0, M, rhs, A, bias, phi, sdot, pot)
+        for j in range(8):
+            A[3 * 8 + j] = A[2 * 8 + j]
+        return status
+
+    cb = ffi.callback("mg_pinch_fn5_7", broken)
+    st.dynamics_terms = cb
+    z = ffi.new("double[]", list(qs) + [0.0] * 8)
+    rep = ffi.new("mg_pinch_report *")
+    code = lib.mg_pinch_rk4(st, z, 0.1, 1e-3, 1, ffi.NULL, 0, rep)
+    assert code == lib.MG_PINCH_SINGULAR and rep.steps == 0
+    assert np.all(np.isfinite(list(z)))
+    assert "singular" in ffi.string(lib.mg_pinch_status_text(code)).decode()
+
+
+def test_casadi_fixed_step_rk4_reproduces_c_rk4(runs):
+    """The same scheme (RK4, 1 kHz, same Baumgarte gains) through CasADi's rk integrator: same trajectory."""
+    from runtime.pinch_casadi import simulate as simulate_casadi
+    c = simulate_casadi(MODEL, 5.0, method="rk4")
+    assert np.max(np.abs(c.z[-1] - runs["rk4"].z[-1])) < 1e-10

@@ -78,14 +78,13 @@ def _independent(g):
         a = (lu**2 - lv**2 + d**2) / (2 * d)
         n = np.array([-e[1], e[0], 0.0])
         n = n if (n @ (W - U) > 0) == inward else -n
-        flat = U + a * e + np.sqrt(lu**2 - a**2) * n
-        axis = np.cross(n, [0, 0, 1.0])
         foot = U + a * e
+        v = np.sqrt(lu**2 - a**2) * n                      # flat position minus foot
+        axis = np.cross(n, [0, 0, 1.0])
 
-        def at(angle):
-            v = flat - foot
-            return foot + v * np.cos(angle) + np.cross(axis, v) * np.sin(angle) + axis * (axis @ v) * (
-                1 - np.cos(angle))
+        def at(angle):                                     # angle: (...,) -> (..., 3)
+            c, s_ = np.cos(angle)[..., None], np.sin(angle)[..., None]
+            return foot + v * c + np.cross(axis, v) * s_ + axis * (axis @ v) * (1 - c)
         return at
 
     h = {"B2": hinge(A1, B1, C1, lo["A1B2"], lo["B1B2"], True), "A2": hinge(A1, C1, B1, lo["A1A2"], lo["C1A2"], False),
@@ -97,41 +96,39 @@ def _independent(g):
     sides = [("A2", "B2"), ("B2", "C2"), ("C2", "A2"), ("A3", "B3"), ("B3", "C3"), ("C3", "A3")]
 
     def points(T, q):
-        P = {p: h[p](q[which[p]]) for p in h}
-        return {p: (v if p.endswith("2") else T[:3, :3] @ v + T[:3, 3]) for p, v in P.items()}
+        q = np.asarray(q, dtype=float)
+        P = {p: h[p](q[..., which[p]]) for p in h}
+        return {p: (v if p.endswith("2") else v @ T[:3, :3].T + T[:3, 3]) for p, v in P.items()}
 
     def residual(T, q):
         P = points(T, q)
-        return np.array([np.linalg.norm(P[b] - P[a]) for a, b in loop]) - m
+        return np.stack([np.linalg.norm(P[b] - P[a], axis=-1) for a, b in loop], axis=-1) - m
 
     def lengths(T, q):
         P = points(T, q)
-        return np.array([np.linalg.norm(P[b] - P[a]) for a, b in sides])
+        return np.stack([np.linalg.norm(P[b] - P[a], axis=-1) for a, b in sides], axis=-1)
     return residual, lengths
 
 
-def _newton_many(residual, T, starts, iterations=40):
-    """Real solutions of eqs (3) by damped Newton (central-difference Jacobian) from many starts."""
+def _newton_many(residual, T, starts, iterations=60):
+    """Real solutions of eqs (3) by damped Newton (central-difference Jacobian) from many starts,
+    all at once."""
+    q = np.array(starts, dtype=float)
+    E = np.eye(6) * 1e-7
+    for _ in range(iterations):
+        r = residual(T, q)
+        J = np.stack([(residual(T, q + E[j]) - residual(T, q - E[j])) / 2e-7 for j in range(6)], axis=-1)
+        ok = np.abs(np.linalg.det(J)) > 1e-12 * np.abs(J).max(axis=(1, 2)) ** 6
+        step = np.zeros_like(q)
+        step[ok] = np.linalg.solve(J[ok], r[ok][..., None])[..., 0]
+        scale = np.minimum(1.0, 0.5 / np.maximum(np.abs(step).max(axis=1), 1e-300))
+        q = q - step * scale[:, None]
+    q = q[np.abs(residual(T, q)).max(axis=1) < 1e-10]
+    q = (q + np.pi) % (2 * np.pi) - np.pi
     found = []
-    for q in starts:
-        for _ in range(iterations):
-            r = residual(T, q)
-            if np.max(np.abs(r)) < 1e-11:
-                break
-            J = np.empty((6, 6))
-            for j in range(6):
-                e = np.zeros(6)
-                e[j] = 1e-7
-                J[:, j] = (residual(T, q + e) - residual(T, q - e)) / 2e-7
-            try:
-                step = np.linalg.solve(J, r)
-            except np.linalg.LinAlgError:
-                break
-            q = q - step * min(1.0, 0.5 / max(np.abs(step).max(), 1e-300))
-        if np.max(np.abs(residual(T, q))) < 1e-10:
-            q = (q + np.pi) % (2 * np.pi) - np.pi
-            if not any(np.abs(np.exp(1j * q) - np.exp(1j * p)).max() < 1e-6 for p in found):
-                found.append(q)
+    for p in q:
+        if not any(np.abs(np.exp(1j * p) - np.exp(1j * f)).max() < 1e-6 for f in found):
+            found.append(p)
     return found
 
 
@@ -211,7 +208,7 @@ def _random_pose(rng, height=55.0):
 
 @pytest.mark.parametrize("seed", [11, 12, 13])
 def test_random_pose_against_multistart_newton(solver, seed):
-    """Every real solution that Newton finds from 400 random starts on the independent model is among
+    """Every real solution that Newton finds from 3000 random starts on the independent model is among
     the solver's, and every solver solution satisfies the independent model."""
     rng = np.random.default_rng(seed)
     T = _random_pose(rng)
@@ -223,7 +220,7 @@ def test_random_pose_against_multistart_newton(solver, seed):
         assert s.residual < 1e-9
         assert np.max(np.abs(residual(T, s.angles))) < 1e-9
         assert np.allclose(lengths(T, s.angles), s.lengths, atol=1e-6)
-    newton = _newton_many(residual, T, rng.uniform(-np.pi, np.pi, size=(400, 6)))
+    newton = _newton_many(residual, T, rng.uniform(-np.pi, np.pi, size=(3000, 6)))
     assert newton, "multistart Newton found nothing"
     for q in newton:
         assert any(_match(q, s.angles, 1e-6) for s in res.real), q
@@ -283,7 +280,7 @@ def test_generic_geometry_has_128_distinct_solutions(generic):
     res = solver.solve(T)
     assert res.complex_count == 128 and len(res.solutions) == 128
     residual, lengths = _independent(dv.read_geometry(load_model(path)))
-    newton = _newton_many(residual, T, rng.uniform(-np.pi, np.pi, size=(300, 6)))
+    newton = _newton_many(residual, T, rng.uniform(-np.pi, np.pi, size=(3000, 6)))
     for q in newton:
         assert any(_match(q, s.angles, 1e-6) for s in res.real)
     for s in res.real:
@@ -300,41 +297,59 @@ def test_pose_outside_the_workspace(solver):
     assert out["real_solutions"] == [] and "outside the workspace" in out["message"]
 
 
-def test_half_angle_at_infinity(solver, model):
-    """A configuration with psi1 = pi (x1 infinite in the paper's variables) is found and reported."""
-    q = np.array([np.pi, 1.9, 1.9, -1.2, -1.9, -1.9])
-    T = np.eye(4)
-    T[:3, 3] = [0, 5, 50]
+def test_half_angle_at_infinity(solver, model, paper):
+    """A configuration with theta1 = pi (y1 infinite in the paper's variables) is found and reported.
+
+    Built by continuation from a solution of the paper's pose: theta1 is stepped to pi while the
+    other five angles and the pose follow by minimum-norm Newton on eqs (3)."""
+    s0 = max((s for s in paper.real if s.feasible), key=lambda s: s.lengths.min())
+    q, T = s0.angles.copy(), paper.pose.copy()
+    free = [0, 1, 2, 4, 5] + list(range(6, 12))
     L = model.actuator_lengths(q)
-    for _ in range(30):          # the pose that closes eqs (3) for these angles (Newton on the pose)
-        r, J = model.fk_residual(T, q, L)
-        xi = -np.linalg.lstsq(J[:6, 6:], r[:6], rcond=None)[0]
-        nat = vgt.Native(model)
-        dT = np.eye(4)
-        dT[:3, 3] = xi[:3]
-        from scipy.spatial.transform import Rotation
-        dT[:3, :3] = Rotation.from_rotvec(xi[3:]).as_matrix()
-        T = T @ dT
-        if np.abs(r[:6]).max() < 1e-12:
-            break
+    target = np.pi if q[3] > 0 else -np.pi
+    for t in np.linspace(q[3], target, 60)[1:]:
+        q[3] = t
+        for _ in range(20):
+            r, J = model.fk_residual(T, q, L)
+            if np.abs(r[:6]).max() < 1e-12:
+                break
+            step = -np.linalg.lstsq(J[:6][:, free], r[:6], rcond=None)[0]
+            q[[0, 1, 2, 4, 5]] += step[:5]
+            T = T @ _exp(step[5:])
     assert np.abs(model.constraint_residual(T, q)[0]).max() < 1e-9
     res = solver.solve(T)
     hit = [s for s in res.real if _match(s.angles, q, 1e-7)]
-    assert len(hit) == 1
-    assert vgt.half_angles(hit[0].angles)[0] is None
-    del nat
+    assert len(hit) == 1 and hit[0].residual < 1e-9
+    assert vgt.half_angles(hit[0].angles)[3] is None
+
+
+def _exp(xi):
+    from scipy.linalg import expm
+    X = np.zeros((4, 4))
+    v, w = xi[:3], xi[3:]
+    X[:3, :3] = [[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]
+    X[:3, 3] = v
+    return expm(X)
 
 
 # --- forward kinematics and tracking (runtime C) ----------------------------------------------------
 
 def test_forward_kinematics_round_trip(paper, model):
+    """lengths(IK(T)) -> FK -> T, from a start 0.1 mm / 0.01 rad away, for every feasible real
+    solution where forward kinematics is locally unique (its 12x12 Jacobian well conditioned) and
+    no actuated triangle is nearly collapsed (a 0.01 rad start error is large against a 0.2 mm side)."""
     nat = vgt.Native(model)
-    for s in [s for s in paper.real if s.feasible]:
-        T0 = paper.pose.copy()
-        T0[:3, 3] += [0.2, -0.1, 0.3]
+    checked = 0
+    for s in [s for s in paper.real if s.feasible and s.lengths.min() > 2.0]:
+        _, J = model.fk_residual(paper.pose, s.angles, s.lengths)
+        if np.linalg.cond(J) > 1e6:
+            continue
+        T0 = paper.pose @ _exp(np.array([0.1, -0.05, 0.08, 0.004, -0.003, 0.002]))
         T, q, rep = nat.forward(s.lengths, T0, s.angles + 0.01)
         assert rep["status"] == 0, rep
-        assert np.allclose(T, paper.pose, atol=1e-8) and _match(q, s.angles, 1e-8)
+        assert np.allclose(T, paper.pose, atol=1e-9) and _match(q, s.angles, 1e-9)
+        checked += 1
+    assert checked >= 6
 
 
 def test_tracking_along_a_trajectory(paper, model, solver):

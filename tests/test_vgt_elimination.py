@@ -54,15 +54,16 @@ def _random_k(seed):
 
 
 def _model_k():
-    """The model's k_ij at an exact rational pose (Cayley rotation) -- with the geometry's sqrt(3)."""
+    """The model's k_ij at a pose, rounded to rationals (QQ arithmetic; the geometry's sqrt(3) would
+    make the exact determinants far slower without changing any degree)."""
     g = vgt.read_geometry(load_model(MODEL))
     w = sp.Matrix([sp.Rational(1, 7), sp.Rational(-1, 5), sp.Rational(1, 9)])
     W = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-    R = (sp.eye(3) - W).inv() * (sp.eye(3) + W)
+    R = (sp.eye(3) - W).inv() * (sp.eye(3) + W)        # Cayley: an exact rational rotation
     T = sp.eye(4)
     T[:3, :3] = R
     T[:3, 3] = [3, -2, 58]
-    return vgt.biquadratics_eq4(g, T).applyfunc(sp.nsimplify)
+    return vgt.biquadratics_eq4(g, T).applyfunc(lambda v: sp.Rational(str(sp.N(v, 20))))
 
 
 def _eliminants(k):
@@ -84,7 +85,7 @@ def test_degrees_4_16_128(which):
     # eq (17): det of the Bezout matrix (16) has degree 16 in y1 and in y3
     B = vgt.bezout_eq16(r13, r14)
     assert B.shape == (4, 4) and not B.has(Y2)
-    dom = sp.QQ.algebraic_field(sp.sqrt(3)) if which == "model" else sp.QQ
+    dom = sp.QQ
     P = [[sp.Poly(B[i, j], Y1, Y3, domain=dom) for j in range(4)] for i in range(4)]
     p17 = sp.Poly(0, Y1, Y3, domain=dom)
     for perm in itertools.permutations(range(4)):       # Leibniz formula in exact Poly arithmetic

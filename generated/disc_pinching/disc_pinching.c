@@ -639,8 +639,8 @@ int disc_pinching_energy_batch(long mg_n, const double *q, const double *u, cons
     return mg_status;
 }
 
-/* (q[8],arc[2],u[8],p0[2],rbar0[2])->(M[8x8],rhs[8],A[4x8],bias[4],phi[4],sdot[2]); total ops: 701 */
-int disc_pinching_dynamics_terms(const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot)
+/* (q[8],arc[2],u[8],p0[2],rbar0[2])->(M[8x8],rhs[8],A[4x8],bias[4],phi[6],sdot[2],potential[1]); total ops: 714 */
+int disc_pinching_dynamics_terms(const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot, double *potential)
 {
     int mg_i;
     for (mg_i = 0; mg_i < 8; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
@@ -795,8 +795,10 @@ int disc_pinching_dynamics_terms(const double *q, const double *arc, const doubl
     const double t144 = t70*(((1.0/2.0))*t71 + ((1.0/2.0))*t72) + t73*(((1.0/2.0))*t66 - (1.0/2.0)*t89);
     const double t145 = u[4]*t81;
     const double t146 = ((1.0/100.0))*q[7];
-    const double t147 = t67*(-t107 - t83);
-    const double t148 = t63*(-t104 - t106 + t50 - q[5] + (63.0/1000.0));
+    const double t147 = t124 + t125;
+    const double t148 = t67*(-t107 - t83);
+    const double t149 = t63*(-t104 - t106 + t50 - q[5] + (63.0/1000.0));
+    const double t150 = t148 + t149;
     if (M) {
         M[0] = ((5577.0/40000000.0))*t0 + t2 + ((507.0/20000000.0))*t4 + (217421.0/800000000.0);
         M[1] = t7;
@@ -916,12 +918,17 @@ int disc_pinching_dynamics_terms(const double *q, const double *arc, const doubl
     if (phi) {
         phi[0] = ((1.0/50.0))*t122 - t68*t98 + t70*t78 + t74*t76 + (1.0/100.0);
         phi[1] = t138 + (1.0/40.0);
-        phi[2] = -rbar0[0] - (1.0/100.0)*q[0] - (1.0/100.0)*q[1] - (1.0/100.0)*q[2] + arc[0] + t124 + t125 + t146 + ((1.0/100.0))*atan2(t65, t68);
-        phi[3] = -rbar0[1] + ((1.0/100.0))*q[3] + ((1.0/100.0))*q[4] + arc[1] - t146 + t147 + t148;
+        phi[2] = -rbar0[0] - (1.0/100.0)*q[0] - (1.0/100.0)*q[1] - (1.0/100.0)*q[2] + arc[0] + t146 + t147 + ((1.0/100.0))*atan2(t65, t68);
+        phi[3] = -rbar0[1] + ((1.0/100.0))*q[3] + ((1.0/100.0))*q[4] + arc[1] - t146 + t150;
+        phi[4] = t147;
+        phi[5] = t150;
     }
     if (sdot) {
         sdot[0] = t126;
-        sdot[1] = -(1.0/100.0)*u[3] - (1.0/100.0)*u[4] + t121 + 200.0*t147 + 200.0*t148;
+        sdot[1] = -(1.0/100.0)*u[3] - (1.0/100.0)*u[4] + t121 + 200.0*t148 + 200.0*t149;
+    }
+    if (potential) {
+        potential[0] = 25.0*(t43*t43) + 25.0*(t55*t55) + ((1.0/20.0))*((-p0[0] + t27)*(-p0[0] + t27)) + ((1.0/20.0))*((-p0[1] + t32)*(-p0[1] + t32));
     }
     if (M) {
         for (mg_i = 0; mg_i < 64; ++mg_i) if (!isfinite(M[mg_i])) return MECHGEN_EOUTPUT;
@@ -936,20 +943,23 @@ int disc_pinching_dynamics_terms(const double *q, const double *arc, const doubl
         for (mg_i = 0; mg_i < 4; ++mg_i) if (!isfinite(bias[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (phi) {
-        for (mg_i = 0; mg_i < 4; ++mg_i) if (!isfinite(phi[mg_i])) return MECHGEN_EOUTPUT;
+        for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(phi[mg_i])) return MECHGEN_EOUTPUT;
     }
     if (sdot) {
         for (mg_i = 0; mg_i < 2; ++mg_i) if (!isfinite(sdot[mg_i])) return MECHGEN_EOUTPUT;
     }
+    if (potential) {
+        for (mg_i = 0; mg_i < 1; ++mg_i) if (!isfinite(potential[mg_i])) return MECHGEN_EOUTPUT;
+    }
     return 0;
 }
 
-int disc_pinching_dynamics_terms_batch(long mg_n, const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot)
+int disc_pinching_dynamics_terms_batch(long mg_n, const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot, double *potential)
 {
     long mg_i;
     int mg_status = 0;
     for (mg_i = 0; mg_i < mg_n; ++mg_i) {
-        const int mg_s = disc_pinching_dynamics_terms(q + mg_i * 8, arc + mg_i * 2, u + mg_i * 8, p0 + mg_i * 2, rbar0 + mg_i * 2, M ? M + mg_i * 64 : 0, rhs ? rhs + mg_i * 8 : 0, A ? A + mg_i * 32 : 0, bias ? bias + mg_i * 4 : 0, phi ? phi + mg_i * 4 : 0, sdot ? sdot + mg_i * 2 : 0);
+        const int mg_s = disc_pinching_dynamics_terms(q + mg_i * 8, arc + mg_i * 2, u + mg_i * 8, p0 + mg_i * 2, rbar0 + mg_i * 2, M ? M + mg_i * 64 : 0, rhs ? rhs + mg_i * 8 : 0, A ? A + mg_i * 32 : 0, bias ? bias + mg_i * 4 : 0, phi ? phi + mg_i * 6 : 0, sdot ? sdot + mg_i * 2 : 0, potential ? potential + mg_i * 1 : 0);
         if (mg_s && !mg_status) mg_status = mg_s;
     }
     return mg_status;

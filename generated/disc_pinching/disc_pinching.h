@@ -121,8 +121,8 @@ int disc_pinching_contact_jacobian_batch(long mg_n, const double *q, const doubl
 int disc_pinching_energy(const double *q, const double *u, const double *p0, double *kinetic, double *potential);
 int disc_pinching_energy_batch(long mg_n, const double *q, const double *u, const double *p0, double *kinetic, double *potential);
 /* disc_pinching_dynamics_terms: everything one KKT evaluation needs, with shared subexpressions:
- * M, F + tau, A, bias, (Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0)) and s'
- *   (q[8],arc[2],u[8],p0[2],rbar0[2])->(M[8x8],rhs[8],A[4x8],bias[4],phi[4],sdot[2])
+ * M, F + tau, A, bias, the six constraint residuals, s' and the controller's potential
+ *   (q[8],arc[2],u[8],p0[2],rbar0[2])->(M[8x8],rhs[8],A[4x8],bias[4],phi[6],sdot[2],potential[1])
  *   in  q[8]: generalised coordinates (q11, q12, q13, q21, q22, x, y, theta): joint angles in
  *       rad, then the object's mass centre x, y in m and its angle theta in rad [rad | m]
  *   in  arc[2]: arclength parameters of the two contacts on the object contours [m]
@@ -133,11 +133,12 @@ int disc_pinching_energy_batch(long mg_n, const double *q, const double *u, cons
  *   out rhs[8]: forcing + control
  *   out A[32] (4x8): 4x8 constraint matrix
  *   out bias[4]: d/dt(A) u
- *   out phi[4]: position-level constraint residuals [m]
+ *   out phi[6]: Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0), T1, T2 [m]
  *   out sdot[2]: arclength rates [m/s]
+ *   out potential[1]: controller potential [J]
  */
-int disc_pinching_dynamics_terms(const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot);
-int disc_pinching_dynamics_terms_batch(long mg_n, const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot);
+int disc_pinching_dynamics_terms(const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot, double *potential);
+int disc_pinching_dynamics_terms_batch(long mg_n, const double *q, const double *arc, const double *u, const double *p0, const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi, double *sdot, double *potential);
 /* disc_pinching_geometry: points for plots and identities
  *   (q[8],arc[2])->(joints[7x2],contacts[2x2],normals[2x2],tangents[2x2])
  *   in  q[8]: generalised coordinates (q11, q12, q13, q21, q22, x, y, theta): joint angles in

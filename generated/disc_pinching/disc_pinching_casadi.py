@@ -439,7 +439,7 @@ def energy():
 
 
 def dynamics_terms():
-    """everything one KKT evaluation needs, with shared subexpressions: M, F + tau, A, bias, (Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0)) and s' (q[8],arc[2],u[8],p0[2],rbar0[2])->(M[8x8],rhs[8],A[4x8],bias[4],phi[4],sdot[2])"""
+    """everything one KKT evaluation needs, with shared subexpressions: M, F + tau, A, bias, the six constraint residuals, s' and the controller's potential (q[8],arc[2],u[8],p0[2],rbar0[2])->(M[8x8],rhs[8],A[4x8],bias[4],phi[6],sdot[2],potential[1])"""
     q = ca.SX.sym("q", 8, 1)
     arc = ca.SX.sym("arc", 2, 1)
     u = ca.SX.sym("u", 8, 1)
@@ -592,8 +592,10 @@ def dynamics_terms():
     t144 = t70*(((1/2))*t71 + ((1/2))*t72) + t73*(((1/2))*t66 - (1/2)*t89)
     t145 = u[4]*t81
     t146 = ((1/100))*q[7]
-    t147 = t67*(-t107 - t83)
-    t148 = t63*(-t104 - t106 + t50 - q[5] + (63/1000))
+    t147 = t124 + t125
+    t148 = t67*(-t107 - t83)
+    t149 = t63*(-t104 - t106 + t50 - q[5] + (63/1000))
+    t150 = t148 + t149
     out_M = ca.SX.zeros(8, 8)
     out_M[0, 0] = ((5577/40000000))*t0 + t2 + ((507/20000000))*t4 + (217421/800000000)
     out_M[0, 1] = t7
@@ -645,16 +647,20 @@ def dynamics_terms():
     out_bias[1, 0] = u[3]*(u[3]*(-t136 + t35*t63) + u[7]*t137 + t134) + u[4]*(u[3]*t133 + u[7]*t135 + t134) - u[7]*t131 - u[7]*t132 + u[7]*(u[3]*t137 + u[4]*t135 - u[7]*t138 - t131 - t132)
     out_bias[2, 0] = u[0]*(u[0]*(t119*t70 + t48*t73) + t142) + u[1]*(u[0]*t141 + t142) + u[2]*(u[0]*t139 + u[1]*t139 + t140) + u[7]*(u[0]*(t143 + t70*t88 + t74*t91) + u[1]*(t143 + t70*t94 + t74*t95) + u[2]*(t143 + t70*t96 + t74*t97) + u[7]*(t100*t73 + t100*t74) + u[5]*t69 + u[6]*t73) + t126*(u[0]*(t129*t88 + t130*t91 + t144) + u[1]*(t129*t94 + t130*t95 + t144) + u[2]*(t129*t96 + t130*t97 + t144) + u[7]*(t100*t130 + t129*t99 + t69*t73 + t70*t73) + u[5]*t128 + u[6]*t127)
     out_bias[3, 0] = u[3]*(u[3]*(t35*t67 + t63*t80) + t145) + u[4]*(u[3]*t81 + t145) + u[7]*(u[3]*(t101*t67 - t102*t63) + u[4]*(t103*t67 - t105*t63) + u[7]*(t107*t67 + t108*t67) - u[5]*t67 + u[6]*t63)
-    out_phi = ca.SX.zeros(4, 1)
+    out_phi = ca.SX.zeros(6, 1)
     out_phi[0, 0] = ((1/50))*t122 - t68*t98 + t70*t78 + t74*t76 + (1/100)
     out_phi[1, 0] = t138 + (1/40)
-    out_phi[2, 0] = -rbar0[0] - (1/100)*q[0] - (1/100)*q[1] - (1/100)*q[2] + arc[0] + t124 + t125 + t146 + ((1/100))*ca.atan2(t65, t68)
-    out_phi[3, 0] = -rbar0[1] + ((1/100))*q[3] + ((1/100))*q[4] + arc[1] - t146 + t147 + t148
+    out_phi[2, 0] = -rbar0[0] - (1/100)*q[0] - (1/100)*q[1] - (1/100)*q[2] + arc[0] + t146 + t147 + ((1/100))*ca.atan2(t65, t68)
+    out_phi[3, 0] = -rbar0[1] + ((1/100))*q[3] + ((1/100))*q[4] + arc[1] - t146 + t150
+    out_phi[4, 0] = t147
+    out_phi[5, 0] = t150
     out_sdot = ca.SX.zeros(2, 1)
     out_sdot[0, 0] = t126
-    out_sdot[1, 0] = -(1/100)*u[3] - (1/100)*u[4] + t121 + 200*t147 + 200*t148
-    return ca.Function("disc_pinching_dynamics_terms", [q, arc, u, p0, rbar0], [out_M, out_rhs, out_A, out_bias, out_phi, out_sdot],
-                       ["q", "arc", "u", "p0", "rbar0"], ["M", "rhs", "A", "bias", "phi", "sdot"])
+    out_sdot[1, 0] = -(1/100)*u[3] - (1/100)*u[4] + t121 + 200*t148 + 200*t149
+    out_potential = ca.SX.zeros(1, 1)
+    out_potential[0, 0] = 25*t43**2 + 25*t55**2 + ((1/20))*(-p0[0] + t27)**2 + ((1/20))*(-p0[1] + t32)**2
+    return ca.Function("disc_pinching_dynamics_terms", [q, arc, u, p0, rbar0], [out_M, out_rhs, out_A, out_bias, out_phi, out_sdot, out_potential],
+                       ["q", "arc", "u", "p0", "rbar0"], ["M", "rhs", "A", "bias", "phi", "sdot", "potential"])
 
 
 def geometry():

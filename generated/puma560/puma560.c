@@ -240,6 +240,139 @@ int puma560_link_transform_6_batch(long mg_n, const double *q, double *T)
     return mg_status;
 }
 
+/* (q[6])->(T[4x4],J[6x6]); total ops: 182 */
+int puma560_fk_pose_jacobian(const double *q, double *T, double *J)
+{
+    int mg_i;
+    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
+    const double t0 = sin(q[5]);
+    const double t1 = sin(q[0]);
+    const double t2 = cos(q[3]);
+    const double t3 = sin(q[3]);
+    const double t4 = cos(q[0]);
+    const double t5 = sin(q[1]);
+    const double t6 = sin(q[2]);
+    const double t7 = t5*t6;
+    const double t8 = t4*t7;
+    const double t9 = cos(q[1]);
+    const double t10 = cos(q[2]);
+    const double t11 = t10*t4*t9 - t8;
+    const double t12 = t1*t2 + t11*t3;
+    const double t13 = -t12;
+    const double t14 = cos(q[5]);
+    const double t15 = sin(q[4]);
+    const double t16 = t10*t5;
+    const double t17 = t16*t4;
+    const double t18 = t6*t9;
+    const double t19 = t18*t4;
+    const double t20 = -t17 - t19;
+    const double t21 = cos(q[4]);
+    const double t22 = -t1*t3 + t11*t2;
+    const double t23 = t15*t20 + t21*t22;
+    const double t24 = -t15*t22 + t20*t21;
+    const double t25 = ((203.0/10000.0))*t8;
+    const double t26 = ((2159.0/5000.0))*t17;
+    const double t27 = ((2159.0/5000.0))*t19;
+    const double t28 = t10*t9;
+    const double t29 = ((3001.0/20000.0))*t1 - t25 - t26 - t27 + ((203.0/10000.0))*t28*t4 + ((2159.0/5000.0))*t4*t9;
+    const double t30 = t1*t7;
+    const double t31 = t1*t10*t9 - t30;
+    const double t32 = -t2*t4 + t3*t31;
+    const double t33 = -t32;
+    const double t34 = t1*t16;
+    const double t35 = t1*t18;
+    const double t36 = -t34 - t35;
+    const double t37 = t2*t31 + t3*t4;
+    const double t38 = t15*t36 + t21*t37;
+    const double t39 = -t15*t37 + t21*t36;
+    const double t40 = ((2159.0/5000.0))*t34 + ((2159.0/5000.0))*t35;
+    const double t41 = -(203.0/10000.0)*t1*t10*t9 + ((203.0/10000.0))*t30 + ((3001.0/20000.0))*t4 + t40;
+    const double t42 = -(2159.0/5000.0)*t1*t9 + t41;
+    const double t43 = -t42;
+    const double t44 = t16 + t18;
+    const double t45 = t3*t44;
+    const double t46 = t10*t9 - t7;
+    const double t47 = t2*t44;
+    const double t48 = t15*t46 + t21*t47;
+    const double t49 = -t15*t47 + t21*t46;
+    const double t50 = ((2159.0/5000.0))*t7;
+    const double t51 = ((203.0/10000.0))*t16 + ((203.0/10000.0))*t18 + ((2159.0/5000.0))*t28 - t50;
+    const double t52 = ((2159.0/5000.0))*t5 + t51;
+    const double t53 = -t40;
+    const double t54 = ((2159.0/5000.0))*t10*t9 - t50;
+    const double t55 = t26 + t27;
+    const double t56 = -t55;
+    const double t57 = -t4;
+    if (T) {
+        T[0] = t0*t13 + t14*t23;
+        T[1] = -t0*t23 + t13*t14;
+        T[2] = t24;
+        T[3] = t29;
+        T[4] = t0*t33 + t14*t38;
+        T[5] = -t0*t38 + t14*t33;
+        T[6] = t39;
+        T[7] = t43;
+        T[8] = -t0*t45 + t14*t48;
+        T[9] = -t0*t48 - t14*t45;
+        T[10] = t49;
+        T[11] = t52;
+        T[12] = 0.0;
+        T[13] = 0.0;
+        T[14] = 0.0;
+        T[15] = 1.0;
+    }
+    if (J) {
+        J[0] = t42;
+        J[1] = -t4*t52;
+        J[2] = -t4*t51;
+        J[3] = t36*t54 - t46*t53;
+        J[4] = 0.0;
+        J[5] = 0.0;
+        J[6] = t29;
+        J[7] = -t1*t52;
+        J[8] = -t1*t51;
+        J[9] = -t20*t54 + t46*t56;
+        J[10] = 0.0;
+        J[11] = 0.0;
+        J[12] = 0.0;
+        J[13] = t1*t43 + t29*t4;
+        J[14] = -t1*t41 + t4*(((3001.0/20000.0))*t1 + ((203.0/10000.0))*t10*t4*t9 - t25 - t55);
+        J[15] = t20*t53 - t36*t56;
+        J[16] = 0.0;
+        J[17] = 0.0;
+        J[18] = 0.0;
+        J[19] = t1;
+        J[20] = t1;
+        J[21] = t20;
+        J[22] = t12;
+        J[23] = t24;
+        J[24] = 0.0;
+        J[25] = t57;
+        J[26] = t57;
+        J[27] = t36;
+        J[28] = t32;
+        J[29] = t39;
+        J[30] = 1.0;
+        J[31] = 0.0;
+        J[32] = 0.0;
+        J[33] = t46;
+        J[34] = t45;
+        J[35] = t49;
+    }
+    return 0;
+}
+
+int puma560_fk_pose_jacobian_batch(long mg_n, const double *q, double *T, double *J)
+{
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = puma560_fk_pose_jacobian(q + mg_i * 6, T ? T + mg_i * 16 : 0, J ? J + mg_i * 36 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
+    }
+    return mg_status;
+}
+
 /* (q[6])->(T[4x4]); total ops: 140 */
 int puma560_fk_pose(const double *q, double *T)
 {

@@ -79,6 +79,17 @@ int puma560_link_transform_5_batch(long mg_n, const double *q, double *T);
  */
 int puma560_link_transform_6(const double *q, double *T);
 int puma560_link_transform_6_batch(long mg_n, const double *q, double *T);
+/* puma560_fk_pose_jacobian: fk_pose and jacobian_geometric in one call (shared subexpressions),
+ * what an IK iteration needs.
+ *   (q[6])->(T[4x4],J[6x6])
+ *   in  q[6]: joint angles q1..q6 [rad]
+ *   out T[16] (4x4): homogeneous transform: rotation in T[4*i+j], i,j<3 (unitless), position in
+ *       T[3], T[7], T[11] [m], last row 0 0 0 1
+ *   out J[36] (6x6): row-major J[6*i+k]: rows 0-2 d(position)/dq_k [m/rad or 1], rows 3-5
+ *       angular velocity per dq_k [1 or 1/m]
+ */
+int puma560_fk_pose_jacobian(const double *q, double *T, double *J);
+int puma560_fk_pose_jacobian_batch(long mg_n, const double *q, double *T, double *J);
 /* puma560_fk_pose: Pose of the tool frame in the base frame.
  *   (q[6])->(T[4x4])
  *   in  q[6]: joint angles q1..q6 [rad]

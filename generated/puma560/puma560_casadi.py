@@ -110,6 +110,111 @@ def link_transform_6():
                        ["q"], ["T"])
 
 
+def fk_pose_jacobian():
+    """fk_pose and jacobian_geometric in one call (shared subexpressions), what an IK iteration needs. (q[6])->(T[4x4],J[6x6])"""
+    q = ca.SX.sym("q", 6, 1)
+    t0 = ca.sin(q[5])
+    t1 = ca.sin(q[0])
+    t2 = ca.cos(q[3])
+    t3 = ca.sin(q[3])
+    t4 = ca.cos(q[0])
+    t5 = ca.sin(q[1])
+    t6 = ca.sin(q[2])
+    t7 = t5*t6
+    t8 = t4*t7
+    t9 = ca.cos(q[1])
+    t10 = ca.cos(q[2])
+    t11 = t10*t4*t9 - t8
+    t12 = t1*t2 + t11*t3
+    t13 = -t12
+    t14 = ca.cos(q[5])
+    t15 = ca.sin(q[4])
+    t16 = t10*t5
+    t17 = t16*t4
+    t18 = t6*t9
+    t19 = t18*t4
+    t20 = -t17 - t19
+    t21 = ca.cos(q[4])
+    t22 = -t1*t3 + t11*t2
+    t23 = t15*t20 + t21*t22
+    t24 = -t15*t22 + t20*t21
+    t25 = ((203/10000))*t8
+    t26 = ((2159/5000))*t17
+    t27 = ((2159/5000))*t19
+    t28 = t10*t9
+    t29 = ((3001/20000))*t1 - t25 - t26 - t27 + ((203/10000))*t28*t4 + ((2159/5000))*t4*t9
+    t30 = t1*t7
+    t31 = t1*t10*t9 - t30
+    t32 = -t2*t4 + t3*t31
+    t33 = -t32
+    t34 = t1*t16
+    t35 = t1*t18
+    t36 = -t34 - t35
+    t37 = t2*t31 + t3*t4
+    t38 = t15*t36 + t21*t37
+    t39 = -t15*t37 + t21*t36
+    t40 = ((2159/5000))*t34 + ((2159/5000))*t35
+    t41 = -(203/10000)*t1*t10*t9 + ((203/10000))*t30 + ((3001/20000))*t4 + t40
+    t42 = -(2159/5000)*t1*t9 + t41
+    t43 = -t42
+    t44 = t16 + t18
+    t45 = t3*t44
+    t46 = t10*t9 - t7
+    t47 = t2*t44
+    t48 = t15*t46 + t21*t47
+    t49 = -t15*t47 + t21*t46
+    t50 = ((2159/5000))*t7
+    t51 = ((203/10000))*t16 + ((203/10000))*t18 + ((2159/5000))*t28 - t50
+    t52 = ((2159/5000))*t5 + t51
+    t53 = -t40
+    t54 = ((2159/5000))*t10*t9 - t50
+    t55 = t26 + t27
+    t56 = -t55
+    t57 = -t4
+    out_T = ca.SX.zeros(4, 4)
+    out_T[0, 0] = t0*t13 + t14*t23
+    out_T[0, 1] = -t0*t23 + t13*t14
+    out_T[0, 2] = t24
+    out_T[0, 3] = t29
+    out_T[1, 0] = t0*t33 + t14*t38
+    out_T[1, 1] = -t0*t38 + t14*t33
+    out_T[1, 2] = t39
+    out_T[1, 3] = t43
+    out_T[2, 0] = -t0*t45 + t14*t48
+    out_T[2, 1] = -t0*t48 - t14*t45
+    out_T[2, 2] = t49
+    out_T[2, 3] = t52
+    out_T[3, 3] = 1
+    out_J = ca.SX.zeros(6, 6)
+    out_J[0, 0] = t42
+    out_J[0, 1] = -t4*t52
+    out_J[0, 2] = -t4*t51
+    out_J[0, 3] = t36*t54 - t46*t53
+    out_J[1, 0] = t29
+    out_J[1, 1] = -t1*t52
+    out_J[1, 2] = -t1*t51
+    out_J[1, 3] = -t20*t54 + t46*t56
+    out_J[2, 1] = t1*t43 + t29*t4
+    out_J[2, 2] = -t1*t41 + t4*(((3001/20000))*t1 + ((203/10000))*t10*t4*t9 - t25 - t55)
+    out_J[2, 3] = t20*t53 - t36*t56
+    out_J[3, 1] = t1
+    out_J[3, 2] = t1
+    out_J[3, 3] = t20
+    out_J[3, 4] = t12
+    out_J[3, 5] = t24
+    out_J[4, 1] = t57
+    out_J[4, 2] = t57
+    out_J[4, 3] = t36
+    out_J[4, 4] = t32
+    out_J[4, 5] = t39
+    out_J[5, 0] = 1
+    out_J[5, 3] = t46
+    out_J[5, 4] = t45
+    out_J[5, 5] = t49
+    return ca.Function("puma560_fk_pose_jacobian", [q], [out_T, out_J],
+                       ["q"], ["T", "J"])
+
+
 def fk_pose():
     """Pose of the tool frame in the base frame. (q[6])->(T[4x4])"""
     q = ca.SX.sym("q", 6, 1)
@@ -276,6 +381,7 @@ def functions():
         "link_transform_4": link_transform_4(),
         "link_transform_5": link_transform_5(),
         "link_transform_6": link_transform_6(),
+        "fk_pose_jacobian": fk_pose_jacobian(),
         "fk_pose": fk_pose(),
         "fk_position": fk_position(),
         "jacobian_geometric": jacobian_geometric(),

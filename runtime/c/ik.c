@@ -168,10 +168,12 @@ static int spans_turn(const mg_ik_robot *r, int j)
     return r->revolute[j] && r->upper[j] - r->lower[j] >= TWO_PI - 1e-9;
 }
 
-static void project(const problem *pb, double *q)
+/* Bring q into the joint limits: wrapping joints modulo 2 pi, the others clamped. Returns 1 if a joint was
+ * clamped (the step then differs from the one computed). */
+static int project(const problem *pb, double *q)
 {
     const mg_ik_robot *r = pb->robot;
-    int j;
+    int j, clamped = 0;
     for (j = 0; j < r->n; ++j) {
         if (pb->wraps[j]) {
             double top = r->lower[j] + TWO_PI;
@@ -182,10 +184,13 @@ static void project(const problem *pb, double *q)
             if (q[j] > r->upper[j]) q[j] = r->upper[j];
         } else if (q[j] > r->upper[j]) {
             q[j] = r->upper[j];
+            clamped = 1;
         } else if (q[j] < r->lower[j]) {
             q[j] = r->lower[j];
+            clamped = 1;
         }
     }
+    return clamped;
 }
 
 /* a - b, angles of wrapping joints reduced to [-pi, pi]. */
@@ -288,16 +293,19 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
                 continue;
             }
             for (j = 0; j < n; ++j) trial.q[j] = s->q[j] + dq[j];
-            project(pb, trial.q);
-            difference(pb, trial.q, s->q, dq);
-            if (evaluate(pb, &trial)) return 3;
-            pred = 0.0;
-            for (j = 0; j < n; ++j) pred += g[j] * dq[j];
-            for (i = 0; i < m; ++i) {
-                Jdq = 0.0;
-                for (j = 0; j < n; ++j) Jdq += J[i * n + j] * dq[j];
-                pred -= 0.5 * Jdq * Jdq;
+            pred = 0.0;   /* the model's decrease g.dq - |J dq|^2 / 2, which is (g + lambda dq).dq / 2 for the LM step */
+            if (project(pb, trial.q)) {
+                difference(pb, trial.q, s->q, dq);
+                for (j = 0; j < n; ++j) pred += g[j] * dq[j];
+                for (i = 0; i < m; ++i) {
+                    Jdq = 0.0;
+                    for (j = 0; j < n; ++j) Jdq += J[i * n + j] * dq[j];
+                    pred -= 0.5 * Jdq * Jdq;
+                }
+            } else {
+                for (j = 0; j < n; ++j) pred += 0.5 * (g[j] + lambda * dq[j]) * dq[j];
             }
+            if (evaluate(pb, &trial)) return 3;
             if (trial.cost < s->cost) {
                 gain = pred > 0.0 ? (s->cost - trial.cost) / pred : 1.0;
                 gain = 2.0 * gain - 1.0;

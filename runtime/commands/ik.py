@@ -24,8 +24,9 @@ def add_parser(sub):
                                        "(--pose=... when the first is negative)")
     p.add_argument("--method", choices=["lm", "alo"], default="lm",
                    help="lm: Levenberg-Marquardt (default); alo: one Ant Lion Optimizer run (position only)")
-    p.add_argument("--seed-q", help="start configuration (--seed-q=... when the first is negative), and for position targets on redundant arms the "
-                                    "configuration the solution stays nearest to (default: the model's home)")
+    p.add_argument("--seed-q", help="start configuration (--seed-q=... when the first is negative), and for "
+                                    "position targets on redundant arms the configuration the solution stays "
+                                    "nearest to (default: the model's home)")
     p.add_argument("--tol", type=float, default=None,
                    help="success tolerance on the position error, model units "
                         "(default 1e-11 for lm, 1e-3 for alo); lm also uses it in rad for the orientation")
@@ -58,6 +59,8 @@ def run(args) -> int:
     if args.method == "alo":
         if pose is not None:
             raise UsageError("--method alo solves position targets only (the paper's problem); use --position")
+        if seed_q is not None:
+            raise UsageError("--seed-q applies to --method lm (ALO starts from random antlions; see --seed)")
         if args.ants < 2 or args.iterations < 2:
             raise UsageError("--ants and --iterations must be at least 2")
         if not 0 <= args.seed < 2**64:

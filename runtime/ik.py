@@ -77,6 +77,9 @@ class Solver:
         self._robot.fk_pose = ffi.cast("mg_kernel_fn", model.fnptr("fk_pose"))
         self._robot.fk_position = ffi.cast("mg_kernel_fn", model.fnptr("fk_position"))
         self._robot.jacobian = ffi.cast("mg_kernel_fn", model.fnptr("jacobian_geometric"))
+        fused = "fk_pose_jacobian" in {f["name"] for f in model.manifest.get("functions", [])}
+        self._robot.fk_pose_jacobian = (ffi.cast("mg_pose_jacobian_fn", model.fnptr("fk_pose_jacobian")) if fused
+                                        else ffi.NULL)
         self._robot.lower = _ptr(self.lower)
         self._robot.upper = _ptr(self.upper)
         self._robot.revolute = _ptr(self.revolute, "int[]")

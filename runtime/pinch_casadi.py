@@ -78,9 +78,9 @@ def simulate(model, duration: float | None = None, sample_dt: float = 0.01, rtol
         integ = ca.integrator("pinch", "cvodes", {"x": z, "ode": zdot}, 0.0, grid[1:],
                               {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
     elif method == "rk4":
-        per = max(1, int(round(sample_dt / sim["step"])))
+        steps = max(1, int(round(duration / sim["step"])))    # over the whole horizon, not per output interval
         integ = ca.integrator("pinch", "rk", {"x": z, "ode": zdot}, 0.0, grid[1:],
-                              {"number_of_finite_elements": per})
+                              {"number_of_finite_elements": steps})
     else:
         raise ValueError(f"method must be 'cvodes' or 'rk4', got {method!r}")
     z0 = np.concatenate([q, s, np.zeros(nq)])

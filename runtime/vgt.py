@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import linear_sum_assignment
 
 NAME = "xu2001_triple_octahedron"
 # Generic offsets of the six half-angle variables (psi1..3, theta1..3) [rad]: any values work except
@@ -150,7 +149,7 @@ def companion_roots(M: np.ndarray, row_degrees) -> np.ndarray:
     return sla.eigvals(A, B, check_finite=False, overwrite_a=True, overwrite_b=True)
 
 
-def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 8) -> np.ndarray:
+def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 3) -> np.ndarray:
     """Aberth-Ehrlich iterations on det(sum_j lam^j M[j]) = 0 from the eigenvalues, all at once.
 
     det'/det = tr(M^-1 M') is evaluated on the 20x20 matrix itself, which is better conditioned than
@@ -180,6 +179,52 @@ def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 8) -> np.ndarray:
         if np.all(np.abs(step[ok]) < 1e-14 * (1 + np.abs(lam[ok]))):
             break
     return lam
+
+
+def deflated_newton(M: np.ndarray, lam: np.ndarray, known: np.ndarray, counts: np.ndarray,
+                    steps: int = 15) -> np.ndarray:
+    """Newton on det(M(lam)) / prod (lam - known_k)^counts_k: det'/det minus the known roots' poles.
+    Points that stop converging (a step larger than half their size) become NaN."""
+    lam = lam.astype(complex)
+    j = np.arange(M.shape[0])
+    flat = M.reshape(M.shape[0], -1)
+    active = np.ones(lam.size, bool)
+    for _ in range(steps):
+        x = lam[active]
+        if x.size == 0:
+            break
+        with np.errstate(all="ignore"):
+            pw = x[:, None] ** j[None, :]
+            dpw = np.where(j > 0, j * x[:, None] ** np.maximum(j - 1, 0), 0)
+            Mv = (pw @ flat).reshape(-1, *M.shape[1:])
+            Md = (dpw @ flat).reshape(-1, *M.shape[1:])
+            try:
+                g = np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
+            except np.linalg.LinAlgError:
+                break
+            g = g - np.sum(counts[None, :] / (x[:, None] - known[None, :]), axis=1)
+            step = 1.0 / g
+        ok = np.isfinite(step) & (np.abs(step) < 0.5 * (1 + np.abs(x)))
+        x = np.where(ok, x - step, np.nan)
+        lam[active] = x
+        idx = np.flatnonzero(active)
+        active[idx[~ok | (np.abs(step) < 1e-14 * (1 + np.abs(x)))]] = False
+    return lam
+
+
+def _values_and_counts(ys, rel=1e-9):
+    """Distinct values among ys (relative tolerance) and how many of ys share each."""
+    vals: list[complex] = []
+    counts: list[int] = []
+    for y in (complex(v) for v in ys):
+        for i, v in enumerate(vals):
+            if abs(v - y) <= rel * (1 + abs(v)):
+                counts[i] += 1
+                break
+        else:
+            vals.append(y)
+            counts.append(1)
+    return np.array(vals, complex), np.array(counts, float)
 
 
 def _quadratic_roots(a, b, c):
@@ -240,19 +285,22 @@ def relative_residual(kr, z):
     return out
 
 
+_A = np.array([a for a, _ in PAIRS])
+_B = np.array([b for _, b in PAIRS])
+_ROWS = np.arange(6)
+
+
 def _system(K, z):
     """Values (m, 6) and Jacobians (m, 6, 6) of the six biquadratics (4) at rows of z."""
-    F = np.empty((z.shape[0], 6), complex)
+    za, zb = z[:, _A], z[:, _B]
+    one, zero = np.ones_like(za), np.zeros_like(za)
+    ma, mb = np.stack([za * za, za, one], -1), np.stack([zb * zb, zb, one], -1)
+    Kb = np.einsum("iab,mib->mia", K, mb)
+    Ka = np.einsum("mia,iab->mib", ma, K)
+    F = np.sum(ma * Kb, -1)
     J = np.zeros((z.shape[0], 6, 6), complex)
-    one, zero = np.ones(z.shape[0]), np.zeros(z.shape[0])
-    for i, (a, b) in enumerate(PAIRS):
-        ma, mb = _monomials(z[:, a]), _monomials(z[:, b])
-        da = np.stack([2 * z[:, a], one, zero], axis=-1)
-        db = np.stack([2 * z[:, b], one, zero], axis=-1)
-        Kb = mb @ K[i].T                       # (m, 3): K @ y-monomials
-        F[:, i] = np.sum(ma * Kb, axis=1)
-        J[:, i, a] = np.sum(da * Kb, axis=1)
-        J[:, i, b] = np.sum((ma @ K[i]) * db, axis=1)
+    J[:, _ROWS, _A] = np.sum(np.stack([2 * za, one, zero], -1) * Kb, -1)
+    J[:, _ROWS, _B] = np.sum(Ka * np.stack([2 * zb, one, zero], -1), -1)
     return F, J
 
 
@@ -310,7 +358,6 @@ class Result:
     real: list                  # the real ones, sorted
     seconds: float
     rotation_correction: float
-    eigen_method: str = ""
     stats: dict = field(default_factory=dict)
 
 
@@ -357,7 +404,7 @@ class Solver:
         kr = rotate_k(k)
         y3, M = self.eliminant_roots(kr)
         finite = np.isfinite(y3)
-        sols = self._recover(kr, pose, refine_roots(M, y3[finite]))
+        sols = self._recover(kr, pose, refine_roots(M, y3[finite]), y3[finite], M)
         seconds = time.perf_counter() - t0
         real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
@@ -366,7 +413,7 @@ class Solver:
                       stats={"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
                              "multiplicity_sum": sum(s.multiplicity for s in sols)})
 
-    def _recover(self, kr, pose, y3):
+    def _recover(self, kr, pose, y3, raw, M):
         zz, res = back_substitute(kr, y3)
         res = np.where(np.isfinite(res), res, np.inf)
         # 1. Each (refined) eigenvalue's best chain, polished by Newton on (4).  A simple root gives its
@@ -377,23 +424,40 @@ class Solver:
         rs = np.take_along_axis(res, order, axis=1)
         pick = np.isfinite(rs) & ((np.arange(4) == 0) | (rs[:, :1] > 1e-8))
         found = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz, order[..., None], axis=1)[pick]))
-        # 3. Chains may converge to solutions found already.  The eigenvalues left over once every
-        #    solution has taken its nearest one, and accurate ones with no solution at their y3, are
-        #    tried again with every chain within 1e3 of their best.
-        accurate = res.min(axis=1) < 1e-8
-        for _ in range(3):
-            # left over in the assignment, or accurate yet with no solution at its y3
-            lost = _unmatched(y3, found[:, 5]) | (accurate & ~_near(y3, found[:, 5], 1e-6))
-            if not lost.any():
+        # 3. A simple root close to a multiple one is disturbed into the cluster (and the refinement
+        #    pulls it further in), so its solution can be missed.  Deflating every y3 found so far
+        #    (with the number of solutions sharing it) from det (18), Newton from the raw eigenvalues
+        #    not yet explained converges to the roots that are still missing.
+        for _ in range(2):
+            if len(found) >= y3.size:
                 break
-            r = res[lost]
-            starts = zz[lost][np.isfinite(r) & (r <= 1e3 * r.min(axis=1, keepdims=True))]
-            new = self._with_shared_y3(kr, self._polish(kr, starts))
+            known, counts = _values_and_counts(found[:, 5])
+            starts = raw[np.isfinite(raw) & ~_near(raw, known, 1e-6)]
+            if starts.size == 0:
+                break
+            roots = deflated_newton(M, starts, known, counts)
+            roots = roots[np.isfinite(roots) & ~_near(roots, known, 1e-6)]
+            if roots.size == 0:
+                break
+            roots = roots[_distinct(2 * np.arctan(roots[:, None]), 1e-8)]
+            zz2, res2 = back_substitute(kr, roots)
+            res2 = np.where(np.isfinite(res2), res2, np.inf)
+            order = np.argsort(res2, axis=1)[:, :4]
+            new = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz2, order[..., None], axis=1)
+                                                        .reshape(-1, 6)))
             merged = np.concatenate([found, new])
-            merged = merged[_distinct(2 * np.arctan(merged), 1e-7)]
-            if len(merged) == len(found):
-                break
-            found = merged
+            found = merged[_distinct(2 * np.arctan(merged), 1e-7)]
+        # 4. Still fewer distinct solutions than roots: every chain within 1e3 of the best of each raw
+        #    eigenvalue that no solution explains (slow, but only then).
+        if len(found) < y3.size:
+            known, _ = _values_and_counts(found[:, 5])
+            lost = np.isfinite(raw) & ~_near(raw, known, 1e-6)
+            if lost.any():
+                zz3, res3 = back_substitute(kr, raw[lost])
+                res3 = np.where(np.isfinite(res3), res3, np.inf)
+                starts = zz3[np.isfinite(res3) & (res3 <= 1e3 * res3.min(axis=1, keepdims=True))]
+                merged = np.concatenate([found, self._with_shared_y3(kr, self._polish(kr, starts))])
+                found = merged[_distinct(2 * np.arctan(merged), 1e-7)]
         cand = found
         angles = 2 * np.arctan(cand) + OFFSETS
         keep = _distinct(angles)
@@ -456,6 +520,10 @@ class Solver:
         """
         if not sols:
             return
+        if len(sols) >= y3.size:          # as many distinct solutions as roots: all simple
+            for s_ in sols:
+                s_.multiplicity = 1
+            return
         groups: list[list[int]] = []
         heads: list[complex] = []
         for i, yv in enumerate(complex(v) for v in ys):
@@ -485,17 +553,6 @@ def _near(y3, ys, rel):
     if ys.size == 0:
         return np.zeros(y3.size, bool)
     return (np.abs(y3[:, None] - ys[None, :]) <= rel * (1 + np.abs(ys[None, :]))).any(axis=1)
-
-
-def _unmatched(y3, ys):
-    """Eigenvalues y3 left over when each solution (its y3 in ys) takes one, nearest first
-    (an optimal assignment of the relative distances); all True when there are no solutions."""
-    lost = np.ones(y3.size, bool)
-    if ys.size:
-        cost = np.abs(y3[:, None] - ys[None, :]) / (1 + np.abs(ys[None, :]))
-        rows, _ = linear_sum_assignment(cost)
-        lost[rows] = False
-    return lost
 
 
 _PROBE = np.array([0.31, -0.57, 0.73, 0.11, -0.89, 0.43]) * (1 + 0.6j)

@@ -147,8 +147,10 @@ def test_paper_pose_is_projected_with_a_warning(solver, model):
 
 
 def test_paper_counts_and_residuals(paper):
+    """128 roots and 128 distinct solutions: by the Bezout bound (128) the list is complete."""
     assert paper.complex_count == 128
     assert paper.stats["finite_eigenvalues"] == 128
+    assert len(paper.solutions) == 128 and all(s.multiplicity == 1 for s in paper.solutions)
     assert len(paper.real) == 28
     assert all(s.residual < 1e-9 for s in paper.real)
 
@@ -213,7 +215,7 @@ def test_random_pose_against_multistart_newton(solver, seed):
     rng = np.random.default_rng(seed)
     T = _random_pose(rng)
     res = solver.solve(T)
-    assert res.complex_count == 128
+    assert res.complex_count == 128 and len(res.solutions) == 128
     g = dv.read_geometry(load_model(MODEL))
     residual, lengths = _independent(g)
     for s in res.real:

@@ -1,7 +1,8 @@
 /* Per-solve wall time of mg_ik_solve over a list of targets (driver for bench/bench_ik.py).
  *
  * Compiled with the model's generated C and runtime/c/{ik,alo}.c, with -DFK_POSE=<model>_fk_pose
- * -DFK_POSITION=<model>_fk_position -DJACOBIAN=<model>_jacobian_geometric.
+ * -DFK_POSITION=<model>_fk_position -DJACOBIAN=<model>_jacobian_geometric and, to use the fused kernel,
+ * -DFK_POSE_JACOBIAN=<model>_fk_pose_jacobian.
  * Usage: ik_timing DIM N COUNT NEAREST in.bin out.bin
  *   in.bin: lower[N] upper[N] revolute[N] seed_q[N] targets[COUNT * (DIM == 3 ? 3 : 16)]   (doubles)
  *   out.bin: per target seconds, success, position_error, orientation_error, iterations, q[N]  (doubles)
@@ -17,6 +18,9 @@
 int FK_POSE(const double *q, double *T);
 int FK_POSITION(const double *q, double *p);
 int JACOBIAN(const double *q, double *J);
+#ifdef FK_POSE_JACOBIAN
+int FK_POSE_JACOBIAN(const double *q, double *T, double *J);
+#endif
 
 static double now(void)
 {
@@ -69,6 +73,11 @@ int main(int argc, char **argv)
     robot.lower = lower;
     robot.upper = upper;
     robot.revolute = revolute;
+#ifdef FK_POSE_JACOBIAN
+    robot.fk_pose_jacobian = FK_POSE_JACOBIAN;
+#else
+    robot.fk_pose_jacobian = NULL;
+#endif
     mg_ik_default_options(&options);
     options.nearest = nearest;
 

@@ -22,6 +22,8 @@ typedef struct {
     double e[6];           /* weighted residual */
     double cost;           /* |e|^2 / 2 */
     double position_error, orientation_error;
+    int has_jacobian;      /* J holds the weighted Jacobian at q */
+    double J[6 * MAXN];
 } state;
 
 void mg_ik_default_options(mg_ik_options *o)
@@ -37,11 +39,13 @@ void mg_ik_default_options(mg_ik_options *o)
 
 /* ---- small linear algebra -------------------------------------------------------------------------------- */
 
+/* The small dense kernels below are written for any size; each has a dispatcher that calls it with the sizes of
+ * the 6-joint pose (6 x 6) and position (3 x 6) problems as constants, so the compiler unrolls those copies. */
+
 /* Solve A x = b in place (b becomes x) for the symmetric positive definite m x m matrix A (lower triangle
- * used, overwritten) by an LDL^T factorisation: no square roots and one division per column, which makes the
- * whole LM solve about 7 % faster than with linalg.h's mg_cholesky_solve. Returns 0 if A is not positive
- * definite. */
-static int ldlt_solve(double *A, int m, double *b)
+ * used, overwritten) by an LDL^T factorisation: no square roots and one division per column. Returns 0 if A is
+ * not positive definite. */
+static int ldlt_solve_m(double *A, int m, double *b)
 {
     double inv_d[MAXN], ld[MAXN];
     int i, j, k;
@@ -68,27 +72,68 @@ static int ldlt_solve(double *A, int m, double *b)
     return 1;
 }
 
+static int ldlt_solve_6(double *A, double *b)
+{
+    const int m = 6;
+    double inv_d[6], ld[6];
+    int i, j, k;
+    for (j = 0; j < m; ++j) {
+        double s = A[j * m + j];
+        for (k = 0; k < j; ++k) {
+            ld[k] = A[j * m + k] * A[k * m + k];      /* L_jk D_k */
+            s -= A[j * m + k] * ld[k];
+        }
+        if (!(s > 0.0)) return 0;
+        A[j * m + j] = s;
+        inv_d[j] = 1.0 / s;
+        for (i = j + 1; i < m; ++i) {
+            double t = A[i * m + j];
+            for (k = 0; k < j; ++k) t -= A[i * m + k] * ld[k];
+            A[i * m + j] = t * inv_d[j];
+        }
+    }
+    for (i = 0; i < m; ++i)
+        for (k = 0; k < i; ++k) b[i] -= A[i * m + k] * b[k];
+    for (i = 0; i < m; ++i) b[i] *= inv_d[i];
+    for (i = m - 1; i >= 0; --i)
+        for (k = i + 1; k < m; ++k) b[i] -= A[k * m + i] * b[k];
+    return 1;
+}
+
 /* The normal matrix of J (m x n, row-major) on its smaller side: J J^T (m x m) if m <= n, else J^T J.
- * Lower triangle; the accumulation runs over the long side outermost so the sums are independent. */
+ * Lower triangle. */
+static inline int normal_matrix_mn(const double *J, int m, int n, double *G)
+{
+    int i, j, k;
+    if (m <= n) {
+        for (i = 0; i < m; ++i)
+            for (j = 0; j <= i; ++j) {
+                double s = 0.0;
+                for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
+                G[i * m + j] = s;
+            }
+        return m;
+    }
+    for (i = 0; i < n; ++i)
+        for (j = 0; j <= i; ++j) {
+            double s = 0.0;
+            for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
+            G[i * n + j] = s;
+        }
+    return n;
+}
+
 static int normal_matrix(const double *J, int m, int n, double *G)
 {
-    int i, j, k, size = m <= n ? m : n;
-    for (i = 0; i < size * size; ++i) G[i] = 0.0;
-    if (m <= n) {
-        for (k = 0; k < n; ++k)
-            for (i = 0; i < m; ++i)
-                for (j = 0; j <= i; ++j) G[i * m + j] += J[i * n + k] * J[j * n + k];
-    } else {
-        for (k = 0; k < m; ++k)
-            for (i = 0; i < n; ++i)
-                for (j = 0; j <= i; ++j) G[i * n + j] += J[k * n + i] * J[k * n + j];
-    }
-    return size;
+    if (m == 6 && n == 6) return normal_matrix_mn(J, 6, 6, G);
+    if (m == 3 && n == 6) return normal_matrix_mn(J, 3, 6, G);
+    return normal_matrix_mn(J, m, n, G);
 }
 
 /* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n) with G = normal_matrix(J).
  * Returns 0 if the system is not positive definite. */
-static int damped_step(const double *J, int m, int n, const double *G, const double *r, double lambda, double *dq)
+static inline int damped_step_mn(const double *J, int m, int n, const double *G, const double *r, double lambda,
+                                 double *dq)
 {
     double A[MAXN * MAXN], b[MAXN];
     int i, k, size = m <= n ? m : n;
@@ -96,7 +141,7 @@ static int damped_step(const double *J, int m, int n, const double *G, const dou
     for (i = 0; i < size; ++i) A[i * size + i] += lambda;
     if (m <= n) {
         for (i = 0; i < m; ++i) b[i] = r[i];
-        if (!ldlt_solve(A, m, b)) return 0;
+        if (!(m == 6 ? ldlt_solve_6(A, b) : ldlt_solve_m(A, m, b))) return 0;
         for (k = 0; k < n; ++k) {
             double s = 0.0;
             for (i = 0; i < m; ++i) s += J[i * n + k] * b[i];
@@ -107,10 +152,17 @@ static int damped_step(const double *J, int m, int n, const double *G, const dou
             b[i] = 0.0;
             for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
         }
-        if (!ldlt_solve(A, n, b)) return 0;
+        if (!ldlt_solve_m(A, n, b)) return 0;
         for (k = 0; k < n; ++k) dq[k] = b[k];
     }
     return 1;
+}
+
+static int damped_step(const double *J, int m, int n, const double *G, const double *r, double lambda, double *dq)
+{
+    if (m == 6 && n == 6) return damped_step_mn(J, 6, 6, G, r, lambda, dq);
+    if (m == 3 && n == 6) return damped_step_mn(J, 3, 6, G, r, lambda, dq);
+    return damped_step_mn(J, m, n, G, r, lambda, dq);
 }
 
 static double norm(const double *v, int n)
@@ -205,12 +257,45 @@ static void difference(const problem *pb, const double *a, const double *b, doub
 
 /* ---- residuals ---------------------------------------------------------------------------------------------- */
 
-/* Evaluate the residual at s->q. Returns 0, or 1 if the model failed. */
-static int evaluate(const problem *pb, state *s)
+/* Rotation vector of E (row-major 3x3 rotation): near the identity (angle < 0.03 rad) w = v asin|v| / |v| with
+ * v = vee(E - E^T) / 2 = sin(angle) axis, by its series (exact to rounding there: the first term left out is
+ * below 1e-16 relative), elsewhere mg_rotation_vector. */
+static void rotation_error(const double *E, double *w)
+{
+    double v0 = 0.5 * (E[7] - E[5]), v1 = 0.5 * (E[2] - E[6]), v2 = 0.5 * (E[3] - E[1]);
+    double s2 = v0 * v0 + v1 * v1 + v2 * v2;
+    if (s2 < 1e-3 && E[0] + E[4] + E[8] > 1.0) {   /* cos(angle) > 0: angle = asin(|v|) */
+        double f = 1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0))));
+        w[0] = f * v0;
+        w[1] = f * v1;
+        w[2] = f * v2;
+    } else {
+        mg_rotation_vector(E, w);
+    }
+}
+
+/* Weight the orientation rows of s->J (fresh from the model) by pb->scale. */
+static void weight_jacobian(const problem *pb, state *s)
+{
+    int i, n = pb->robot->n;
+    if (pb->dim == 6 && pb->scale != 1.0)
+        for (i = 3 * n; i < 6 * n; ++i) s->J[i] *= pb->scale;
+    s->has_jacobian = 1;
+}
+
+/* Evaluate the residual at s->q, and the Jacobian too when the robot has the fused kernel and want_jacobian is
+ * set. Returns 0, or 1 if the model failed. */
+static int evaluate(const problem *pb, state *s, int want_jacobian)
 {
     double T[16];
     int i;
-    if (pb->robot->fk_pose(s->q, T) != 0) return 1;
+    s->has_jacobian = 0;
+    if (want_jacobian && pb->robot->fk_pose_jacobian) {
+        if (pb->robot->fk_pose_jacobian(s->q, T, s->J) != 0) return 1;
+        weight_jacobian(pb, s);
+    } else if (pb->robot->fk_pose(s->q, T) != 0) {
+        return 1;
+    }
     s->e[0] = pb->p_target[0] - T[3];
     s->e[1] = pb->p_target[1] - T[7];
     s->e[2] = pb->p_target[2] - T[11];
@@ -223,7 +308,7 @@ static int evaluate(const problem *pb, state *s)
             for (b = 0; b < 3; ++b)
                 E[a * 3 + b] = pb->R_target[a * 3 + 0] * T[b * 4 + 0] + pb->R_target[a * 3 + 1] * T[b * 4 + 1] +
                                pb->R_target[a * 3 + 2] * T[b * 4 + 2];
-        mg_rotation_vector(E, s->e + 3);
+        rotation_error(E, s->e + 3);
         s->orientation_error = norm(s->e + 3, 3);
         for (i = 3; i < 6; ++i) s->e[i] *= pb->scale;
     }
@@ -232,16 +317,15 @@ static int evaluate(const problem *pb, state *s)
     return !(s->cost < HUGE_VAL);
 }
 
-/* Weighted Jacobian of the residual's negative at s->q (rows 0..dim-1). For the orientation rows this is J_omega,
- * exact at a solution (d log(R_target R^T) = -Jr^-1(phi) J_omega dq and Jr^-1(0) = I); using the exact Jr^-1 far
- * from the solution did not reduce the iterations on the benchmark, so it is left out. Returns 0, or 1 if the
- * model failed. */
-static int jacobian(const problem *pb, const state *s, double *J)
+/* Make s->J the weighted Jacobian of the residual's negative at s->q (rows 0..dim-1). For the orientation rows
+ * this is J_omega, exact at a solution (d log(R_target R^T) = -Jr^-1(phi) J_omega dq and Jr^-1(0) = I); using
+ * the exact Jr^-1 far from the solution did not reduce the iterations on the benchmark, so it is left out.
+ * Returns 0, or 1 if the model failed. */
+static int jacobian(const problem *pb, state *s)
 {
-    int i, n = pb->robot->n;
-    if (pb->robot->jacobian(s->q, J) != 0) return 1;
-    if (pb->dim == 6)
-        for (i = 3 * n; i < 6 * n; ++i) J[i] *= pb->scale;
+    if (s->has_jacobian) return 0;
+    if (pb->robot->jacobian(s->q, s->J) != 0) return 1;
+    weight_jacobian(pb, s);
     return 0;
 }
 
@@ -252,34 +336,46 @@ static int converged(const problem *pb, const mg_ik_options *o, const state *s)
 
 /* ---- Levenberg-Marquardt ------------------------------------------------------------------------------------ */
 
-/* One attempt from s->q (already within limits). Returns 0 converged, 2 not converged, 3 model failure. */
+/* One attempt from s->q (already within limits, s evaluated). Returns 0 converged, 2 not converged, 3 model
+ * failure; s holds the last accepted iterate. Trial points are evaluated with the fused kernel when the robot has
+ * it, so an accepted trial brings its Jacobian along; two state buffers swap instead of being copied. */
 static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state *s, int *iterations)
 {
     const mg_ik_robot *r = pb->robot;
-    int n = r->n, m = pb->dim, it, i, j, size;
-    double J[6 * MAXN], G[MAXN * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0, ratio = 1.0;
-    state trial;
+    int n = r->n, m = pb->dim, it, i, j, size, status = 2;
+    double G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0, ratio = 1.0;
+    state other, *cur = s, *trial = &other, *swap;
 
     if (converged(pb, o, s)) return 0;
     /* max_iter accepted steps, and up to 4 max_iter while each step still halves the cost (slow but steady
      * convergence, e.g. onto a singular configuration) */
     for (it = 0; it < o->max_iter || (it < 4 * o->max_iter && ratio < 0.5); ++it) {
+        const double *J;
         double pred, Jdq, gain, gnorm = 0.0, diag = 0.0;
-        int accepted = 0;
-        if (jacobian(pb, s, J)) return 3;
+        int accepted = 0, clipped = 0;
+        if (jacobian(pb, cur)) {
+            status = 3;
+            break;
+        }
+        J = cur->J;
         for (j = 0; j < n; ++j) {
             g[j] = 0.0;
-            for (i = 0; i < m; ++i) g[j] += J[i * n + j] * s->e[i];
+            for (i = 0; i < m; ++i) g[j] += J[i * n + j] * cur->e[i];
         }
         for (j = 0; j < n; ++j) {   /* joints pressed against a limit leave the step */
             if (pb->wraps[j]) continue;
-            if ((s->q[j] >= r->upper[j] && g[j] > 0.0) || (s->q[j] <= r->lower[j] && g[j] < 0.0)) {
-                for (i = 0; i < m; ++i) J[i * n + j] = 0.0;
+            if ((cur->q[j] >= r->upper[j] && g[j] > 0.0) || (cur->q[j] <= r->lower[j] && g[j] < 0.0)) {
+                if (!clipped) {   /* a copy: cur->J stays the model's */
+                    for (i = 0; i < m * n; ++i) Jc[i] = J[i];
+                    J = Jc;
+                    clipped = 1;
+                }
+                for (i = 0; i < m; ++i) Jc[i * n + j] = 0.0;
                 g[j] = 0.0;
             }
         }
         for (j = 0; j < n; ++j) gnorm += g[j] * g[j];
-        if (!(gnorm > 1e-30 * (s->cost + 1e-300))) return 2;   /* stationary point that is not a solution */
+        if (!(gnorm > 1e-30 * (cur->cost + 1e-300))) break;   /* stationary point that is not a solution */
         size = normal_matrix(J, m, n, G);
         if (lambda < 0.0) {
             for (i = 0; i < size; ++i) diag += G[i * size + i];
@@ -287,15 +383,15 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
         }
         while (!accepted) {
             ++*iterations;
-            if (!damped_step(J, m, n, G, s->e, lambda, dq)) {
+            if (!damped_step(J, m, n, G, cur->e, lambda, dq)) {
                 lambda = lambda * nu + 1e-12;
                 nu *= 2.0;
                 continue;
             }
-            for (j = 0; j < n; ++j) trial.q[j] = s->q[j] + dq[j];
+            for (j = 0; j < n; ++j) trial->q[j] = cur->q[j] + dq[j];
             pred = 0.0;   /* the model's decrease g.dq - |J dq|^2 / 2, which is (g + lambda dq).dq / 2 for the LM step */
-            if (project(pb, trial.q)) {
-                difference(pb, trial.q, s->q, dq);
+            if (project(pb, trial->q)) {
+                difference(pb, trial->q, cur->q, dq);
                 for (j = 0; j < n; ++j) pred += g[j] * dq[j];
                 for (i = 0; i < m; ++i) {
                     Jdq = 0.0;
@@ -305,26 +401,36 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
             } else {
                 for (j = 0; j < n; ++j) pred += 0.5 * (g[j] + lambda * dq[j]) * dq[j];
             }
-            if (evaluate(pb, &trial)) return 3;
-            if (trial.cost < s->cost) {
-                gain = pred > 0.0 ? (s->cost - trial.cost) / pred : 1.0;
+            if (evaluate(pb, trial, 1)) {
+                status = 3;
+                goto done;
+            }
+            if (trial->cost < cur->cost) {
+                gain = pred > 0.0 ? (cur->cost - trial->cost) / pred : 1.0;
                 gain = 2.0 * gain - 1.0;
                 gain = 1.0 - gain * gain * gain;
                 lambda *= gain > 0.1 ? gain : 0.1;
                 nu = 2.0;
-                ratio = trial.cost / s->cost;
-                *s = trial;
+                ratio = trial->cost / cur->cost;
+                swap = cur;
+                cur = trial;
+                trial = swap;
                 accepted = 1;
-                if (converged(pb, o, s)) return 0;
+                if (converged(pb, o, cur)) {
+                    status = 0;
+                    goto done;
+                }
             } else {
                 lambda *= nu;
                 nu *= 2.0;
-                if (norm(dq, n) < 1e-15 || nu > 1e15) return 2;   /* no descent left */
+                if (norm(dq, n) < 1e-15 || nu > 1e15) goto done;   /* no descent left */
             }
-            if (*iterations > 1000000) return 2;
+            if (*iterations > 1000000) goto done;
         }
     }
-    return 2;
+done:
+    if (cur != s) *s = *cur;
+    return status;
 }
 
 /* One step on a position problem from cur: towards q_seed along the linearised solution manifold,
@@ -333,8 +439,9 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
 static double manifold_step(const problem *pb, const double *q_seed, state *cur)
 {
     int n = pb->robot->n, i, j;
-    double J[6 * MAXN], G[MAXN * MAXN], d[MAXN], dq[MAXN], res[3], step, scale = 1.0;
-    if (jacobian(pb, cur, J)) return -1.0;
+    double G[MAXN * MAXN], d[MAXN], dq[MAXN], res[3], step, scale = 1.0;
+    const double *J = cur->J;
+    if (jacobian(pb, cur)) return -1.0;
     normal_matrix(J, 3, n, G);
     for (i = 0; i < 3; ++i) res[i] = cur->e[i];
     if (q_seed) {
@@ -349,7 +456,7 @@ static double manifold_step(const problem *pb, const double *q_seed, state *cur)
     if (step > 0.5) scale = 0.5 / step;
     for (j = 0; j < n; ++j) cur->q[j] += scale * dq[j];
     project(pb, cur->q);
-    return evaluate(pb, cur) ? -1.0 : scale * step;
+    return evaluate(pb, cur, 1) ? -1.0 : scale * step;
 }
 
 /* Move a converged position solution along the solution manifold to the point nearest q_seed (Gauss-Newton on
@@ -424,9 +531,10 @@ static int set_target(problem *pb, int dim, const double *target)
 /* Orientation weight: the ratio of the linear to the angular Jacobian norms at q (a length). */
 static double orientation_scale(const problem *pb, const double *q)
 {
-    double J[6 * MAXN], lin = 0.0, ang = 0.0, s;
+    double J[6 * MAXN], T[16], lin = 0.0, ang = 0.0, s;
     int i, n = pb->robot->n;
-    if (pb->robot->jacobian(q, J) != 0) return 1.0;
+    if ((pb->robot->fk_pose_jacobian ? pb->robot->fk_pose_jacobian(q, T, J) : pb->robot->jacobian(q, J)) != 0)
+        return 1.0;
     for (i = 0; i < 3 * n; ++i) lin += J[i] * J[i];
     for (i = 3 * n; i < 6 * n; ++i) ang += J[i] * J[i];
     if (!(ang > 0.0) || !(lin > 0.0)) return 1.0;
@@ -472,7 +580,7 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
             s.q[j] = attempt == 0 ? start[j]
                                   : robot->lower[j] + mg_rng_uniform(&rng) * (robot->upper[j] - robot->lower[j]);
         ++result->attempts;
-        if (evaluate(&pb, &s)) {
+        if (evaluate(&pb, &s, 1)) {
             status = 3;
             continue;
         }

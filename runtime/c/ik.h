@@ -27,6 +27,8 @@ enum { MG_IK_MAX_JOINTS = 16 };
 /* Generated kernels: q[n] -> T[16] (fk_pose, row-major 4x4), p[3] (fk_position) or J[6*n] (jacobian_geometric,
  * row-major, linear rows first, base frame). Return 0, 1 if an input is non-finite, 2 if an output is. */
 typedef int (*mg_kernel_fn)(const double *q, double *out);
+/* Generated fk_pose_jacobian: q[n] -> T[16] and J[6*n] in one call (shared trigonometry). */
+typedef int (*mg_pose_jacobian_fn)(const double *q, double *T, double *J);
 
 typedef struct {
     int n;                      /* joints, 1..MG_IK_MAX_JOINTS */
@@ -36,10 +38,12 @@ typedef struct {
     const double *lower;        /* [n] joint limits, finite */
     const double *upper;        /* [n] */
     const int *revolute;        /* [n] 1 revolute (rad), 0 prismatic (length) */
+    mg_pose_jacobian_fn fk_pose_jacobian;   /* optional (NULL: fk_pose and jacobian separately); when set, every
+                                             * trial point is evaluated with it and its J reused when accepted */
 } mg_ik_robot;
 
 typedef struct {
-    int max_iter;               /* LM iterations per attempt (default 30) */
+    int max_iter;               /* accepted LM steps per attempt (default 30; up to 4x while each halves the cost) */
     int max_restarts;           /* further attempts from sampled configurations (default 30) */
     double tol_position;        /* success when |p - p_target| < this, model units (default 1e-11) */
     double tol_orientation;     /* and, for poses, |rotation vector| < this, rad (default 1e-11) */

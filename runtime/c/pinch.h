@@ -14,7 +14,8 @@
  * phi = (Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0)): normal contact and integrated rolling; the Baumgarte
  * terms make the constraint error obey phi'' + 2 alpha phi' + beta^2 phi = 0 (alpha = beta: critically damped,
  * time constant 1/beta).  Tangency T_i is kept by s_rate itself (T' = -gain T, gain baked in at derivation).
- * Every function returns an MG_PINCH_* status; on failure the state is left at the last good step.
+ * Every function returns an MG_PINCH_* status.  On contact loss z is the first accepted state with f_i <= 0;
+ * on any other failure z stays at the last good step (never NaN).
  */
 #ifndef MG_PINCH_H
 #define MG_PINCH_H

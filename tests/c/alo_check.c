@@ -33,6 +33,7 @@ int main(int argc, char **argv)
     robot.lower = lower;
     robot.upper = upper;
     robot.revolute = revolute;
+    robot.fk_pose_jacobian = NULL;
     if (mg_ik_alo_study(&robot, target, &params, strtoull(argv[5], NULL, 10), runs, work, errors, q, curves))
         return 1;
     for (j = 0; j < runs; ++j) printf("%.17g\n", errors[j]);

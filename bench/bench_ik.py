@@ -59,7 +59,7 @@ def lm_in_c(exe: Path, solver: Solver, dim: int, targets: np.ndarray, nearest: i
     T = solver.model.fk_pose(q)
     p_target = targets[:, :3, 3] if dim == 6 else targets
     pos = np.linalg.norm(T[:, :3, 3] - p_target, axis=1)
-    ori = np.zeros(len(q))
+    ori = None
     if dim == 6:
         from scipy.spatial.transform import Rotation
         ori = np.linalg.norm(Rotation.from_matrix(np.einsum("nij,nkj->nik", targets[:, :3, :3],
@@ -73,6 +73,7 @@ def summary(seconds, success, pos, ori=None, iterations=None) -> dict:
     ok = np.asarray(success, bool)
     return {"count": int(len(seconds)), "median_us": float(np.median(seconds) * 1e6),
             "mean_us": float(np.mean(seconds) * 1e6), "p90_us": float(np.percentile(seconds, 90) * 1e6),
+            "p99_us": float(np.percentile(seconds, 99) * 1e6),
             "success": float(ok.mean()), "below_1e-9": float(np.mean(err < 1e-9)),
             "median_position_error": float(np.median(pos)), "max_position_error_ok": float(pos[ok].max()) if ok.any()
             else None, "max_orientation_error_ok": float(ori[ok].max()) if ori is not None and ok.any() else None,
@@ -108,7 +109,24 @@ def batch_api(solver: Solver, targets) -> dict:
     per = b.seconds / len(targets)
     res = summary(np.full(len(targets), per), b.success, b.position_error,
                   b.orientation_error if targets.ndim == 3 else None, b.iterations)
+    res["mean_iterations"] = float(np.mean(b.iterations))
+    res["restarted"] = float(np.mean(b.attempts > 1))
     return res
+
+
+def kernel_ns(model, q: np.ndarray) -> dict:
+    """Nanoseconds per call of the generated kernels the solver uses (their batch entry points: the loop is in C)."""
+    out = {}
+    for name in ("fk_pose", "jacobian_geometric", "fk_pose_jacobian"):
+        f = getattr(model, name)
+        f(q[:10])
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            f(q)
+            best = min(best, time.perf_counter() - t0)
+        out[name] = best / len(q) * 1e9
+    return out
 
 
 # ---- the peer: roboticstoolbox-python ----------------------------------------------------------------------------
@@ -200,6 +218,7 @@ def main() -> int:
         rows["LM pose, C, random"] = lm_in_c(exe, s, 6, poses, 1, tmp)
         rows["LM pose, batch API from Python, random"] = batch_api(s, poses)
         rows["LM position, batch API from Python, random"] = batch_api(s, positions)
+    kernels = kernel_ns(m, q)
     peer = None if args.no_peer else import_rtb()
     if peer is None and not args.no_peer:
         print("roboticstoolbox-python unavailable: no peer row", file=sys.stderr)
@@ -211,17 +230,35 @@ def main() -> int:
     base = rows["LM pose, C, random"]["median_us"]
     print(f"IK benchmark, {MODEL}: {len(paper)} paper targets, {count} random reachable poses "
           f"(ratios: median time / median of 'LM pose, C, random')")
-    print(f"{'':62s}{'median':>12s}{'mean':>12s}{'success':>9s}{'err<1e-9':>9s}{'med. err':>10s}{'ratio':>9s}")
+    print(f"{'':62s}{'median':>12s}{'mean':>12s}{'p99':>12s}{'success':>9s}{'err<1e-9':>9s}{'med. err':>10s}"
+          f"{'ratio':>9s}{'max err ok':>12s}{'max rad ok':>12s}{'med. it':>8s}")
+
+    def fmt(x):
+        return "-" if x is None else f"{x:.1e}"
+
+    def us(x):
+        return f"{x:9.2f} us" if x < 1e4 else f"{x / 1e3:9.2f} ms"
+
     for name, r in rows.items():
         med = r["median_us"]
-        unit = f"{med:9.2f} us" if med < 1e4 else f"{med / 1e3:9.2f} ms"
-        mean = f"{r['mean_us']:9.2f} us" if r["mean_us"] < 1e4 else f"{r['mean_us'] / 1e3:9.2f} ms"
-        print(f"{name:62s}{unit:>12s}{mean:>12s}{r['success'] * 100:8.2f}%{r['below_1e-9'] * 100:8.2f}%"
-              f"{r['median_position_error']:10.1e}{med / base:9.1f}")
+        print(f"{name:62s}{us(med):>12s}{us(r['mean_us']):>12s}{us(r['p99_us']):>12s}{r['success'] * 100:8.2f}%"
+              f"{r['below_1e-9'] * 100:8.2f}%{r['median_position_error']:10.1e}{med / base:9.1f}"
+              f"{fmt(r['max_position_error_ok']):>12s}{fmt(r['max_orientation_error_ok']):>12s}"
+              f"{'-' if r['median_iterations'] is None else format(r['median_iterations'], '.0f'):>8s}")
+    pb = rows["LM pose, batch API from Python, random"]
+    print(f"LM pose: {pb['mean_iterations']:.1f} trials a solve on average, {pb['mean_us'] / pb['mean_iterations']:.2f} us "
+          f"a trial (batch time / trials), {pb['restarted'] * 100:.1f} % of the poses needed a restart")
+    print("generated kernels, ns a call: " + ", ".join(f"{k} {v:.0f}" for k, v in kernels.items()))
     print("success: LM converged to 1e-11 (position and orientation); ALO final error < 1e-2 cm; "
-          "roboticstoolbox: its own success flag")
+          "roboticstoolbox: its own success flag; max err / max rad ok: largest position (model units) and "
+          "orientation (rad) error of the successes, checked by FK outside the solver")
+    if any(k.startswith("roboticstoolbox") for k in rows):
+        for k in rows:
+            if k.startswith("roboticstoolbox"):
+                print(f"LM pose, C is {rows[k]['median_us'] / base:.1f}x faster (median) than {k}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"model": MODEL, "random_poses": count, "rows": rows}, indent=2))
+    args.json.write_text(json.dumps({"model": MODEL, "random_poses": count, "rows": rows, "kernels_ns": kernels},
+                                    indent=2))
     print(f"wrote {args.json.relative_to(ROOT) if args.json.is_relative_to(ROOT) else args.json}")
     return 0
 

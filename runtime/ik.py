@@ -45,6 +45,7 @@ class BatchResult:
     orientation_error: np.ndarray   # (N,) (zeros for position problems)
     iterations: np.ndarray          # (N,)
     seconds: float                  # wall time of the whole C loop
+    attempts: np.ndarray | None = None   # (N,) 1 + restarts used
 
 
 def _ptr(array: np.ndarray, ctype: str = "double[]"):
@@ -154,7 +155,8 @@ class Solver:
                                             ("attempts", np.intc), ("position_error", float),
                                             ("orientation_error", float)]))
         return BatchResult(q, raw["success"].astype(bool), raw["position_error"].copy(),
-                           raw["orientation_error"].copy(), raw["iterations"].copy(), seconds)
+                           raw["orientation_error"].copy(), raw["iterations"].copy(), seconds,
+                           raw["attempts"].copy())
 
     # -- the paper's Ant Lion Optimizer --------------------------------------------------------------------------
     def alo_study(self, target, runs=30, ants=40, iterations=80, seed=0, w_last=6.0, reference_code=False):

@@ -115,13 +115,15 @@ def sylvester_18(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
     return M
 
 
-def companion_roots(M: np.ndarray, row_degrees) -> np.ndarray:
+def companion_roots(M: np.ndarray, row_degrees, rcond: float = 1e-10) -> np.ndarray:
     """Roots of det(sum_j lam^j M[j]) where row r has degree row_degrees[r], as eigenvalues of a
     (sum of degrees)-square matrix (Wolovich's column companion of the transpose).
 
     With P = M^T and w a null vector of P(lam), the states w_r lam^k (k < d_r) obey
     lam * state_k = state_{k+1}, and the top coefficients H give lam * state_last = -H^-1 (rest).
-    A generalised eigenproblem is used when H is ill-conditioned (roots near infinity).
+    A generalised eigenproblem (QZ, on the pencil with H unexpanded) is used when H's reciprocal
+    condition number is below ``rcond``: inverting an ill-conditioned H (roots near infinity) costs the
+    standard eigenproblem its accuracy.
     """
     n = M.shape[1]
     d = np.asarray(row_degrees)
@@ -139,14 +141,14 @@ def companion_roots(M: np.ndarray, row_degrees) -> np.ndarray:
             A[off[r] + k, off[r] + k + 1] = 1.0
     last = off[1:] - 1
     s = np.linalg.svd(H, compute_uv=False)
-    if s[-1] > 1e-10 * s[0]:
+    if s[-1] > rcond * s[0]:
         A[last] = -np.linalg.solve(H, C)
         return sla.eigvals(A, check_finite=False, overwrite_a=True)
     B = np.eye(N)
     B[last] = 0.0
     B[last[:, None], last[None, :]] = H
     A[last] = -C
-    return sla.eigvals(A, B, check_finite=False, overwrite_a=True, overwrite_b=True)
+    return sla.eigvals(A, B, check_finite=False, overwrite_a=True)
 
 
 def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 3) -> np.ndarray:
@@ -210,21 +212,6 @@ def deflated_newton(M: np.ndarray, lam: np.ndarray, known: np.ndarray, counts: n
         idx = np.flatnonzero(active)
         active[idx[~ok | (np.abs(step) < 1e-14 * (1 + np.abs(x)))]] = False
     return lam
-
-
-def _values_and_counts(ys, rel=1e-9):
-    """Distinct values among ys (relative tolerance) and how many of ys share each."""
-    vals: list[complex] = []
-    counts: list[int] = []
-    for y in (complex(v) for v in ys):
-        for i, v in enumerate(vals):
-            if abs(v - y) <= rel * (1 + abs(v)):
-                counts[i] += 1
-                break
-        else:
-            vals.append(y)
-            counts.append(1)
-    return np.array(vals, complex), np.array(counts, float)
 
 
 def _quadratic_roots(a, b, c):
@@ -329,6 +316,92 @@ def newton_biquadratic(kr, z, iterations=8):
     return z
 
 
+class NumpyKernels:
+    """The NumPy kernels (the ``reference`` method): the functions above."""
+
+    @staticmethod
+    def back_substitute(kr, y3):
+        return back_substitute(kr, y3)
+
+    @staticmethod
+    def newton(kr, z, iterations=25):
+        z = newton_biquadratic(kr, z, iterations)
+        with np.errstate(all="ignore"):
+            r = relative_residual(kr, z).max(axis=1) if len(z) else np.zeros(0)
+        return z, np.where(np.all(np.isfinite(z), axis=1) & np.isfinite(r), r, np.inf)
+
+    @staticmethod
+    def residual(kr, z):
+        return relative_residual(kr, z)
+
+    @staticmethod
+    def refine_roots(M, lam, steps=3):
+        return refine_roots(M, lam, steps)
+
+    @staticmethod
+    def deflated_newton(M, lam, known, counts, steps=15):
+        return deflated_newton(M, lam, known, counts, steps)
+
+
+class Kernels:
+    """The numeric kernels of runtime/c/vgt.c for back-substitution and polishing (same algorithms as the
+    NumPy functions above, which stay as the ``reference`` method): one C call over all candidates."""
+
+    def __init__(self):
+        from . import native
+        self.ffi, self.lib = native.ffi, native.lib()
+
+    def _d(self, a):
+        return self.ffi.from_buffer("double[]", a)
+
+    def back_substitute(self, kr, y3):
+        kr = np.ascontiguousarray(kr, dtype=float)
+        y3 = np.ascontiguousarray(y3, dtype=complex).ravel()
+        n = y3.size
+        z = np.empty((n, 32, 6), complex)
+        res = np.empty((n, 32))
+        if n:
+            self.lib.mg_vgt_back_substitute(n, self._d(kr), self._d(y3), self._d(z), self._d(res))
+        return z, res
+
+    def newton(self, kr, z, iterations=25):
+        """(z polished, max relative residual of (4) per row)."""
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z = np.array(z, dtype=complex, order="C").reshape(-1, 6)
+        res = np.empty(z.shape[0])
+        if z.shape[0]:
+            self.lib.mg_vgt_newton_biquadratic(z.shape[0], self._d(kr), self._d(z), iterations, self._d(res))
+        return z, res
+
+    def residual(self, kr, z):
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z = np.ascontiguousarray(z, dtype=complex).reshape(-1, 6)
+        res = np.empty((z.shape[0], 6))
+        if z.shape[0]:
+            self.lib.mg_vgt_biquadratic_residual(z.shape[0], self._d(kr), self._d(z), self._d(res))
+        return res
+
+    def refine_roots(self, M, lam, steps=3):
+        lam = np.array(lam[np.isfinite(lam)], dtype=complex)
+        if lam.size:
+            M = np.ascontiguousarray(M, dtype=float)
+            work = np.empty(lam.size, complex)
+            self.lib.mg_vgt_det_refine(lam.size, M.shape[0] - 1, M.shape[1], self._d(M), self._d(lam), steps,
+                                       self._d(work))
+        return lam
+
+    def deflated_newton(self, M, lam, known, counts, steps=15):
+        lam = np.array(lam, dtype=complex).ravel()
+        known = np.ascontiguousarray(known, dtype=complex).ravel()
+        counts = np.ascontiguousarray(counts, dtype=float).ravel()
+        if lam.size:
+            M = np.ascontiguousarray(M, dtype=float)
+            self.lib.mg_vgt_det_deflated(lam.size, M.shape[0] - 1, M.shape[1], self._d(M), self._d(lam),
+                                         known.size, self._d(known) if known.size else self.ffi.NULL,
+                                         self._d(counts) if counts.size else self.ffi.NULL, steps)
+        return lam
+
+
 def reciprocal_condition(kr, z):
     """1/cond of the Jacobian of (4) at rows of z: small for a multiple (singular) solution."""
     _, J = _system(kr.reshape(6, 3, 3), z)
@@ -362,21 +435,34 @@ class Result:
 
 
 class Solver:
-    """All inverse-kinematics solutions for one compiled model (generated functions from runtime.load)."""
+    """All inverse-kinematics solutions for one compiled model (generated functions from runtime.load).
 
-    def __init__(self, model=NAME):
+    method "fast" (default): the numeric kernels in C (runtime/c/vgt.c: back-substitution, Newton on (4),
+    Newton on det (18) with deflation), the eigenvalues from QZ on the unexpanded pencil (accurate
+    enough that no root refinement is needed before back-substitution), the root refinement and
+    deflation only when the first pass leaves roots unexplained.  method "reference": the NumPy
+    implementation of the same steps, with Aberth refinement of every root first (the original path,
+    kept as the benchmark's baseline and as a cross-check in the tests)."""
+
+    METHODS = ("fast", "reference")
+
+    def __init__(self, model=NAME, method: str = "fast"):
         from . import load
+        if method not in self.METHODS:
+            raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
         self.m = load(model) if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__") else model
         if self.m.manifest["kind"] != "vgt":
             raise ValueError(f"{self.m.name} is a {self.m.manifest['kind']} model, not a vgt")
         single_thread_blas()
+        self.method = method
+        self.k = Kernels() if method == "fast" else NumpyKernels()
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
 
     # --- the elimination -------------------------------------------------------------------------
-    def eliminant_roots(self, kr: np.ndarray):
-        """The 128 roots y3 (rotated) of det (18), with multiplicity, as eigenvalues; and (18) itself."""
+    def eliminant_matrix(self, kr: np.ndarray) -> np.ndarray:
+        """Eq (18) as coefficient matrices of y3^j (17 x 20 x 20), from the rotated k_ij."""
         m = self.m
         # normalise each equation: the eliminant's roots do not change, the numbers stay O(1)
         kr = kr / np.abs(kr).max(axis=1, keepdims=True)
@@ -387,8 +473,17 @@ class Solver:
         p = det_bivariate(entries, 16)                  # eq (17): det (16), y1^i y3^j
         p /= np.abs(p).max()
         q = q / np.abs(q).max()
-        M = sylvester_18(p, q)                          # eq (18), coefficients of y3^j
-        return companion_roots(M, [16] * 4 + [4] * 16), M
+        return sylvester_18(p, q)                       # eq (18), coefficients of y3^j
+
+    def eliminant_roots(self, kr: np.ndarray):
+        """The 128 roots y3 (rotated) of det (18), with multiplicity, as eigenvalues; and (18) itself."""
+        M = self.eliminant_matrix(kr)
+        return companion_roots(M, [16] * 4 + [4] * 16, self._rcond()), M
+
+    def _rcond(self):
+        # fast: QZ unless H is very well conditioned (the standard form's eigenvalues lose
+        # cond(H) * eps, which makes back-substitution pick wrong chains); reference: as before
+        return 1e-3 if self.method == "fast" else 1e-10
 
     # --- everything --------------------------------------------------------------------------------
     def solve(self, T) -> Result:
@@ -402,21 +497,33 @@ class Solver:
         t0 = time.perf_counter()
         k = self.m.biquadratic_coefficients(pose)
         kr = rotate_k(k)
-        y3, M = self.eliminant_roots(kr)
+        M = self.eliminant_matrix(kr)
+        t1 = time.perf_counter()
+        y3 = companion_roots(M, [16] * 4 + [4] * 16, self._rcond())
+        t2 = time.perf_counter()
         finite = np.isfinite(y3)
-        sols = self._recover(kr, pose, refine_roots(M, y3[finite]), y3[finite], M)
+        raw = y3[finite]
+        stats: dict = {}
+        start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
+        found = self._recover(kr, start, raw, M, stats)
+        t3 = time.perf_counter()
+        sols = self._solutions(kr, pose, found, y3)
         seconds = time.perf_counter() - t0
         real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
         # those at infinity included (infinite eigenvalues)
-        return Result(pose, int(y3.size), sols, real, seconds, corr,
-                      stats={"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
-                             "multiplicity_sum": sum(s.multiplicity for s in sols)})
+        stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
+                      "multiplicity_sum": sum(s.multiplicity for s in sols), "method": self.method,
+                      "stages_s": {"elimination": t1 - t0, "eigenvalues": t2 - t1, "recovery": t3 - t2,
+                                   "real_polish": time.perf_counter() - t3}})
+        return Result(pose, int(y3.size), sols, real, seconds, corr, stats=stats)
 
-    def _recover(self, kr, pose, y3, raw, M):
-        zz, res = back_substitute(kr, y3)
+    def _recover(self, kr, y3, raw, M, stats):
+        """Every distinct solution of (4) in rotated half-angles (rows of 6 complex), from the roots y3
+        (refined or raw eigenvalues) and the raw eigenvalues."""
+        zz, res = self.k.back_substitute(kr, y3)
         res = np.where(np.isfinite(res), res, np.inf)
-        # 1. Each (refined) eigenvalue's best chain, polished by Newton on (4).  A simple root gives its
+        # 1. Each eigenvalue's best chain, polished by Newton on (4).  A simple root gives its
         #    solution at once.  A y3 shared by several solutions is a multiple eigenvalue, known only
         #    to about eps^(1/multiplicity); its chain converges to one of those solutions ...
         #    When even the best chain fits eq. 4 worse than 1e-8, the next three are tried as well.
@@ -424,23 +531,32 @@ class Solver:
         rs = np.take_along_axis(res, order, axis=1)
         pick = np.isfinite(rs) & ((np.arange(4) == 0) | (rs[:, :1] > 1e-8))
         found = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz, order[..., None], axis=1)[pick]))
-        # 3. A simple root close to a multiple one is disturbed into the cluster (and the refinement
-        #    pulls it further in), so its solution can be missed.  Deflating every y3 found so far
-        #    (with the number of solutions sharing it) from det (18), Newton from the raw eigenvalues
-        #    not yet explained converges to the roots that are still missing.
-        for _ in range(2):
+        stats["first_pass"] = len(found)
+        # 3. A simple root close to a multiple one is disturbed into the cluster, so its solution can
+        #    be missed.  Deflating every y3 found so far (with the number of solutions sharing it)
+        #    from det (18), Newton from the raw eigenvalues not yet explained converges to the roots
+        #    that are still missing.
+        #    fast: the first round starts only from the eigenvalues that no found root claims (each
+        #    y3 claims as many of its nearest eigenvalues as solutions share it), i.e. about as many
+        #    starts as roots are missing; the second round from every eigenvalue not within 1e-6.
+        stats["deflation_rounds"] = 0
+        for rnd in range(2):
             if len(found) >= y3.size:
                 break
             known, counts = _values_and_counts(found[:, 5])
-            starts = raw[np.isfinite(raw) & ~_near(raw, known, 1e-6)]
+            if rnd == 0 and self.method == "fast":
+                starts = raw[np.isfinite(raw) & _unclaimed(raw, known, counts)]
+            else:
+                starts = raw[np.isfinite(raw) & ~_near(raw, known, 1e-6)]
             if starts.size == 0:
                 break
-            roots = deflated_newton(M, starts, known, counts)
+            stats["deflation_rounds"] += 1
+            roots = self.k.deflated_newton(M, starts, known, counts)
             roots = roots[np.isfinite(roots) & ~_near(roots, known, 1e-6)]
             if roots.size == 0:
                 break
             roots = roots[_distinct(2 * np.arctan(roots[:, None]), 1e-8)]
-            zz2, res2 = back_substitute(kr, roots)
+            zz2, res2 = self.k.back_substitute(kr, roots)
             res2 = np.where(np.isfinite(res2), res2, np.inf)
             order = np.argsort(res2, axis=1)[:, :4]
             new = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz2, order[..., None], axis=1)
@@ -453,26 +569,28 @@ class Solver:
             known, _ = _values_and_counts(found[:, 5])
             lost = np.isfinite(raw) & ~_near(raw, known, 1e-6)
             if lost.any():
-                zz3, res3 = back_substitute(kr, raw[lost])
+                stats["all_chains"] = int(lost.sum())
+                zz3, res3 = self.k.back_substitute(kr, raw[lost])
                 res3 = np.where(np.isfinite(res3), res3, np.inf)
                 starts = zz3[np.isfinite(res3) & (res3 <= 1e3 * res3.min(axis=1, keepdims=True))]
                 merged = np.concatenate([found, self._with_shared_y3(kr, self._polish(kr, starts))])
                 found = merged[_distinct(2 * np.arctan(merged), 1e-7)]
-        cand = found
-        angles = 2 * np.arctan(cand) + OFFSETS
+        return found
+
+    def _solutions(self, kr, pose, found, y3):
+        angles = 2 * np.arctan(found) + OFFSETS
         keep = _distinct(angles)
-        rcond = reciprocal_condition(kr, cand[keep]) if keep.size else np.zeros(0)
-        sols = [self._finish(pose, a) for a in angles[keep]]
-        self._multiplicities(sols, rcond, np.tan((np.array([s.angles[5] for s in sols]) - OFFSETS[5]) / 2)
-                             if sols else np.zeros(0), y3)
+        sols = self._finish(pose, angles[keep])
+        if sols and len(sols) < y3.size:
+            rcond = reciprocal_condition(kr, found[keep])
+            ys = np.tan((np.array([s.angles[5] for s in sols]) - OFFSETS[5]) / 2)
+            self._multiplicities(sols, rcond, ys, y3)
         return sols
 
-    @staticmethod
-    def _polish(kr, z, tol=1e-9):
+    def _polish(self, kr, z, tol=1e-9):
         """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""
-        z = newton_biquadratic(kr, z, 25)
-        z = z[np.all(np.isfinite(z), axis=1)]
-        z = z[relative_residual(kr, z).max(axis=1) < tol]
+        z, r = self.k.newton(kr, z, 25)
+        z = z[r < tol]
         return z[_distinct(2 * np.arctan(z), 1e-7)]
 
     def _with_shared_y3(self, kr, found):
@@ -481,34 +599,51 @@ class Solver:
         if len(found) == 0:
             return found
         y3s = found[_distinct(2 * np.arctan(found[:, 5:6]), 1e-9), 5]
-        zz, res = back_substitute(kr, y3s)
+        zz, res = self.k.back_substitute(kr, y3s)
         more = zz[np.isfinite(res) & (res < 1e-6)]
         return self._polish(kr, np.concatenate([found, more]))
 
-    def _finish(self, pose, a):
-        if np.max(np.abs(a.imag)) < 1e-7:
-            r = a.real.copy()
+    def _finish(self, pose, angles):
+        """Solutions from distinct angle rows: the (near-)real ones polished by Newton on the original
+        distances (3) with the generated Jacobian, all at once; residual, lengths, feasibility."""
+        n = len(angles)
+        sols: list = [None] * n
+        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
+        if near_real.size:
+            r = angles[near_real].real.copy()
+            P = np.repeat(pose[None], r.shape[0], axis=0)
+            active = np.ones(r.shape[0], bool)
             for _ in range(6):
-                res, J = self.m.constraint_residual(pose, r)
-                if np.max(np.abs(res)) < 1e-13 * self.scale:
+                res, J = self.m.constraint_residual(P[active], r[active])
+                idx = np.flatnonzero(active)
+                go = np.max(np.abs(res), axis=1) >= 1e-13 * self.scale
+                active[idx[~go]] = False
+                if not go.any():
                     break
+                idx, res, J = idx[go], res[go], J[go]
                 try:
-                    r = r - np.linalg.lstsq(J, res, rcond=None)[0]
+                    step = np.linalg.solve(J, res[..., None])[..., 0]
                 except np.linalg.LinAlgError:
-                    break
-            res, _ = self.m.constraint_residual(pose, r)
-            resid = float(np.max(np.abs(res)))
-            if resid < 1e-9:
-                r = (r + np.pi) % (2 * np.pi) - np.pi
-                lengths = self.m.actuator_lengths(r)
-                s = Solution(r, resid, lengths=lengths)
-                tiny = lengths < 1e-6 * self.scale
-                if tiny.any():
-                    s.feasible = False
-                    names = ", ".join(f"l{i + 1}" for i in np.flatnonzero(tiny))
-                    s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
-                return s
-        return Solution(a, float("nan"))
+                    step = np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, res)])
+                r[idx] -= np.where(np.isfinite(step), step, 0)
+            res, _ = self.m.constraint_residual(P, r)
+            resid = np.max(np.abs(res), axis=1)
+            good = np.isfinite(resid) & (resid < 1e-9)
+            r = (r + np.pi) % (2 * np.pi) - np.pi
+            lengths = self.m.actuator_lengths(r) if good.any() else None
+            for j, i in enumerate(near_real):
+                if good[j]:
+                    s = Solution(r[j].copy(), float(resid[j]), lengths=lengths[j].copy())
+                    tiny = s.lengths < 1e-6 * self.scale
+                    if tiny.any():
+                        s.feasible = False
+                        names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny))
+                        s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
+                    sols[i] = s
+        for i in range(n):
+            if sols[i] is None:
+                sols[i] = Solution(angles[i], float("nan"))
+        return sols
 
     @staticmethod
     def _multiplicities(sols, rcond, ys, y3):
@@ -546,6 +681,44 @@ class Solver:
                 base, rest = divmod(extra, len(singular))
                 for j, i in enumerate(singular):
                     sols[i].multiplicity += base + (1 if j < rest else 0)
+
+
+def _unclaimed(raw, known, counts, far=0.5):
+    """Which eigenvalues no known root claims: each known y3 claims up to counts of the eigenvalues
+    nearest to it (relative distance below ``far``), nearest first."""
+    if known.size == 0:
+        return np.ones(raw.size, bool)
+    D = np.abs(raw[:, None] - known[None, :]) / (1 + np.abs(known[None, :]))
+    owner = np.argmin(D, axis=1)
+    d = D[np.arange(raw.size), owner]
+    left = np.asarray(counts, dtype=int).copy()
+    free = np.ones(raw.size, bool)
+    for i in np.argsort(d):
+        if d[i] >= far:
+            break
+        if left[owner[i]] > 0:
+            left[owner[i]] -= 1
+            free[i] = False
+    return free
+
+
+def _values_and_counts(ys, rel=1e-9):
+    """Distinct values among ys (relative tolerance) and how many of ys share each (first come first)."""
+    ys = np.asarray(ys, dtype=complex).ravel()
+    if ys.size == 0:
+        return np.zeros(0, complex), np.zeros(0, float)
+    close = np.abs(ys[:, None] - ys[None, :]) <= rel * (1 + np.abs(ys[None, :]))
+    head = np.zeros(ys.size, bool)
+    owner = np.empty(ys.size, int)
+    for i in range(ys.size):
+        h = np.flatnonzero(close[i] & head)
+        if h.size:
+            owner[i] = h[0]
+        else:
+            head[i] = True
+            owner[i] = i
+    idx = np.flatnonzero(head)
+    return ys[idx], np.bincount(owner, minlength=ys.size)[idx].astype(float)
 
 
 def _near(y3, ys, rel):

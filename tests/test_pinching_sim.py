@@ -163,3 +163,41 @@ def test_casadi_fixed_step_rk4_reproduces_c_rk4(runs):
     from runtime.pinch_casadi import simulate as simulate_casadi
     c = simulate_casadi(MODEL, 5.0, method="rk4")
     assert np.max(np.abs(c.z[-1] - runs["rk4"].z[-1])) < 1e-10
+
+
+def test_rest_state_minimises_the_controller_potential():
+    """An oracle without dynamics: the rest state minimises V on the constraint manifold (Q = 0, T = 0, rolling
+    integrated, Rbar = Rbar(0)).  SLSQP from the initial state finds the same minimum value, object angle and
+    contact points; the minimisers form a curve (translating the object while both fingers keep p_i and
+    |O01 - O02|), so joint angles and x, y are not compared."""
+    from scipy.optimize import minimize
+    m = load(MODEL)
+    r = simulate(m, 30.0, method="dopri")
+    p0, rb = np.array(r.p0), np.array(r.rbar0)
+    nq = r.nq
+    res = minimize(lambda w: 1e3 * m.energy(w[:nq], np.zeros(nq), p0)[1].item(),
+                   np.concatenate([r.initial_q, r.initial_s]), method="SLSQP",
+                   constraints=[{"type": "eq", "fun": lambda w: 1e3 * m.constraint_residual(w[:nq], w[nq:], rb)}],
+                   options={"ftol": 1e-14, "maxiter": 1000})
+    assert res.success
+    v_end = r.potential[-1]
+    assert abs(res.fun / 1e3 - v_end) < 1e-9 * v_end
+    assert abs(res.x[nq - 1] - r.z[-1][nq - 1]) < 1e-5          # theta
+    assert np.max(np.abs(res.x[nq:] - r.z[-1][nq:nq + 2])) < 1e-6   # s1, s2
+
+
+def test_energy_balance_damping_only():
+    """E(0) - E(t) equals the damping's dissipation  int sum_i c_i |q_i'|^2 dt  (the constraint forces do no
+    work and nothing else injects or removes energy): checks M, F, bias and the control together.
+    RK4 at 10 kHz sampled every step, Simpson's rule; agreement 1e-6 of the dissipated energy (measured 6e-8)."""
+    from scipy.integrate import cumulative_simpson
+    m = load(MODEL)
+    r = simulate(m, 1.0, method="rk4", step=1e-4, sample_dt=1e-4)
+    c = m.metadata["control"]["damping"]
+    n1, nq = m.metadata["finger_dofs"][0], r.nq
+    u = r.u()
+    diss = c[0] * (u[:, :n1] ** 2).sum(axis=1) + c[1] * (u[:, n1:nq - 3] ** 2).sum(axis=1)
+    dissipated = cumulative_simpson(diss, x=r.t, initial=0)
+    e = r.kinetic + r.potential
+    assert dissipated[-1] > 1e-3
+    assert np.max(np.abs(e[0] - e - dissipated)) < 1e-6 * dissipated[-1]

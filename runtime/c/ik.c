@@ -8,6 +8,15 @@
 #define MAXN MG_IK_MAX_JOINTS
 #define TWO_PI 6.283185307179586476925
 
+/* GCC: inline the size-generic kernels into their fixed-size dispatch copies and unroll those loops fully */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define KERNEL static inline __attribute__((always_inline))
+#define UNROLL _Pragma("GCC unroll 16")
+#else
+#define KERNEL static inline
+#define UNROLL
+#endif
+
 typedef struct {
     const mg_ik_robot *robot;
     int dim;               /* 3 or 6 residuals */
@@ -45,79 +54,51 @@ void mg_ik_default_options(mg_ik_options *o)
 /* Solve A x = b in place (b becomes x) for the symmetric positive definite m x m matrix A (lower triangle
  * used, overwritten) by an LDL^T factorisation: no square roots and one division per column. Returns 0 if A is
  * not positive definite. */
-static int ldlt_solve_m(double *A, int m, double *b)
+KERNEL int ldlt_solve_m(double *A, int m, double *b)
 {
-    double inv_d[MAXN], ld[MAXN];
+    double inv_d[MAXN] = {0.0}, ld[MAXN];   /* (initialised: GCC cannot see that the unrolled loops only read what they wrote) */
     int i, j, k;
-    for (j = 0; j < m; ++j) {
+    UNROLL for (j = 0; j < m; ++j) {
         double s = A[j * m + j];
-        for (k = 0; k < j; ++k) {
+        UNROLL for (k = 0; k < j; ++k) {
             ld[k] = A[j * m + k] * A[k * m + k];      /* L_jk D_k */
             s -= A[j * m + k] * ld[k];
         }
         if (!(s > 0.0)) return 0;
         A[j * m + j] = s;
         inv_d[j] = 1.0 / s;
-        for (i = j + 1; i < m; ++i) {
+        UNROLL for (i = j + 1; i < m; ++i) {
             double t = A[i * m + j];
-            for (k = 0; k < j; ++k) t -= A[i * m + k] * ld[k];
+            UNROLL for (k = 0; k < j; ++k) t -= A[i * m + k] * ld[k];
             A[i * m + j] = t * inv_d[j];
         }
     }
-    for (i = 0; i < m; ++i)
-        for (k = 0; k < i; ++k) b[i] -= A[i * m + k] * b[k];
-    for (i = 0; i < m; ++i) b[i] *= inv_d[i];
-    for (i = m - 1; i >= 0; --i)
-        for (k = i + 1; k < m; ++k) b[i] -= A[k * m + i] * b[k];
-    return 1;
-}
-
-static int ldlt_solve_6(double *A, double *b)
-{
-    const int m = 6;
-    double inv_d[6], ld[6];
-    int i, j, k;
-    for (j = 0; j < m; ++j) {
-        double s = A[j * m + j];
-        for (k = 0; k < j; ++k) {
-            ld[k] = A[j * m + k] * A[k * m + k];      /* L_jk D_k */
-            s -= A[j * m + k] * ld[k];
-        }
-        if (!(s > 0.0)) return 0;
-        A[j * m + j] = s;
-        inv_d[j] = 1.0 / s;
-        for (i = j + 1; i < m; ++i) {
-            double t = A[i * m + j];
-            for (k = 0; k < j; ++k) t -= A[i * m + k] * ld[k];
-            A[i * m + j] = t * inv_d[j];
-        }
-    }
-    for (i = 0; i < m; ++i)
-        for (k = 0; k < i; ++k) b[i] -= A[i * m + k] * b[k];
-    for (i = 0; i < m; ++i) b[i] *= inv_d[i];
-    for (i = m - 1; i >= 0; --i)
-        for (k = i + 1; k < m; ++k) b[i] -= A[k * m + i] * b[k];
+    UNROLL for (i = 0; i < m; ++i)
+        UNROLL for (k = 0; k < i; ++k) b[i] -= A[i * m + k] * b[k];
+    UNROLL for (i = 0; i < m; ++i) b[i] *= inv_d[i];
+    UNROLL for (i = m - 1; i >= 0; --i)
+        UNROLL for (k = i + 1; k < m; ++k) b[i] -= A[k * m + i] * b[k];
     return 1;
 }
 
 /* The normal matrix of J (m x n, row-major) on its smaller side: J J^T (m x m) if m <= n, else J^T J.
  * Lower triangle. */
-static inline int normal_matrix_mn(const double *J, int m, int n, double *G)
+KERNEL int normal_matrix_mn(const double *J, int m, int n, double *G)
 {
     int i, j, k;
     if (m <= n) {
-        for (i = 0; i < m; ++i)
-            for (j = 0; j <= i; ++j) {
+        UNROLL for (i = 0; i < m; ++i)
+            UNROLL for (j = 0; j <= i; ++j) {
                 double s = 0.0;
-                for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
+                UNROLL for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
                 G[i * m + j] = s;
             }
         return m;
     }
-    for (i = 0; i < n; ++i)
-        for (j = 0; j <= i; ++j) {
+    UNROLL for (i = 0; i < n; ++i)
+        UNROLL for (j = 0; j <= i; ++j) {
             double s = 0.0;
-            for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
+            UNROLL for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
             G[i * n + j] = s;
         }
     return n;
@@ -132,28 +113,28 @@ static int normal_matrix(const double *J, int m, int n, double *G)
 
 /* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n) with G = normal_matrix(J).
  * Returns 0 if the system is not positive definite. */
-static inline int damped_step_mn(const double *J, int m, int n, const double *G, const double *r, double lambda,
+KERNEL int damped_step_mn(const double *J, int m, int n, const double *G, const double *r, double lambda,
                                  double *dq)
 {
     double A[MAXN * MAXN], b[MAXN];
     int i, k, size = m <= n ? m : n;
-    for (i = 0; i < size * size; ++i) A[i] = G[i];
-    for (i = 0; i < size; ++i) A[i * size + i] += lambda;
+    UNROLL for (i = 0; i < size * size; ++i) A[i] = G[i];
+    UNROLL for (i = 0; i < size; ++i) A[i * size + i] += lambda;
     if (m <= n) {
-        for (i = 0; i < m; ++i) b[i] = r[i];
-        if (!(m == 6 ? ldlt_solve_6(A, b) : ldlt_solve_m(A, m, b))) return 0;
-        for (k = 0; k < n; ++k) {
+        UNROLL for (i = 0; i < m; ++i) b[i] = r[i];
+        if (!ldlt_solve_m(A, m, b)) return 0;
+        UNROLL for (k = 0; k < n; ++k) {
             double s = 0.0;
-            for (i = 0; i < m; ++i) s += J[i * n + k] * b[i];
+            UNROLL for (i = 0; i < m; ++i) s += J[i * n + k] * b[i];
             dq[k] = s;
         }
     } else {
-        for (i = 0; i < n; ++i) {
+        UNROLL for (i = 0; i < n; ++i) {
             b[i] = 0.0;
-            for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
+            UNROLL for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
         }
         if (!ldlt_solve_m(A, n, b)) return 0;
-        for (k = 0; k < n; ++k) dq[k] = b[k];
+        UNROLL for (k = 0; k < n; ++k) dq[k] = b[k];
     }
     return 1;
 }
@@ -339,10 +320,10 @@ static int converged(const problem *pb, const mg_ik_options *o, const state *s)
 /* One attempt from s->q (already within limits, s evaluated). Returns 0 converged, 2 not converged, 3 model
  * failure; s holds the last accepted iterate. Trial points are evaluated with the fused kernel when the robot has
  * it, so an accepted trial brings its Jacobian along; two state buffers swap instead of being copied. */
-static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state *s, int *iterations)
+KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *iterations, int m, int n)
 {
     const mg_ik_robot *r = pb->robot;
-    int n = r->n, m = pb->dim, it, i, j, size, status = 2;
+    int it, i, j, size, status = 2;
     double G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0, ratio = 1.0;
     state other, *cur = s, *trial = &other, *swap;
 
@@ -431,6 +412,14 @@ static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state 
 done:
     if (cur != s) *s = *cur;
     return status;
+}
+
+static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state *s, int *iterations)
+{
+    int m = pb->dim, n = pb->robot->n;
+    if (m == 6 && n == 6) return lm_attempt(pb, o, s, iterations, 6, 6);
+    if (m == 3 && n == 6) return lm_attempt(pb, o, s, iterations, 3, 6);
+    return lm_attempt(pb, o, s, iterations, m, n);
 }
 
 /* One step on a position problem from cur: towards q_seed along the linearised solution manifold,

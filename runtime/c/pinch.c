@@ -1,5 +1,6 @@
 /* Constrained dynamics of two fingers pinching an object; see pinch.h for the equations and conventions. */
 #include "pinch.h"
+#include "linalg.h"
 
 #include <math.h>
 #include <string.h>
@@ -23,41 +24,6 @@ const char *mg_pinch_status_text(int status)
 }
 
 int mg_pinch_sample_width(int nq) { return 1 + (2 * nq + 2) + 4 + 3; }
-
-/* Solve a x = b in place (a is n x n row-major, overwritten) by LU with partial pivoting. */
-static int lu_solve(int n, double *a, double *b)
-{
-    double scale = 0.0;
-    for (int i = 0; i < n * n; ++i)
-        if (fabs(a[i]) > scale) scale = fabs(a[i]);
-    if (!(scale > 0.0)) return MG_PINCH_SINGULAR;
-    for (int k = 0; k < n; ++k) {
-        int p = k;
-        for (int i = k + 1; i < n; ++i)
-            if (fabs(a[i * n + k]) > fabs(a[p * n + k])) p = i;
-        if (!(fabs(a[p * n + k]) > 1e-14 * scale)) return MG_PINCH_SINGULAR;
-        if (p != k) {
-            for (int j = 0; j < n; ++j) {
-                double t = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = t;
-            }
-            double t = b[k]; b[k] = b[p]; b[p] = t;
-        }
-        for (int i = k + 1; i < n; ++i) {
-            double f = a[i * n + k] / a[k * n + k];
-            if (f == 0.0) continue;
-            for (int j = k + 1; j < n; ++j) a[i * n + j] -= f * a[k * n + j];
-            b[i] -= f * b[k];
-        }
-    }
-    for (int i = n - 1; i >= 0; --i) {
-        double s = b[i];
-        for (int j = i + 1; j < n; ++j) s -= a[i * n + j] * b[j];
-        b[i] = s / a[i * n + i];
-    }
-    for (int i = 0; i < n; ++i)
-        if (!isfinite(b[i])) return MG_PINCH_SINGULAR;
-    return MG_PINCH_OK;
-}
 
 static int valid(const mg_pinch_model *m)
 {
@@ -88,7 +54,7 @@ int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask,
                     if (free_mask[k]) acc += G[i * nz + k] * G[j * nz + k];
                 ggt[i * 4 + j] = acc;
             }
-        if (lu_solve(4, ggt, y)) return MG_PINCH_SINGULAR;
+        if (mg_lu_solve(4, ggt, y)) return MG_PINCH_SINGULAR;
         for (int k = 0; k < nz; ++k) {
             if (!free_mask[k]) continue;
             double d = 0.0;
@@ -133,7 +99,7 @@ static int eval_rhs(const mg_pinch_model *m, const double *z, double *zdot, doub
         for (int j = 0; j < nq; ++j) au += A[r * nq + j] * u[j];
         rhs[nq + r] = -bias[r] - 2.0 * m->alpha * au - m->beta * m->beta * phi[r];
     }
-    int st = lu_solve(nk, K, rhs);
+    int st = mg_lu_solve(nk, K, rhs) ? MG_PINCH_SINGULAR : MG_PINCH_OK;
     if (st) return st;
     memcpy(zdot, u, sizeof(double) * (size_t)nq);
     memcpy(zdot + nq + 2, rhs, sizeof(double) * (size_t)nq);

@@ -47,13 +47,18 @@ def build_driver(model, tmp: Path) -> Path:
     return exe
 
 
-def lm_in_c(exe: Path, solver: Solver, dim: int, targets: np.ndarray, nearest: int, tmp: Path) -> dict:
-    """Solve each target once untimed, then once timed, in C; verify the answers by FK here."""
+def lm_in_c(exe: Path, solver: Solver, dim: int, targets: np.ndarray, nearest: int, tmp: Path,
+            kernels: dict | None = None) -> dict:
+    """Solve each target once untimed, then once timed, in C; verify the answers by FK here. With ``kernels`` (a
+    dict), also time the generated kernels alone in C at the answers (ns a call) into it."""
     n = solver.n
-    inp, out = tmp / "in.bin", tmp / "out.bin"
+    inp, out, kern = tmp / "in.bin", tmp / "out.bin", tmp / "kernels.bin"
     np.concatenate([solver.lower, solver.upper, solver.revolute.astype(float), solver.home,
                     targets.reshape(-1)]).astype(np.float64).tofile(inp)
-    subprocess.run([str(exe), str(dim), str(n), str(len(targets)), str(nearest), str(inp), str(out)], check=True)
+    subprocess.run([str(exe), str(dim), str(n), str(len(targets)), str(nearest), str(inp), str(out)]
+                   + ([str(kern)] if kernels is not None else []), check=True)
+    if kernels is not None:
+        kernels.update(zip(("fk_pose", "jacobian_geometric", "fk_pose_jacobian"), np.fromfile(kern).tolist()))
     r = np.fromfile(out).reshape(len(targets), 5 + n)
     q = r[:, 5:]
     T = solver.model.fk_pose(q)
@@ -112,21 +117,6 @@ def batch_api(solver: Solver, targets) -> dict:
     res["mean_iterations"] = float(np.mean(b.iterations))
     res["restarted"] = float(np.mean(b.attempts > 1))
     return res
-
-
-def kernel_ns(model, q: np.ndarray) -> dict:
-    """Nanoseconds per call of the generated kernels the solver uses (their batch entry points: the loop is in C)."""
-    out = {}
-    for name in ("fk_pose", "jacobian_geometric", "fk_pose_jacobian"):
-        f = getattr(model, name)
-        f(q[:10])
-        best = np.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            f(q)
-            best = min(best, time.perf_counter() - t0)
-        out[name] = best / len(q) * 1e9
-    return out
 
 
 # ---- the peer: roboticstoolbox-python ----------------------------------------------------------------------------
@@ -215,10 +205,10 @@ def main() -> int:
         rows["LM position, C, paper targets"] = lm_in_c(exe, s, 3, paper, 1, tmp)
         rows["LM position, C, random"] = lm_in_c(exe, s, 3, positions, 1, tmp)
         rows["LM position (no nearest step), C, random"] = lm_in_c(exe, s, 3, positions, 0, tmp)
-        rows["LM pose, C, random"] = lm_in_c(exe, s, 6, poses, 1, tmp)
+        kernels = {}
+        rows["LM pose, C, random"] = lm_in_c(exe, s, 6, poses, 1, tmp, kernels)
         rows["LM pose, batch API from Python, random"] = batch_api(s, poses)
         rows["LM position, batch API from Python, random"] = batch_api(s, positions)
-    kernels = kernel_ns(m, q)
     peer = None if args.no_peer else import_rtb()
     if peer is None and not args.no_peer:
         print("roboticstoolbox-python unavailable: no peer row", file=sys.stderr)
@@ -248,7 +238,8 @@ def main() -> int:
     pb = rows["LM pose, batch API from Python, random"]
     print(f"LM pose: {pb['mean_iterations']:.1f} trials a solve on average, {pb['mean_us'] / pb['mean_iterations']:.2f} us "
           f"a trial (batch time / trials), {pb['restarted'] * 100:.1f} % of the poses needed a restart")
-    print("generated kernels, ns a call: " + ", ".join(f"{k} {v:.0f}" for k, v in kernels.items()))
+    print("generated kernels alone in C at the answers, ns a call: "
+          + ", ".join(f"{k} {v:.0f}" for k, v in kernels.items()))
     print("success: LM converged to 1e-11 (position and orientation); ALO final error < 1e-2 cm; "
           "roboticstoolbox: its own success flag; max err / max rad ok: largest position (model units) and "
           "orientation (rad) error of the successes, checked by FK outside the solver")

@@ -1,9 +1,12 @@
 """Triple-octahedron VGT (Xu et al. 2001): wall time of
 
-  - all inverse-kinematics solutions of one pose (runtime/vgt.py: generated C for k_ij and the
-    elimination coefficients, the 128x128 eigenproblem, back-substitution and Newton), on the paper's
-    pose and on seeded random poses; baseline: one LAPACK eigenvalue solve of a 128x128 matrix, the
-    irreducible core of the method, timed in the same run;
+  - all inverse-kinematics solutions of one pose (runtime/vgt.py, method "fast": generated C for k_ij
+    and the elimination coefficients, the 128x128 eigenproblem, back-substitution and Newton in
+    runtime/c/vgt.c), on the paper's pose (median of >= 20 runs, with the per-stage breakdown) and
+    on 20 seeded random poses (one run each); baselines timed in the same run: the NumPy path
+    (method "reference", same offsets), the path before the C kernels (method "reference" with
+    vgt.PREVIOUS_OFFSETS), both also cross-checking the real solutions, and one LAPACK eigenvalue
+    solve of a 128x128 matrix, the irreducible core of the method;
   - one branch-tracking step in C (runtime/c/vgt.c, a controller's per-cycle call), timed over a
     trajectory of 20,000 poses in one C call; baseline: one evaluation of the generated
     constraint_residual (residual + Jacobian), timed as a batch.
@@ -29,6 +32,7 @@ import runtime  # noqa: E402
 from runtime import vgt  # noqa: E402
 
 MODEL = "xu2001_triple_octahedron"
+STAGES = ("elimination", "eigenvalues", "recovery", "real_polish")
 
 
 def random_pose(rng):
@@ -39,32 +43,73 @@ def random_pose(rng):
     return T
 
 
+def within(a, b, tol=1e-8):
+    """Every real solution of result a is one of result b (angles compared through exp(i angle))."""
+    A = np.exp(1j * np.array([s.angles for s in a.real]).reshape(-1, 6))
+    B = np.exp(1j * np.array([s.angles for s in b.real]).reshape(-1, 6))
+    return all(B.size and np.abs(B - x).max(axis=1).min() < tol for x in A)
+
+
+def same_real(a, b, tol=1e-8):
+    """The two results have the same real solutions."""
+    return len(a.real) == len(b.real) and within(a, b, tol)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="fewer reference runs and a shorter trajectory")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     m = runtime.load(MODEL)
-    solver = vgt.Solver(m)            # also puts OpenBLAS on one thread
+    fast = vgt.Solver(m)              # also puts OpenBLAS on one thread
+    ref = vgt.Solver(m, method="reference")
+    prev = vgt.Solver(m, method="reference", offsets=vgt.PREVIOUS_OFFSETS)   # the path before this one
     nat = vgt.Native(m)
     rng = np.random.default_rng(2001)
-    reps = 5 if args.quick else 20
+    reps = 20
+    ref_reps = 3 if args.quick else 10
 
     A = rng.normal(size=(128, 128))
     sla.eigvals(A)
-    t0 = time.perf_counter()
+    eigs = []
     for _ in range(reps):
+        t0 = time.perf_counter()
         sla.eigvals(A, check_finite=False)
-    eig = (time.perf_counter() - t0) / reps
+        eigs.append(time.perf_counter() - t0)
+    eig = float(np.median(eigs))
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", vgt.PoseWarning)
-        paper = [solver.solve(m.metadata["pose"]) for _ in range(reps)]
-    poses = [random_pose(rng) for _ in range(reps)]
-    rand = [solver.solve(T) for T in poses]
-    t_paper = np.median([r.seconds for r in paper])
-    t_rand = np.median([r.seconds for r in rand])
-    worst = max(max((s.residual for s in r.real), default=0.0) for r in paper + rand)
+        fast.solve(m.metadata["pose"])                                   # warm-up
+        paper = [fast.solve(m.metadata["pose"]) for _ in range(reps)]
+        paper_ref = [ref.solve(m.metadata["pose"]) for _ in range(ref_reps)]
+        paper_prev = [prev.solve(m.metadata["pose"]) for _ in range(ref_reps)]
+    poses = [random_pose(rng) for _ in range(20)]
+    rand = [fast.solve(T) for T in poses]
+    rand_ref = [ref.solve(T) for T in poses[:ref_reps]]
+    rand_prev = [prev.solve(T) for T in poses[:ref_reps]]
+    t_paper = float(np.median([r.seconds for r in paper]))
+    t_rand = float(np.median([r.seconds for r in rand]))
+    t_rand_max = float(max(r.seconds for r in rand))
+    t_ref = float(np.median([r.seconds for r in paper_ref]))
+    t_rand_ref = float(np.median([r.seconds for r in rand_ref]))
+    t_prev = float(np.median([r.seconds for r in paper_prev]))
+    t_rand_prev = float(np.median([r.seconds for r in rand_prev]))
+    stages = {k: float(np.median([r.stats["stages_s"][k] for r in paper])) for k in STAGES}
+    stages_rand = {k: float(np.median([r.stats["stages_s"][k] for r in rand])) for k in STAGES}
+    results = paper + rand
+    worst = max(max((s.residual for s in r.real), default=0.0) for r in results)
+    complete = sum(r.complex_count == 128 and len(r.solutions) == 128 for r in results)
+    agree = all(same_real(paper[0], r) for r in paper_ref) and all(
+        same_real(a, b) for a, b in zip(rand, rand_ref))
+    prev_runs = list(zip([paper[0]] * len(paper_prev), paper_prev)) + list(zip(rand, rand_prev))
+    prev_within = all(within(c, a) for a, c in prev_runs)
+    prev_complete = sum(len(c.solutions) == 128 for _, c in prev_runs)
+    prev_fewer = sum(len(c.real) < len(a.real) for a, c in prev_runs)
+    under = sum(r.seconds < 0.020 for r in results)
+    cond = [r.stats["cond_H"] for r in rand]
+    cond_prev = [r.stats["cond_H"] for r in rand_prev]
+    standard = sum(r.stats["eigenproblem"] == "standard" for r in results)
 
     # tracking: a smooth 20,000-pose trajectory from the paper pose, on its best-conditioned branch
     r0 = paper[0]
@@ -85,21 +130,50 @@ def main(argv=None) -> int:
 
     out = {
         "all_solutions_paper_pose_ms": t_paper * 1e3, "all_solutions_random_pose_ms": t_rand * 1e3,
+        "all_solutions_random_pose_max_ms": t_rand_max * 1e3,
+        "stages_paper_pose_ms": {k: v * 1e3 for k, v in stages.items()},
+        "stages_random_pose_ms": {k: v * 1e3 for k, v in stages_rand.items()},
+        "reference_paper_pose_ms": t_ref * 1e3, "reference_random_pose_ms": t_rand_ref * 1e3,
+        "speedup_paper": t_ref / t_paper, "speedup_random": t_rand_ref / t_rand,
+        "previous_paper_pose_ms": t_prev * 1e3, "previous_random_pose_ms": t_rand_prev * 1e3,
+        "speedup_vs_previous_paper": t_prev / t_paper, "speedup_vs_previous_random": t_rand_prev / t_rand,
         "eig128_baseline_ms": eig * 1e3, "ratio_paper_to_eig": t_paper / eig, "ratio_random_to_eig": t_rand / eig,
+        "runs_under_20ms": under, "runs": len(results), "complete_128": complete,
+        "fast_matches_reference": agree, "previous_within_fast": prev_within,
+        "previous_complete_128": prev_complete, "previous_runs": len(prev_runs),
+        "previous_runs_with_fewer_real": prev_fewer, "cond_H_random_median": float(np.median(cond)),
+        "cond_H_random_max": float(max(cond)), "standard_eigenproblems": standard,
+        "cond_H_previous_offsets_median": float(np.median(cond_prev)),
         "paper_real_solutions": len(r0.real), "paper_complex_count": r0.complex_count,
         "max_residual_mm": worst,
         "tracking_step_us": step * 1e6, "residual_kernel_us": kernel * 1e6, "ratio_step_to_kernel": step / kernel,
         "tracking_steps_converged": int((status == 0).sum()), "tracking_steps": n,
     }
-    print(f"all IK solutions, paper pose   : {t_paper * 1e3:8.2f} ms  ({t_paper / eig:5.1f} x one 128x128 eig "
-          f"= {eig * 1e3:.2f} ms); {len(r0.real)} real of {r0.complex_count}")
-    print(f"all IK solutions, random poses : {t_rand * 1e3:8.2f} ms  ({t_rand / eig:5.1f} x eig)  [median of {reps}]")
+    fmt = lambda st: ", ".join(f"{k.replace('_', ' ')} {v * 1e3:.2f}" for k, v in st.items())
+    print(f"all IK solutions, paper pose   : {t_paper * 1e3:8.2f} ms  median of {reps} ({t_paper / eig:4.1f} x one "
+          f"128x128 eig = {eig * 1e3:.2f} ms; reference NumPy path {t_ref * 1e3:.1f} ms = {t_ref / t_paper:.1f} x "
+          f"slower); {len(r0.real)} real of {r0.complex_count}")
+    print(f"  stages [ms]                  : {fmt(stages)}")
+    print(f"all IK solutions, random poses : {t_rand * 1e3:8.2f} ms  median of 20 poses, max {t_rand_max * 1e3:.2f} ms "
+          f"({t_rand / eig:4.1f} x eig; reference {t_rand_ref * 1e3:.1f} ms on {ref_reps} of them = "
+          f"{t_rand_ref / t_rand:.1f} x slower)")
+    print(f"  stages [ms]                  : {fmt(stages_rand)}")
+    print(f"previous path (NumPy, previous offsets): paper pose {t_prev * 1e3:.1f} ms = {t_prev / t_paper:.1f} x, "
+          f"random poses {t_rand_prev * 1e3:.1f} ms on {ref_reps} of them = {t_rand_prev / t_rand:.1f} x slower")
+    print(f"under 20 ms: {under}/{len(results)} runs; 128 distinct solutions: {complete}/{len(results)}; "
+          f"same real solutions as the reference "
+          f"path: {'yes' if agree else 'NO'}")
+    print(f"previous path: 128 distinct in {prev_complete}/{len(prev_runs)} runs, fewer real solutions than fast in "
+          f"{prev_fewer}; every real solution it finds is one of fast's: {'yes' if prev_within else 'NO'}")
+    print(f"cond(H) of (18), random poses: median {np.median(cond):.1e}, max {max(cond):.1e}; standard "
+          f"eigenproblem in {standard}/{len(results)} runs (QZ in the others); with the previous offsets: median "
+          f"{np.median(cond_prev):.1e} on {ref_reps} poses")
     print(f"max residual of a reported solution: {worst:.1e} mm")
     print(f"tracking step (C)              : {step * 1e6:8.2f} us  ({step / kernel:5.1f} x one residual+Jacobian "
           f"kernel = {kernel * 1e6:.2f} us); {int((status == 0).sum())}/{n} converged")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
-    return 0
+    return 0 if agree and prev_within and complete == len(results) else 1
 
 
 if __name__ == "__main__":

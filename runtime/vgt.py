@@ -15,6 +15,10 @@ in double precision would be hopeless, so the elimination stops one step earlier
    x2, y2), which recovers *every* solution sharing a y3 (a repeated root of the eliminant), and all
    candidates are polished by Newton on (4) and then, for real ones, on the original distances (3).
 
+The numeric kernels of step 4 (back-substitution, Newton on (4), Newton on det (18)) run in C
+(runtime/c/vgt.c, class Kernels) over all candidates in one call; the NumPy versions stay as the
+``reference`` method.
+
 Half-angles at infinity (an angle of pi) are avoided by solving in rotated half-angles
 tan((angle - alpha)/2) with fixed generic offsets alpha (a real Moebius change of variable that keeps
 the biquadratic form); the paper's own x, y are reported as None when they are infinite.
@@ -32,7 +36,15 @@ import scipy.linalg as sla
 NAME = "xu2001_triple_octahedron"
 # Generic offsets of the six half-angle variables (psi1..3, theta1..3) [rad]: any values work except
 # ones that put a solution exactly at infinity; these are fixed so that runs are reproducible.
-OFFSETS = np.array([0.4142, -0.7321, 1.2361, -0.2679, 0.8284, -1.1623])
+# theta3's offset also decides the conditioning of the eigenproblem: its half-angle is the eigenvalue,
+# and the leading coefficient matrix H of (18) is near-singular when a root is near infinity
+# (theta3 near offset + pi).  In the paper's geometry theta3 = +-109.47 deg (the collapsed-top
+# family) are 8-fold roots for every pose, so infinity is put at theta3 = 1 rad, away from them and
+# from the (negative) real theta3: cond(H) ~ 1e3-1e4 on the test poses instead of 1e7-1e8, and the
+# standard eigenproblem is accurate.
+OFFSETS = np.array([0.4142, -0.7321, 1.2361, -0.2679, 0.8284, 1.0 - np.pi])
+# The offsets used before (theta3's put infinity 0.07 rad from 109.47 deg): the benchmark's baseline.
+PREVIOUS_OFFSETS = np.array([0.4142, -0.7321, 1.2361, -0.2679, 0.8284, -1.1623])
 # Equation i of (4) couples half-angle a (its x) with b (its y); indices into psi1..3, theta1..3.
 PAIRS = ((0, 3), (0, 5), (2, 5), (2, 4), (1, 4), (1, 3))
 
@@ -115,7 +127,7 @@ def sylvester_18(p: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
     return M
 
 
-def companion_roots(M: np.ndarray, row_degrees, rcond: float = 1e-10) -> np.ndarray:
+def companion_roots(M: np.ndarray, row_degrees, rcond: float = 1e-10, info: dict | None = None) -> np.ndarray:
     """Roots of det(sum_j lam^j M[j]) where row r has degree row_degrees[r], as eigenvalues of a
     (sum of degrees)-square matrix (Wolovich's column companion of the transpose).
 
@@ -141,6 +153,9 @@ def companion_roots(M: np.ndarray, row_degrees, rcond: float = 1e-10) -> np.ndar
             A[off[r] + k, off[r] + k + 1] = 1.0
     last = off[1:] - 1
     s = np.linalg.svd(H, compute_uv=False)
+    if info is not None:
+        info["cond_H"] = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+        info["eigenproblem"] = "standard" if s[-1] > rcond * s[0] else "generalised"
     if s[-1] > rcond * s[0]:
         A[last] = -np.linalg.solve(H, C)
         return sla.eigvals(A, check_finite=False, overwrite_a=True)
@@ -442,11 +457,13 @@ class Solver:
     enough that no root refinement is needed before back-substitution), the root refinement and
     deflation only when the first pass leaves roots unexplained.  method "reference": the NumPy
     implementation of the same steps, with Aberth refinement of every root first (the original path,
-    kept as the benchmark's baseline and as a cross-check in the tests)."""
+    kept as the benchmark's baseline and as a cross-check in the tests).  offsets: the half-angle
+    offsets (default OFFSETS; PREVIOUS_OFFSETS with method "reference" is the path before the C
+    kernels exactly)."""
 
     METHODS = ("fast", "reference")
 
-    def __init__(self, model=NAME, method: str = "fast"):
+    def __init__(self, model=NAME, method: str = "fast", offsets=None):
         from . import load
         if method not in self.METHODS:
             raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
@@ -455,6 +472,7 @@ class Solver:
             raise ValueError(f"{self.m.name} is a {self.m.manifest['kind']} model, not a vgt")
         single_thread_blas()
         self.method = method
+        self.offsets = np.array(OFFSETS if offsets is None else offsets, dtype=float).reshape(6)
         self.k = Kernels() if method == "fast" else NumpyKernels()
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
@@ -481,12 +499,15 @@ class Solver:
         return companion_roots(M, [16] * 4 + [4] * 16, self._rcond()), M
 
     def _rcond(self):
-        # fast: QZ unless H is very well conditioned (the standard form's eigenvalues lose
-        # cond(H) * eps, which makes back-substitution pick wrong chains); reference: as before
-        return 1e-3 if self.method == "fast" else 1e-10
+        # the standard eigenproblem on H^-1 (...) loses about cond(H) * eps (more near multiple roots);
+        # fast: QZ on the pencil once cond(H) > 1e8; reference: as before, QZ only when H is singular
+        return 1e-8 if self.method == "fast" else 1e-10
 
     # --- everything --------------------------------------------------------------------------------
     def solve(self, T) -> Result:
+        """Every solution at pose T.  Result.seconds: wall time of this call (pose projection included,
+        loading and compiling the model not)."""
+        t0 = time.perf_counter()
         T = np.asarray(T, dtype=float).reshape(4, 4)
         if not np.all(np.isfinite(T)):
             raise ValueError("the pose has a non-finite entry")
@@ -494,28 +515,28 @@ class Solver:
         if corr > 1e-12:
             warnings.warn(f"the pose's rotation part is not a rotation (distance {corr:.3g} in Frobenius "
                           f"norm to the nearest one, used instead)", PoseWarning, stacklevel=2)
-        t0 = time.perf_counter()
         k = self.m.biquadratic_coefficients(pose)
-        kr = rotate_k(k)
+        kr = rotate_k(k, self.offsets)
         M = self.eliminant_matrix(kr)
         t1 = time.perf_counter()
-        y3 = companion_roots(M, [16] * 4 + [4] * 16, self._rcond())
+        stats: dict = {}
+        y3 = companion_roots(M, [16] * 4 + [4] * 16, self._rcond(), stats)
         t2 = time.perf_counter()
         finite = np.isfinite(y3)
         raw = y3[finite]
-        stats: dict = {}
         start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
         found = self._recover(kr, start, raw, M, stats)
         t3 = time.perf_counter()
         sols = self._solutions(kr, pose, found, y3)
-        seconds = time.perf_counter() - t0
+        t4 = time.perf_counter()
         real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
         # those at infinity included (infinite eigenvalues)
         stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
                       "multiplicity_sum": sum(s.multiplicity for s in sols), "method": self.method,
                       "stages_s": {"elimination": t1 - t0, "eigenvalues": t2 - t1, "recovery": t3 - t2,
-                                   "real_polish": time.perf_counter() - t3}})
+                                   "real_polish": t4 - t3}})
+        seconds = time.perf_counter() - t0
         return Result(pose, int(y3.size), sols, real, seconds, corr, stats=stats)
 
     def _recover(self, kr, y3, raw, M, stats):
@@ -532,6 +553,25 @@ class Solver:
         pick = np.isfinite(rs) & ((np.arange(4) == 0) | (rs[:, :1] > 1e-8))
         found = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz, order[..., None], axis=1)[pick]))
         stats["first_pass"] = len(found)
+        # 2b. (fast) A simple root within eps^(1/k) of a k-fold one cannot be told apart from it on
+        #    det (18) (its value there is rounding noise), but in the six variables of (4) it is
+        #    well separated: the chains of each eigenvalue that no found root claims are polished,
+        #    the best 8 of each first, then (if roots are still missing) all 32.
+        if self.method == "fast" and len(found) < y3.size:
+            known, counts = _values_and_counts(found[:, 5])
+            free = raw[np.isfinite(raw) & _unclaimed(raw, known, counts)]
+            if free.size:
+                stats["unclaimed_eigenvalues"] = int(free.size)
+                zz1, res1 = self.k.back_substitute(kr, free)
+                res1 = np.where(np.isfinite(res1), res1, np.inf)
+                order = np.argsort(res1, axis=1)
+                for cols in (order[:, :8], order[:, 8:]):
+                    if len(found) >= y3.size:
+                        break
+                    new = self._polish(kr, np.take_along_axis(zz1, cols[..., None], axis=1).reshape(-1, 6))
+                    new = new[_new_rows(found, new)]
+                    merged = np.concatenate([found, self._with_shared_y3(kr, new)])
+                    found = merged[_distinct_z(merged, 1e-7)]
         # 3. A simple root close to a multiple one is disturbed into the cluster, so its solution can
         #    be missed.  Deflating every y3 found so far (with the number of solutions sharing it)
         #    from det (18), Newton from the raw eigenvalues not yet explained converges to the roots
@@ -555,14 +595,14 @@ class Solver:
             roots = roots[np.isfinite(roots) & ~_near(roots, known, 1e-6)]
             if roots.size == 0:
                 break
-            roots = roots[_distinct(2 * np.arctan(roots[:, None]), 1e-8)]
+            roots = roots[_distinct_z(roots[:, None], 1e-8)]
             zz2, res2 = self.k.back_substitute(kr, roots)
             res2 = np.where(np.isfinite(res2), res2, np.inf)
             order = np.argsort(res2, axis=1)[:, :4]
             new = self._with_shared_y3(kr, self._polish(kr, np.take_along_axis(zz2, order[..., None], axis=1)
                                                         .reshape(-1, 6)))
             merged = np.concatenate([found, new])
-            found = merged[_distinct(2 * np.arctan(merged), 1e-7)]
+            found = merged[_distinct_z(merged, 1e-7)]
         # 4. Still fewer distinct solutions than roots: every chain within 1e3 of the best of each raw
         #    eigenvalue that no solution explains (slow, but only then).
         if len(found) < y3.size:
@@ -574,16 +614,16 @@ class Solver:
                 res3 = np.where(np.isfinite(res3), res3, np.inf)
                 starts = zz3[np.isfinite(res3) & (res3 <= 1e3 * res3.min(axis=1, keepdims=True))]
                 merged = np.concatenate([found, self._with_shared_y3(kr, self._polish(kr, starts))])
-                found = merged[_distinct(2 * np.arctan(merged), 1e-7)]
+                found = merged[_distinct_z(merged, 1e-7)]
         return found
 
     def _solutions(self, kr, pose, found, y3):
-        angles = 2 * np.arctan(found) + OFFSETS
+        angles = 2 * np.arctan(found) + self.offsets
         keep = _distinct(angles)
         sols = self._finish(pose, angles[keep])
         if sols and len(sols) < y3.size:
             rcond = reciprocal_condition(kr, found[keep])
-            ys = np.tan((np.array([s.angles[5] for s in sols]) - OFFSETS[5]) / 2)
+            ys = np.tan((np.array([s.angles[5] for s in sols]) - self.offsets[5]) / 2)
             self._multiplicities(sols, rcond, ys, y3)
         return sols
 
@@ -591,16 +631,19 @@ class Solver:
         """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""
         z, r = self.k.newton(kr, z, 25)
         z = z[r < tol]
-        return z[_distinct(2 * np.arctan(z), 1e-7)]
+        return z[_distinct_z(z, 1e-7)]
 
     def _with_shared_y3(self, kr, found):
         """2. ... so back-substitute again at each (now exact) y3 of ``found``: every chain that fits
         there is a solution with that y3, so all solutions of a multiple root are recovered, each once."""
         if len(found) == 0:
             return found
-        y3s = found[_distinct(2 * np.arctan(found[:, 5:6]), 1e-9), 5]
+        y3s = found[_distinct_z(found[:, 5:6], 1e-9), 5]
         zz, res = self.k.back_substitute(kr, y3s)
         more = zz[np.isfinite(res) & (res < 1e-6)]
+        if self.method == "fast":             # the rows of found are polished already
+            merged = np.concatenate([found, self._polish(kr, more)])
+            return merged[_distinct_z(merged, 1e-7)]
         return self._polish(kr, np.concatenate([found, more]))
 
     def _finish(self, pose, angles):
@@ -685,40 +728,44 @@ class Solver:
 
 def _unclaimed(raw, known, counts, far=0.5):
     """Which eigenvalues no known root claims: each known y3 claims up to counts of the eigenvalues
-    nearest to it (relative distance below ``far``), nearest first."""
+    nearest to it (among those nearer to it than to any other known y3, relative distance < far)."""
     if known.size == 0:
         return np.ones(raw.size, bool)
     D = np.abs(raw[:, None] - known[None, :]) / (1 + np.abs(known[None, :]))
     owner = np.argmin(D, axis=1)
     d = D[np.arange(raw.size), owner]
-    left = np.asarray(counts, dtype=int).copy()
-    free = np.ones(raw.size, bool)
-    for i in np.argsort(d):
-        if d[i] >= far:
-            break
-        if left[owner[i]] > 0:
-            left[owner[i]] -= 1
-            free[i] = False
-    return free
+    order = np.lexsort((d, owner))                     # by owner, nearest first
+    o = owner[order]
+    first = np.searchsorted(o, o)                       # where each owner's run starts
+    rank = np.arange(raw.size) - first
+    claimed = np.zeros(raw.size, bool)
+    claimed[order] = (rank < np.asarray(counts)[o]) & (d[order] < far)
+    return ~claimed
 
 
 def _values_and_counts(ys, rel=1e-9):
-    """Distinct values among ys (relative tolerance) and how many of ys share each (first come first)."""
+    """Distinct values among ys (relative tolerance) and how many of ys share each (the first of
+    each set of equal values stands for it)."""
     ys = np.asarray(ys, dtype=complex).ravel()
     if ys.size == 0:
         return np.zeros(0, complex), np.zeros(0, float)
     close = np.abs(ys[:, None] - ys[None, :]) <= rel * (1 + np.abs(ys[None, :]))
-    head = np.zeros(ys.size, bool)
-    owner = np.empty(ys.size, int)
-    for i in range(ys.size):
-        h = np.flatnonzero(close[i] & head)
-        if h.size:
-            owner[i] = h[0]
-        else:
-            head[i] = True
-            owner[i] = i
-    idx = np.flatnonzero(head)
+    owner = np.argmax(close, axis=1)                    # the first value equal to each
+    for _ in range(4):                                  # chains of near-equal values: to the head
+        nxt = owner[owner]
+        if np.array_equal(nxt, owner):
+            break
+        owner = nxt
+    idx = np.flatnonzero(owner == np.arange(ys.size))
     return ys[idx], np.bincount(owner, minlength=ys.size)[idx].astype(float)
+
+
+def _new_rows(old, new, tol=1e-7):
+    """Which rows of new (rotated half-angles) are not among the rows of old."""
+    if len(new) == 0 or len(old) == 0:
+        return np.ones(len(new), bool)
+    keep = _distinct_z(np.concatenate([old, new]), tol)
+    return np.isin(np.arange(len(new)) + len(old), keep)
 
 
 def _near(y3, ys, rel):
@@ -736,22 +783,34 @@ def _distinct(angles: np.ndarray, tol=1e-6) -> np.ndarray:
 
     Rows are first compared through one generic linear combination (equal rows give equal values);
     only pairs that agree there are compared in full.  The first row of each set of equal ones stays."""
-    n = len(angles)
+    return _distinct_unit(np.exp(1j * np.asarray(angles)), tol)
+
+
+def _distinct_z(z: np.ndarray, tol=1e-6) -> np.ndarray:
+    """_distinct of the angles 2 atan(z) of half-angle rows z, through exp(2i atan z) = (1 + iz)/(1 - iz)."""
+    z = np.asarray(z)
+    with np.errstate(all="ignore"):
+        return _distinct_unit((1 + 1j * z) / (1 - 1j * z), tol)
+
+
+def _distinct_unit(f: np.ndarray, tol) -> np.ndarray:
+    n = len(f)
     if n == 0:
         return np.zeros(0, int)
-    f = np.exp(1j * angles)
     proj = f @ _PROBE[:f.shape[1]]
     order = np.argsort(proj.real)
     pr = proj.real[order]
     dup = np.zeros(n, bool)
-    # candidate pairs: neighbours in the sorted projection closer than the tolerance
-    window = np.searchsorted(pr, pr + 4 * tol, side="right")
-    for shift in range(1, int((window - np.arange(n)).max(initial=1))):
-        i = order[:n - shift]
-        j = order[shift:]
+    # candidate pairs: neighbours in the sorted projection closer than the tolerance; the gap grows
+    # with the shift, so the first shift without candidates ends the search
+    for shift in range(1, n):
+        cand = (pr[shift:] - pr[:n - shift]) < 4 * tol
+        if not cand.any():
+            break
+        i = order[:n - shift][cand]
+        j = order[shift:][cand]
         near = (np.abs(proj[i] - proj[j]) < 4 * tol) & (np.abs(f[i] - f[j]).max(axis=1) < tol)
-        later = np.maximum(i, j)[near]
-        dup[later] = True
+        dup[np.maximum(i, j)[near]] = True
     return np.flatnonzero(~dup)
 
 

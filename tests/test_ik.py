@@ -101,6 +101,21 @@ def test_nearest_solution_to_seed_for_redundant_position(toz):
     assert np.all(d_found <= np.linalg.norm(plain.q - seeds, axis=1) + 1e-9)
 
 
+def test_without_the_fused_kernel(toz):
+    """A robot without fk_pose_jacobian (NULL: fk_pose at trial points, jacobian_geometric at accepted ones)
+    solves the same poses and positions as with it, to the same tolerance."""
+    q = random_q(toz, 200, 12)
+    T = toz.model.fk_pose(q)
+    plain = Solver(toz.model)
+    plain._robot.fk_pose_jacobian = native.ffi.NULL
+    for targets, pose in ((T, True), (np.ascontiguousarray(T[:, :3, 3]), False)):
+        fused, sep = toz.solve_batch(targets), plain.solve_batch(targets)
+        assert sep.success.mean() >= 0.99 and fused.success.mean() >= 0.99
+        check_solutions(plain, sep, targets, pose=pose)
+        same = fused.success & sep.success
+        assert abs(np.median(sep.iterations[same]) - np.median(fused.iterations[same])) <= 1
+
+
 def test_default_seed_is_home(toz):
     p = toz.model.fk_position(np.array([0.3, -0.2, 0.4, 0.1, 0.2, 0.0]))
     a, b = toz.solve(position=p), toz.solve(position=p, seed_q=toz.home)

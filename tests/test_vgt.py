@@ -229,6 +229,52 @@ def test_random_pose_against_multistart_newton(solver, seed):
     assert len(newton) <= len(res.real)
 
 
+def test_fast_and_reference_methods_agree(model):
+    """The C kernels (method fast) and the NumPy path with Aberth refinement (reference) give the same
+    128 solutions and the same real ones, on the paper's pose and a random one."""
+    fast, ref = vgt.Solver(model), vgt.Solver(model, method="reference")
+    rng = np.random.default_rng(21)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", vgt.PoseWarning)
+        for T in (model.metadata["pose"], _random_pose(rng)):
+            a, b = fast.solve(T), ref.solve(T)
+            assert a.stats["method"] == "fast" and b.stats["method"] == "reference"
+            assert len(a.solutions) == len(b.solutions) == 128 and len(a.real) == len(b.real)
+            for s in a.real:
+                assert any(_match(s.angles, t.angles, 1e-8) for t in b.real)
+            ea = np.exp(1j * np.array([s.angles for s in a.solutions]))
+            eb = np.exp(1j * np.array([s.angles for s in b.solutions]))
+            assert all(np.abs(eb - x).max(axis=1).min() < 1e-7 for x in ea)
+            assert set(a.stats["stages_s"]) == {"elimination", "eigenvalues", "recovery", "real_polish"}
+
+
+def test_c_kernels_match_numpy(model, paper):
+    """runtime/c/vgt.c back-substitution, residuals and Newton on (4) against the NumPy functions."""
+    C = vgt.Kernels()
+    kr = vgt.rotate_k(model.biquadratic_coefficients(paper.pose))
+    y3 = np.tan((np.array([s.angles[5] for s in paper.solutions]) - vgt.OFFSETS[5]) / 2)
+    z1, r1 = vgt.back_substitute(kr, y3)
+    z2, r2 = C.back_substitute(kr, y3)
+    ok = np.isfinite(r1)
+    assert np.array_equal(ok, np.isfinite(r2))
+    # the same 32 chains per root (where a quadratic has a near-double root the two may be swapped
+    # and differ by ~sqrt(eps))
+    for a, b in zip(z1, z2):
+        d = np.abs(a[:, None, :] - b[None, :, :]).max(axis=2) / (1 + np.abs(a).max(axis=1))[:, None]
+        assert np.nanmax(np.nanmin(d, axis=1)) < 1e-6
+    same = np.all(np.abs(z1 - z2) < 1e-12 * (1 + np.abs(z1)), axis=2) & ok
+    assert same.sum() > 3500
+    assert np.allclose(r1[same], r2[same], rtol=1e-6, atol=1e-13)
+    zs = z1[ok][:200] * (1 + 1e-6)
+    n1 = vgt.newton_biquadratic(kr, zs, 25)
+    n2, res = C.newton(kr, zs)
+    good = res < 1e-12
+    assert good.sum() > 150 and np.allclose(n1[good], n2[good], rtol=1e-9, atol=1e-9)
+    assert np.allclose(vgt.relative_residual(kr, n2[good]), C.residual(kr, n2[good]), atol=1e-14)
+    with pytest.raises(ValueError, match="method"):
+        vgt.Solver(model, method="quick")
+
+
 GENERIC = """kind = "vgt"
 name = "vgt_generic_check"
 title = "unequal links"
@@ -389,6 +435,8 @@ def test_cli_json(tmp_path):
     s = out["real_solutions"][0]
     assert set(s) >= {"psi", "theta", "lengths", "residual"} and len(s["psi"]) == 3 and len(s["lengths"]) == 6
     assert out["seconds"] > 0 and Path(out["picture"]).is_file()
+    # seconds: the solve alone (not loading, compiling or drawing); its stages add up to less
+    assert 0 < sum(out["seconds_by_stage"].values()) <= out["seconds"] < 5.0
     assert out["warnings"] and "not a rotation" in out["warnings"][0]
 
 

@@ -3,9 +3,10 @@
  * Compiled with the model's generated C and runtime/c/{ik,alo}.c, with -DFK_POSE=<model>_fk_pose
  * -DFK_POSITION=<model>_fk_position -DJACOBIAN=<model>_jacobian_geometric and, to use the fused kernel,
  * -DFK_POSE_JACOBIAN=<model>_fk_pose_jacobian.
- * Usage: ik_timing DIM N COUNT NEAREST in.bin out.bin
+ * Usage: ik_timing DIM N COUNT NEAREST in.bin out.bin [kernels.bin]
  *   in.bin: lower[N] upper[N] revolute[N] seed_q[N] targets[COUNT * (DIM == 3 ? 3 : 16)]   (doubles)
  *   out.bin: per target seconds, success, position_error, orientation_error, iterations, q[N]  (doubles)
+ *   kernels.bin: nanoseconds per call of FK_POSE, JACOBIAN and FK_POSE_JACOBIAN (0 without it) over the answers
  * Every target is solved once untimed (warm-up), then timed one solve at a time.
  */
 #define _POSIX_C_SOURCE 199309L
@@ -45,8 +46,8 @@ int main(int argc, char **argv)
     mg_ik_result result;
     FILE *f;
 
-    if (argc != 7) {
-        fprintf(stderr, "usage: %s DIM N COUNT NEAREST in.bin out.bin\n", argv[0]);
+    if (argc != 7 && argc != 8) {
+        fprintf(stderr, "usage: %s DIM N COUNT NEAREST in.bin out.bin [kernels.bin]\n", argv[0]);
         return 2;
     }
     dim = atoi(argv[1]);
@@ -95,6 +96,32 @@ int main(int argc, char **argv)
     f = fopen(argv[6], "wb");
     if (!f || fwrite(out, sizeof(double), (size_t)(count * (5 + n)), f) != (size_t)(count * (5 + n))) return 2;
     fclose(f);
+    if (argc == 8) {   /* the generated kernels alone, at the answers (one untimed pass first) */
+        double ns[3] = {0.0, 0.0, 0.0}, T[16], J[6 * MG_IK_MAX_JOINTS];
+        volatile double sink = 0.0;   /* keeps the calls */
+        int pass, k;
+        for (k = 0; k < 3; ++k) {
+#ifndef FK_POSE_JACOBIAN
+            if (k == 2) break;
+#endif
+            for (pass = 0; pass < 2; ++pass) {
+                double t0 = now();
+                for (i = 0; i < count; ++i) {
+                    const double *qi = out + i * (5 + n) + 5;
+                    if (k == 0) FK_POSE(qi, T);
+                    else if (k == 1) JACOBIAN(qi, J);
+#ifdef FK_POSE_JACOBIAN
+                    else FK_POSE_JACOBIAN(qi, T, J);
+#endif
+                    sink += T[3] + J[0];
+                }
+                ns[k] = (now() - t0) / (double)count * 1e9;
+            }
+        }
+        f = fopen(argv[7], "wb");
+        if (!f || fwrite(ns, sizeof(double), 3, f) != 3) return 2;
+        fclose(f);
+    }
     free(targets);
     free(out);
     return 0;

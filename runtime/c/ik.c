@@ -7,6 +7,10 @@
 
 #define MAXN MG_IK_MAX_JOINTS
 #define TWO_PI 6.283185307179586476925
+/* An attempt whose last STALL_STEPS accepted steps each kept more than STALL_RATIO of the cost is at (or crawling
+ * into) a local minimum with a nonzero residual: it ends, and the next restart begins sooner. */
+#define STALL_RATIO 0.99
+#define STALL_STEPS 3
 
 /* GCC: inline the size-generic kernels into their fixed-size dispatch copies and unroll those loops fully */
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
@@ -56,7 +60,8 @@ void mg_ik_default_options(mg_ik_options *o)
  * not positive definite. */
 KERNEL int ldlt_solve_m(double *A, int m, double *b)
 {
-    double inv_d[MAXN] = {0.0}, ld[MAXN];   /* (initialised: GCC cannot see that the unrolled loops only read what they wrote) */
+    /* inv_d initialised: GCC cannot see that the unrolled loops only read what they wrote */
+    double inv_d[MAXN] = {0.0}, ld[MAXN];
     int i, j, k;
     UNROLL for (j = 0; j < m; ++j) {
         double s = A[j * m + j];
@@ -264,38 +269,52 @@ static void weight_jacobian(const problem *pb, state *s)
     s->has_jacobian = 1;
 }
 
-/* Evaluate the residual at s->q, and the Jacobian too when the robot has the fused kernel and want_jacobian is
- * set. Returns 0, or 1 if the model failed. */
-static int evaluate(const problem *pb, state *s, int want_jacobian)
+/* Evaluate the residual at s->q (m = pb->dim rows, n = joints, passed as constants by the fixed-size callers), and
+ * the Jacobian too when the robot has the fused kernel and want_jacobian is set. Returns 0, or 1 if the model
+ * failed. */
+KERNEL int evaluate_mn(const problem *pb, state *s, int want_jacobian, const double *T_known, int m, int n)
 {
-    double T[16];
-    int i;
+    double Tq[16], E[9];
+    const double *T = Tq;
+    int i, a;
     s->has_jacobian = 0;
-    if (want_jacobian && pb->robot->fk_pose_jacobian) {
-        if (pb->robot->fk_pose_jacobian(s->q, T, s->J) != 0) return 1;
-        weight_jacobian(pb, s);
-    } else if (pb->robot->fk_pose(s->q, T) != 0) {
+    if (T_known || (want_jacobian && pb->robot->fk_pose_jacobian)) {
+        if (T_known) T = T_known;   /* the fused kernel already ran at s->q: T_known and the raw s->J */
+        else if (pb->robot->fk_pose_jacobian(s->q, Tq, s->J) != 0) return 1;
+        if (m == 6 && pb->scale != 1.0)
+            UNROLL for (i = 3 * n; i < 6 * n; ++i) s->J[i] *= pb->scale;
+        s->has_jacobian = 1;
+    } else if (pb->robot->fk_pose(s->q, Tq) != 0) {
         return 1;
     }
     s->e[0] = pb->p_target[0] - T[3];
     s->e[1] = pb->p_target[1] - T[7];
     s->e[2] = pb->p_target[2] - T[11];
-    s->position_error = norm(s->e, 3);
+    s->cost = 0.5 * (s->e[0] * s->e[0] + s->e[1] * s->e[1] + s->e[2] * s->e[2]);
+    s->position_error = sqrt(2.0 * s->cost);
     s->orientation_error = 0.0;
-    if (pb->dim == 6) {
-        double E[9];
-        int a, b;
-        for (a = 0; a < 3; ++a)   /* E = R_target R^T */
-            for (b = 0; b < 3; ++b)
-                E[a * 3 + b] = pb->R_target[a * 3 + 0] * T[b * 4 + 0] + pb->R_target[a * 3 + 1] * T[b * 4 + 1] +
-                               pb->R_target[a * 3 + 2] * T[b * 4 + 2];
+    if (m == 6) {
+        double c;
+        UNROLL for (a = 0; a < 3; ++a) {   /* E = R_target R^T */
+            const double *Rt = pb->R_target + 3 * a;
+            E[a * 3 + 0] = Rt[0] * T[0] + Rt[1] * T[1] + Rt[2] * T[2];
+            E[a * 3 + 1] = Rt[0] * T[4] + Rt[1] * T[5] + Rt[2] * T[6];
+            E[a * 3 + 2] = Rt[0] * T[8] + Rt[1] * T[9] + Rt[2] * T[10];
+        }
         rotation_error(E, s->e + 3);
-        s->orientation_error = norm(s->e + 3, 3);
-        for (i = 3; i < 6; ++i) s->e[i] *= pb->scale;
+        c = s->e[3] * s->e[3] + s->e[4] * s->e[4] + s->e[5] * s->e[5];
+        s->orientation_error = sqrt(c);
+        s->e[3] *= pb->scale;
+        s->e[4] *= pb->scale;
+        s->e[5] *= pb->scale;
+        s->cost += 0.5 * pb->scale * pb->scale * c;
     }
-    s->cost = 0.0;
-    for (i = 0; i < pb->dim; ++i) s->cost += 0.5 * s->e[i] * s->e[i];
     return !(s->cost < HUGE_VAL);
+}
+
+static int evaluate(const problem *pb, state *s, int want_jacobian)
+{
+    return evaluate_mn(pb, s, want_jacobian, NULL, pb->dim, pb->robot->n);
 }
 
 /* Make s->J the weighted Jacobian of the residual's negative at s->q (rows 0..dim-1). For the orientation rows
@@ -323,13 +342,13 @@ static int converged(const problem *pb, const mg_ik_options *o, const state *s)
 KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *iterations, int m, int n)
 {
     const mg_ik_robot *r = pb->robot;
-    int it, i, j, size, status = 2;
+    int it, i, j, size, status = 2, stalled = 0;
     double G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0, ratio = 1.0;
     state other, *cur = s, *trial = &other, *swap;
 
     if (converged(pb, o, s)) return 0;
     /* max_iter accepted steps, and up to 4 max_iter while each step still halves the cost (slow but steady
-     * convergence, e.g. onto a singular configuration) */
+     * convergence, e.g. onto a singular configuration); STALL_STEPS steps in a row of less than 1 % end it */
     for (it = 0; it < o->max_iter || (it < 4 * o->max_iter && ratio < 0.5); ++it) {
         const double *J;
         double pred, Jdq, gain, gnorm = 0.0, diag = 0.0;
@@ -382,7 +401,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *
             } else {
                 for (j = 0; j < n; ++j) pred += 0.5 * (g[j] + lambda * dq[j]) * dq[j];
             }
-            if (evaluate(pb, trial, 1)) {
+            if (evaluate_mn(pb, trial, 1, NULL, m, n)) {
                 status = 3;
                 goto done;
             }
@@ -393,6 +412,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *
                 lambda *= gain > 0.1 ? gain : 0.1;
                 nu = 2.0;
                 ratio = trial->cost / cur->cost;
+                stalled = ratio > STALL_RATIO ? stalled + 1 : 0;
                 swap = cur;
                 cur = trial;
                 trial = swap;
@@ -401,6 +421,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *
                     status = 0;
                     goto done;
                 }
+                if (stalled >= STALL_STEPS) goto done;   /* a local minimum: restart sooner */
             } else {
                 lambda *= nu;
                 nu *= 2.0;
@@ -517,18 +538,21 @@ static int set_target(problem *pb, int dim, const double *target)
     return 1;
 }
 
-/* Orientation weight: the ratio of the linear to the angular Jacobian norms at q (a length). */
-static double orientation_scale(const problem *pb, const double *q)
+/* Orientation weight: the ratio of the linear to the angular Jacobian norms at q (a length). With the fused
+ * kernel its pose lands in T and its raw Jacobian in J, for the first evaluation to reuse: returns 1 then. */
+static int orientation_scale(problem *pb, const double *q, double *T, double *J)
 {
-    double J[6 * MAXN], T[16], lin = 0.0, ang = 0.0, s;
-    int i, n = pb->robot->n;
-    if ((pb->robot->fk_pose_jacobian ? pb->robot->fk_pose_jacobian(q, T, J) : pb->robot->jacobian(q, J)) != 0)
-        return 1.0;
+    double lin = 0.0, ang = 0.0, s;
+    int i, n = pb->robot->n, fused = pb->robot->fk_pose_jacobian != NULL;
+    pb->scale = 1.0;
+    if ((fused ? pb->robot->fk_pose_jacobian(q, T, J) : pb->robot->jacobian(q, J)) != 0) return 0;
     for (i = 0; i < 3 * n; ++i) lin += J[i] * J[i];
     for (i = 3 * n; i < 6 * n; ++i) ang += J[i] * J[i];
-    if (!(ang > 0.0) || !(lin > 0.0)) return 1.0;
-    s = sqrt(lin / ang);
-    return s < 1e-6 ? 1e-6 : (s > 1e6 ? 1e6 : s);
+    if (ang > 0.0 && lin > 0.0) {
+        s = sqrt(lin / ang);
+        pb->scale = s < 1e-6 ? 1e-6 : (s > 1e6 ? 1e6 : s);
+    }
+    return fused;
 }
 
 int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim, const double *target,
@@ -539,8 +563,8 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
     problem pb;
     state s, best;
     mg_rng rng;
-    double start[MAXN];
-    int attempt, status = 2, j, have_best = 0;
+    double start[MAXN], T_start[16];
+    int attempt, status = 2, j, have_best = 0, have_start = 0;
 
     result->success = 0;
     result->status = 1;
@@ -561,7 +585,7 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
     project(&pb, start);
     for (j = 0; j < robot->n; ++j) q_out[j] = start[j];
     if (!set_target(&pb, dim, target)) return 1;
-    if (dim == 6) pb.scale = orientation_scale(&pb, start);
+    if (dim == 6) have_start = orientation_scale(&pb, start, T_start, s.J);
 
     mg_rng_seed(&rng, o->restart_seed, 0);
     for (attempt = 0; attempt <= o->max_restarts; ++attempt) {
@@ -569,7 +593,7 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
             s.q[j] = attempt == 0 ? start[j]
                                   : robot->lower[j] + mg_rng_uniform(&rng) * (robot->upper[j] - robot->lower[j]);
         ++result->attempts;
-        if (evaluate(&pb, &s, 1)) {
+        if (evaluate_mn(&pb, &s, 1, attempt == 0 && have_start ? T_start : NULL, dim, robot->n)) {
             status = 3;
             continue;
         }

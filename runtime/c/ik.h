@@ -4,7 +4,7 @@
  * respected (revolute joints whose range spans 2 pi wrap, other joints are clamped, and joints pushed against
  * a limit leave the step), position only (3 residuals) or full pose (6: position, then the orientation error as
  * the rotation vector log(R_target R^T) in the base frame), deterministic restarts from uniform samples of the
- * joint box drawn from a fixed seed.
+ * joint box drawn from a fixed seed (an attempt stalled in a local minimum ends early).
  * For redundant position problems (n > 3) with `nearest` set, the converged solution is moved along the solution
  * manifold to the point nearest the seed configuration (Gauss-Newton on min |q - q_seed|^2 s.t. p(q) = p_target,
  * angle differences wrapped), keeping only iterates that still meet the position tolerance.
@@ -43,7 +43,8 @@ typedef struct {
 } mg_ik_robot;
 
 typedef struct {
-    int max_iter;               /* accepted LM steps per attempt (default 30; up to 4x while each halves the cost) */
+    int max_iter;               /* accepted LM steps per attempt (default 30; up to 4x while each halves the cost;
+                                 * an attempt also ends after 3 accepted steps in a row of < 1 % each) */
     int max_restarts;           /* further attempts from sampled configurations (default 30) */
     double tol_position;        /* success when |p - p_target| < this, model units (default 1e-11) */
     double tol_orientation;     /* and, for poses, |rotation vector| < this, rad (default 1e-11) */

@@ -230,7 +230,11 @@ static cx cx_add(cx a, cx b) { return cx_make(a.re + b.re, a.im + b.im); }
 static cx cx_sub(cx a, cx b) { return cx_make(a.re - b.re, a.im - b.im); }
 static cx cx_mul(cx a, cx b) { return cx_make(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re); }
 static cx cx_scale(cx a, double s) { return cx_make(a.re * s, a.im * s); }
-static double cx_abs(cx a) { return hypot(a.re, a.im); }
+static double cx_abs(cx a)                  /* hypot only where squaring would over- or underflow */
+{
+    double s = a.re * a.re + a.im * a.im;
+    return (s > 1e-290 && s < 1e290) ? sqrt(s) : hypot(a.re, a.im);
+}
 static int cx_finite(cx a) { return isfinite(a.re) && isfinite(a.im); }
 static double cx_abs1(cx a) { return fabs(a.re) + fabs(a.im); }   /* pivoting size, as LAPACK */
 
@@ -366,6 +370,8 @@ static int cx_solve(int n, cx *A, cx *b)
             cx t = b[c]; b[c] = b[p]; b[p] = t;
         }
         for (int r = c + 1; r < n; r++) {
+            if (A[r * n + c].re == 0.0 && A[r * n + c].im == 0.0)
+                continue;                       /* the Jacobian of (4) has two entries a row */
             cx f = cx_div(A[r * n + c], A[c * n + c]);
             for (int j = c + 1; j < n; j++)
                 A[r * n + j] = cx_sub(A[r * n + j], cx_mul(f, A[c * n + j]));
@@ -386,6 +392,8 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
     for (long t = 0; t < n; t++) {
         double *zt = z + 12 * t;
         cx v[6];
+        double prev = INFINITY;
+        int stalled = 0;
         for (int i = 0; i < 6; i++)
             v[i] = cx_load(zt + 2 * i);
         for (int it = 0; it < max_iter; it++) {
@@ -426,6 +434,13 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
                 size = m > size ? m : size;
             }
             if (step <= 1e-13 * (1.0 + size))
+                break;
+            /* a start that wanders (three steps in a row not 10% shorter than the one before, after
+             * six) is given up: converging rows shrink by 2x per step or better (quadratically if
+             * the solution is simple, linearly with ratio 1/2 at a double one) */
+            stalled = (step > 0.9 * prev) ? stalled + 1 : 0;
+            prev = step;
+            if ((it >= 6 && stalled >= 3) || !(size < 1e150))
                 break;
         }
         double worst = 0.0;

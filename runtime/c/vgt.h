@@ -60,8 +60,8 @@ int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pos
 void mg_vgt_back_substitute(long n, const double *k, const double *y3, double *z, double *res);
 
 /* Newton on the six biquadratics (4) from each of n points z[n*6] (complex, in: starts, out: answers),
- * at most max_iter steps; a row stops when its step is below 1e-13 relative, or at a singular or
- * non-finite Jacobian. res[n] out: max over the six equations of |E_i| / sum |terms|, +inf if not finite. */
+ * at most max_iter steps; a row stops when its step is below 1e-13 relative, at a singular or
+ * non-finite Jacobian, or when it wanders (after 6 steps, 3 steps in a row not 10% shorter). res[n] out: max over the six equations of |E_i| / sum |terms|, +inf if not finite. */
 void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter, double *res);
 
 /* Relative residuals (as above) of the six biquadratics at n points z[n*6] (complex): res[n*6]. */

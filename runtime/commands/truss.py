@@ -45,7 +45,7 @@ def run(args) -> int:
         raise UsageError(f"--pose: the last row must be 0, 0, 0, 1, got {given[3].tolist()}")
     if abs(np.linalg.det(given[:3, :3])) < 1e-6:
         raise UsageError("--pose: the rotation part is singular (not close to any rotation)")
-    solver = vgt.Solver(m)
+    solver = vgt.Solver(m)             # loading and compiling: not part of the reported seconds
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", vgt.PoseWarning)
         res = solver.solve(given)
@@ -61,7 +61,8 @@ def run(args) -> int:
            "complex_count": res.complex_count, "distinct_solutions": len(res.solutions),
            "real_count": len(real), "real_solutions": [_solution_json(s, vgt) for s in real],
            "infeasible_count": sum(not s.feasible for s in real), "message": message,
-           "seconds": res.seconds, "picture": str(picture) if picture else None, "units": m.manifest["units"]}
+           "seconds": res.seconds, "seconds_by_stage": res.stats["stages_s"],
+           "picture": str(picture) if picture else None, "units": m.manifest["units"]}
     if args.json:
         emit_json(out)
         return 0

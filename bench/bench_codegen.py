@@ -44,7 +44,8 @@ def bench_model(name: str, tmp: Path) -> dict:
     cg.generate(str(tmp) + "/")
     exe = tmp / f"timing_{name}"
     subprocess.run(["cc", *FLAGS, "-Wno-unused-parameter", f"-DNQ={n}", f"-DOURS_FK={name}_fk_pose",
-                    f"-DOURS_J={name}_jacobian_geometric", str(ROOT / "bench/c/fk_timing.c"),
+                    f"-DOURS_J={name}_jacobian_geometric", f"-DOURS_FJ={name}_fk_pose_jacobian",
+                    str(ROOT / "bench/c/fk_timing.c"),
                     str(ROOT / "generated" / name / f"{name}.c"), str(tmp / "casadi_gen.c"), "-o", str(exe),
                     "-lm"], check=True)
     out = subprocess.run([str(exe), "2000000"], capture_output=True, text=True, check=True).stdout
@@ -61,7 +62,8 @@ def bench_model(name: str, tmp: Path) -> dict:
     ns["sympy_lambdify_fk"] = per_call_python(lambda x: lam_fk(*x), qv, 500)
     ns["sympy_lambdify_fk_jac"] = per_call_python(lambda x: (lam_fk(*x), lam_j(*x)), qv, 500)
     ops = {f["name"]: f["ops"] for f in man["functions"]}
-    return {"model": name, "ns_per_call": ns, "ops": {k: ops[k] for k in ("fk_pose", "jacobian_geometric")}}
+    return {"model": name, "ns_per_call": ns,
+            "ops": {k: ops[k] for k in ("fk_pose", "jacobian_geometric", "fk_pose_jacobian")}}
 
 
 def main():
@@ -81,6 +83,9 @@ def main():
                 a, b = ns[f"{key}_fk"], ns[f"{key}_fk_jac"]
                 print(f"  {label:<22}{a:>12.1f}{a / ns['mechgen_fk']:>9.2f}{b:>12.1f}"
                       f"{b / ns['mechgen_fk_jac']:>9.2f}")
+            b = ns["mechgen_fused_fk_jac"]
+            print(f"  {'mechgen C, fused':<22}{'':>12}{'':>9}{b:>12.1f}{b / ns['mechgen_fk_jac']:>9.2f}"
+                  f"   (fk_pose_jacobian, {r['ops']['fk_pose_jacobian']} ops)")
     if "--json" in sys.argv:
         print(json.dumps(results, indent=2))
 

@@ -1,7 +1,7 @@
 #define _POSIX_C_SOURCE 199309L
 /* Timing loop for a serial model's fk_pose and fk_pose + jacobian_geometric: mechgen's generated C
  * against CasADi's generated C for the same expressions.  Built by bench/bench_codegen.py with
- *   -DNQ=<joints> -DOURS_FK=<fn> -DOURS_J=<fn> and CasADi's file providing ca_fk_pose / ca_jacobian.
+ *   -DNQ=<joints> -DOURS_FK=<fn> -DOURS_J=<fn> -DOURS_FJ=<fn> and CasADi's file providing ca_fk_pose / ca_jacobian.
  * Prints "name ns_per_call" lines. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,6 +9,7 @@
 
 int OURS_FK(const double *q, double *T);
 int OURS_J(const double *q, double *J);
+int OURS_FJ(const double *q, double *T, double *J);
 typedef long long casadi_int;
 int ca_fk_pose(const double **arg, double **res, casadi_int *iw, double *w, int mem);
 int ca_jacobian(const double **arg, double **res, casadi_int *iw, double *w, int mem);
@@ -48,6 +49,9 @@ int main(int argc, char **argv)
             OURS_FK(Q[r & (N_INPUTS - 1)], T); OURS_J(Q[r & (N_INPUTS - 1)], J); sink += T[3] + J[1];
         }
         if (pass) printf("mechgen_fk_jac %.2f\n", 1e9 * (now() - t0) / reps);
+        t0 = now();
+        for (r = 0; r < reps; ++r) { OURS_FJ(Q[r & (N_INPUTS - 1)], T, J); sink += T[3] + J[1]; }
+        if (pass) printf("mechgen_fused_fk_jac %.2f\n", 1e9 * (now() - t0) / reps);
         t0 = now();
         for (r = 0; r < reps; ++r) {
             const double *arg[1] = {Q[r & (N_INPUTS - 1)]};

@@ -3,15 +3,17 @@
  * Compiled with the model's generated C and runtime/c/{ik,alo}.c, with -DFK_POSE=<model>_fk_pose
  * -DFK_POSITION=<model>_fk_position -DJACOBIAN=<model>_jacobian_geometric and, to use the fused kernel,
  * -DFK_POSE_JACOBIAN=<model>_fk_pose_jacobian.
- * Usage: ik_timing DIM N COUNT NEAREST in.bin out.bin [kernels.bin]
+ * Usage: ik_timing DIM N COUNT NEAREST in.bin out.bin [kernels.bin|- [seeds.bin]]
  *   in.bin: lower[N] upper[N] revolute[N] seed_q[N] targets[COUNT * (DIM == 3 ? 3 : 16)]   (doubles)
  *   out.bin: per target seconds, success, position_error, orientation_error, iterations, q[N]  (doubles)
  *   kernels.bin: nanoseconds per call of FK_POSE, JACOBIAN and FK_POSE_JACOBIAN (0 without it) over the answers
+ *   seeds.bin: a seed table for mg_ik_robot: K, seed_q[K * N], seed_pose[K * 16]  (doubles)
  * Every target is solved once untimed (warm-up), then timed one solve at a time.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "ik.h"
@@ -40,14 +42,15 @@ int main(int argc, char **argv)
     int dim, n, nearest, revolute[MG_IK_MAX_JOINTS], j;
     long count, i, width;
     double lower[MG_IK_MAX_JOINTS], upper[MG_IK_MAX_JOINTS], rev[MG_IK_MAX_JOINTS], seed[MG_IK_MAX_JOINTS];
-    double *targets, *out, q[MG_IK_MAX_JOINTS];
+    double *targets, *out, q[MG_IK_MAX_JOINTS], *table = NULL, k_seeds = 0.0;
+    int kernels = argc >= 8 && strcmp(argv[7], "-") != 0;
     mg_ik_robot robot;
     mg_ik_options options;
     mg_ik_result result;
     FILE *f;
 
-    if (argc != 7 && argc != 8) {
-        fprintf(stderr, "usage: %s DIM N COUNT NEAREST in.bin out.bin [kernels.bin]\n", argv[0]);
+    if (argc < 7 || argc > 9) {
+        fprintf(stderr, "usage: %s DIM N COUNT NEAREST in.bin out.bin [kernels.bin|- [seeds.bin]]\n", argv[0]);
         return 2;
     }
     dim = atoi(argv[1]);
@@ -79,6 +82,22 @@ int main(int argc, char **argv)
 #else
     robot.fk_pose_jacobian = NULL;
 #endif
+    robot.n_seeds = 0;
+    robot.seed_q = NULL;
+    robot.seed_pose = NULL;
+    if (argc == 9) {
+        f = fopen(argv[8], "rb");
+        if (!f || !read_doubles(f, &k_seeds, 1) || k_seeds < 1 || k_seeds > 1e7 ||
+            !(table = malloc(sizeof(double) * (size_t)k_seeds * (size_t)(n + 16))) ||
+            !read_doubles(f, table, (size_t)k_seeds * (size_t)(n + 16))) {
+            fprintf(stderr, "cannot read %s\n", argv[8]);
+            return 2;
+        }
+        fclose(f);
+        robot.n_seeds = (int)k_seeds;
+        robot.seed_q = table;
+        robot.seed_pose = table + (size_t)k_seeds * (size_t)n;
+    }
     mg_ik_default_options(&options);
     options.nearest = nearest;
 
@@ -96,7 +115,7 @@ int main(int argc, char **argv)
     f = fopen(argv[6], "wb");
     if (!f || fwrite(out, sizeof(double), (size_t)(count * (5 + n)), f) != (size_t)(count * (5 + n))) return 2;
     fclose(f);
-    if (argc == 8) {   /* the generated kernels alone, at the answers (one untimed pass first) */
+    if (kernels) {   /* the generated kernels alone, at the answers (one untimed pass first) */
         double ns[3] = {0.0, 0.0, 0.0}, T[16], J[6 * MG_IK_MAX_JOINTS];
         volatile double sink = 0.0;   /* keeps the calls */
         int pass, k;
@@ -123,6 +142,7 @@ int main(int argc, char **argv)
         fclose(f);
     }
     free(targets);
+    free(table);
     free(out);
     return 0;
 }

@@ -491,6 +491,52 @@ static void nearest_solution(const problem *pb, const mg_ik_options *o, const do
     if (d_new < d_old) *s = cur;
 }
 
+/* ---- seed table ---------------------------------------------------------------------------------------------- */
+
+/* Starts kept from the seed table: the nearest entries to the target (index -1 is the caller's seed). */
+#define MAX_CANDIDATES 8
+
+typedef struct {
+    int count;
+    int index[MAX_CANDIDATES];
+    double distance[MAX_CANDIDATES];
+} candidates;
+
+/* Insert (index, d) into the sorted list if it is among the MAX_CANDIDATES nearest (ties keep the earlier). */
+static void candidate_insert(candidates *c, int index, double d)
+{
+    int i;
+    if (!(d < HUGE_VAL)) return;
+    if (c->count == MAX_CANDIDATES && !(d < c->distance[MAX_CANDIDATES - 1])) return;
+    i = c->count < MAX_CANDIDATES ? c->count++ : MAX_CANDIDATES - 1;
+    for (; i > 0 && d < c->distance[i - 1]; --i) {
+        c->distance[i] = c->distance[i - 1];
+        c->index[i] = c->index[i - 1];
+    }
+    c->distance[i] = d;
+    c->index[i] = index;
+}
+
+/* The table entries nearest the target, beside the seed at distance d_seed: pose distance
+ * |p - p_k|^2 + L^2 (3 - trace(R_target^T R_k)) (position only for dim 3), no model evaluation. */
+static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
+{
+    const mg_ik_robot *r = pb->robot;
+    const double *P = pb->p_target, *R = pb->R_target;
+    double L2 = pb->scale * pb->scale;
+    int k;
+    c->count = 0;
+    candidate_insert(c, -1, d_seed);
+    for (k = 0; k < r->n_seeds; ++k) {
+        const double *T = r->seed_pose + 16 * (long)k;
+        double dx = P[0] - T[3], dy = P[1] - T[7], dz = P[2] - T[11], d = dx * dx + dy * dy + dz * dz;
+        if (pb->dim == 6)
+            d += L2 * (3.0 - (R[0] * T[0] + R[1] * T[1] + R[2] * T[2] + R[3] * T[4] + R[4] * T[5] + R[5] * T[6] +
+                              R[6] * T[8] + R[7] * T[9] + R[8] * T[10]));
+        if (c->count < MAX_CANDIDATES || d < c->distance[MAX_CANDIDATES - 1]) candidate_insert(c, k, d);
+    }
+}
+
 /* ---- solve ------------------------------------------------------------------------------------------------- */
 
 static int valid_robot(const mg_ik_robot *r)
@@ -564,7 +610,8 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
     state s, best;
     mg_rng rng;
     double start[MAXN], T_start[16];
-    int attempt, status = 2, j, have_best = 0, have_start = 0;
+    int attempt, status = 2, j, have_best = 0, have_start = 0, use_table;
+    candidates table;
 
     result->success = 0;
     result->status = 1;
@@ -587,15 +634,42 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
     if (!set_target(&pb, dim, target)) return 1;
     if (dim == 6) have_start = orientation_scale(&pb, start, T_start, s.J);
 
+    use_table = robot->n_seeds > 0 && robot->seed_q && robot->seed_pose && (dim == 6 || !o->nearest);
+    table.count = 0;
     mg_rng_seed(&rng, o->restart_seed, 0);
     for (attempt = 0; attempt <= o->max_restarts; ++attempt) {
+        int from = -2;   /* -2 a random sample, -1 the seed, k >= 0 table entry k */
+        if (attempt == 0) from = -1;
+        else if (attempt < table.count) from = table.index[attempt];
         for (j = 0; j < robot->n; ++j)
-            s.q[j] = attempt == 0 ? start[j]
-                                  : robot->lower[j] + mg_rng_uniform(&rng) * (robot->upper[j] - robot->lower[j]);
+            s.q[j] = from == -1 ? start[j] : from >= 0 ? robot->seed_q[(long)from * robot->n + j]
+                   : robot->lower[j] + mg_rng_uniform(&rng) * (robot->upper[j] - robot->lower[j]);
+        if (from >= 0) {
+            for (j = 0; j < robot->n; ++j)
+                if (!isfinite(s.q[j])) s.q[j] = start[j];
+            project(&pb, s.q);
+        }
         ++result->attempts;
-        if (evaluate_mn(&pb, &s, 1, attempt == 0 && have_start ? T_start : NULL, dim, robot->n)) {
+        if (evaluate_mn(&pb, &s, 1, from == -1 && have_start ? T_start : NULL, dim, robot->n)) {
             status = 3;
             continue;
+        }
+        if (attempt == 0 && use_table) {
+            /* the seed's distance in the table's metric: 3 - trace(R_target^T R) = 2 (1 - cos angle) */
+            double d = s.position_error * s.position_error;
+            if (dim == 6) d += pb.scale * pb.scale * 2.0 * (1.0 - cos(s.orientation_error));
+            nearest_seeds(&pb, d, &table);
+            if (table.index[0] >= 0) {   /* a table entry is nearer than the seed: start there */
+                for (j = 0; j < robot->n; ++j) {
+                    s.q[j] = robot->seed_q[(long)table.index[0] * robot->n + j];
+                    if (!isfinite(s.q[j])) s.q[j] = start[j];
+                }
+                project(&pb, s.q);
+                if (evaluate_mn(&pb, &s, 1, NULL, dim, robot->n)) {
+                    status = 3;
+                    continue;
+                }
+            }
         }
         status = levenberg_marquardt(&pb, o, &s, &result->iterations);
         if (status != 3 && (!have_best || s.cost < best.cost)) {

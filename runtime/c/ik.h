@@ -40,6 +40,14 @@ typedef struct {
     const int *revolute;        /* [n] 1 revolute (rad), 0 prismatic (length) */
     mg_pose_jacobian_fn fk_pose_jacobian;   /* optional (NULL: fk_pose and jacobian separately); when set, every
                                              * trial point is evaluated with it and its J reused when accepted */
+    /* optional seed table (n_seeds 0 or NULL arrays: none): n_seeds configurations seed_q[n_seeds * n] within
+     * the limits and their poses seed_pose[n_seeds * 16] (fk_pose, row-major 4x4). For pose problems, and for
+     * position problems without `nearest`, the first attempt starts from whichever of q_seed and the table
+     * entries is nearest the target in pose space (|p - p_k|^2 + L^2 (3 - trace(R_target^T R_k)), L the
+     * orientation weight), the restarts from the next-nearest, then from random samples. */
+    int n_seeds;
+    const double *seed_q;
+    const double *seed_pose;
 } mg_ik_robot;
 
 typedef struct {

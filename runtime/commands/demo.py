@@ -12,11 +12,16 @@ STUDIES = [
     # (title, argv) — each a mechgen command run with --json; its plots land in out/ as well
     ("Toz 2017 arm: forward kinematics at the home pose", ["fk", "toz2017_offset_wrist", "--q", "0,0.3,-0.5,0.4,0.6,0",
                                                                   "--plot", "{out}/toz2017_offset_wrist_fk.png"]),
-    ("Toz 2017 arm: the paper's ALO protocol (Table 3)", ["alo-table", "toz2017_offset_wrist"]),
+    ("Toz 2017 arm: the paper's ALO protocol (Table 3)", ["alo-table", "toz2017_offset_wrist", "--out", "{out}"]),
     ("Toz 2017 arm: LM position IK of target P1", ["ik", "toz2017_offset_wrist",
                                                    "--position", "21.1736,-57.2067,276.4353"]),
-    ("Xu 2001 truss: every inverse-kinematics solution of the paper's pose", ["truss", "xu2001_triple_octahedron"]),
-    ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinch", "yoshida2010_pinching", "--duration", "5"]),
+    ("Toz 2017 arm: LM full-pose IK of a pose off the targets", ["ik", "toz2017_offset_wrist", "--pose",
+                                                                 "0,0,1,150,0,1,0,-60,-1,0,0,250,0,0,0,1"]),
+    ("Xu 2001 truss: every inverse-kinematics solution of the paper's pose",
+     ["truss", "xu2001_triple_octahedron", "--out", "{out}"]),
+    ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinch", "yoshida2010_pinching", "--duration", "5",
+                                                      "--out", "{out}"]),
+    ("Pinching a second object (circular left side)", ["pinch", "disc_pinching", "--duration", "5", "--out", "{out}"]),
 ]
 
 
@@ -41,7 +46,7 @@ def run(args) -> int:
         with contextlib.redirect_stdout(buf):
             code = main([*argv, "--json"])
         secs = time.perf_counter() - t0
-        stem = argv[0] + "_" + argv[1]
+        stem = f"{argv[0]}_{argv[1]}" + (f"_{argv[2].lstrip('-')}" if argv[0] == "ik" else "")
         text = buf.getvalue()
         (out / f"{stem}.json").write_text(text)
         status = {0: "ok", 1: "ran, did not succeed"}.get(code, f"failed (exit {code})")

@@ -248,6 +248,16 @@ def test_fast_and_reference_methods_agree(model):
             assert set(a.stats["stages_s"]) == {"elimination", "eigenvalues", "recovery", "real_polish"}
 
 
+def test_generalised_eigenproblem_path(model, paper):
+    """QZ on the unexpanded pencil (used when H of (18) is ill-conditioned) gives the same solutions."""
+    qz = vgt.Solver(model)
+    qz._rcond = lambda: 1.0                      # force the generalised eigenproblem
+    res = qz.solve(paper.pose)
+    assert res.stats["eigenproblem"] == "generalised" and res.complex_count == 128
+    assert len(res.solutions) == 128 and len(res.real) == len(paper.real)
+    assert all(any(_match(s.angles, t.angles, 1e-8) for t in paper.real) for s in res.real)
+
+
 def test_c_kernels_match_numpy(model, paper):
     """runtime/c/vgt.c back-substitution, residuals and Newton on (4) against the NumPy functions."""
     C = vgt.Kernels()
@@ -273,6 +283,35 @@ def test_c_kernels_match_numpy(model, paper):
     assert np.allclose(vgt.relative_residual(kr, n2[good]), C.residual(kr, n2[good]), atol=1e-14)
     with pytest.raises(ValueError, match="method"):
         vgt.Solver(model, method="quick")
+
+
+def test_c_det_kernels_converge_to_simple_roots(model, solver, paper):
+    """mg_vgt_det_refine (Aberth) and mg_vgt_det_deflated (Newton, known roots deflated) on det (18):
+    the simple roots y3 of the paper's pose away from the multiple ones (within ~eps^(1/8) of an
+    8-fold root det (18) is rounding noise), perturbed by 1e-6, come back."""
+    C = vgt.Kernels()
+    kr = vgt.rotate_k(model.biquadratic_coefficients(paper.pose), solver.offsets)
+    M = solver.eliminant_matrix(kr)
+    y3 = np.tan((np.array([s.angles[5] for s in paper.solutions]) - solver.offsets[5]) / 2)
+    vals, counts = vgt._values_and_counts(y3, 1e-8)
+    simple = vals[counts == 1]
+    start = simple * (1 + 1e-6) + 1e-7j
+    # Aberth on all 128 (the multiple roots with their multiplicity, slightly spread)
+    spread = np.concatenate([v + 1e-3 * np.exp(2j * np.pi * np.arange(int(c)) / c)
+                             for v, c in zip(vals[counts > 1], counts[counts > 1])])
+    refined = C.refine_roots(M, np.concatenate([start, spread]), steps=20)[:simple.size]
+    apart = np.abs(simple[:, None] - vals[counts > 1][None, :]).min(axis=1) > 0.1
+    assert apart.sum() >= 60
+    err = np.abs(refined - simple)[apart] / (1 + np.abs(simple[apart]))
+    # det (18) itself limits the accuracy of the roots nearest the clusters (~1e-8 there)
+    assert np.median(err) < 1e-10 and err.max() < 1e-6
+    # deflate all but five separated simple roots: Newton from their perturbed values finds them
+    pick = np.flatnonzero(apart)[:5]
+    simple, start = simple[pick], start[pick]
+    rest = np.ones(vals.size, bool)
+    rest[np.flatnonzero(counts == 1)[pick]] = False
+    found = C.deflated_newton(M, start[:5], vals[rest], counts[rest])
+    assert np.abs(found - simple[:5]).max() < 1e-10 * (1 + np.abs(simple[:5]).max())
 
 
 GENERIC = """kind = "vgt"

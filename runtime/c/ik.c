@@ -518,22 +518,41 @@ static void candidate_insert(candidates *c, int index, double d)
 }
 
 /* The table entries nearest the target, beside the seed at distance d_seed: pose distance
- * |p - p_k|^2 + L^2 (3 - trace(R_target^T R_k)) (position only for dim 3), no model evaluation. */
+ * |p - p_k|^2 + L^2 (3 - trace(R_target^T R_k)) (position only for dim 3), no model evaluation. The distances
+ * are computed a block at a time into a local array (a loop without branches, which the compiler can vectorise),
+ * then the block is merged into the sorted list. */
 static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
 {
+    enum { BLOCK = 64 };
     const mg_ik_robot *r = pb->robot;
-    const double *P = pb->p_target, *R = pb->R_target;
-    double L2 = pb->scale * pb->scale;
-    int k;
+    const double *T0 = r->seed_pose;
+    double d[BLOCK], w[9], base, worst;
+    int k0, k, count, i, ori = pb->dim == 6;
+    /* d = |p|^2 - 2 p.p_k + |p_k|^2 + L^2 (3 - sum R_ab R_k,ab): per entry 12 products with the target's weights */
+#ifndef SEED_L
+#define SEED_L 1.0
+#endif
+    double L2 = SEED_L * SEED_L * pb->scale * pb->scale;
+    double px = pb->p_target[0], py = pb->p_target[1], pz = pb->p_target[2];
+    for (i = 0; i < 9; ++i) w[i] = ori ? L2 * pb->R_target[i] : 0.0;
+    base = ori ? 3.0 * L2 : 0.0;
     c->count = 0;
     candidate_insert(c, -1, d_seed);
-    for (k = 0; k < r->n_seeds; ++k) {
-        const double *T = r->seed_pose + 16 * (long)k;
-        double dx = P[0] - T[3], dy = P[1] - T[7], dz = P[2] - T[11], d = dx * dx + dy * dy + dz * dz;
-        if (pb->dim == 6)
-            d += L2 * (3.0 - (R[0] * T[0] + R[1] * T[1] + R[2] * T[2] + R[3] * T[4] + R[4] * T[5] + R[5] * T[6] +
-                              R[6] * T[8] + R[7] * T[9] + R[8] * T[10]));
-        if (c->count < MAX_CANDIDATES || d < c->distance[MAX_CANDIDATES - 1]) candidate_insert(c, k, d);
+    for (k0 = 0; k0 < r->n_seeds; k0 += BLOCK) {
+        count = r->n_seeds - k0 < BLOCK ? r->n_seeds - k0 : BLOCK;
+        for (k = 0; k < count; ++k) {
+            const double *T = T0 + 16 * (long)(k0 + k);
+            double dx = px - T[3], dy = py - T[7], dz = pz - T[11];
+            d[k] = dx * dx + dy * dy + dz * dz + base -
+                   (w[0] * T[0] + w[1] * T[1] + w[2] * T[2] + w[3] * T[4] + w[4] * T[5] + w[5] * T[6] +
+                    w[6] * T[8] + w[7] * T[9] + w[8] * T[10]);
+        }
+        worst = c->count < MAX_CANDIDATES ? HUGE_VAL : c->distance[MAX_CANDIDATES - 1];
+        for (k = 0; k < count; ++k)
+            if (d[k] < worst) {
+                candidate_insert(c, k0 + k, d[k]);
+                if (c->count == MAX_CANDIDATES) worst = c->distance[MAX_CANDIDATES - 1];
+            }
     }
 }
 

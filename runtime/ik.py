@@ -48,6 +48,20 @@ class BatchResult:
     attempts: np.ndarray | None = None   # (N,) 1 + restarts used
 
 
+def halton(count: int, dim: int) -> np.ndarray:
+    """The first ``count`` points (from index 1) of the Halton sequence in [0, 1)^dim, bases the first primes."""
+    primes = [p for p in range(2, 60) if all(p % d for d in range(2, p))][:dim]
+    out = np.zeros((count, dim))
+    for j, base in enumerate(primes):
+        k = np.arange(1, count + 1)
+        f = 1.0
+        while np.any(k > 0):
+            f /= base
+            out[:, j] += f * (k % base)
+            k //= base
+    return out
+
+
 def _ptr(array: np.ndarray, ctype: str = "double[]"):
     return native.ffi.from_buffer(ctype, array)
 
@@ -55,7 +69,7 @@ def _ptr(array: np.ndarray, ctype: str = "double[]"):
 class Solver:
     """IK for one serial model. Keeps the C robot description (function pointers, limits) alive."""
 
-    def __init__(self, model, lower=None, upper=None):
+    def __init__(self, model, lower=None, upper=None, seed_table: int = 0):
         meta = model.metadata
         if model.manifest.get("kind") != "serial":
             raise ValueError(f"{model.name} is a {model.manifest.get('kind')} model; IK needs a serial arm")
@@ -84,6 +98,31 @@ class Solver:
         self._robot.lower = _ptr(self.lower)
         self._robot.upper = _ptr(self.upper)
         self._robot.revolute = _ptr(self.revolute, "int[]")
+        self.set_seed_table(seed_table)
+
+    # -- seed table ------------------------------------------------------------------------------------------------
+    def set_seed_table(self, count: int) -> None:
+        """Give the C solver a table of ``count`` start configurations (0: none): the home configuration and
+        ``count - 1`` points of a Halton sequence over the joint box, with their poses from the generated
+        ``fk_pose`` (one batch call). Pose problems, and position problems with ``nearest=0``, then start from
+        whichever of the seed and the table entries is nearest the target in pose space, and restart from the
+        next-nearest entries before random samples (see mg_ik_robot in runtime/c/ik.h). Deterministic."""
+        count = int(count)
+        if count < 0:
+            raise ValueError("seed_table: a count >= 0")
+        self.seed_table = count
+        if count == 0:
+            self._seed_q = self._seed_pose = None
+            self._robot.n_seeds, self._robot.seed_q, self._robot.seed_pose = 0, native.ffi.NULL, native.ffi.NULL
+            return
+        u = halton(count - 1, self.n)
+        q = np.vstack([np.clip(self.home, self.lower, self.upper), self.lower + u * (self.upper - self.lower)])
+        self._seed_q = np.ascontiguousarray(q)
+        self._seed_pose = np.ascontiguousarray(self.model.fk_pose(self._seed_q), dtype=float).reshape(count, 16)
+        if not np.all(np.isfinite(self._seed_pose)):
+            raise ValueError(f"{self.model.name}: fk_pose is not finite on the seed table")
+        self._robot.seed_q, self._robot.seed_pose = _ptr(self._seed_q), _ptr(self._seed_pose)
+        self._robot.n_seeds = count
 
     # -- options ---------------------------------------------------------------------------------------------
     def options(self, **overrides):

@@ -100,7 +100,6 @@ int main(int argc, char **argv)
     }
     mg_ik_default_options(&options);
     options.nearest = nearest;
-    if (getenv("IK_DAMPING")) options.damping = atof(getenv("IK_DAMPING"));
 
     for (i = 0; i < count; ++i) mg_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
     for (i = 0; i < count; ++i) {

@@ -519,8 +519,7 @@ static void candidate_insert(candidates *c, int index, double d)
 
 /* The table entries nearest the target, beside the seed at distance d_seed: pose distance
  * |p - p_k|^2 + L^2 (3 - trace(R_target^T R_k)) (position only for dim 3), no model evaluation. The distances
- * are computed a block at a time into a local array (a loop without branches, which the compiler can vectorise),
- * then the block is merged into the sorted list. */
+ * are computed a block at a time into a local array (a loop without branches), then the block is merged into the sorted list. */
 static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
 {
     enum { BLOCK = 64 };
@@ -528,11 +527,8 @@ static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
     const double *T0 = r->seed_pose;
     double d[BLOCK], w[9], base, worst;
     int k0, k, count, i, ori = pb->dim == 6;
-    /* d = |p|^2 - 2 p.p_k + |p_k|^2 + L^2 (3 - sum R_ab R_k,ab): per entry 12 products with the target's weights */
-#ifndef SEED_L
-#define SEED_L 1.0
-#endif
-    double L2 = SEED_L * SEED_L * pb->scale * pb->scale;
+    /* trace(R_target^T R_k) = sum_ab R_target,ab R_k,ab: 9 products with the weights L^2 R_target,ab */
+    double L2 = pb->scale * pb->scale;
     double px = pb->p_target[0], py = pb->p_target[1], pz = pb->p_target[2];
     for (i = 0; i < 9; ++i) w[i] = ori ? L2 * pb->R_target[i] : 0.0;
     base = ori ? 3.0 * L2 : 0.0;

@@ -1,51 +1,12 @@
 /* Forward kinematics and branch tracking of the triple-octahedron VGT; see vgt.h. */
 #include "vgt.h"
+#include "linalg.h"
 
 #include <math.h>
 #include <string.h>
 
 static const double PI = 3.14159265358979323846;
 
-/* Solve A x = b in place (A n x n row-major, n <= 12) by Gaussian elimination with partial pivoting.
- * Returns 0, or 1 if a pivot is tiny relative to the largest entry (singular). */
-static int solve_dense(int n, double *A, double *b)
-{
-    double big = 0.0;
-    for (int i = 0; i < n * n; i++)
-        if (fabs(A[i]) > big)
-            big = fabs(A[i]);
-    if (!(big > 0.0))
-        return 1;
-    for (int c = 0; c < n; c++) {
-        int p = c;
-        for (int r = c + 1; r < n; r++)
-            if (fabs(A[r * n + c]) > fabs(A[p * n + c]))
-                p = r;
-        if (fabs(A[p * n + c]) < 1e-14 * big)
-            return 1;
-        if (p != c) {
-            for (int k = 0; k < n; k++) {
-                double t = A[c * n + k]; A[c * n + k] = A[p * n + k]; A[p * n + k] = t;
-            }
-            double t = b[c]; b[c] = b[p]; b[p] = t;
-        }
-        for (int r = c + 1; r < n; r++) {
-            double f = A[r * n + c] / A[c * n + c];
-            if (f == 0.0)
-                continue;
-            for (int k = c; k < n; k++)
-                A[r * n + k] -= f * A[c * n + k];
-            b[r] -= f * b[c];
-        }
-    }
-    for (int r = n - 1; r >= 0; r--) {
-        double s = b[r];
-        for (int k = r + 1; k < n; k++)
-            s -= A[r * n + k] * b[k];
-        b[r] = s / A[r * n + r];
-    }
-    return 0;
-}
 
 static double max_abs(int n, const double *v)
 {
@@ -129,7 +90,7 @@ int mg_vgt_track_step(const mg_vgt_model *model, const double *pose, double *ang
         }
         if (rep.iterations >= max_iter)
             break;
-        if (solve_dense(6, J, r)) {
+        if (mg_lu_solve(6, J, r)) {
             rep.status = 4;
             break;
         }
@@ -194,7 +155,7 @@ int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pos
         }
         if (rep.iterations >= max_iter)
             break;
-        if (solve_dense(12, J, r)) {
+        if (mg_lu_solve(12, J, r)) {
             rep.status = 4;
             break;
         }

@@ -23,7 +23,7 @@ def add_parser(sub):
                                   "(default: the model's [pose] T)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", default="out", help="folder for the picture (default out/)")
-    p.add_argument("--no-plot", action="store_true", help="do not draw the picture")
+    p.add_argument("--no-plots", "--no-plot", dest="no_plot", action="store_true", help="skip the picture")
     return p
 
 

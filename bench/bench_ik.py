@@ -33,6 +33,7 @@ from runtime.ik import Solver  # noqa: E402
 
 MODEL = "toz2017_offset_wrist"
 FLAGS = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
+TABLE_SIZES = (64, 256)   # seed tables (Solver.set_seed_table) measured beside the home start
 ALO_OK = 1e-2          # an ALO "success": final error below this many model units (the paper's mean is ~1e-2 cm)
 
 
@@ -48,15 +49,23 @@ def build_driver(model, tmp: Path) -> Path:
 
 
 def lm_in_c(exe: Path, solver: Solver, dim: int, targets: np.ndarray, nearest: int, tmp: Path,
-            kernels: dict | None = None) -> dict:
+            kernels: dict | None = None, table: int = 0) -> dict:
     """Solve each target once untimed, then once timed, in C; verify the answers by FK here. With ``kernels`` (a
-    dict), also time the generated kernels alone in C at the answers (ns a call) into it."""
+    dict), also time the generated kernels alone in C at the answers (ns a call) into it. ``table``: the size of
+    the seed table (Solver.set_seed_table) given to the C solver; its search alone is timed into the result."""
     n = solver.n
-    inp, out, kern = tmp / "in.bin", tmp / "out.bin", tmp / "kernels.bin"
+    inp, out, kern, seeds = tmp / "in.bin", tmp / "out.bin", tmp / "kernels.bin", tmp / "seeds.bin"
     np.concatenate([solver.lower, solver.upper, solver.revolute.astype(float), solver.home,
                     targets.reshape(-1)]).astype(np.float64).tofile(inp)
-    subprocess.run([str(exe), str(dim), str(n), str(len(targets)), str(nearest), str(inp), str(out)]
-                   + ([str(kern)] if kernels is not None else []), check=True)
+    extra = [str(kern)] if kernels is not None else []
+    if table:
+        solver.set_seed_table(table)
+        np.concatenate([[table], solver._seed_q.ravel(), solver._seed_pose.ravel()]).tofile(seeds)
+        solver.set_seed_table(0)
+        extra = (extra or ["-"]) + [str(seeds)]
+    run = subprocess.run([str(exe), str(dim), str(n), str(len(targets)), str(nearest), str(inp), str(out)] + extra,
+                         check=True, capture_output=True, text=True)
+    search = [float(w.split()[1]) for w in run.stdout.splitlines() if w.startswith("table_search_ns")]
     if kernels is not None:
         kernels.update(zip(("fk_pose", "jacobian_geometric", "fk_pose_jacobian"), np.fromfile(kern).tolist()))
     r = np.fromfile(out).reshape(len(targets), 5 + n)
@@ -69,7 +78,11 @@ def lm_in_c(exe: Path, solver: Solver, dim: int, targets: np.ndarray, nearest: i
         from scipy.spatial.transform import Rotation
         ori = np.linalg.norm(Rotation.from_matrix(np.einsum("nij,nkj->nik", targets[:, :3, :3],
                                                             T[:, :3, :3])).as_rotvec(), axis=1)
-    return summary(r[:, 0], r[:, 1] > 0, pos, ori, iterations=r[:, 4])
+    res = summary(r[:, 0], r[:, 1] > 0, pos, ori, iterations=r[:, 4])
+    res["mean_iterations"] = float(np.mean(r[:, 4]))
+    if search:
+        res["table_search_ns"] = search[0]
+    return res
 
 
 def summary(seconds, success, pos, ori=None, iterations=None) -> dict:
@@ -207,6 +220,8 @@ def main() -> int:
         rows["LM position (no nearest step), C, random"] = lm_in_c(exe, s, 3, positions, 0, tmp)
         kernels = {}
         rows["LM pose, C, random"] = lm_in_c(exe, s, 6, poses, 1, tmp, kernels)
+        for k in TABLE_SIZES:
+            rows[f"LM pose, C, random, seed table K={k}"] = lm_in_c(exe, s, 6, poses, 1, tmp, table=k)
         rows["LM pose, batch API from Python, random"] = batch_api(s, poses)
         rows["LM position, batch API from Python, random"] = batch_api(s, positions)
     peer = None if args.no_peer else import_rtb()
@@ -235,6 +250,11 @@ def main() -> int:
               f"{r['below_1e-9'] * 100:8.2f}%{r['median_position_error']:10.1e}{med / base:9.1f}"
               f"{fmt(r['max_position_error_ok']):>12s}{fmt(r['max_orientation_error_ok']):>12s}"
               f"{'-' if r['median_iterations'] is None else format(r['median_iterations'], '.0f'):>8s}")
+    for k in TABLE_SIZES:
+        r = rows[f"LM pose, C, random, seed table K={k}"]
+        print(f"seed table K={k}: {r['mean_iterations']:.1f} trials a solve on average (home start: "
+              f"{rows['LM pose, C, random']['mean_iterations']:.1f}), the table search {r['table_search_ns']:.0f} ns "
+              f"a solve (timed alone in C)")
     pb = rows["LM pose, batch API from Python, random"]
     print(f"LM pose: {pb['mean_iterations']:.1f} trials a solve on average, {pb['mean_us'] / pb['mean_iterations']:.2f} us "
           f"a trial (batch time / trials), {pb['restarted'] * 100:.1f} % of the poses needed a restart")
@@ -247,6 +267,10 @@ def main() -> int:
         for k in rows:
             if k.startswith("roboticstoolbox"):
                 print(f"LM pose, C is {rows[k]['median_us'] / base:.1f}x faster (median) than {k}")
+                for t in TABLE_SIZES:
+                    name = f"LM pose, C, random, seed table K={t}"
+                    print(f"{name} is {rows[k]['median_us'] / rows[name]['median_us']:.1f}x faster (median) "
+                          f"than {k}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"model": MODEL, "random_poses": count, "rows": rows, "kernels_ns": kernels},
                                     indent=2))

@@ -2,7 +2,7 @@
 model's generated ``fk_pose``, ``fk_position`` and ``jacobian_geometric``.
 
     m = runtime.load("toz2017_offset_wrist")
-    ik = runtime.ik.Solver(m)
+    ik = runtime.ik.Solver(m)                                # seed_table=K: starts from a table (off: not faster)
     r = ik.solve(position=[21.17, -57.21, 276.44])          # Result(q, success, position_error, ...)
     b = ik.solve_batch(T_array)                              # (N, 4, 4) poses, looped in C
     errors, q, curves = ik.alo_study(target, runs=30)        # the paper's protocol, in C

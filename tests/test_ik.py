@@ -429,6 +429,17 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
         r = np.fromfile(out).reshape(len(targets), 11)
         assert np.all(np.isfinite(r))
         assert r[-3, 1] == 0 and r[:, 1].sum() == len(targets) - 1
+    # the seed-table path (pose problem; position problem without the nearest step)
+    s.set_seed_table(64)
+    np.concatenate([[64], s._seed_q.ravel(), s._seed_pose.ravel()]).tofile(tmp_path / "seeds.bin")
+    for dim, nearest, targets in ((6, "1", poses), (3, "0", np.ascontiguousarray(poses[:, :3, 3]))):
+        np.concatenate([s.lower, s.upper, s.revolute.astype(float), s.home, targets.ravel()]).tofile(inp)
+        res = subprocess.run([str(tmp_path / "ik_timing"), str(dim), "6", str(len(targets)), nearest, str(inp),
+                              str(out), "-", str(tmp_path / "seeds.bin")], capture_output=True, text=True, env=env)
+        assert res.returncode == 0, res.stderr[-3000:]
+        r = np.fromfile(out).reshape(len(targets), 11)
+        assert np.all(np.isfinite(r))
+        assert r[-3, 1] == 0 and r[:, 1].sum() == len(targets) - 1
 
     target = s.model.metadata["targets"][0]["position"]
     res = subprocess.run([str(tmp_path / "alo_check"), *map(repr, target), "3", "42"], capture_output=True,
@@ -436,3 +447,63 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     errors = np.array([float(x) for x in res.stdout.split()])
     np.testing.assert_array_equal(errors, s.alo_study(target, runs=3, seed=42)[0])
+
+
+# ---- the seed table (mg_ik_robot.n_seeds / seed_q / seed_pose, Solver(seed_table=K)) ---------------------------
+
+@pytest.fixture(scope="module")
+def toz_table():
+    return Solver(runtime.load(TOZ), seed_table=64)
+
+
+def test_seed_table_solves_the_same_targets(toz, toz_table):
+    """With the table the pose problem (and the position problem without `nearest`) starts elsewhere and may find
+    another solution, but every reachable target is still solved to the tolerance."""
+    q = random_q(toz, 500, 20)
+    T = toz.model.fk_pose(q)
+    plain, table = toz.solve_batch(T), toz_table.solve_batch(T)
+    assert table.success.mean() >= 0.999 and plain.success.mean() >= 0.999
+    check_solutions(toz_table, table, T, pose=True)
+    p = np.ascontiguousarray(T[:, :3, 3])
+    b = toz_table.solve_batch(p, nearest=0)
+    assert b.success.mean() >= 0.999
+    check_solutions(toz_table, b, p, pose=False)
+    # the nearest-to-seed mode ignores the table: the same answers as without it
+    b1, b2 = toz.solve_batch(p[:100]), toz_table.solve_batch(p[:100])
+    np.testing.assert_array_equal(b1.q, b2.q)
+
+
+def test_seed_table_is_deterministic(toz):
+    T = toz.model.fk_pose(random_q(toz, 50, 21))
+    s1, s2 = Solver(toz.model, seed_table=128), Solver(toz.model, seed_table=128)
+    np.testing.assert_array_equal(s1._seed_q, s2._seed_q)
+    b1, b2, b3 = s1.solve_batch(T), s1.solve_batch(T), s2.solve_batch(T)
+    np.testing.assert_array_equal(b1.q, b2.q)
+    np.testing.assert_array_equal(b1.q, b3.q)
+    np.testing.assert_array_equal(b1.iterations, b3.iterations)
+    for i in range(0, len(T), 10):
+        r = s1.solve(pose=T[i])
+        np.testing.assert_array_equal(r.q, b1.q[i])
+    s1.set_seed_table(0)   # off again: today's answers
+    np.testing.assert_array_equal(s1.solve_batch(T).q, toz.solve_batch(T).q)
+
+
+def test_seed_table_keeps_a_seed_that_is_nearer(toz_table):
+    """A seed at the answer is nearer the target than any table entry: no step is taken."""
+    q = random_q(toz_table, 50, 22)
+    b = toz_table.solve_batch(toz_table.model.fk_pose(q), seed_q=q)
+    assert b.success.all() and np.all(b.iterations == 0)
+    np.testing.assert_allclose(b.q, q, atol=1e-12)
+
+
+def test_seed_table_on_puma560_and_unreachable():
+    s = Solver(runtime.load("puma560"), seed_table=64)
+    assert np.all(s._seed_q >= s.lower) and np.all(s._seed_q <= s.upper)
+    T = s.model.fk_pose(random_q(s, 300, 8))
+    b = s.solve_batch(T)
+    assert b.success.mean() >= 0.99
+    check_solutions(s, b, T, pose=True)
+    far = np.eye(4)
+    far[:3, 3] = [1e4, 0, 0]
+    r = s.solve(pose=far)
+    assert not r.success and np.all(np.isfinite(r.q)) and np.isfinite(r.position_error)

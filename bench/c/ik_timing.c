@@ -112,6 +112,20 @@ int main(int argc, char **argv)
         o[4] = result.iterations;
         for (j = 0; j < n; ++j) o[5 + j] = q[j];
     }
+    if (table) {   /* the table search alone: solves started at their answers (no LM step), with and without it */
+        double t[2] = {0.0, 0.0};
+        int pass, with;
+        for (pass = 0; pass < 2; ++pass)
+            for (with = 0; with < 2; ++with) {
+                double t0 = now();
+                robot.n_seeds = with ? (int)k_seeds : 0;
+                for (i = 0; i < count; ++i)
+                    mg_ik_solve(&robot, &options, dim, targets + i * width, out + i * (5 + n) + 5, q, &result);
+                t[with] = now() - t0;
+            }
+        robot.n_seeds = (int)k_seeds;
+        printf("table_search_ns %.1f\n", (t[1] - t[0]) / (double)count * 1e9);
+    }
     f = fopen(argv[6], "wb");
     if (!f || fwrite(out, sizeof(double), (size_t)(count * (5 + n)), f) != (size_t)(count * (5 + n))) return 2;
     fclose(f);

@@ -665,7 +665,9 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
             project(&pb, s.q);
         }
         ++result->attempts;
-        if (evaluate_mn(&pb, &s, 1, from == -1 && have_start ? T_start : NULL, dim, robot->n)) {
+        /* T_start (and the raw Jacobian orientation_scale left in s.J) only for the first attempt: a restart from
+         * the seed (the table's candidate list holds it) finds s.J overwritten */
+        if (evaluate_mn(&pb, &s, 1, attempt == 0 && have_start ? T_start : NULL, dim, robot->n)) {
             status = 3;
             continue;
         }

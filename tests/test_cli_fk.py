@@ -36,3 +36,8 @@ def test_fk_bad_numbers_exit_2():
     for q in ("1,2,3", "a,b,c,d,e,f", "nan,0,0,0,0,0"):
         res = run_cli("fk", "toz2017_offset_wrist", "--q", q)
         assert res.returncode == 2 and "Traceback" not in res.stderr and "--q" in res.stderr
+
+
+def test_lists_may_start_with_a_negative_number():
+    out = run_json("fk", "toz2017_offset_wrist", "--q", "-0.5,0,0,0,0,0")
+    assert out["q"][0] == -0.5

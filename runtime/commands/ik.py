@@ -18,13 +18,11 @@ def add_parser(sub):
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a model name in models/ or a path to a model file")
     target = p.add_mutually_exclusive_group(required=True)
-    target.add_argument("--position", help="tool position x,y,z (model length unit); write --position=-1,2,3 "
-                                           "when the first number is negative")
-    target.add_argument("--pose", help="tool pose: 16 comma-separated numbers, the 4x4 transform row-major "
-                                       "(--pose=... when the first is negative)")
+    target.add_argument("--position", help="tool position x,y,z (model length unit)")
+    target.add_argument("--pose", help="tool pose: 16 comma-separated numbers, the 4x4 transform row-major")
     p.add_argument("--method", choices=["lm", "alo"], default="lm",
                    help="lm: Levenberg-Marquardt (default); alo: one Ant Lion Optimizer run (position only)")
-    p.add_argument("--seed-q", help="start configuration (--seed-q=... when the first is negative), and for "
+    p.add_argument("--seed-q", help="start configuration, and for "
                                     "position targets on redundant arms the configuration the solution stays "
                                     "nearest to (default: the model's home)")
     p.add_argument("--tol", type=float, default=None,

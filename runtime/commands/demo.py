@@ -10,7 +10,7 @@ from pathlib import Path
 
 STUDIES = [
     # (title, argv) — each a mechgen command run with --json; its plots land in out/ as well
-    ("Toz 2017 arm: forward kinematics at the home pose", ["fk", "toz2017_offset_wrist", "--q", "0,0.3,-0.5,0.4,0.6,0",
+    ("Toz 2017 arm: forward kinematics and Jacobian at a sample configuration", ["fk", "toz2017_offset_wrist", "--q", "0,0.3,-0.5,0.4,0.6,0",
                                                                   "--plot", "{out}/toz2017_offset_wrist_fk.png"]),
     ("Toz 2017 arm: the paper's ALO protocol (Table 3)", ["alo-table", "toz2017_offset_wrist", "--out", "{out}"]),
     ("Toz 2017 arm: LM position IK of target P1", ["ik", "toz2017_offset_wrist",

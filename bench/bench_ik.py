@@ -140,9 +140,11 @@ def import_rtb():
         return importlib.import_module("roboticstoolbox")
     except ImportError:
         pass
-    print("installing roboticstoolbox-python from PyPI for the peer comparison ...", file=sys.stderr, flush=True)
+    print("installing roboticstoolbox-python (bench/requirements-peer.lock) for the peer comparison ...",
+          file=sys.stderr, flush=True)
     res = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check",
-                          "roboticstoolbox-python"], capture_output=True, text=True)
+                          "-r", str(ROOT / "bench" / "requirements-peer.lock"),
+                          "-c", str(ROOT / "requirements.lock")], capture_output=True, text=True)
     if res.returncode != 0:
         print(f"skipping the roboticstoolbox peer: pip install failed: {res.stderr.strip()[-300:]}",
               file=sys.stderr)

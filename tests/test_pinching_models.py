@@ -23,7 +23,7 @@ def _variant(root, tmp_path, old, new, name="bad.toml"):
 
 
 @pytest.mark.parametrize("old,new,key,expected", [
-    ('Y = "log(2*50*s + sqrt(1 + 4*50^2*s^2))/(2*50)"', 'Y = "2*s"', "fingers[0].contour.X", "arclength"),
+    ('Y = "asinh(2*50*s)/(2*50)"', 'Y = "2*s"', "fingers[0].contour.X", "arclength"),
     ('X = "0.015"', 'X = "__import__(1)"', "fingers[1].contour.X", "unknown function"),
     ('X = "0.015"', 'X = "0.015 + t"', "fingers[1].contour.X", "unknown name 't'"),
     ("inward = 1 ", "inward = 0 ", "fingers[0].contour.inward", "+1"),

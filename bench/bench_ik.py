@@ -1,8 +1,8 @@
 """Inverse kinematics of the Toz 2017 arm: time per solve, success and error of
 
-  - the paper's Ant Lion Optimizer in C (runtime/c/alo.c) and in NumPy (runtime/alo_numpy.py), one run of the
+  - the paper's Ant Lion Optimizer in C (runtime/c/alo.c) and in NumPy (runtime/serial/baseline_alo_numpy.py), one run of the
     paper's protocol (40 ants, 80 iterations) per solve, on the paper's five targets;
-  - Levenberg-Marquardt in C (runtime/c/ik.c), position only and full pose, on the five targets and on
+  - Levenberg-Marquardt in C (runtime/c/serial_ik.c), position only and full pose, on the five targets and on
     10,000 seeded random reachable poses (FK of joint vectors uniform in the limits), per solve timed in C
     (bench/c/ik_timing.c) and through the Python batch API;
   - roboticstoolbox-python's C++ ``ik_LM`` on the same robot (built from the same model file) and targets, as a
@@ -27,9 +27,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import runtime  # noqa: E402
-from runtime import alo_numpy  # noqa: E402
+from runtime.serial import baseline_alo_numpy as alo_numpy  # noqa: E402
 from runtime.build import CFLAGS  # noqa: E402
-from runtime.ik import Solver  # noqa: E402
+from runtime.serial.ik import Solver  # noqa: E402
 
 MODEL = "toz2017_offset_wrist"
 FLAGS = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
@@ -43,7 +43,7 @@ def build_driver(model, tmp: Path) -> Path:
     src = ROOT / "runtime" / "c"
     subprocess.run(["cc", *FLAGS, f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position",
                     f"-DJACOBIAN={name}_jacobian_geometric", f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian", f"-I{src}", str(ROOT / "bench/c/ik_timing.c"),
-                    str(src / "ik.c"), str(src / "alo.c"), str(model.directory / f"{name}.c"), "-o", str(exe),
+                    str(src / "serial_ik.c"), str(src / "alo.c"), str(model.directory / f"{name}.c"), "-o", str(exe),
                     "-lm"], check=True)
     return exe
 

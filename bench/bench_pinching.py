@@ -1,11 +1,11 @@
 """Wall time of 5 s of simulated blind grasping (yoshida2010_pinching), from the same consistent initial state:
 
-  - the runtime C (runtime/c/pinch.c) over the generated C: fixed-step RK4 at 1 kHz, and adaptive
+  - the runtime C (runtime/c/pinching_sim.c) over the generated C: fixed-step RK4 at 1 kHz, and adaptive
     Dormand-Prince 5(4) (model tolerances rtol 1e-8, atol 1e-11);
-  - the generated CasADi functions in a CasADi CVODES integrator (runtime/pinch_casadi.py), integrator call
+  - the generated CasADi functions in a CasADi CVODES integrator (runtime/pinching/cvodes.py), integrator call
     alone and with building the integrator (expression graph, Jacobians) included; and in CasADi's fixed-step
     ``rk`` integrator (RK4 at 1 kHz, the C RK4's scheme: like for like);
-  - SciPy solve_ivp (RK45, same tolerances) on SymPy-lambdified NumPy functions (runtime/pinch_sympy.py).
+  - SciPy solve_ivp (RK45, same tolerances) on SymPy-lambdified NumPy functions (runtime/pinching/reference_sympy.py).
 
 Each C and CasADi timing is the best of several runs; ratios are to the C RK4 run.  Also prints how far each
 route's final state is from the C adaptive one.  Usage: bench_pinching.py [--json FILE] [--no-scipy]
@@ -24,8 +24,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import runtime  # noqa: E402
-from runtime.pinch import simulate  # noqa: E402
-from runtime import pinch_casadi  # noqa: E402
+from runtime.pinching.sim import simulate  # noqa: E402
+from runtime.pinching import cvodes as pinch_casadi  # noqa: E402
 
 MODEL, DURATION = "yoshida2010_pinching", 5.0
 
@@ -62,7 +62,7 @@ def main(argv=None) -> int:
     rows["CasADi rk, RK4 1 kHz (integrator call)"] = best(lambda: cas_run("rk4"), 2)
     if not args.no_scipy:
         from scipy.integrate import solve_ivp
-        from runtime import pinch_sympy
+        from runtime.pinching import reference_sympy as pinch_sympy
         t0 = time.perf_counter()
         f = pinch_sympy.Lambdified(ROOT / "models" / f"{MODEL}.toml")
         setup = time.perf_counter() - t0

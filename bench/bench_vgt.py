@@ -1,13 +1,13 @@
 """Triple-octahedron VGT (Xu et al. 2001): wall time of
 
-  - all inverse-kinematics solutions of one pose (runtime/vgt.py, method "fast": generated C for k_ij
+  - all inverse-kinematics solutions of one pose (runtime/vgt/solver.py, method "fast": generated C for k_ij
     and the elimination coefficients, the 128x128 eigenproblem, back-substitution and Newton in
-    runtime/c/vgt.c), on the paper's pose (median of >= 20 runs, with the per-stage breakdown) and
+    runtime/c/vgt_offload.c), on the paper's pose (median of >= 20 runs, with the per-stage breakdown) and
     on 20 seeded random poses (one run each); baselines timed in the same run: the NumPy path
     (method "reference", same offsets), the path before the C kernels (method "reference" with
     vgt.PREVIOUS_OFFSETS), both also cross-checking the real solutions, and one LAPACK eigenvalue
     solve of a 128x128 matrix, the irreducible core of the method;
-  - one branch-tracking step in C (runtime/c/vgt.c, a controller's per-cycle call), timed over a
+  - one branch-tracking step in C (runtime/c/vgt_offload.c, a controller's per-cycle call), timed over a
     trajectory of 20,000 poses in one C call; baseline: one evaluation of the generated
     constraint_residual (residual + Jacobian), timed as a batch.
 
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import runtime  # noqa: E402
-from runtime import vgt  # noqa: E402
+from runtime.vgt import solver as vgt  # noqa: E402
 
 MODEL = "xu2001_triple_octahedron"
 STAGES = ("elimination", "eigenvalues", "recovery", "real_polish")

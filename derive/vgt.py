@@ -26,7 +26,7 @@ Derived functions (inputs: ``pose`` 4x4 row-major, ``angles`` = psi1..3, theta1.
 ``sylvester_x1`` / ``sylvester_x3`` / ``sylvester_x2`` (coefficient arrays of det (11) and its two
 siblings, eqs 12-14) and ``bezout_y2`` (the entries of matrix (16)).  The 20x20 matrix (18) and its
 degree-128 determinant are never expanded: the runtime assembles (18) numerically from the
-coefficient arrays and solves a polynomial eigenvalue problem (runtime/vgt.py).
+coefficient arrays and solves a polynomial eigenvalue problem (runtime/vgt/solver.py).
 """
 from __future__ import annotations
 

@@ -27,6 +27,23 @@ def cdef_from_header(text: str) -> str:
     return re.sub(r"/\*.*?\*/", "", body, flags=re.S)
 
 
+def include_order(headers: list[Path]) -> list[Path]:
+    """Headers ordered so that each comes after the project headers it #includes (cffi needs types first)."""
+    by_name = {h.name: h for h in headers}
+    done: list[Path] = []
+
+    def visit(h: Path, trail: tuple = ()):
+        if h in done or h in trail:
+            return
+        for dep in re.findall(r'^#include "([^"]+)"', h.read_text(), re.M):
+            if dep in by_name:
+                visit(by_name[dep], trail + (h,))
+        done.append(h)
+    for h in sorted(headers):
+        visit(h)
+    return done
+
+
 def cdef(text: str) -> None:
     """Declare ``text`` once in the shared FFI (identical repeats are ignored)."""
     if text not in _seen:
@@ -43,6 +60,6 @@ def lib():
         target = BUILD / "libmechgen_runtime.so"
         if stale(target, sources + headers):
             compile_shared(sources, target, include=[RUNTIME_C])
-        cdef("\n".join(cdef_from_header(h.read_text()) for h in headers))
+        cdef("\n".join(cdef_from_header(h.read_text()) for h in include_order(headers)))
         _lib = ffi.dlopen(str(target))
     return _lib

@@ -1,4 +1,4 @@
-"""Numeric IK (runtime/c/ik.c through runtime/ik.py and `mechgen ik`): FK -> IK round trips on the paper's arm and
+"""Numeric IK (runtime/c/serial_ik.c through runtime/serial/ik.py and `mechgen ik`): FK -> IK round trips on the paper's arm and
 on other arms from model files (prismatic joints, n != 6, joint limits), singular configurations, unreachable
 targets, nearest-solution behaviour, and the rotation-vector helper against SciPy."""
 from __future__ import annotations
@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 import runtime
 from runtime import native
-from runtime.ik import Solver
+from runtime.serial.ik import Solver
 
 from conftest import run_cli
 
@@ -172,14 +172,14 @@ def test_non_finite_and_non_rigid_inputs_never_give_nan(toz):
         toz.solve(position=[np.nan, 0, 0])
     with pytest.raises(ValueError):
         toz.solve(pose=np.diag([2.0, 1, 1, 1]))
-    # the C entry point directly: status 1, q finite (the seed projected into the limits)
+    # the C entry point directly: MG_E_ARGUMENT, q finite (the seed projected into the limits)
     lib, ffi = native.lib(), native.ffi
-    q, res = np.empty(6), ffi.new("mg_ik_result *")
+    q, res = np.empty(6), ffi.new("mg_serial_ik_result *")
     target = np.array([np.inf, 0, 0])
     seed = np.array([np.nan, 0, 0, 0, 0, 10.0])
-    status = lib.mg_ik_solve(toz._robot, ffi.NULL, 3, ffi.from_buffer("double[]", target),
+    status = lib.mg_serial_ik_solve(toz._robot, ffi.NULL, 3, ffi.from_buffer("double[]", target),
                              ffi.from_buffer("double[]", seed), ffi.from_buffer("double[]", q), res)
-    assert status == 1 and res.success == 0 and np.all(np.isfinite(q))
+    assert status == lib.MG_E_ARGUMENT and res.success == 0 and np.all(np.isfinite(q))
     assert np.all(q >= toz.lower) and np.all(q <= toz.upper)
 
 
@@ -302,7 +302,7 @@ ARMS = {
 
 
 def _snake(n=16):
-    """The largest arm the solvers take (MG_IK_MAX_JOINTS): alternating twists, one prismatic joint."""
+    """The largest arm the solvers take (MG_SERIAL_IK_MAX_JOINTS): alternating twists, one prismatic joint."""
     rows = [f"""
         [[serial.joints]]
         type = "{'prismatic' if i == 7 else 'revolute'}"
@@ -392,7 +392,7 @@ def test_cli_ik_malformed_exits_2(args):
 
 
 def test_c_solvers_clean_under_sanitizers(tmp_path):
-    """runtime/c/ik.c and alo.c with AddressSanitizer and UBSan: the LM driver of the benchmark on random, singular
+    """runtime/c/serial_ik.c and alo.c with AddressSanitizer and UBSan: the LM driver of the benchmark on random, singular
     and unreachable targets, and an ALO study that must give the shared library's answers digit for digit."""
     import shutil
     import subprocess
@@ -407,7 +407,7 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
         "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{root / 'runtime/c'}",
         f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position", f"-DJACOBIAN={name}_jacobian_geometric",
         f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian"]
-    c_files = [str(root / "runtime/c/ik.c"), str(root / "runtime/c/alo.c"), str(src)]
+    c_files = [str(root / "runtime/c" / f) for f in ("serial_ik.c", "serial_alo_study.c", "alo.c")] + [str(src)]
     probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")],
                            input="int main(void){return 0;}", capture_output=True, text=True)
     if probe.returncode != 0:
@@ -449,7 +449,7 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
     np.testing.assert_array_equal(errors, s.alo_study(target, runs=3, seed=42)[0])
 
 
-# ---- the seed table (mg_ik_robot.n_seeds / seed_q / seed_pose, Solver(seed_table=K)) ---------------------------
+# ---- the seed table (mg_serial_ik_robot.n_seeds / seed_q / seed_pose, Solver(seed_table=K)) ---------------------------
 
 @pytest.fixture(scope="module")
 def toz_table():

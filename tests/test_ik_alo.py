@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import runtime
-from runtime import alo_numpy, native
+from runtime import native
+from runtime.serial import baseline_alo_numpy as alo_numpy
 from runtime.commands.alo_table import statistics
-from runtime.ik import Solver
+from runtime.serial.ik import Solver
 
 from conftest import run_cli
 

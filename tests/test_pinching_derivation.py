@@ -160,13 +160,13 @@ def test_curvature_32_corrected():
 
 
 def _consistent_state(lam_model):
-    from runtime.pinch_sympy import initialise
+    from runtime.pinching.reference_sympy import initialise
     return initialise(lam_model)
 
 
 @pytest.fixture(scope="module")
 def lam_model(root):
-    from runtime.pinch_sympy import Lambdified
+    from runtime.pinching.reference_sympy import Lambdified
     return Lambdified(root / "models" / "yoshida2010_pinching.toml")
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from runtime import load, native
-from runtime.pinch import equilibrium_identities, model_struct, simulate
+from runtime.pinching.sim import equilibrium_identities, model_struct, simulate
 
 MODEL = "yoshida2010_pinching"
 
@@ -56,7 +56,7 @@ def test_rk4_and_adaptive_agree(runs):
 
 
 def test_c_runtime_agrees_with_casadi_cvodes(runs):
-    from runtime.pinch_casadi import simulate as simulate_casadi
+    from runtime.pinching.cvodes import simulate as simulate_casadi
     c = simulate_casadi(MODEL, 5.0)
     r = runs["dopri"]
     assert np.allclose(c.initial_q, r.initial_q, atol=1e-14)
@@ -101,13 +101,13 @@ def _struct_and_state():
     q = ffi.new("double[]", m.metadata["q0"])
     s = ffi.new("double[]", m.metadata["s0"])
     free = ffi.new("int[]", [int(a) for a in m.metadata["adjust"]])
-    assert lib.mg_pinch_init(st, q, s, free, 1e-14, 50, ffi.NULL) == 0
+    assert lib.mg_pinching_init(st, q, s, free, 1e-14, 50, ffi.NULL) == 0
     return m, lib, ffi, st, np.array(list(q) + list(s))
 
 
 def test_loss_of_contact_stops_with_a_report():
     """Throw the object sideways fast (a velocity consistent with the constraints): a normal force goes
-    negative, the run stops with MG_PINCH_CONTACT_LOST at a finite state, no NaN."""
+    negative, the run stops with MG_E_CONTACT_LOST at a finite state, no NaN."""
     m, lib, ffi, st, qs = _struct_and_state()
     A = m.constraint_jacobian(qs[:8], qs[8:])
     null = np.linalg.svd(A)[2][4:].T
@@ -116,29 +116,29 @@ def test_loss_of_contact_stops_with_a_report():
         u = null @ rng.normal(size=4) * 20
         z = ffi.new("double[]", list(qs) + list(u))
         zd, lam = ffi.new("double[18]"), ffi.new("double[4]")
-        if lib.mg_pinch_rhs(st, z, zd, lam) == lib.MG_PINCH_CONTACT_LOST:
+        if lib.mg_pinching_rhs(st, z, zd, lam) == lib.MG_E_CONTACT_LOST:
             break
     else:
         pytest.fail("no contact-losing velocity found")
-    rep = ffi.new("mg_pinch_report *")
-    code = lib.mg_pinch_rk4(st, z, 1.0, 1e-3, 1, ffi.NULL, 0, rep)
-    assert code == lib.MG_PINCH_CONTACT_LOST == rep.status
+    rep = ffi.new("mg_pinching_report *")
+    code = lib.mg_pinching_rk4(st, z, 1.0, 1e-3, 1, ffi.NULL, 0, rep)
+    assert code == lib.MG_E_CONTACT_LOST == rep.status
     assert np.all(np.isfinite(list(z))) and np.isfinite(rep.t)
     assert min(rep.lam[0], rep.lam[1]) <= 0
-    assert "contact lost" in ffi.string(lib.mg_pinch_status_text(code)).decode()
+    assert "contact lost" in ffi.string(lib.mg_status_text(code)).decode()
 
 
 def test_non_finite_state_is_refused():
     m, lib, ffi, st, qs = _struct_and_state()
     z = ffi.new("double[]", list(qs) + [float("nan")] + [0.0] * 7)
     zd = ffi.new("double[18]")
-    assert lib.mg_pinch_rhs(st, z, zd, ffi.NULL) == lib.MG_PINCH_EVAL_FAILED
-    rep = ffi.new("mg_pinch_report *")
-    assert lib.mg_pinch_dopri(st, z, 1.0, 1e-8, 1e-11, 1e-4, 0.1, ffi.NULL, 0, rep) == lib.MG_PINCH_EVAL_FAILED
+    assert lib.mg_pinching_rhs(st, z, zd, ffi.NULL) == lib.MG_E_EVALUATION
+    rep = ffi.new("mg_pinching_report *")
+    assert lib.mg_pinching_dopri(st, z, 1.0, 1e-8, 1e-11, 1e-4, 0.1, ffi.NULL, 0, rep) == lib.MG_E_EVALUATION
 
 
 def test_singular_kkt_stops_with_a_report():
-    """A constraint matrix with two equal rows makes the KKT matrix singular: MG_PINCH_SINGULAR, no NaN."""
+    """A constraint matrix with two equal rows makes the KKT matrix singular: MG_E_SINGULAR, no NaN."""
     m, lib, ffi, st, qs = _struct_and_state()
     real = st.dynamics_terms
 
@@ -148,19 +148,19 @@ def test_singular_kkt_stops_with_a_report():
             A[3 * 8 + j] = A[2 * 8 + j]
         return status
 
-    cb = ffi.callback("mg_pinch_fn5_7", broken)
+    cb = ffi.callback("mg_pinching_fn5_7", broken)
     st.dynamics_terms = cb
     z = ffi.new("double[]", list(qs) + [0.0] * 8)
-    rep = ffi.new("mg_pinch_report *")
-    code = lib.mg_pinch_rk4(st, z, 0.1, 1e-3, 1, ffi.NULL, 0, rep)
-    assert code == lib.MG_PINCH_SINGULAR and rep.steps == 0
+    rep = ffi.new("mg_pinching_report *")
+    code = lib.mg_pinching_rk4(st, z, 0.1, 1e-3, 1, ffi.NULL, 0, rep)
+    assert code == lib.MG_E_SINGULAR and rep.steps == 0
     assert np.all(np.isfinite(list(z)))
-    assert "singular" in ffi.string(lib.mg_pinch_status_text(code)).decode()
+    assert "singular" in ffi.string(lib.mg_status_text(code)).decode()
 
 
 def test_casadi_fixed_step_rk4_reproduces_c_rk4(runs):
     """The same scheme (RK4, 1 kHz, same Baumgarte gains) through CasADi's rk integrator: same trajectory."""
-    from runtime.pinch_casadi import simulate as simulate_casadi
+    from runtime.pinching.cvodes import simulate as simulate_casadi
     c = simulate_casadi(MODEL, 5.0, method="rk4")
     assert np.max(np.abs(c.z[-1] - runs["rk4"].z[-1])) < 1e-10
 

@@ -12,7 +12,7 @@ import pytest
 import runtime
 from derive.model import ModelError, load_model
 from derive import vgt as dv
-from runtime import vgt
+from runtime.vgt import solver as vgt
 from tests.conftest import ROOT, run_cli, run_json
 
 MODEL = ROOT / "models" / "xu2001_triple_octahedron.toml"
@@ -259,7 +259,7 @@ def test_generalised_eigenproblem_path(model, paper):
 
 
 def test_c_kernels_match_numpy(model, paper):
-    """runtime/c/vgt.c back-substitution, residuals and Newton on (4) against the NumPy functions."""
+    """runtime/c/vgt_offload.c back-substitution, residuals and Newton on (4) against the NumPy functions."""
     C = vgt.Kernels()
     kr = vgt.rotate_k(model.biquadratic_coefficients(paper.pose))
     y3 = np.tan((np.array([s.angles[5] for s in paper.solutions]) - vgt.OFFSETS[5]) / 2)
@@ -463,7 +463,7 @@ def test_tracking_step_rejects_bad_input(model):
     T = np.eye(4)
     T[0, 0] = np.nan
     _, _, rep = nat.track_step(T, np.zeros(6))
-    assert rep["status"] == 1
+    assert rep["status"] == 3   # MG_E_ARGUMENT
 
 
 # --- CLI and model files -----------------------------------------------------------------------------

@@ -106,7 +106,7 @@ def test_degrees_4_16_128(which):
 def test_numeric_elimination_matches_symbolic_coefficients():
     """The generated coefficient arrays equal the symbolic determinants; p = det (16) by interpolation."""
     import runtime
-    from runtime import vgt as rv
+    from runtime.vgt import solver as rv
     m = runtime.load("xu2001_triple_octahedron")
     rng = np.random.default_rng(0)
     k = rng.normal(size=(6, 9))
@@ -127,7 +127,7 @@ def test_numeric_elimination_matches_symbolic_coefficients():
 
 def test_companion_gives_the_eliminant_roots():
     """Eigenvalues of the 128x128 linearisation make the 20x20 matrix (18) singular."""
-    from runtime import vgt as rv
+    from runtime.vgt import solver as rv
     rng = np.random.default_rng(5)
     p, q = rng.normal(size=(17, 17)), rng.normal(size=(5, 5))
     M = rv.sylvester_18(p, q)

@@ -1,4 +1,4 @@
-/* Per-solve wall time of mg_ik_solve over a list of targets (driver for bench/bench_ik.py).
+/* Per-solve wall time of mg_serial_ik_solve over a list of targets (driver for bench/bench_ik.py).
  *
  * Compiled with the model's generated C and runtime/c/{ik,alo}.c, with -DFK_POSE=<model>_fk_pose
  * -DFK_POSITION=<model>_fk_position -DJACOBIAN=<model>_jacobian_geometric and, to use the fused kernel,
@@ -7,7 +7,7 @@
  *   in.bin: lower[N] upper[N] revolute[N] seed_q[N] targets[COUNT * (DIM == 3 ? 3 : 16)]   (doubles)
  *   out.bin: per target seconds, success, position_error, orientation_error, iterations, q[N]  (doubles)
  *   kernels.bin: nanoseconds per call of FK_POSE, JACOBIAN and FK_POSE_JACOBIAN (0 without it) over the answers
- *   seeds.bin: a seed table for mg_ik_robot: K, seed_q[K * N], seed_pose[K * 16]  (doubles)
+ *   seeds.bin: a seed table for mg_serial_ik_robot: K, seed_q[K * N], seed_pose[K * 16]  (doubles)
  * Every target is solved once untimed (warm-up), then timed one solve at a time.
  */
 #define _POSIX_C_SOURCE 199309L
@@ -16,7 +16,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "ik.h"
+#include "serial_ik.h"
 
 int FK_POSE(const double *q, double *T);
 int FK_POSITION(const double *q, double *p);
@@ -39,14 +39,14 @@ static int read_doubles(FILE *f, double *x, size_t count)
 
 int main(int argc, char **argv)
 {
-    int dim, n, nearest, revolute[MG_IK_MAX_JOINTS], j;
+    int dim, n, nearest, revolute[MG_SERIAL_IK_MAX_JOINTS], j;
     long count, i, width;
-    double lower[MG_IK_MAX_JOINTS], upper[MG_IK_MAX_JOINTS], rev[MG_IK_MAX_JOINTS], seed[MG_IK_MAX_JOINTS];
-    double *targets, *out, q[MG_IK_MAX_JOINTS], *table = NULL, k_seeds = 0.0;
+    double lower[MG_SERIAL_IK_MAX_JOINTS], upper[MG_SERIAL_IK_MAX_JOINTS], rev[MG_SERIAL_IK_MAX_JOINTS], seed[MG_SERIAL_IK_MAX_JOINTS];
+    double *targets, *out, q[MG_SERIAL_IK_MAX_JOINTS], *table = NULL, k_seeds = 0.0;
     int kernels = argc >= 8 && strcmp(argv[7], "-") != 0;
-    mg_ik_robot robot;
-    mg_ik_options options;
-    mg_ik_result result;
+    mg_serial_ik_robot robot;
+    mg_serial_ik_options options;
+    mg_serial_ik_result result;
     FILE *f;
 
     if (argc < 7 || argc > 9) {
@@ -58,7 +58,7 @@ int main(int argc, char **argv)
     count = atol(argv[3]);
     nearest = atoi(argv[4]);
     width = dim == 3 ? 3 : 16;
-    if (n < 1 || n > MG_IK_MAX_JOINTS || count < 1 || (dim != 3 && dim != 6)) return 2;
+    if (n < 1 || n > MG_SERIAL_IK_MAX_JOINTS || count < 1 || (dim != 3 && dim != 6)) return 2;
     targets = malloc(sizeof(double) * (size_t)(count * width));
     out = malloc(sizeof(double) * (size_t)(count * (5 + n)));
     f = fopen(argv[5], "rb");
@@ -98,13 +98,13 @@ int main(int argc, char **argv)
         robot.seed_q = table;
         robot.seed_pose = table + (size_t)k_seeds * (size_t)n;
     }
-    mg_ik_default_options(&options);
+    mg_serial_ik_default_options(&options);
     options.nearest = nearest;
 
-    for (i = 0; i < count; ++i) mg_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
+    for (i = 0; i < count; ++i) mg_serial_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
     for (i = 0; i < count; ++i) {
         double *o = out + i * (5 + n), t0 = now();
-        mg_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
+        mg_serial_ik_solve(&robot, &options, dim, targets + i * width, seed, q, &result);
         o[0] = now() - t0;
         o[1] = result.success;
         o[2] = result.position_error;
@@ -120,7 +120,7 @@ int main(int argc, char **argv)
                 double t0 = now();
                 robot.n_seeds = with ? (int)k_seeds : 0;
                 for (i = 0; i < count; ++i)
-                    mg_ik_solve(&robot, &options, dim, targets + i * width, out + i * (5 + n) + 5, q, &result);
+                    mg_serial_ik_solve(&robot, &options, dim, targets + i * width, out + i * (5 + n) + 5, q, &result);
                 t[with] = now() - t0;
             }
         robot.n_seeds = (int)k_seeds;
@@ -130,7 +130,7 @@ int main(int argc, char **argv)
     if (!f || fwrite(out, sizeof(double), (size_t)(count * (5 + n)), f) != (size_t)(count * (5 + n))) return 2;
     fclose(f);
     if (kernels) {   /* the generated kernels alone, at the answers (one untimed pass first) */
-        double ns[3] = {0.0, 0.0, 0.0}, T[16], J[6 * MG_IK_MAX_JOINTS];
+        double ns[3] = {0.0, 0.0, 0.0}, T[16], J[6 * MG_SERIAL_IK_MAX_JOINTS];
         volatile double sink = 0.0;   /* keeps the calls */
         int pass, k;
         for (k = 0; k < 3; ++k) {

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ..cli import UsageError, emit_json
-from ..ik import Solver
+from ..serial.ik import Solver
+from ..serial.plots import alo_plots
 from ..loader import load
 
 STATS = ("min", "max", "mean", "std")
@@ -76,7 +77,7 @@ def run(args) -> int:
                      "errors": errors.tolist()})
         curves_by_target[t["name"]] = curves
 
-    figures = [] if args.no_plots else _plots(Path(args.out), m.name, rows, curves_by_target, unit)
+    figures = [] if args.no_plots else alo_plots(Path(args.out), m.name, rows, curves_by_target, unit)
     if args.json:
         emit_json({"model": m.name, "runs": args.runs, "ants": args.ants, "iterations": args.iterations,
                    "seed": args.seed, "w_last": args.w_last, "reference_code": args.reference_code,
@@ -94,45 +95,3 @@ def run(args) -> int:
     for f in figures:
         print(f"wrote {f}")
     return 0
-
-
-def _plots(out: Path, name: str, rows: list[dict], curves: dict, unit: str) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out.mkdir(parents=True, exist_ok=True)
-    files = []
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for r in rows:
-        trials = np.arange(1, len(r["errors"]) + 1)
-        ax.semilogy(trials, r["errors"], marker="o", ms=3, lw=1, label=r["name"])
-    ax.set_xlabel("trial")
-    ax.set_ylabel(f"final position error [{unit}]")
-    ax.set_title(f"{name}: ALO final error per trial (cf. Toz 2017 Fig. 2)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    files.append(out / f"{name}_alo_fig2_final_error.png")
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
-
-    first = rows[0]["name"]
-    c = curves[first]
-    best = int(np.argmin(c[:, -1]))
-    iterations = np.arange(1, c.shape[1] + 1)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.fill_between(iterations, np.percentile(c, 10, axis=0), np.percentile(c, 90, axis=0), alpha=0.25,
-                    label="10-90 % of runs")
-    ax.semilogy(iterations, np.median(c, axis=0), lw=1, label="median run")
-    ax.semilogy(iterations, c[best], lw=2, label=f"best run ({c[best, -1]:.2e} {unit})")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel(f"best position error [{unit}]")
-    ax.set_title(f"{name}: ALO convergence on {first} (cf. Toz 2017 Fig. 3a)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    files.append(out / f"{name}_alo_fig3a_convergence.png")
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
-    return files

@@ -18,10 +18,10 @@ STUDIES = [
     ("Toz 2017 arm: LM full-pose IK of a pose off the targets", ["ik", "toz2017_offset_wrist", "--pose",
                                                                  "0,0,1,150,0,1,0,-60,-1,0,0,250,0,0,0,1"]),
     ("Xu 2001 truss: every inverse-kinematics solution of the paper's pose",
-     ["truss", "xu2001_triple_octahedron", "--out", "{out}"]),
-    ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinch", "yoshida2010_pinching", "--duration", "5",
+     ["vgt", "xu2001_triple_octahedron", "--out", "{out}"]),
+    ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinching", "yoshida2010_pinching", "--duration", "5",
                                                       "--out", "{out}"]),
-    ("Pinching a second object (circular left side)", ["pinch", "disc_pinching", "--duration", "5", "--out", "{out}"]),
+    ("Pinching a second object (circular left side)", ["pinching", "disc_pinching", "--duration", "5", "--out", "{out}"]),
 ]
 
 

@@ -26,7 +26,7 @@ def run(args) -> int:
     T = m.fk_pose(q)
     J = m.jacobian_geometric(q)
     if args.plot:
-        from ..plots import serial_chain
+        from ..serial.plots import serial_chain
         serial_chain(m, q, args.plot)
     if args.json:
         emit_json({"model": m.name, "q": q.tolist(), "pose": T.tolist(), "jacobian": J.tolist(),

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..cli import UsageError, emit_json, floats
-from ..ik import Solver
+from ..serial.ik import Solver
 from ..loader import load
 
 

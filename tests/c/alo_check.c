@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "ik.h"
+#include "serial_alo_study.h"
 
 int FK_POSE(const double *q, double *T);
 int FK_POSITION(const double *q, double *p);
@@ -14,7 +14,7 @@ int main(int argc, char **argv)
 {
     double lower[6], upper[6], target[3], errors[64], q[64 * 6], curves[64 * 80];
     int revolute[6], j, runs;
-    mg_ik_robot robot;
+    mg_serial_ik_robot robot;
     mg_alo_params params = {6, 40, 80, NULL, NULL, 6.0, 0};
     static double work[8192];
     if (argc != 6) return 2;
@@ -34,7 +34,7 @@ int main(int argc, char **argv)
     robot.upper = upper;
     robot.revolute = revolute;
     robot.fk_pose_jacobian = NULL;
-    if (mg_ik_alo_study(&robot, target, &params, strtoull(argv[5], NULL, 10), runs, work, errors, q, curves))
+    if (mg_serial_alo_study(&robot, target, &params, strtoull(argv[5], NULL, 10), runs, work, errors, q, curves))
         return 1;
     for (j = 0; j < runs; ++j) printf("%.17g\n", errors[j]);
     return 0;

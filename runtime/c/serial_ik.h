@@ -1,4 +1,4 @@
-/* Numeric inverse kinematics for serial arms, over generated forward kinematics and Jacobian.
+/* Numeric inverse kinematics for serial arms (kind `serial`), over generated forward kinematics and Jacobian.
  *
  * Levenberg-Marquardt (damped least squares) with Nielsen's adaptive damping on a gain ratio, joint limits
  * respected (revolute joints whose range spans 2 pi wrap, other joints are clamped, and joints pushed against
@@ -9,20 +9,21 @@
  * manifold to the point nearest the seed configuration (Gauss-Newton on min |q - q_seed|^2 s.t. p(q) = p_target,
  * angle differences wrapped), keeping only iterates that still meet the position tolerance.
  *
- * Embeddable C99: fixed-size stack arrays (n <= MG_IK_MAX_JOINTS), no malloc, no mutable statics, libm only.
+ * Embeddable C99: fixed-size stack arrays (n <= MG_SERIAL_IK_MAX_JOINTS), no malloc, no mutable statics, libm only.
  * Outputs are always finite: on failure q_out holds the best configuration found.
  * Units: lengths in the model's units, angles in radians.
  */
-#ifndef MG_IK_H
-#define MG_IK_H
+#ifndef MG_SERIAL_IK_H
+#define MG_SERIAL_IK_H
 
 #include <stdint.h>
 
 #include "alo.h"
+#include "mg_status.h"
 
 /* cdef-begin */
-/* (declarations of alo.h, which this block uses, come first: runtime/native.py reads headers in name order) */
-enum { MG_IK_MAX_JOINTS = 16 };
+/* (runtime/native.py declares the headers this one includes first) */
+enum { MG_SERIAL_IK_MAX_JOINTS = 16 };
 
 /* Generated kernels: q[n] -> T[16] (fk_pose, row-major 4x4), p[3] (fk_position) or J[6*n] (jacobian_geometric,
  * row-major, linear rows first, base frame). Return 0, 1 if an input is non-finite, 2 if an output is. */
@@ -31,10 +32,10 @@ typedef int (*mg_kernel_fn)(const double *q, double *out);
 typedef int (*mg_pose_jacobian_fn)(const double *q, double *T, double *J);
 
 typedef struct {
-    int n;                      /* joints, 1..MG_IK_MAX_JOINTS */
-    mg_kernel_fn fk_pose;       /* required for mg_ik_solve */
+    int n;                      /* joints, 1..MG_SERIAL_IK_MAX_JOINTS */
+    mg_kernel_fn fk_pose;       /* required for mg_serial_ik_solve */
     mg_kernel_fn fk_position;   /* required for the ALO objective */
-    mg_kernel_fn jacobian;      /* required for mg_ik_solve */
+    mg_kernel_fn jacobian;      /* required for mg_serial_ik_solve */
     const double *lower;        /* [n] joint limits, finite */
     const double *upper;        /* [n] */
     const int *revolute;        /* [n] 1 revolute (rad), 0 prismatic (length) */
@@ -48,7 +49,7 @@ typedef struct {
     int n_seeds;
     const double *seed_q;
     const double *seed_pose;
-} mg_ik_robot;
+} mg_serial_ik_robot;
 
 typedef struct {
     int max_iter;               /* accepted LM steps per attempt (default 30; up to 4x while each halves the cost;
@@ -59,46 +60,33 @@ typedef struct {
     double damping;             /* initial damping relative to the mean of diag(J^T J) (default 0.1) */
     int nearest;                /* position problems with n > 3: return the solution nearest the seed (default 1) */
     uint64_t restart_seed;      /* seed of the restart samples (default 0) */
-} mg_ik_options;
+} mg_serial_ik_options;
 
 typedef struct {
     int success;                /* 1 if the tolerances were met */
-    int status;                 /* 0 success, 1 invalid input, 2 not converged, 3 model evaluation failed */
+    int status;                 /* MG_OK, MG_E_ARGUMENT, MG_E_NOT_CONVERGED or MG_E_EVALUATION (mg_status.h) */
     int iterations;             /* LM iterations over all attempts (plus nearest-solution iterations) */
     int attempts;               /* 1 + restarts used */
     double position_error;      /* |p - p_target|, model units */
     double orientation_error;   /* rotation angle of R_target R^T, rad (0 for position problems) */
-} mg_ik_result;
+} mg_serial_ik_result;
 
-void mg_ik_default_options(mg_ik_options *options);
+void mg_serial_ik_default_options(mg_serial_ik_options *options);
 
 /* Solve one target. dim 3: target[3] is a position; dim 6: target[16] a row-major 4x4 pose.
  * q_seed[n] is the start (and the configuration to stay near), q_out[n] the answer. Returns result->status. */
-int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim, const double *target,
-                const double *q_seed, double *q_out, mg_ik_result *result);
+int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, const double *target,
+                const double *q_seed, double *q_out, mg_serial_ik_result *result);
 
 /* count targets back to back (3 or 16 numbers each); q_seeds holds count*n numbers when seed_stride is n, or
  * one configuration for all when it is 0. Returns the number of successes. */
-long mg_ik_solve_batch(const mg_ik_robot *robot, const mg_ik_options *options, int dim, long count,
+long mg_serial_ik_solve_batch(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, long count,
                        const double *targets, const double *q_seeds, long seed_stride, double *q_out,
-                       mg_ik_result *results);
+                       mg_serial_ik_result *results);
 
 /* Rotation vector (axis times angle, angle in [0, pi]) of the row-major 3x3 rotation R. */
 void mg_rotation_vector(const double *R, double *w);
 
-/* The paper's objective, eq (19): |fk_position(q) - target| for ctx a mg_ik_alo_objective; +inf on failure. */
-typedef struct {
-    const mg_ik_robot *robot;
-    double target[3];
-} mg_ik_alo_objective;
-double mg_ik_position_error(const double *q, void *ctx);
-
-/* The paper's protocol on one target: `runs` ALO runs with seeds (seed, stream r). params gives n_agents,
- * max_iter, w_last and initial_roulette; its dim is the robot's n and, when params->lower is NULL, the bounds
- * are the joint limits. work: mg_alo_workspace_bytes(n, n_agents) bytes. Outputs errors[runs], q_best[runs*n],
- * curves[runs*max_iter] (best error after each iteration; may be NULL). Returns 0, or 1 on invalid input. */
-int mg_ik_alo_study(const mg_ik_robot *robot, const double *target, const mg_alo_params *params, uint64_t seed,
-                    int runs, void *work, double *errors, double *q_best, double *curves);
 /* cdef-end */
 
 #endif

@@ -1,4 +1,4 @@
-"""Pinching simulations through the runtime C (runtime/c/pinch.c) over a model's generated functions.
+"""Pinching simulations through the runtime C (runtime/c/pinching_sim.c) over a model's generated functions.
 
     res = simulate("yoshida2010_pinching", duration=5.0, method="rk4")
     res.final_state(), res.multipliers[-1], res.max_violation, res.seconds
@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import native
-from .loader import load
+from .. import native
+from ..loader import load
 
 FUNCTIONS = {  # struct field (= generated function) -> cffi type
-    "dynamics_terms": "mg_pinch_fn5_7", "constraint_residual": "mg_pinch_fn3", "contact_jacobian": "mg_pinch_fn2",
+    "dynamics_terms": "mg_pinching_fn5_7", "constraint_residual": "mg_pinching_fn3", "contact_jacobian": "mg_pinching_fn2",
 }
 
 
@@ -72,10 +72,10 @@ class Result:
 
 
 def model_struct(m, alpha: float, beta: float):
-    """A filled ``mg_pinch_model`` (cffi struct, kept alive by the returned object)."""
+    """A filled ``mg_pinching_model`` (cffi struct, kept alive by the returned object)."""
     lib = native.lib()
     ffi = native.ffi
-    s = ffi.new("mg_pinch_model *")
+    s = ffi.new("mg_pinching_model *")
     meta = m.metadata
     s.nq = len(meta["coordinates"])
     s.n1 = meta["finger_dofs"][0]
@@ -107,26 +107,26 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     before = m.constraint_residual(np.frombuffer(ffi.buffer(q), float), np.frombuffer(ffi.buffer(s), float),
                                    np.zeros(2))[[0, 1, 4, 5]].tolist()
     res4 = ffi.new("double[4]")
-    code = lib.mg_pinch_init(st, q, s, free, 1e-14, 50, res4)
+    code = lib.mg_pinching_init(st, q, s, free, 1e-14, 50, res4)
     if code:
-        raise PinchError(f"{m.name}: initialisation failed: {ffi.string(lib.mg_pinch_status_text(code)).decode()}"
+        raise PinchError(f"{m.name}: initialisation failed: {ffi.string(lib.mg_status_text(code)).decode()}"
                          f" (residuals Q1, Q2, T1, T2 = {list(res4)})")
     z = ffi.new("double[]", list(q) + list(s) + [0.0] * nq)
-    width = lib.mg_pinch_sample_width(nq)
-    rep = ffi.new("mg_pinch_report *")
+    width = lib.mg_pinching_sample_width(nq)
+    rep = ffi.new("mg_pinching_report *")
     if method == "rk4":
         h = sim["step"] if step is None else step
         every = max(1, int(round(sample_dt / h)))
         cap = int(np.ceil(duration / h / every)) + 3
         buf = ffi.new("double[]", cap * width)
         t0 = time.perf_counter()
-        code = lib.mg_pinch_rk4(st, z, duration, h, every, buf, cap, rep)
+        code = lib.mg_pinching_rk4(st, z, duration, h, every, buf, cap, rep)
         secs = time.perf_counter() - t0
     elif method == "dopri":
         cap = int(np.ceil(duration / sample_dt)) + 3
         buf = ffi.new("double[]", cap * width)
         t0 = time.perf_counter()
-        code = lib.mg_pinch_dopri(st, z, duration, sim["rtol"] if rtol is None else rtol,
+        code = lib.mg_pinching_dopri(st, z, duration, sim["rtol"] if rtol is None else rtol,
                                   sim["atol"] if atol is None else atol, 1e-4, sample_dt, buf, cap, rep)
         secs = time.perf_counter() - t0
     else:
@@ -134,7 +134,7 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     rows = np.frombuffer(ffi.buffer(buf), float).reshape(cap, width)[:rep.nsamples].copy()
     nz = 2 * nq + 2
     result = Result(
-        model=m.name, method=method, status=code, status_text=ffi.string(lib.mg_pinch_status_text(code)).decode(),
+        model=m.name, method=method, status=code, status_text=ffi.string(lib.mg_status_text(code)).decode(),
         t=rows[:, 0], z=rows[:, 1:1 + nz], multipliers=rows[:, 1 + nz:5 + nz], kinetic=rows[:, 5 + nz],
         potential=rows[:, 6 + nz], violation=rows[:, 7 + nz], max_violation=rep.max_violation,
         max_energy_rise=rep.max_energy_rise, energy0=rep.energy0, steps=rep.steps, rejected=rep.rejected,

@@ -18,7 +18,7 @@ from ..loader import load
 
 
 def add_parser(sub):
-    p = sub.add_parser("pinch", help="two fingers pinching an object: blind-grasping simulation (Yoshida 2010)",
+    p = sub.add_parser("pinching", aliases=["pinch"], help="two fingers pinching an object: blind-grasping simulation (Yoshida 2010)",
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a pinching model (name in models/ or a .toml path)")
     p.add_argument("--duration", type=float, default=None, help="simulated time in s (default: the model's, 5)")
@@ -32,7 +32,7 @@ def add_parser(sub):
 
 
 def _report(m, res, method, duration) -> dict:
-    from ..pinch import equilibrium_identities
+    from ..pinching.sim import equilibrium_identities
     meta = m.metadata
     n1, nq = meta["finger_dofs"][0], len(meta["coordinates"])
     z, lam = res.z[-1], res.multipliers[-1]
@@ -73,7 +73,7 @@ class _CasadiAdapter:
 
 
 def run(args) -> int:
-    from ..pinch import PinchError, simulate
+    from ..pinching.sim import PinchError, simulate
     m = load(args.model)
     if m.manifest["kind"] != "pinching":
         raise UsageError(f"{m.name} is a {m.manifest['kind']} model; pinch takes a pinching model")
@@ -82,7 +82,7 @@ def run(args) -> int:
         raise UsageError(f"--duration must be a number of seconds in (0, 3600], got {args.duration}")
     code = 0
     if args.method == "casadi":
-        from ..pinch_casadi import simulate as simulate_casadi
+        from ..pinching.cvodes import simulate as simulate_casadi
         res = _CasadiAdapter(m, simulate_casadi(m, duration))
     else:
         try:
@@ -93,7 +93,7 @@ def run(args) -> int:
             res, code = e.result, 1
     report = _report(m, res, args.method, duration)
     if not args.no_plots:
-        from ..pinch_plots import write_plots
+        from ..pinching.plots import write_plots
         report["plots"] = [str(p) for p in write_plots(m, res, Path(args.out))]
     if args.json:
         emit_json(report)

@@ -16,7 +16,7 @@ in double precision would be hopeless, so the elimination stops one step earlier
    candidates are polished by Newton on (4) and then, for real ones, on the original distances (3).
 
 The numeric kernels of step 4 (back-substitution, Newton on (4), Newton on det (18)) run in C
-(runtime/c/vgt.c, class Kernels) over all candidates in one call; the NumPy versions stay as the
+(runtime/c/vgt_offload.c, class Kernels) over all candidates in one call; the NumPy versions stay as the
 ``reference`` method.
 
 Half-angles at infinity (an angle of pi) are avoided by solving in rotated half-angles
@@ -359,11 +359,11 @@ class NumpyKernels:
 
 
 class Kernels:
-    """The numeric kernels of runtime/c/vgt.c for back-substitution and polishing (same algorithms as the
+    """The numeric kernels of runtime/c/vgt_offload.c for back-substitution and polishing (same algorithms as the
     NumPy functions above, which stay as the ``reference`` method): one C call over all candidates."""
 
     def __init__(self):
-        from . import native
+        from .. import native
         self.ffi, self.lib = native.ffi, native.lib()
 
     def _d(self, a):
@@ -452,7 +452,7 @@ class Result:
 class Solver:
     """All inverse-kinematics solutions for one compiled model (generated functions from runtime.load).
 
-    method "fast" (default): the numeric kernels in C (runtime/c/vgt.c: back-substitution, Newton on (4),
+    method "fast" (default): the numeric kernels in C (runtime/c/vgt_offload.c: back-substitution, Newton on (4),
     Newton on det (18) with deflation), the eigenvalues from QZ on the unexpanded pencil (accurate
     enough that no root refinement is needed before back-substitution), the root refinement and
     deflation only when the first pass leaves roots unexplained.  method "reference": the NumPy
@@ -464,7 +464,7 @@ class Solver:
     METHODS = ("fast", "reference")
 
     def __init__(self, model=NAME, method: str = "fast", offsets=None):
-        from . import load
+        from .. import load
         if method not in self.METHODS:
             raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
         self.m = load(model) if isinstance(model, (str, bytes)) or hasattr(model, "__fspath__") else model
@@ -824,13 +824,13 @@ def half_angles(angles) -> list:
 
 
 class Native:
-    """The runtime C of runtime/c/vgt.c (tracking step, trajectory, forward kinematics) for one model."""
+    """The runtime C of runtime/c/vgt_track.c (tracking step, trajectory, forward kinematics) for one model."""
 
-    STATUS = {0: "converged", 1: "invalid input", 2: "not converged", 3: "model evaluation failed",
-              4: "singular Jacobian (branch point)"}
+    STATUS = {0: "converged", 3: "invalid input", 5: "not converged", 4: "model evaluation failed",
+              6: "singular Jacobian (branch point)"}   # mg_status.h
 
     def __init__(self, m):
-        from . import native
+        from .. import native
         self.ffi, self.lib, self.m = native.ffi, native.lib(), m
         f = self.ffi.new("mg_vgt_model *")
         f.constraint_residual = self.ffi.cast("mg_vgt_constraint_fn", m.fnptr("constraint_residual"))

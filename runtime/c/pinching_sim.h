@@ -14,45 +14,38 @@
  * phi = (Q1, Q2, Rbar1 - Rbar1(0), Rbar2 - Rbar2(0)): normal contact and integrated rolling; the Baumgarte
  * terms make the constraint error obey phi'' + 2 alpha phi' + beta^2 phi = 0 (alpha = beta: critically damped,
  * time constant 1/beta).  Tangency T_i is kept by s_rate itself (T' = -gain T, gain baked in at derivation).
- * Every function returns an MG_PINCH_* status.  On contact loss z is the first accepted state with f_i <= 0;
+ * Every function returns a status of mg_status.h (MG_OK, MG_E_ARGUMENT, MG_E_EVALUATION, MG_E_SINGULAR,
+ * MG_E_CONTACT_LOST, MG_E_NOT_CONVERGED, MG_E_STEP_TOO_SMALL).  On contact loss z is the first accepted state with f_i <= 0;
  * on any other failure z stays at the last good step (never NaN).
  */
-#ifndef MG_PINCH_H
-#define MG_PINCH_H
+#ifndef MG_PINCHING_SIM_H
+#define MG_PINCHING_SIM_H
+#include "mg_status.h"
 
-#define MG_PINCH_MAX_Q 16
+#define MG_PINCHING_MAX_Q 16
 
 /* cdef-begin */
-enum {
-    MG_PINCH_OK = 0,
-    MG_PINCH_EVAL_FAILED = 1,    /* a generated function returned non-zero (non-finite input or output) */
-    MG_PINCH_SINGULAR = 2,       /* KKT (or Newton) matrix singular to working precision */
-    MG_PINCH_CONTACT_LOST = 3,   /* f1 <= 0 or f2 <= 0: a finger would leave the object */
-    MG_PINCH_NO_CONVERGENCE = 4, /* Newton initialisation did not converge */
-    MG_PINCH_STEP_TOO_SMALL = 5, /* adaptive step fell below 1e-14 * (t_end - t0) */
-    MG_PINCH_BAD_ARGUMENT = 6
-};
 
-typedef int (*mg_pinch_fn2)(const double *a, const double *b, double *out);
-typedef int (*mg_pinch_fn3)(const double *a, const double *b, const double *c, double *out);
-typedef int (*mg_pinch_fn5_7)(const double *q, const double *arc, const double *u, const double *p0,
+typedef int (*mg_pinching_fn2)(const double *a, const double *b, double *out);
+typedef int (*mg_pinching_fn3)(const double *a, const double *b, const double *c, double *out);
+typedef int (*mg_pinching_fn5_7)(const double *q, const double *arc, const double *u, const double *p0,
                               const double *rbar0, double *M, double *rhs, double *A, double *bias, double *phi,
                               double *sdot, double *potential);
 
 typedef struct {
-    int nq;                              /* generalised coordinates, 5 <= nq <= MG_PINCH_MAX_Q */
+    int nq;                              /* generalised coordinates, 5 <= nq <= MG_PINCHING_MAX_Q */
     int n1;                              /* joints of finger 1; finger 2 has nq - 3 - n1 */
-    mg_pinch_fn5_7 dynamics_terms;       /* (q, arc, u, p0, rbar0) -> M[nq*nq], F+tau[nq], A[4*nq], bias[4],
+    mg_pinching_fn5_7 dynamics_terms;       /* (q, arc, u, p0, rbar0) -> M[nq*nq], F+tau[nq], A[4*nq], bias[4],
                                             phi[6], sdot[2], potential[1] */
-    mg_pinch_fn3 constraint_residual;    /* (q, arc, rbar0) -> phi[6] = Q1 Q2 R1 R2 T1 T2 */
-    mg_pinch_fn2 contact_jacobian;       /* (q, arc) -> G[4*(nq+2)] = d(Q1 Q2 T1 T2)/d(q, arc) */
+    mg_pinching_fn3 constraint_residual;    /* (q, arc, rbar0) -> phi[6] = Q1 Q2 R1 R2 T1 T2 */
+    mg_pinching_fn2 contact_jacobian;       /* (q, arc) -> G[4*(nq+2)] = d(Q1 Q2 T1 T2)/d(q, arc) */
     double alpha, beta;                  /* Baumgarte gains, 1/s */
-    double p0[2];                        /* tip angles at t = 0 (set by mg_pinch_init) */
-    double rbar0[2];                     /* integrated rolling constraints at t = 0 (set by mg_pinch_init) */
-} mg_pinch_model;
+    double p0[2];                        /* tip angles at t = 0 (set by mg_pinching_init) */
+    double rbar0[2];                     /* integrated rolling constraints at t = 0 (set by mg_pinching_init) */
+} mg_pinching_model;
 
 typedef struct {
-    int status;              /* MG_PINCH_* */
+    int status;              /* mg_status.h code */
     double t;                /* time reached */
     long steps;              /* accepted steps */
     long rejected;           /* rejected steps (adaptive only) */
@@ -62,30 +55,29 @@ typedef struct {
     double energy0;          /* kinetic + potential at the start, J */
     double lam[4];           /* f1, f2, lambda1, lambda2 at t */
     int nsamples;            /* rows written to the sample buffer */
-} mg_pinch_report;
+} mg_pinching_report;
 
-/* Samples: each row is [t, z (2 nq + 2), lam (4), kinetic, potential, max|phi|]; mg_pinch_sample_width(nq). */
-int mg_pinch_sample_width(int nq);
+/* Samples: each row is [t, z (2 nq + 2), lam (4), kinetic, potential, max|phi|]; mg_pinching_sample_width(nq). */
+int mg_pinching_sample_width(int nq);
 
 /* Consistent initialisation: minimum-norm Newton on (Q1, Q2, T1, T2) moving only the entries of (q, s) whose
  * free[k] != 0; then sets m->p0 and m->rbar0.  residual[4] (may be NULL) receives the final residuals. */
-int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
+int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
                   double *residual);
 
 /* zdot = dz/dt and lam (may be NULL) at state z. */
-int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam);
+int mg_pinching_rhs(const mg_pinching_model *m, const double *z, double *zdot, double *lam);
 
 /* Fixed-step classical RK4 from t = 0 to t_end with step h; z is updated in place.  A sample row is written
  * every sample_every steps (and at the start) while capacity rows remain. */
-int mg_pinch_rk4(const mg_pinch_model *m, double *z, double t_end, double h, int sample_every,
-                 double *samples, int capacity, mg_pinch_report *report);
+int mg_pinching_rk4(const mg_pinching_model *m, double *z, double t_end, double h, int sample_every,
+                 double *samples, int capacity, mg_pinching_report *report);
 
 /* Adaptive Dormand-Prince 5(4) with error per component atol + rtol |z|; first step h0.  A sample row is
  * written after the first accepted step at or after each multiple of sample_dt. */
-int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol, double atol, double h0,
-                   double sample_dt, double *samples, int capacity, mg_pinch_report *report);
+int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, double rtol, double atol, double h0,
+                   double sample_dt, double *samples, int capacity, mg_pinching_report *report);
 
-const char *mg_pinch_status_text(int status);
 /* cdef-end */
 
 #endif

@@ -1,11 +1,11 @@
-/* Numeric inverse kinematics; see ik.h. */
-#include "ik.h"
+/* Numeric inverse kinematics of serial arms; see serial_ik.h. */
+#include "serial_ik.h"
 #include "alo.h"
 
 #include <math.h>
 #include <stddef.h>
 
-#define MAXN MG_IK_MAX_JOINTS
+#define MAXN MG_SERIAL_IK_MAX_JOINTS
 #define TWO_PI 6.283185307179586476925
 /* An attempt whose last STALL_STEPS accepted steps each kept more than STALL_RATIO of the cost is at (or crawling
  * into) a local minimum with a nonzero residual: it ends, and the next restart begins sooner. */
@@ -22,7 +22,7 @@
 #endif
 
 typedef struct {
-    const mg_ik_robot *robot;
+    const mg_serial_ik_robot *robot;
     int dim;               /* 3 or 6 residuals */
     double p_target[3];
     double R_target[9];
@@ -39,7 +39,7 @@ typedef struct {
     double J[6 * MAXN];
 } state;
 
-void mg_ik_default_options(mg_ik_options *o)
+void mg_serial_ik_default_options(mg_serial_ik_options *o)
 {
     o->max_iter = 30;
     o->max_restarts = 30;
@@ -201,7 +201,7 @@ void mg_rotation_vector(const double *R, double *w)
 
 /* ---- joints ------------------------------------------------------------------------------------------------- */
 
-static int spans_turn(const mg_ik_robot *r, int j)
+static int spans_turn(const mg_serial_ik_robot *r, int j)
 {
     return r->revolute[j] && r->upper[j] - r->lower[j] >= TWO_PI - 1e-9;
 }
@@ -210,7 +210,7 @@ static int spans_turn(const mg_ik_robot *r, int j)
  * clamped (the step then differs from the one computed). */
 static int project(const problem *pb, double *q)
 {
-    const mg_ik_robot *r = pb->robot;
+    const mg_serial_ik_robot *r = pb->robot;
     int j, clamped = 0;
     for (j = 0; j < r->n; ++j) {
         if (pb->wraps[j]) {
@@ -329,7 +329,7 @@ static int jacobian(const problem *pb, state *s)
     return 0;
 }
 
-static int converged(const problem *pb, const mg_ik_options *o, const state *s)
+static int converged(const problem *pb, const mg_serial_ik_options *o, const state *s)
 {
     return s->position_error < o->tol_position && (pb->dim == 3 || s->orientation_error < o->tol_orientation);
 }
@@ -339,10 +339,10 @@ static int converged(const problem *pb, const mg_ik_options *o, const state *s)
 /* One attempt from s->q (already within limits, s evaluated). Returns 0 converged, 2 not converged, 3 model
  * failure; s holds the last accepted iterate. Trial points are evaluated with the fused kernel when the robot has
  * it, so an accepted trial brings its Jacobian along; two state buffers swap instead of being copied. */
-KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *iterations, int m, int n)
+KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s, int *iterations, int m, int n)
 {
-    const mg_ik_robot *r = pb->robot;
-    int it, i, j, size, status = 2, stalled = 0;
+    const mg_serial_ik_robot *r = pb->robot;
+    int it, i, j, size, status = MG_E_NOT_CONVERGED, stalled = 0;
     double G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0, ratio = 1.0;
     state other, *cur = s, *trial = &other, *swap;
 
@@ -354,7 +354,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *
         double pred, Jdq, gain, gnorm = 0.0, diag = 0.0;
         int accepted = 0, clipped = 0;
         if (jacobian(pb, cur)) {
-            status = 3;
+            status = MG_E_EVALUATION;
             break;
         }
         J = cur->J;
@@ -402,7 +402,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *
                 for (j = 0; j < n; ++j) pred += 0.5 * (g[j] + lambda * dq[j]) * dq[j];
             }
             if (evaluate_mn(pb, trial, 1, NULL, m, n)) {
-                status = 3;
+                status = MG_E_EVALUATION;
                 goto done;
             }
             if (trial->cost < cur->cost) {
@@ -418,7 +418,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_ik_options *o, state *s, int *
                 trial = swap;
                 accepted = 1;
                 if (converged(pb, o, cur)) {
-                    status = 0;
+                    status = MG_OK;
                     goto done;
                 }
                 if (stalled >= STALL_STEPS) goto done;   /* a local minimum: restart sooner */
@@ -435,7 +435,7 @@ done:
     return status;
 }
 
-static int levenberg_marquardt(const problem *pb, const mg_ik_options *o, state *s, int *iterations)
+static int levenberg_marquardt(const problem *pb, const mg_serial_ik_options *o, state *s, int *iterations)
 {
     int m = pb->dim, n = pb->robot->n;
     if (m == 6 && n == 6) return lm_attempt(pb, o, s, iterations, 6, 6);
@@ -472,7 +472,7 @@ static double manifold_step(const problem *pb, const double *q_seed, state *cur)
 /* Move a converged position solution along the solution manifold to the point nearest q_seed (Gauss-Newton on
  * min |q - q_seed|^2 s.t. p(q) = p_target), then back onto the manifold by Newton steps. The result replaces
  * the LM solution only if it meets the tolerance and is nearer the seed. */
-static void nearest_solution(const problem *pb, const mg_ik_options *o, const double *q_seed, state *s,
+static void nearest_solution(const problem *pb, const mg_serial_ik_options *o, const double *q_seed, state *s,
                              int *iterations)
 {
     int n = pb->robot->n, k;
@@ -523,7 +523,7 @@ static void candidate_insert(candidates *c, int index, double d)
 static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
 {
     enum { BLOCK = 64 };
-    const mg_ik_robot *r = pb->robot;
+    const mg_serial_ik_robot *r = pb->robot;
     const double *T0 = r->seed_pose;
     double d[BLOCK], w[9], base, worst;
     int k0, k, count, i, ori = pb->dim == 6;
@@ -554,7 +554,7 @@ static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
 
 /* ---- solve ------------------------------------------------------------------------------------------------- */
 
-static int valid_robot(const mg_ik_robot *r)
+static int valid_robot(const mg_serial_ik_robot *r)
 {
     int j;
     if (!r || r->n < 1 || r->n > MAXN || !r->fk_pose || !r->jacobian || !r->lower || !r->upper || !r->revolute)
@@ -616,27 +616,27 @@ static int orientation_scale(problem *pb, const double *q, double *T, double *J)
     return fused;
 }
 
-int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim, const double *target,
-                const double *q_seed, double *q_out, mg_ik_result *result)
+int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, const double *target,
+                const double *q_seed, double *q_out, mg_serial_ik_result *result)
 {
-    mg_ik_options defaults;
-    const mg_ik_options *o = options;
+    mg_serial_ik_options defaults;
+    const mg_serial_ik_options *o = options;
     problem pb;
     state s, best;
     mg_rng rng;
     double start[MAXN], T_start[16];
-    int attempt, status = 2, j, have_best = 0, have_start = 0, use_table;
+    int attempt, status = MG_E_NOT_CONVERGED, j, have_best = 0, have_start = 0, use_table;
     candidates table;
 
     result->success = 0;
-    result->status = 1;
+    result->status = MG_E_ARGUMENT;
     result->iterations = 0;
     result->attempts = 0;
     result->position_error = HUGE_VAL;
     result->orientation_error = dim == 6 ? HUGE_VAL : 0.0;
-    if (!valid_robot(robot) || (dim != 3 && dim != 6) || !target || !q_seed || !q_out) return 1;
+    if (!valid_robot(robot) || (dim != 3 && dim != 6) || !target || !q_seed || !q_out) return MG_E_ARGUMENT;
     if (!o) {
-        mg_ik_default_options(&defaults);
+        mg_serial_ik_default_options(&defaults);
         o = &defaults;
     }
     pb.robot = robot;
@@ -646,7 +646,7 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
     }
     project(&pb, start);
     for (j = 0; j < robot->n; ++j) q_out[j] = start[j];
-    if (!set_target(&pb, dim, target)) return 1;
+    if (!set_target(&pb, dim, target)) return MG_E_ARGUMENT;
     if (dim == 6) have_start = orientation_scale(&pb, start, T_start, s.J);
 
     use_table = robot->n_seeds > 0 && robot->seed_q && robot->seed_pose && (dim == 6 || !o->nearest);
@@ -668,7 +668,7 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
         /* T_start (and the raw Jacobian orientation_scale left in s.J) only for the first attempt: a restart from
          * the seed (the table's candidate list holds it) finds s.J overwritten */
         if (evaluate_mn(&pb, &s, 1, attempt == 0 && have_start ? T_start : NULL, dim, robot->n)) {
-            status = 3;
+            status = MG_E_EVALUATION;
             continue;
         }
         if (attempt == 0 && use_table) {
@@ -683,80 +683,42 @@ int mg_ik_solve(const mg_ik_robot *robot, const mg_ik_options *options, int dim,
                 }
                 project(&pb, s.q);
                 if (evaluate_mn(&pb, &s, 1, NULL, dim, robot->n)) {
-                    status = 3;
+                    status = MG_E_EVALUATION;
                     continue;
                 }
             }
         }
         status = levenberg_marquardt(&pb, o, &s, &result->iterations);
-        if (status != 3 && (!have_best || s.cost < best.cost)) {
+        if (status != MG_E_EVALUATION && (!have_best || s.cost < best.cost)) {
             best = s;
             have_best = 1;
         }
-        if (status == 0) break;
+        if (status == MG_OK) break;
     }
     if (!have_best) {
-        result->status = 3;
-        return 3;
+        result->status = MG_E_EVALUATION;
+        return MG_E_EVALUATION;
     }
-    if (status == 0 && dim == 3 && o->nearest && robot->n > 3)
+    if (status == MG_OK && dim == 3 && o->nearest && robot->n > 3)
         nearest_solution(&pb, o, start, &best, &result->iterations);
     for (j = 0; j < robot->n; ++j) q_out[j] = best.q[j];
     result->success = converged(&pb, o, &best);
-    result->status = result->success ? 0 : 2;
+    result->status = result->success ? MG_OK : MG_E_NOT_CONVERGED;
     result->position_error = best.position_error;
     result->orientation_error = best.orientation_error;
     return result->status;
 }
 
-long mg_ik_solve_batch(const mg_ik_robot *robot, const mg_ik_options *options, int dim, long count,
+long mg_serial_ik_solve_batch(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, long count,
                        const double *targets, const double *q_seeds, long seed_stride, double *q_out,
-                       mg_ik_result *results)
+                       mg_serial_ik_result *results)
 {
     long i, successes = 0;
     int n = robot ? robot->n : 0, width = dim == 6 ? 16 : 3;
     for (i = 0; i < count; ++i) {
-        mg_ik_solve(robot, options, dim, targets + i * width, q_seeds + i * seed_stride, q_out + i * n,
+        mg_serial_ik_solve(robot, options, dim, targets + i * width, q_seeds + i * seed_stride, q_out + i * n,
                     results + i);
         successes += results[i].success;
     }
     return successes;
-}
-
-/* ---- the paper's ALO study ------------------------------------------------------------------------------------ */
-
-double mg_ik_position_error(const double *q, void *ctx)
-{
-    const mg_ik_alo_objective *c = (const mg_ik_alo_objective *)ctx;
-    double p[3], dx, dy, dz;
-    if (c->robot->fk_position(q, p) != 0) return HUGE_VAL;
-    dx = p[0] - c->target[0];
-    dy = p[1] - c->target[1];
-    dz = p[2] - c->target[2];
-    return sqrt(dx * dx + dy * dy + dz * dz);
-}
-
-int mg_ik_alo_study(const mg_ik_robot *robot, const double *target, const mg_alo_params *params, uint64_t seed,
-                    int runs, void *work, double *errors, double *q_best, double *curves)
-{
-    mg_ik_alo_objective ctx;
-    mg_alo_params p;
-    mg_rng rng;
-    int run, i;
-    if (!robot || !robot->fk_position || !params || !target || !work || !errors || !q_best || runs < 0) return 1;
-    ctx.robot = robot;
-    for (i = 0; i < 3; ++i) ctx.target[i] = target[i];
-    p = *params;
-    p.dim = robot->n;
-    if (!p.lower || !p.upper) {
-        p.lower = robot->lower;
-        p.upper = robot->upper;
-    }
-    for (run = 0; run < runs; ++run) {
-        mg_rng_seed(&rng, seed, (uint64_t)run);
-        if (mg_alo_run(&p, mg_ik_position_error, &ctx, &rng, work, q_best + (size_t)run * (size_t)robot->n, errors + run,
-                       curves ? curves + (size_t)run * (size_t)p.max_iter : NULL))
-            return 1;
-    }
-    return 0;
 }

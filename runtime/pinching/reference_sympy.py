@@ -2,7 +2,7 @@
 
 The slow, independent reference route: it never touches the generated C or CasADi code.  Used by the tests
 (as an oracle for the generated code) and by bench/bench_pinching.py (as the SciPy ``solve_ivp`` baseline).
-The algorithm is the one of runtime/c/pinch.c, written in NumPy.
+The algorithm is the one of runtime/c/pinching_sim.c, written in NumPy.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The independent route: the generated CasADi functions integrated by CasADi's CVODES.
 
-Same equations as runtime/c/pinch.c (KKT solve with Baumgarte terms, s' from ``s_rate``), but every number
+Same equations as runtime/c/pinching_sim.c (KKT solve with Baumgarte terms, s' from ``s_rate``), but every number
 comes from the CasADi rebuild of the spec (``generated/<model>/<model>_casadi.py``) and the integration from
 SUNDIALS CVODES (BDF, Newton), so it shares neither code nor algorithm with the C runtime.  Consistent
 initial values are computed here too (Newton over the CasADi functions) rather than taken from the C.
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .loader import load
+from ..loader import load
 
 
 @dataclass

@@ -1,8 +1,8 @@
-"""Inverse kinematics of serial arms from Python: the runtime C solvers (runtime/c/ik.c, alo.c) over a loaded
+"""Inverse kinematics of serial arms from Python: the runtime C solvers (runtime/c/serial_ik.c, alo.c) over a loaded
 model's generated ``fk_pose``, ``fk_position`` and ``jacobian_geometric``.
 
     m = runtime.load("toz2017_offset_wrist")
-    ik = runtime.ik.Solver(m)                                # seed_table=K: starts from a table (off: not faster)
+    ik = runtime.serial.ik.Solver(m)                                # seed_table=K: starts from a table (off: not faster)
     r = ik.solve(position=[21.17, -57.21, 276.44])          # Result(q, success, position_error, ...)
     b = ik.solve_batch(T_array)                              # (N, 4, 4) poses, looped in C
     errors, q, curves = ik.alo_study(target, runs=30)        # the paper's protocol, in C
@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import native
+from .. import native
 
-MAX_JOINTS = 16   # MG_IK_MAX_JOINTS in runtime/c/ik.h
+MAX_JOINTS = 16   # MG_SERIAL_IK_MAX_JOINTS in runtime/c/serial_ik.h
 
 
 @dataclass
@@ -87,7 +87,7 @@ class Solver:
         self.home = np.asarray(meta.get("home", [0.0] * self.n), dtype=float)
         self.lib = native.lib()
         ffi = native.ffi
-        self._robot = ffi.new("mg_ik_robot *")
+        self._robot = ffi.new("mg_serial_ik_robot *")
         self._robot.n = self.n
         self._robot.fk_pose = ffi.cast("mg_kernel_fn", model.fnptr("fk_pose"))
         self._robot.fk_position = ffi.cast("mg_kernel_fn", model.fnptr("fk_position"))
@@ -106,7 +106,7 @@ class Solver:
         ``count - 1`` points of a Halton sequence over the joint box, with their poses from the generated
         ``fk_pose`` (one batch call). Pose problems, and position problems with ``nearest=0``, then start from
         whichever of the seed and the table entries is nearest the target in pose space, and restart from the
-        next-nearest entries before random samples (see mg_ik_robot in runtime/c/ik.h). Deterministic."""
+        next-nearest entries before random samples (see mg_serial_ik_robot in runtime/c/serial_ik.h). Deterministic."""
         count = int(count)
         if count < 0:
             raise ValueError("seed_table: a count >= 0")
@@ -126,9 +126,9 @@ class Solver:
 
     # -- options ---------------------------------------------------------------------------------------------
     def options(self, **overrides):
-        """A C ``mg_ik_options`` with the defaults of mg_ik_default_options, updated by keyword."""
-        o = native.ffi.new("mg_ik_options *")
-        self.lib.mg_ik_default_options(o)
+        """A C ``mg_serial_ik_options`` with the defaults of mg_serial_ik_default_options, updated by keyword."""
+        o = native.ffi.new("mg_serial_ik_options *")
+        self.lib.mg_serial_ik_default_options(o)
         for key, value in overrides.items():
             if not hasattr(o, key):
                 raise TypeError(f"unknown IK option {key!r}")
@@ -152,12 +152,12 @@ class Solver:
         target = np.ascontiguousarray(target)
         q0 = self._seed(seed_q)
         q = np.empty(self.n)
-        res = native.ffi.new("mg_ik_result *")
+        res = native.ffi.new("mg_serial_ik_result *")
         o = self.options(**options)
         t0 = time.perf_counter()
-        status = self.lib.mg_ik_solve(self._robot, o, dim, _ptr(target), _ptr(q0), _ptr(q), res)
+        status = self.lib.mg_serial_ik_solve(self._robot, o, dim, _ptr(target), _ptr(q0), _ptr(q), res)
         seconds = time.perf_counter() - t0
-        if status == 1:
+        if status == self.lib.MG_E_ARGUMENT:
             raise ValueError("invalid IK input: the target must be finite and a pose a rigid transform "
                              "(orthonormal rotation, det +1, last row 0 0 0 1)")
         return Result(q, bool(res.success), float(res.position_error),
@@ -184,12 +184,12 @@ class Solver:
         else:
             seeds, stride = self._seed(seed_q), 0
         q = np.empty((count, self.n))
-        res = native.ffi.new("mg_ik_result[]", max(count, 1))
+        res = native.ffi.new("mg_serial_ik_result[]", max(count, 1))
         o = self.options(**options)
         t0 = time.perf_counter()
-        self.lib.mg_ik_solve_batch(self._robot, o, dim, count, _ptr(t), _ptr(seeds), stride, _ptr(q), res)
+        self.lib.mg_serial_ik_solve_batch(self._robot, o, dim, count, _ptr(t), _ptr(seeds), stride, _ptr(q), res)
         seconds = time.perf_counter() - t0
-        raw = np.frombuffer(native.ffi.buffer(res, native.ffi.sizeof("mg_ik_result") * count),
+        raw = np.frombuffer(native.ffi.buffer(res, native.ffi.sizeof("mg_serial_ik_result") * count),
                             dtype=np.dtype([("success", np.intc), ("status", np.intc), ("iterations", np.intc),
                                             ("attempts", np.intc), ("position_error", float),
                                             ("orientation_error", float)]))
@@ -215,7 +215,7 @@ class Solver:
         params.lower = params.upper = native.ffi.NULL
         work = native.ffi.new("char[]", int(self.lib.mg_alo_workspace_bytes(self.n, ants)))
         t0 = time.perf_counter()
-        status = self.lib.mg_ik_alo_study(self._robot, _ptr(target), params, seed, runs, work, _ptr(errors),
+        status = self.lib.mg_serial_alo_study(self._robot, _ptr(target), params, seed, runs, work, _ptr(errors),
                                           _ptr(q), _ptr(curves))
         seconds = time.perf_counter() - t0
         if status:

@@ -5,14 +5,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..plots import plt, save
+
 MM = 1e3
-
-
-def _setup():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def _pose(m, q, s, ax, title):
@@ -47,7 +42,6 @@ def _pose(m, q, s, ax, title):
 
 def write_plots(m, res, out: Path) -> list[Path]:
     """Four PNG files in ``out``; returns their paths."""
-    plt = _setup()
     out.mkdir(parents=True, exist_ok=True)
     meta = m.metadata
     name = m.name
@@ -65,8 +59,7 @@ def write_plots(m, res, out: Path) -> list[Path]:
     fig.suptitle(f"{name}: two fingers pinching the object (cf. the paper's Fig. 6)")
     fig.tight_layout(rect=(0, 0.06, 1, 1))
     paths.append(out / f"{name}_poses.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save(fig, paths[-1])
 
     names = meta["coordinates"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True)
@@ -88,8 +81,7 @@ def write_plots(m, res, out: Path) -> list[Path]:
     a2.grid(alpha=0.3, which="both")
     fig.tight_layout()
     paths.append(out / f"{name}_velocities.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save(fig, paths[-1])
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
     a1.plot(t, lam[:, 0], label="f1 (finger 1 normal force)")
@@ -107,8 +99,7 @@ def write_plots(m, res, out: Path) -> list[Path]:
     a2.grid(alpha=0.3)
     fig.tight_layout()
     paths.append(out / f"{name}_multipliers.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save(fig, paths[-1])
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     axes[0, 0].plot(t, MM * z[:, nq], label="s1")
@@ -136,6 +127,5 @@ def write_plots(m, res, out: Path) -> list[Path]:
     fig.suptitle(f"{name}: arclength parameters, object angle, energy, constraints")
     fig.tight_layout()
     paths.append(out / f"{name}_states.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    save(fig, paths[-1])
     return paths

@@ -16,7 +16,7 @@ from ..loader import load
 
 
 def add_parser(sub):
-    p = sub.add_parser("truss", help="VGT truss: every inverse-kinematics solution and actuator lengths",
+    p = sub.add_parser("vgt", aliases=["truss"], help="VGT truss: every inverse-kinematics solution and actuator lengths",
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a vgt model name in models/ or a path to a model file")
     p.add_argument("--pose", help="16 comma-separated numbers: the 4x4 pose of the top frame, row-major "
@@ -35,7 +35,7 @@ def _solution_json(s, vgt):
 
 
 def run(args) -> int:
-    from .. import vgt
+    from ..vgt import solver as vgt
     m = load(args.model)
     if m.manifest["kind"] != "vgt":
         raise UsageError(f"{m.name} is a {m.manifest['kind']} model; truss takes a vgt model")
@@ -55,6 +55,7 @@ def run(args) -> int:
                "the pose is outside the workspace: no real solution (all solutions are complex)")
     picture = None
     if real and not args.no_plot:
+        from ..vgt.plots import draw
         picture = draw(m, res, Path(args.out) / f"{m.name}_truss.png")
     out = {"model": m.name, "pose": res.pose.tolist(), "pose_given": given.tolist(),
            "rotation_correction": res.rotation_correction, "warnings": notes,
@@ -80,41 +81,3 @@ def run(args) -> int:
     if picture:
         print(f"picture: {picture}")
     return 0
-
-
-def draw(m, res, path: Path) -> Path:
-    """One 3-D panel per real configuration: fixed triangles, actuated triangles (thick), links."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    meta = m.metadata
-    tri = {k: np.array(v) for k, v in meta["triangles"].items()}
-    R, t = res.pose[:3, :3], res.pose[:3, 3]
-    fixed = {"A1": tri["A1"], "B1": tri["B1"], "C1": tri["C1"],
-             "A4": R @ tri["A4"] + t, "B4": R @ tri["B4"] + t, "C4": R @ tri["C4"] + t}
-    links = [("A1", "A2"), ("C1", "A2"), ("A1", "B2"), ("B1", "B2"), ("B1", "C2"), ("C1", "C2"),
-             *[tuple(p) for p in meta["loop"]],
-             ("A3", "A4"), ("A3", "B4"), ("B3", "B4"), ("B3", "C4"), ("C3", "C4"), ("C3", "A4")]
-    n = len(res.real)
-    cols = min(n, 6)
-    rows = -(-n // cols)
-    fig = plt.figure(figsize=(2.6 * cols, 2.8 * rows))
-    for i, s in enumerate(res.real):
-        pts = dict(fixed)
-        pts.update(zip(("A2", "B2", "C2", "A3", "B3", "C3"), m.joint_positions(res.pose, s.angles)))
-        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
-        for names, style in ((("A1", "B1", "C1"), "k-"), (("A4", "B4", "C4"), "k-"),
-                             (("A2", "B2", "C2"), "r-"), (("A3", "B3", "C3"), "r-")):
-            loop = np.array([pts[p] for p in names + names[:1]])
-            ax.plot(*loop.T, style, lw=2)
-        for a, b in links:
-            seg = np.array([pts[a], pts[b]])
-            ax.plot(*seg.T, color="tab:blue", lw=0.8)
-        ax.set_title(f"#{i + 1}" + ("" if s.feasible else " (collapsed)"), fontsize=8)
-        ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
-    fig.suptitle(f"{m.name}: {n} real configurations (actuators red)", fontsize=10)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path

@@ -1,51 +1,37 @@
-/* Constrained dynamics of two fingers pinching an object; see pinch.h for the equations and conventions. */
-#include "pinch.h"
+/* Constrained dynamics of two fingers pinching an object; see pinching_sim.h for the equations and conventions. */
+#include "pinching_sim.h"
 #include "linalg.h"
 
 #include <math.h>
 #include <string.h>
 
-#define MAXQ MG_PINCH_MAX_Q
+#define MAXQ MG_PINCHING_MAX_Q
 #define MAXK (MAXQ + 4)
 #define MAXZ (2 * MAXQ + 2)
 
-const char *mg_pinch_status_text(int status)
-{
-    switch (status) {
-    case MG_PINCH_OK: return "ok";
-    case MG_PINCH_EVAL_FAILED: return "a generated function returned a non-finite value";
-    case MG_PINCH_SINGULAR: return "the KKT matrix is singular";
-    case MG_PINCH_CONTACT_LOST: return "contact lost: a normal force f_i fell to zero or below";
-    case MG_PINCH_NO_CONVERGENCE: return "consistent initialisation did not converge";
-    case MG_PINCH_STEP_TOO_SMALL: return "adaptive step size underflow";
-    case MG_PINCH_BAD_ARGUMENT: return "bad argument";
-    default: return "unknown status";
-    }
-}
+int mg_pinching_sample_width(int nq) { return 1 + (2 * nq + 2) + 4 + 3; }
 
-int mg_pinch_sample_width(int nq) { return 1 + (2 * nq + 2) + 4 + 3; }
-
-static int valid(const mg_pinch_model *m)
+static int valid(const mg_pinching_model *m)
 {
     return m && m->nq >= 5 && m->nq <= MAXQ && m->n1 >= 1 && m->n1 <= m->nq - 4 && m->dynamics_terms &&
            m->constraint_residual && m->contact_jacobian;
 }
 
-int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
+int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
                   double *residual)
 {
-    if (!valid(m) || !q || !s || !free_mask) return MG_PINCH_BAD_ARGUMENT;
+    if (!valid(m) || !q || !s || !free_mask) return MG_E_ARGUMENT;
     const int nq = m->nq, nz = nq + 2;
     double phi[6], G[4 * (MAXQ + 2)], zero[2] = {0.0, 0.0};
-    int status = MG_PINCH_NO_CONVERGENCE;
+    int status = MG_E_NOT_CONVERGED;
     for (int it = 0; it <= max_iter; ++it) {
-        if (m->constraint_residual(q, s, zero, phi)) return MG_PINCH_EVAL_FAILED;
+        if (m->constraint_residual(q, s, zero, phi)) return MG_E_EVALUATION;
         double g[4] = {phi[0], phi[1], phi[4], phi[5]}, worst = 0.0;
         for (int i = 0; i < 4; ++i) worst = fmax(worst, fabs(g[i]));
         if (residual) memcpy(residual, g, sizeof g);
-        if (worst <= tol) { status = MG_PINCH_OK; break; }
+        if (worst <= tol) { status = MG_OK; break; }
         if (it == max_iter) break;
-        if (m->contact_jacobian(q, s, G)) return MG_PINCH_EVAL_FAILED;
+        if (m->contact_jacobian(q, s, G)) return MG_E_EVALUATION;
         double ggt[16], y[4] = {g[0], g[1], g[2], g[3]};
         for (int i = 0; i < 4; ++i)
             for (int j = 0; j < 4; ++j) {
@@ -54,7 +40,7 @@ int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask,
                     if (free_mask[k]) acc += G[i * nz + k] * G[j * nz + k];
                 ggt[i * 4 + j] = acc;
             }
-        if (mg_lu_solve(4, ggt, y)) return MG_PINCH_SINGULAR;
+        if (mg_lu_solve(4, ggt, y)) return MG_E_SINGULAR;
         for (int k = 0; k < nz; ++k) {
             if (!free_mask[k]) continue;
             double d = 0.0;
@@ -65,20 +51,20 @@ int mg_pinch_init(mg_pinch_model *m, double *q, double *s, const int *free_mask,
     if (status) return status;
     m->p0[0] = m->p0[1] = 0.0;
     for (int k = 0; k < nq - 3; ++k) m->p0[k < m->n1 ? 0 : 1] += q[k];
-    if (m->constraint_residual(q, s, zero, phi)) return MG_PINCH_EVAL_FAILED;
+    if (m->constraint_residual(q, s, zero, phi)) return MG_E_EVALUATION;
     m->rbar0[0] = phi[2];
     m->rbar0[1] = phi[3];
-    return MG_PINCH_OK;
+    return MG_OK;
 }
 
 /* The right-hand side; obs (may be NULL) receives kinetic energy, potential and max |phi| at z. */
-static int eval_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam, double *obs)
+static int eval_rhs(const mg_pinching_model *m, const double *z, double *zdot, double *lam, double *obs)
 {
     const int nq = m->nq, nk = nq + 4;
     const double *q = z, *s = z + nq, *u = z + nq + 2;
     double K[MAXK * MAXK], rhs[MAXK], M[MAXQ * MAXQ], A[4 * MAXQ], F[MAXQ], bias[4], phi[6], pot;
     if (m->dynamics_terms(q, s, u, m->p0, m->rbar0, M, F, A, bias, phi, zdot + nq, &pot))
-        return MG_PINCH_EVAL_FAILED;
+        return MG_E_EVALUATION;
     if (obs) {
         double kin = 0.0, viol = 0.0;
         for (int i = 0; i < nq; ++i)
@@ -99,18 +85,18 @@ static int eval_rhs(const mg_pinch_model *m, const double *z, double *zdot, doub
         for (int j = 0; j < nq; ++j) au += A[r * nq + j] * u[j];
         rhs[nq + r] = -bias[r] - 2.0 * m->alpha * au - m->beta * m->beta * phi[r];
     }
-    int st = mg_lu_solve(nk, K, rhs) ? MG_PINCH_SINGULAR : MG_PINCH_OK;
+    int st = mg_lu_solve(nk, K, rhs) ? MG_E_SINGULAR : MG_OK;
     if (st) return st;
     memcpy(zdot, u, sizeof(double) * (size_t)nq);
     memcpy(zdot + nq + 2, rhs, sizeof(double) * (size_t)nq);
     if (lam) memcpy(lam, rhs + nq, 4 * sizeof(double));
-    if (!(rhs[nq] > 0.0) || !(rhs[nq + 1] > 0.0)) return MG_PINCH_CONTACT_LOST;
-    return MG_PINCH_OK;
+    if (!(rhs[nq] > 0.0) || !(rhs[nq + 1] > 0.0)) return MG_E_CONTACT_LOST;
+    return MG_OK;
 }
 
-int mg_pinch_rhs(const mg_pinch_model *m, const double *z, double *zdot, double *lam)
+int mg_pinching_rhs(const mg_pinching_model *m, const double *z, double *zdot, double *lam)
 {
-    if (!valid(m) || !z || !zdot) return MG_PINCH_BAD_ARGUMENT;
+    if (!valid(m) || !z || !zdot) return MG_E_ARGUMENT;
     return eval_rhs(m, z, zdot, lam, NULL);
 }
 
@@ -121,7 +107,7 @@ typedef struct {
 } tracker;
 
 /* Book-keeping after an accepted step: obs = (kinetic, potential, max|phi|) at z, from eval_rhs. */
-static void record(const mg_pinch_model *m, tracker *tr, mg_pinch_report *rep, double t, const double *z,
+static void record(const mg_pinching_model *m, tracker *tr, mg_pinching_report *rep, double t, const double *z,
                    const double *lam, const double *obs, int sample)
 {
     const int nz = 2 * m->nq + 2;
@@ -142,13 +128,13 @@ static void record(const mg_pinch_model *m, tracker *tr, mg_pinch_report *rep, d
     }
 }
 
-static void start(mg_pinch_report *rep, tracker *tr, const mg_pinch_model *m, double *samples, int capacity)
+static void start(mg_pinching_report *rep, tracker *tr, const mg_pinching_model *m, double *samples, int capacity)
 {
     memset(rep, 0, sizeof *rep);
     tr->e_prev = 0.0;
     tr->samples = samples;
     tr->capacity = capacity;
-    tr->width = mg_pinch_sample_width(m->nq);
+    tr->width = mg_pinching_sample_width(m->nq);
 }
 
 static void axpy(int n, double *out, const double *z, double h, const double *k)
@@ -159,35 +145,35 @@ static void axpy(int n, double *out, const double *z, double h, const double *k)
 /* The first failure among the stages; inside a step, a stage's lost contact is not yet a failure. */
 static int stage(int sofar, int st)
 {
-    if (sofar != MG_PINCH_OK) return sofar;
-    return st == MG_PINCH_CONTACT_LOST ? MG_PINCH_OK : st;
+    if (sofar != MG_OK) return sofar;
+    return st == MG_E_CONTACT_LOST ? MG_OK : st;
 }
 
-int mg_pinch_rk4(const mg_pinch_model *m, double *z, double t_end, double h, int sample_every,
-                 double *samples, int capacity, mg_pinch_report *report)
+int mg_pinching_rk4(const mg_pinching_model *m, double *z, double t_end, double h, int sample_every,
+                 double *samples, int capacity, mg_pinching_report *report)
 {
-    mg_pinch_report local;
-    mg_pinch_report *rep = report ? report : &local;
+    mg_pinching_report local;
+    mg_pinching_report *rep = report ? report : &local;
     tracker tr;
-    if (!valid(m) || !z || !(h > 0.0) || !(t_end >= 0.0) || sample_every < 1) return MG_PINCH_BAD_ARGUMENT;
+    if (!valid(m) || !z || !(h > 0.0) || !(t_end >= 0.0) || sample_every < 1) return MG_E_ARGUMENT;
     start(rep, &tr, m, samples, capacity);
     const int nz = 2 * m->nq + 2;
     const long nsteps = (long)ceil(t_end / h - 1e-9);
     double k1[MAXZ], k2[MAXZ], k3[MAXZ], k4[MAXZ], tmp[MAXZ], lam[4], obs[3];
     int st = eval_rhs(m, z, k1, lam, obs);
     rep->evaluations = 1;
-    if (st == MG_PINCH_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
-    for (long n = 0; st == MG_PINCH_OK && n < nsteps; ++n) {
+    if (st == MG_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
+    for (long n = 0; st == MG_OK && n < nsteps; ++n) {
         const double t = n * h, dt = fmin(h, t_end - t);
         axpy(nz, tmp, z, dt / 2, k1);
-        st = stage(MG_PINCH_OK, eval_rhs(m, tmp, k2, NULL, NULL));
-        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt / 2, k2); st = stage(st, eval_rhs(m, tmp, k3, NULL, NULL)); }
-        if (st == MG_PINCH_OK) { axpy(nz, tmp, z, dt, k3); st = stage(st, eval_rhs(m, tmp, k4, NULL, NULL)); }
-        if (st != MG_PINCH_OK) break;
+        st = stage(MG_OK, eval_rhs(m, tmp, k2, NULL, NULL));
+        if (st == MG_OK) { axpy(nz, tmp, z, dt / 2, k2); st = stage(st, eval_rhs(m, tmp, k3, NULL, NULL)); }
+        if (st == MG_OK) { axpy(nz, tmp, z, dt, k3); st = stage(st, eval_rhs(m, tmp, k4, NULL, NULL)); }
+        if (st != MG_OK) break;
         for (int i = 0; i < nz; ++i) tmp[i] = z[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
         st = eval_rhs(m, tmp, k1, lam, obs);
         rep->evaluations += 4;
-        if (st != MG_PINCH_OK && st != MG_PINCH_CONTACT_LOST) break;
+        if (st != MG_OK && st != MG_E_CONTACT_LOST) break;
         memcpy(z, tmp, sizeof(double) * (size_t)nz);
         rep->steps++;
         record(m, &tr, rep, t + dt, z, lam, obs, (n + 1) % sample_every == 0 || n + 1 == nsteps);
@@ -208,15 +194,15 @@ static const double B1 = 35.0 / 384, B3 = 500.0 / 1113, B4 = 125.0 / 192, B5 = -
 static const double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920, E5 = -17253.0 / 339200,
                     E6 = 22.0 / 525, E7 = -1.0 / 40;
 
-int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol, double atol, double h0,
-                   double sample_dt, double *samples, int capacity, mg_pinch_report *report)
+int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, double rtol, double atol, double h0,
+                   double sample_dt, double *samples, int capacity, mg_pinching_report *report)
 {
-    mg_pinch_report local;
-    mg_pinch_report *rep = report ? report : &local;
+    mg_pinching_report local;
+    mg_pinching_report *rep = report ? report : &local;
     tracker tr;
     if (!valid(m) || !z || !(t_end >= 0.0) || !(rtol > 0.0) || !(atol > 0.0) || !(h0 > 0.0) ||
         !(sample_dt > 0.0))
-        return MG_PINCH_BAD_ARGUMENT;
+        return MG_E_ARGUMENT;
     (void)C2; (void)C3; (void)C4; (void)C5;  /* autonomous system: stage times are not needed */
     start(rep, &tr, m, samples, capacity);
     const int nz = 2 * m->nq + 2;
@@ -224,11 +210,11 @@ int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol
     double t = 0.0, h = h0, next_sample = sample_dt;
     int st = eval_rhs(m, z, k[0], lam, obs);
     rep->evaluations = 1;
-    if (st == MG_PINCH_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
-    while (st == MG_PINCH_OK && t < t_end) {
-        if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_PINCH_STEP_TOO_SMALL; break; }
+    if (st == MG_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
+    while (st == MG_OK && t < t_end) {
+        if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
         const double dt = fmin(h, t_end - t);
-        int s2 = MG_PINCH_OK;
+        int s2 = MG_OK;
         for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * A21 * k[0][i];
         s2 = stage(s2, eval_rhs(m, y, k[1], NULL, NULL));
         for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * (A31 * k[0][i] + A32 * k[1][i]);
@@ -246,7 +232,7 @@ int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol
         int s7 = eval_rhs(m, y, k[6], lam7, obs7);
         rep->evaluations += 6;
         double err = 0.0;
-        if (s2 == MG_PINCH_OK && (s7 == MG_PINCH_OK || s7 == MG_PINCH_CONTACT_LOST)) {
+        if (s2 == MG_OK && (s7 == MG_OK || s7 == MG_E_CONTACT_LOST)) {
             for (int i = 0; i < nz; ++i) {
                 double e = dt * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] +
                                  E7 * k[6][i]);
@@ -266,14 +252,14 @@ int mg_pinch_dopri(const mg_pinch_model *m, double *z, double t_end, double rtol
             int sample = t >= next_sample - 1e-12 * sample_dt || t >= t_end;
             while (next_sample <= t + 1e-12 * sample_dt) next_sample += sample_dt;
             record(m, &tr, rep, t, z, lam, obs, sample);
-            if (s7 == MG_PINCH_CONTACT_LOST) st = MG_PINCH_CONTACT_LOST;
+            if (s7 == MG_E_CONTACT_LOST) st = MG_E_CONTACT_LOST;
             double fac = err > 0.0 ? 0.9 * pow(err, -0.2) : 5.0;
             h = dt * fmin(5.0, fmax(0.2, fac));
         } else {
             rep->rejected++;
             h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.25);
-            int failed = s2 != MG_PINCH_OK ? s2 : stage(MG_PINCH_OK, s7);
-            if (failed != MG_PINCH_OK && h < 1e-14 * t_end) { st = failed; break; }
+            int failed = s2 != MG_OK ? s2 : stage(MG_OK, s7);
+            if (failed != MG_OK && h < 1e-14 * t_end) { st = failed; break; }
         }
     }
     rep->status = st;

@@ -1,0 +1,179 @@
+/* Forward kinematics and branch tracking of the triple-octahedron VGT (per-cycle code); see vgt_track.h. */
+#include "vgt_track.h"
+#include "linalg.h"
+
+#include <math.h>
+#include <string.h>
+
+static const double PI = 3.14159265358979323846;
+
+
+static double max_abs(int n, const double *v)
+{
+    double m = 0.0;
+    for (int i = 0; i < n; i++)
+        if (fabs(v[i]) > m)
+            m = fabs(v[i]);
+    return m;
+}
+
+static int all_finite(int n, const double *v)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+/* T <- T exp(xi), xi = (v, w): the exact SE(3) exponential (Rodrigues), so T stays a rigid motion. */
+static void pose_update(double *T, const double *xi)
+{
+    const double *v = xi, *w = xi + 3;
+    double th = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    double a, b, c;                         /* sin(th)/th, (1-cos)/th^2, (th - sin)/th^3 */
+    if (th < 1e-6) {
+        a = 1.0 - th * th / 6.0; b = 0.5 - th * th / 24.0; c = 1.0 / 6.0 - th * th / 120.0;
+    } else {
+        a = sin(th) / th; b = (1.0 - cos(th)) / (th * th); c = (th - sin(th)) / (th * th * th);
+    }
+    double W[9] = {0, -w[2], w[1], w[2], 0, -w[0], -w[1], w[0], 0}, W2[9], R[9], V[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double s = 0.0;
+            for (int k = 0; k < 3; k++)
+                s += W[i * 3 + k] * W[k * 3 + j];
+            W2[i * 3 + j] = s;
+        }
+    for (int i = 0; i < 9; i++) {
+        double I = (i % 4 == 0) ? 1.0 : 0.0;
+        R[i] = I + a * W[i] + b * W2[i];
+        V[i] = I + b * W[i] + c * W2[i];
+    }
+    double E[16] = {0};
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++)
+            E[i * 4 + j] = R[i * 3 + j];
+        E[i * 4 + 3] = V[i * 3] * v[0] + V[i * 3 + 1] * v[1] + V[i * 3 + 2] * v[2];
+    }
+    E[15] = 1.0;
+    double out[16];
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            double s = 0.0;
+            for (int k = 0; k < 4; k++)
+                s += T[i * 4 + k] * E[k * 4 + j];
+            out[i * 4 + j] = s;
+        }
+    memcpy(T, out, sizeof out);
+}
+
+int mg_vgt_track_step(const mg_vgt_model *model, const double *pose, double *angles, double *lengths,
+                      int max_iter, double tol, mg_vgt_report *report)
+{
+    mg_vgt_report rep = {MG_E_NOT_CONVERGED, 0, INFINITY};
+    double r[6], J[36], q[6];
+    if (!model || !model->constraint_residual || !pose || !angles || !all_finite(16, pose) ||
+        !all_finite(6, angles) || !(tol > 0.0) || max_iter < 1) {
+        rep.status = MG_E_ARGUMENT;
+        goto done;
+    }
+    memcpy(q, angles, sizeof q);
+    for (;;) {
+        if (model->constraint_residual(pose, q, r, J)) {
+            rep.status = MG_E_EVALUATION;
+            goto done;
+        }
+        rep.residual = max_abs(6, r);
+        if (rep.residual < tol) {
+            rep.status = MG_OK;
+            break;
+        }
+        if (rep.iterations >= max_iter)
+            break;
+        if (mg_lu_solve(6, J, r)) {
+            rep.status = MG_E_SINGULAR;
+            break;
+        }
+        for (int i = 0; i < 6; i++)
+            q[i] -= r[i];
+        rep.iterations++;
+    }
+    if (rep.status == MG_OK) {
+        for (int i = 0; i < 6; i++)             /* wrap to (-pi, pi] */
+            q[i] = q[i] - 2.0 * PI * ceil((q[i] - PI) / (2.0 * PI));
+        memcpy(angles, q, sizeof q);
+        if (lengths && model->actuator_lengths && model->actuator_lengths(q, lengths))
+            rep.status = MG_E_EVALUATION;
+    }
+done:
+    if (report)
+        *report = rep;
+    return rep.status;
+}
+
+long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const double *angles_start,
+                  double *angles, double *lengths, int max_iter, double tol, mg_vgt_report *reports)
+{
+    double q[6];
+    long ok = 0;
+    if (!angles_start || !angles || !poses)
+        return 0;
+    memcpy(q, angles_start, sizeof q);
+    for (long k = 0; k < n; k++) {
+        mg_vgt_report rep;
+        int s = mg_vgt_track_step(model, poses + 16 * k, q, lengths ? lengths + 6 * k : (double *)0,
+                                  max_iter, tol, &rep);
+        memcpy(angles + 6 * k, q, sizeof q);    /* on failure: the last good solution, flagged */
+        if (reports)
+            reports[k] = rep;
+        ok += (s == MG_OK);
+    }
+    return ok;
+}
+
+int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
+                   int max_iter, double tol, mg_vgt_report *report)
+{
+    mg_vgt_report rep = {MG_E_NOT_CONVERGED, 0, INFINITY};
+    double T[16], q[6], r[12], J[144];
+    if (!model || !model->fk_residual || !lengths || !pose || !angles || !all_finite(6, lengths) ||
+        !all_finite(16, pose) || !all_finite(6, angles) || !(tol > 0.0) || max_iter < 1) {
+        rep.status = MG_E_ARGUMENT;
+        goto done;
+    }
+    memcpy(T, pose, sizeof T);
+    memcpy(q, angles, sizeof q);
+    for (;;) {
+        if (model->fk_residual(T, q, lengths, r, J)) {
+            rep.status = MG_E_EVALUATION;
+            goto done;
+        }
+        rep.residual = max_abs(12, r);
+        if (rep.residual < tol) {
+            rep.status = MG_OK;
+            break;
+        }
+        if (rep.iterations >= max_iter)
+            break;
+        if (mg_lu_solve(12, J, r)) {
+            rep.status = MG_E_SINGULAR;
+            break;
+        }
+        for (int i = 0; i < 6; i++) {
+            q[i] -= r[i];
+            r[6 + i] = -r[6 + i];
+        }
+        pose_update(T, r + 6);
+        rep.iterations++;
+    }
+    if (rep.status == MG_OK) {
+        for (int i = 0; i < 6; i++)
+            q[i] = q[i] - 2.0 * PI * ceil((q[i] - PI) / (2.0 * PI));
+        memcpy(pose, T, sizeof T);
+        memcpy(angles, q, sizeof q);
+    }
+done:
+    if (report)
+        *report = rep;
+    return rep.status;
+}

@@ -1,0 +1,1 @@
+"""Two fingers pinching an object under rolling (kind `pinching`): constrained simulation, CVODES route, plots."""

@@ -1,22 +1,27 @@
 # mechgen: models/*.toml -> derive/ (SymPy) -> templates/ -> generated/ -> build/ (cc) -> runtime/ -> out/
 #
-#   make            set up .venv, derive + generate what changed, compile
+#   make            set up .venv, derive the models whose content hash changed, compile
 #   make regen      rewrite generated/ for every model
-#   make check-generated   fail (with a diff) when generated/ is stale
+#   make check-generated   regenerate everything into a temporary folder and fail (with a diff) when stale
 #   make demo       every study of the three mechanisms; report and plots in out/
 #   make test       the test suite;  make bench: the benchmarks;  make clean
+#
+# Freshness is decided by content (runtime/freshness.py: the parsed model, its kind's derive modules, the
+# templates, the SymPy and CasADi versions), never by file times: a fresh clone derives nothing.
 PYTHON ?= python3
 VENV   := .venv
 VPY    := $(VENV)/bin/python
 CC     ?= gcc
-CFLAGS ?= -std=c99 -O2 -Wall -Wextra -Werror -pedantic
+CFLAGS ?= $(shell cat runtime/cflags.txt)
 SOFLAGS := -fPIC -shared
 MODELS := $(wildcard models/*.toml)
 RUNTIME_C := $(wildcard runtime/c/*.c)
 RUNTIME_H := $(wildcard runtime/c/*.h)
 STAMP  := $(VENV)/.installed
+NAMES   = $(notdir $(wildcard generated/*))
+PYTEST_ARGS ?=
 
-.PHONY: all setup regen check-generated demo test bench clean
+.PHONY: all setup models libs regen check-generated fresh demo test bench clean
 all: build/libmechgen_runtime.so models
 
 setup: $(STAMP)
@@ -26,31 +31,40 @@ $(STAMP): requirements.lock pyproject.toml
 	$(VPY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $@
 
-# Per-model rules (derive when the model file or the modules its kind imports change; compile
-# when generated code changes) are written by `python -m derive --deps`.
-build/models.mk: $(MODELS) derive/kinds.py derive/__main__.py | $(STAMP)
-	$(VPY) -m derive --deps $@ $(MODELS)
-include build/models.mk
+# derive what is stale by content, then compile each model's generated C (a sub-make sees new folders)
+models: | $(STAMP)
+	@$(VPY) -m derive --stale $(MODELS)
+	@$(MAKE) --no-print-directory libs
 
-models: $(MODEL_LIBS)
+define model_lib
+build/$(1)/lib$(1).so: generated/$(1)/$(1).c generated/$(1)/$(1).h runtime/cflags.txt
+	@mkdir -p $$(@D)
+	$$(CC) $$(CFLAGS) $$(SOFLAGS) -o $$@ $$< -lm
+endef
+$(foreach n,$(NAMES),$(eval $(call model_lib,$(n))))
+libs: $(foreach n,$(NAMES),build/$(n)/lib$(n).so)
 
-build/libmechgen_runtime.so: $(RUNTIME_C) $(RUNTIME_H)
+build/libmechgen_runtime.so: $(RUNTIME_C) $(RUNTIME_H) runtime/cflags.txt
 	@mkdir -p build
 	$(CC) $(CFLAGS) $(SOFLAGS) -o $@ $(RUNTIME_C) -lm
 
-regen: $(STAMP)
+regen: | $(STAMP)
 	$(VPY) -m derive $(MODELS)
 
-check-generated: $(STAMP)
+check-generated: | $(STAMP)
 	$(VPY) -m derive --check $(MODELS)
+
+# fast staleness check by content hash and per-file digests (check-generated is the full proof)
+fresh: | $(STAMP)
+	@$(VPY) -m derive --fresh $(MODELS)
 
 demo: all
 	$(VENV)/bin/mechgen demo --out out
 
 # check before building: `make all` would otherwise regenerate stale code and hide it
-test: check-generated
-	$(MAKE) --no-print-directory all
-	$(VPY) -m pytest -q
+test: fresh
+	@$(MAKE) --no-print-directory all
+	$(VPY) -m pytest -q $(PYTEST_ARGS)
 
 bench: all
 	@for b in bench/bench_*.py; do echo "== $$b"; $(VPY) $$b || exit 1; done

@@ -1,75 +1,47 @@
-"""``python -m derive``: derive and generate every model (or the ones named).
+"""``python -m derive``: derive and generate models.
 
     python -m derive                      # every models/*.toml into generated/<model>/
     python -m derive models/x.toml        # one model
+    python -m derive --stale              # only the models whose content hash differs from generated/ (make)
+    python -m derive --fresh              # fail unless generated/ is current by content hash (fast; make test)
     python -m derive --out DIR ...        # into DIR/<model>/ instead
     python -m derive --check              # regenerate into a temporary folder and diff with generated/
-    python -m derive --deps FILE          # write make's dependency list (model -> derive module)
+
+Whether a model is current is decided by its content hash (runtime/freshness.py: the parsed model, the derive
+modules of its kind, the templates, the SymPy and CasADi versions), never by file times.
 """
 from __future__ import annotations
 
 import argparse
-import ast
 import difflib
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from . import emit
-from .kinds import module_file, module_for
-from .model import ModelError, load_model
+from runtime.freshness import current, identify
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def derive_file(path: Path):
-    model = load_model(path, root=ROOT)
-    return module_for(model).derive(model)
+    from .kinds import derive
+    from .model import load_model
+    return derive(load_model(path, root=ROOT))
 
 
-def generate(path: Path, out: Path) -> tuple[str, list[Path], float]:
+def generate(path: Path, out: Path) -> tuple[str, list[str], float]:
+    """Derive one model file and write its generated files into ``out/<model>/`` (atomically)."""
+    from . import emit
     t0 = time.perf_counter()
     spec = derive_file(path)
     written = emit.write(spec, out / spec.model)
     return spec.model, written, time.perf_counter() - t0
 
 
-COMMON = ["derive/__main__.py", "derive/emit.py", "derive/kinds.py", "derive/model.py", "derive/expr.py",
-          "derive/spec.py", "templates/model.h.j2", "templates/model.c.j2", "templates/model_casadi.py.j2"]
-
-
-def _imports(module: Path, seen: set[Path]) -> set[Path]:
-    """The derive/ modules ``module`` imports, transitively (relative imports only)."""
-    if module in seen or not module.exists():
-        return seen
-    seen.add(module)
-    for node in ast.walk(ast.parse(module.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.level == 1:
-            names = [node.module] if node.module else [a.name for a in node.names]
-            for n in names:
-                _imports(module.parent / f"{n.split('.')[0]}.py", seen)
-    return seen
-
-
-def make_rules(models: list[Path]) -> str:
-    """Make rules: derive a model when its file or its derive code changes; compile when its C changes."""
-    out = ["# written by `python -m derive --deps`; do not edit"]
-    for p in models:
-        m = load_model(p, root=ROOT)
-        module_for(m)
-        rel = p.resolve().relative_to(ROOT)
-        deps = sorted({str(x.relative_to(ROOT)) for x in _imports(module_file(m.kind), set())} | set(COMMON))
-        n = m.name
-        out += [
-            f"build/{n}/derived.stamp: {rel} {' '.join(deps)} | $(STAMP)",
-            f"\t$(VPY) -m derive {rel}",
-            "\t@mkdir -p $(@D) && touch $@",
-            f"build/{n}/lib{n}.so: build/{n}/derived.stamp generated/{n}/{n}.c generated/{n}/{n}.h",
-            f"\t$(CC) $(CFLAGS) $(SOFLAGS) -o $@ generated/{n}/{n}.c -lm",
-            f"MODEL_LIBS += build/{n}/lib{n}.so",
-        ]
-    return "\n".join(out) + "\n"
+def is_current(path: Path, out: Path) -> bool:
+    ident = identify(path)
+    return ident is not None and current(out / ident.name, ident.name, ident.digest)
 
 
 def _diff(a: Path, b: Path) -> list[str]:
@@ -91,43 +63,68 @@ def _diff(a: Path, b: Path) -> list[str]:
     return lines
 
 
+def _check(models: list[Path], out: Path) -> int:
+    stale = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for p in models:
+            name, _, secs = generate(p, Path(tmp))
+            d = _diff(out / name, Path(tmp) / name) if (out / name).is_dir() else [f"missing: {out / name}"]
+            print(f"[check] {name}: {'stale' if d else 'up to date'} ({secs:.1f} s)", flush=True)
+            if d:
+                stale.append(name)
+                print("\n".join(d))
+    if stale:
+        print(f"generated/ is stale for {', '.join(stale)}: run `make regen` and commit the result.")
+        return 1
+    return 0
+
+
+def _fresh(models: list[Path], out: Path) -> int:
+    stale = [p for p in models if not is_current(p, out)]
+    for p in stale:
+        print(f"stale: {p.relative_to(ROOT) if p.is_relative_to(ROOT) else p} (its content hash differs from "
+              f"generated/, or a generated file was edited)")
+    if stale:
+        print("generated/ is stale: run `make regen` and commit the result.")
+        return 1
+    print(f"generated/ is current for all {len(models)} model(s) (content hash)")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("models", nargs="*", type=Path)
     ap.add_argument("--out", type=Path, default=ROOT / "generated")
-    ap.add_argument("--check", action="store_true")
-    ap.add_argument("--deps", type=Path)
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--check", action="store_true", help="regenerate into a temporary folder and diff")
+    mode.add_argument("--fresh", action="store_true", help="fail unless generated/ is current by content hash")
+    mode.add_argument("--stale", action="store_true", help="derive only the models that are not current")
     args = ap.parse_args(argv)
-    models = args.models or sorted((ROOT / "models").glob("*.toml"))
+    models = [p.resolve() for p in args.models] or sorted((ROOT / "models").glob("*.toml"))
     try:
-        if args.deps:
-            args.deps.parent.mkdir(parents=True, exist_ok=True)
-            args.deps.write_text(make_rules(models))
-            return 0
+        if args.fresh:
+            return _fresh(models, args.out)
         if args.check:
-            stale = []
-            with tempfile.TemporaryDirectory() as tmp:
-                for p in models:
-                    name, _, secs = generate(p, Path(tmp))
-                    d = _diff(args.out / name, Path(tmp) / name) if (args.out / name).is_dir() else [
-                        f"missing: {args.out / name}"]
-                    print(f"[check] {name}: {'stale' if d else 'up to date'} ({secs:.1f} s)", flush=True)
-                    if d:
-                        stale.append(name)
-                        print("\n".join(d))
-            if stale:
-                print(f"generated/ is stale for {', '.join(stale)}: run `make regen` and commit the result.")
-                return 1
-            return 0
-        for i, p in enumerate(models, 1):
-            print(f"[{i}/{len(models)}] deriving {p.name} ...", end=" ", flush=True)
+            return _check(models, args.out)
+        todo = [p for p in models if not (args.stale and is_current(p, args.out))]
+        if args.stale and not todo:
+            print(f"generated/ is current for all {len(models)} model(s): nothing to derive", flush=True)
+        for i, p in enumerate(todo, 1):
+            print(f"[{i}/{len(todo)}] deriving {p.name} ...", end=" ", flush=True)
             name, written, secs = generate(p, args.out)
             print(f"{name}: {len(written)} file(s) rewritten in {secs:.1f} s", flush=True)
         return 0
-    except ModelError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted: generated folders hold their previous or their new generation, never a mixture",
+              file=sys.stderr)
+        return 130
+    except Exception as e:   # a located ModelError, or a derivation that failed: one line, exit 2
+        from .model import ModelError
+        if isinstance(e, ModelError):
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        raise
 
 
 if __name__ == "__main__":

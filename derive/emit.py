@@ -5,9 +5,14 @@ here; the Jinja templates in ``templates/`` only lay the text out.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import importlib.util
 import json
+import os
+import shutil
+import signal
 import tempfile
 import textwrap
 from dataclasses import dataclass
@@ -18,19 +23,79 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.pycode import PythonCodePrinter
 
+from runtime.freshness import HASH_KEY
+
 from .spec import Function, Spec
 
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATES = ROOT / "templates"
 
-# Functions whose result can be non-finite for finite arguments: such a C
-# function also checks its outputs and returns 2 when one is not finite.
-_PARTIAL = (sp.log, sp.asin, sp.acos, sp.tan, sp.acosh, sp.atanh)
+# An output needs a finiteness check unless an interval bound proves it finite for every finite input: the
+# bound propagates |number|, |sin|, |cos| <= 1 through sums, products and integer powers; anything else (an
+# input used directly, a division, exp, log, sqrt, ...) is unbounded.
+_FINITE_LIMIT = 1e300
+
+
+def output_bound(exprs) -> float:
+    """An upper bound on |value| of every expression for all finite inputs (inf when none is known)."""
+    memo: dict = {}
+
+    def bound(e) -> float:
+        if e in memo:
+            return memo[e]
+        if e.is_Number:
+            b = abs(float(e))
+        elif isinstance(e, (sp.sin, sp.cos)):
+            b = 1.0
+        elif e.is_Add:
+            b = sum(bound(a) for a in e.args)
+        elif e.is_Mul:
+            b = 1.0
+            for a in e.args:
+                b *= bound(a)
+                if b == float("inf"):
+                    break
+        elif e.is_Pow and e.exp.is_Integer and int(e.exp) > 0:
+            b = bound(e.base) ** int(e.exp) if bound(e.base) < 1e100 else float("inf")
+        elif e.is_number and e.is_real:
+            b = abs(float(e))
+        else:
+            b = float("inf")
+        memo[e] = b
+        return b
+    worst = 0.0
+    for e in exprs:
+        worst = max(worst, bound(e))
+        if worst > _FINITE_LIMIT:
+            return float("inf")
+    return worst
+
+
+def _printable(text) -> str:
+    """One line of printable ASCII: control characters and other spaces become spaces, other characters U+XXXX."""
+    return "".join(ch if " " <= ch <= "~" else " " if not ch.isprintable() or ch.isspace() else f"U+{ord(ch):04X}"
+                   for ch in str(text))
+
+
+def c_comment(text) -> str:
+    """Text that stays inside a C block comment: it cannot close the comment or open another, and carries no
+    backslash (a trailing one would splice the next line) and no newline."""
+    s = _printable(text).replace("\\", "(backslash)")
+    while "*/" in s or "/*" in s:
+        s = s.replace("*/", "* /").replace("/*", "/ *")
+    return s
+
+
+def py_docstring(text) -> str:
+    """Text that stays inside a Python triple-quoted string: quotes and backslashes escaped, no newline."""
+    return _printable(text).replace("\\", "\\\\").replace('"', '\\"')
 
 
 def _env() -> jinja2.Environment:
-    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
-                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+    env.filters.update(c_comment=c_comment, py_docstring=py_docstring)
+    return env
 
 
 class _CPrinter(C99CodePrinter):
@@ -136,6 +201,7 @@ class Kernel:
     results: list[list[sp.Expr]]   # per output, row-major elements
     ops: int
     check_outputs: bool
+    output_bound: float   # |every output| <= this for all finite inputs (inf: unknown, so outputs are checked)
     input_names: dict[sp.Symbol, tuple[str, int, int, int]]  # symbol -> (arg, flat index, i, j)
 
     @property
@@ -176,14 +242,13 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
         results.append(reduced[k:k + len(out)])
         k += len(out)
     ops = sum(sp.count_ops(e) for _, e in temps) + sum(sp.count_ops(e) for e in reduced)
-    exprs = [e for _, e in temps] + reduced
-    check = any(e.has(*_PARTIAL) or any(p.exp.is_negative or not p.exp.is_Integer for p in e.atoms(sp.Pow)
-                                        if not p.base.is_number) for e in exprs)
+    bound = output_bound(allexprs)
     return Kernel(
         name=fn.name, c_name=f"{spec.model}_{fn.name}", doc=fn.doc,
         inputs=[Arg(a.name, *a.shape, a.unit, a.doc, True) for a in fn.inputs],
         outputs=[Arg(a.name, *a.shape, a.unit, a.doc, False) for a in fn.outputs],
-        temps=temps, results=results, ops=int(ops), check_outputs=bool(check), input_names=names)
+        temps=temps, results=results, ops=int(ops), check_outputs=bound > _FINITE_LIMIT,
+        output_bound=bound, input_names=names)
 
 
 def _c_body(k: Kernel) -> dict:
@@ -210,12 +275,15 @@ def _casadi_body(k: Kernel) -> dict:
     }
 
 
-def manifest(spec: Spec, kernels: list[Kernel]) -> dict:
+def manifest(spec: Spec, kernels: list[Kernel], files: dict[str, bytes]) -> dict:
+    """The manifest: functions and layouts for the runtime, the content hash, and the digest of every other
+    generated file (so a folder that mixes two generations is recognised and refused)."""
     def arg(a: Arg):
         return {"name": a.name, "shape": [a.rows, a.cols], "size": a.size, "unit": a.unit, "doc": a.doc}
     return {
         "model": spec.model, "kind": spec.kind, "title": spec.title, "source": spec.source,
-        "source_sha256": spec.source_hash, "units": spec.units,
+        HASH_KEY: spec.source_hash, "units": spec.units,
+        "files": {n: hashlib.sha256(files[n]).hexdigest() for n in sorted(files)},
         "functions": [{"name": k.name, "c_name": k.c_name, "doc": k.doc, "signature": k.signature,
                        "ops": k.ops, "checks_outputs": k.check_outputs,
                        "inputs": [arg(a) for a in k.inputs], "outputs": [arg(a) for a in k.outputs]}
@@ -224,15 +292,15 @@ def manifest(spec: Spec, kernels: list[Kernel]) -> dict:
     }
 
 
-def render(spec: Spec) -> dict[str, str]:
-    """All generated text files of one spec: {file name: content}."""
+def render(spec: Spec) -> dict[str, bytes]:
+    """Every generated file of one spec, {file name: bytes}: C, CasADi module, .casadi files, manifest last."""
     env = _env()
     kernels = [_kernel(spec, f) for f in spec.functions]
     ctx = {"spec": spec, "kernels": kernels, "guard": f"MECHGEN_{spec.model.upper()}_H"}
 
     def preamble(template):
-        return [f"autogenerated by mechgen from {spec.source} (sha256 {spec.source_hash[:16]}) with {template}.",
-                "Do not modify by hand: edit the model file or the derivation and run `make regen`."]
+        return [f"autogenerated by mechgen from {spec.source} (content sha256 {spec.source_hash[:16]}) with "
+                f"{template}.", "Do not modify by hand: edit the model file or the derivation and run `make regen`."]
     c_bodies = {k.name: _c_body(k) for k in kernels}
     ca_bodies = {k.name: _casadi_body(k) for k in kernels}
     files = {
@@ -241,13 +309,18 @@ def render(spec: Spec) -> dict[str, str]:
                                                                  preamble=preamble("templates/model.c.j2")),
         f"{spec.model}_casadi.py": env.get_template("model_casadi.py.j2").render(
             **ctx, bodies=ca_bodies, preamble=preamble("templates/model_casadi.py.j2")),
-        f"{spec.model}.json": json.dumps(manifest(spec, kernels), indent=2, sort_keys=True) + "\n",
     }
+    files = {k: v.encode() for k, v in files.items()}
+    with tempfile.TemporaryDirectory() as tmp:
+        files.update(serialized_casadi(spec, files[f"{spec.model}_casadi.py"].decode(), Path(tmp)))
+    files[f"{spec.model}.json"] = (json.dumps(manifest(spec, kernels, files), indent=2, sort_keys=True)
+                                   + "\n").encode()
     return files
 
 
 def serialized_casadi(spec: Spec, casadi_source: str, workdir: Path) -> dict[str, bytes]:
-    """``<fn>.casadi`` files (CasADi's own serialization) from the generated CasADi module."""
+    """``<fn>.casadi`` files (CasADi's own serialization) from the generated CasADi module (whose only text
+    from the model file sits in escaped docstrings, see :func:`py_docstring`)."""
     path = workdir / f"{spec.model}_casadi.py"
     path.write_text(casadi_source)
     mod_spec = importlib.util.spec_from_file_location(f"_mechgen_{spec.model}_casadi", path)
@@ -261,26 +334,56 @@ def serialized_casadi(spec: Spec, casadi_source: str, workdir: Path) -> dict[str
     return out
 
 
-def write(spec: Spec, outdir: Path) -> list[Path]:
-    """Write every generated file of ``spec`` into ``outdir``; files whose bytes are unchanged are not touched."""
-    outdir.mkdir(parents=True, exist_ok=True)
-    files = {k: v.encode() for k, v in render(spec).items()}
-    with tempfile.TemporaryDirectory() as tmp:
-        files.update(serialized_casadi(spec, files[f"{spec.model}_casadi.py"].decode(), Path(tmp)))
-    written = []
-    for name, data in sorted(files.items()):
-        p = outdir / name
-        if not p.exists() or p.read_bytes() != data:
-            p.write_bytes(data)
-            written.append(p)
-    stale = {p.name for p in outdir.iterdir() if p.is_file()} - set(files)
-    for name in sorted(stale):
-        (outdir / name).unlink()
-    return written
+def write(spec: Spec, outdir: Path) -> list[str]:
+    """Write every generated file of ``spec`` into ``outdir`` atomically; returns the names that changed.
+
+    The files are written into a new sibling folder, which then replaces ``outdir`` by two renames with
+    interrupts held off between them, so a reader (or an interrupted run) sees the old generation or the new one,
+    never a mixture; nothing is touched when every byte is already the same. Concurrent writers of one folder
+    are serialised by :func:`folder_lock`."""
+    files = render(spec)
+    outdir.parent.mkdir(parents=True, exist_ok=True)
+    with folder_lock(outdir):
+        old = {p.name: p.read_bytes() for p in outdir.iterdir() if p.is_file()} if outdir.is_dir() else {}
+        changed = sorted(n for n in set(files) | set(old) if files.get(n) != old.get(n))
+        if not changed:
+            return []
+        tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.new-", dir=outdir.parent))
+        try:
+            for name in sorted(files, key=lambda n: n.endswith(".json")):   # manifest last
+                (tmp / name).write_bytes(files[name])
+            _swap(tmp, outdir)
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
+    return changed
 
 
-def digest(files: dict[str, bytes]) -> str:
-    h = hashlib.sha256()
-    for k in sorted(files):
-        h.update(k.encode() + b"\0" + files[k])
-    return h.hexdigest()
+def _swap(new: Path, target: Path) -> None:
+    """Put folder ``new`` in place of ``target`` (which may not exist), without an interrupt in between."""
+    blocked = hasattr(signal, "pthread_sigmask")
+    if blocked:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        if target.exists():
+            old = target.with_name(f".{target.name}.old-{os.getpid()}")
+            os.rename(target, old)
+            os.rename(new, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(new, target)
+    finally:
+        if blocked:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path):
+    """An exclusive lock (flock) on a lock file beside ``folder``, held while it is rewritten."""
+    lock = folder.parent / f".{folder.name}.lock"
+    with open(lock, "a+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)

@@ -1,16 +1,31 @@
-"""The kinds of mechanism: each kind is one derive module with ``derive(model) -> Spec``."""
+"""The kinds of mechanism and the contract each kind's derive module keeps.
+
+A kind is a module ``derive/<kind>.py`` that defines
+
+- ``TABLES``: the top-level keys of its model files besides the common ones (``kind``, ``name``, ``title``,
+  ``units``); any other key is refused with the same located message for every kind;
+- ``UNITS``: the quantities its ``[units]`` table may set, each with its default unit (see
+  ``derive.model.UNITS`` for the units known);
+- ``CONVERTS_DEGREES = True`` if it converts angles given with ``[units] angle = "deg"`` (else refused);
+- ``derive(model) -> Spec``, which builds its Spec with ``Spec(**header(model), functions=..., ...)``.
+
+Everything else (its C runtime, Python runtime, CLI command) is listed in docs/CONTRIBUTING-kinds.md.
+"""
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
+
+from runtime.freshness import content_hash
 
 from .model import Model, ModelError
+from .spec import Spec
 
 KINDS = {
     "serial": "derive.serial",
     "vgt": "derive.vgt",
     "pinching": "derive.pinching",
 }
+COMMON_KEYS = ("kind", "name", "title", "units")
 
 
 def module_for(model: Model):
@@ -20,9 +35,28 @@ def module_for(model: Model):
     return importlib.import_module(KINDS[kind])
 
 
-def module_file(kind: str) -> Path:
-    """The source file of a kind's derive module (for make's dependency lists)."""
-    return Path(__file__).parent / (KINDS[kind].split(".")[-1] + ".py")
+def check(model: Model):
+    """The checks every kind shares: a known kind, known top-level keys, a title of one line, known units."""
+    module = module_for(model)
+    model.root.check_keys((*COMMON_KEYS, *module.TABLES))
+    model.root.text("title", default=model.name)
+    units = model.units(module.UNITS)
+    if units.get("angle", "rad") != "rad" and not getattr(module, "CONVERTS_DEGREES", False):
+        raise model.error("units.angle", f'"rad" (kind {model.kind} reads angles in radians only)', units["angle"])
+    return module
 
 
-__all__ = ["KINDS", "module_for", "module_file", "ModelError"]
+def derive(model: Model) -> Spec:
+    """The spec of a model file (after the shared checks)."""
+    return check(model).derive(model)
+
+
+def header(model: Model) -> dict:
+    """The fields of a Spec that every kind fills in the same way."""
+    module = module_for(model)
+    return {"model": model.name, "kind": model.kind, "source": model.display,
+            "source_hash": content_hash(model.path, model.data, model.kind),
+            "title": model.root.text("title", default=model.name), "units": model.units(module.UNITS)}
+
+
+__all__ = ["KINDS", "COMMON_KEYS", "module_for", "check", "derive", "header", "ModelError"]

@@ -6,7 +6,6 @@ read their parameters through ``Table`` so that every check says the same.
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import re
 import tomllib
@@ -16,9 +15,22 @@ from typing import Any, Iterable
 
 import sympy as sp
 
-from .expr import ExprError, parse_expr
+from .expr import RESERVED_NAMES, ExprError, parse_expr
 
-NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")   # used with fullmatch: `$` would accept a trailing newline
+MAX_NAME = 48                                     # C prefix of every generated symbol
+MAX_TEXT = 400                                    # free text (title, names of targets, ...)
+MAX_FILE_BYTES = 1 << 20
+
+# Units a model may declare, per quantity, with the factor to the first (SI or radian) one. Lengths stay in the
+# model's unit (the papers use cm and mm); angles in degrees are converted to radians where a kind reads them.
+UNITS = {
+    "length": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "in": 0.0254, "ft": 0.3048},
+    "angle": {"rad": 1.0, "deg": math.pi / 180},
+    "mass": {"kg": 1.0, "g": 1e-3},
+    "time": {"s": 1.0, "ms": 1e-3},
+    "force": {"N": 1.0},
+}
 
 
 class ModelError(Exception):
@@ -28,7 +40,8 @@ class ModelError(Exception):
         self.path, self.key, self.expected, self.got, self.line = path, key, expected, got, line
         where = f"{path}:{line}" if line else str(path)
         what = f"key '{key}': " if key else ""
-        tail = "" if got is None else f", got {got!r}"
+        shown = repr(got)
+        tail = "" if got is None else f", got {shown if len(shown) <= 80 else shown[:60] + '...' + shown[-12:]}"
         super().__init__(f"{where}: {what}expected {expected}{tail}")
 
 
@@ -90,11 +103,25 @@ class Model:
     def error(self, key: str | None, expected: str, got: Any = None) -> ModelError:
         return ModelError(self.display, key, expected, got, _locate(self.text, key) if key else None)
 
-    def digest(self, extra: Iterable[bytes] = ()) -> str:
-        h = hashlib.sha256(self.text.encode())
-        for e in extra:
-            h.update(e)
-        return h.hexdigest()
+    def units(self, allowed: dict[str, str]) -> dict[str, str]:
+        """The ``[units]`` table, checked: ``allowed`` maps each quantity the kind knows to its default unit.
+
+        An angle unit other than ``rad`` is accepted only where the kind converts it (it lists ``"angle": "rad"``
+        with ``angle_deg`` support by reading :meth:`angle_scale`)."""
+        t = self.root.table("units", default={})
+        t.check_keys(allowed)
+        out = {}
+        for q, default in allowed.items():
+            v = t.str(q, default=default)
+            if v not in UNITS[q]:
+                raise t.error(q, f"a {q} unit, one of {sorted(UNITS[q])}", v)
+            out[q] = v
+        return out
+
+    def angle_scale(self) -> sp.Expr:
+        """Radians per model angle unit: 1, or pi/180 for ``[units] angle = "deg"``."""
+        t = self.root.table("units", default={})
+        return sp.pi / 180 if t.str("angle", default="rad") == "deg" else sp.Integer(1)
 
 
 def load_model(path: str | Path, root: Path | None = None) -> Model:
@@ -105,12 +132,24 @@ def load_model(path: str | Path, root: Path | None = None) -> Model:
         display = str(path)
     if not path.is_file():
         raise ModelError(display, None, "an existing model file (.toml)")
-    text = path.read_text(encoding="utf-8")
+    try:
+        raw = path.read_bytes()
+    except OSError as e:
+        raise ModelError(display, None, f"a readable file ({e.strerror})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ModelError(display, None, f"a model file of at most {MAX_FILE_BYTES} bytes", len(raw))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = raw[:e.start].count(b"\n") + 1
+        raise ModelError(display, None, f"UTF-8 text (byte {e.start} is not)", line=line) from None
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
+    except (tomllib.TOMLDecodeError, RecursionError, ValueError) as e:
         m = re.search(r"line (\d+)", str(e))
-        raise ModelError(display, None, f"valid TOML ({e})", line=int(m.group(1)) if m else None) from None
+        msg = (str(e).split(" (at line")[0][:200] if isinstance(e, tomllib.TOMLDecodeError)
+               else "a number with more than 4300 digits" if "digits" in str(e) else "nested too deeply")
+        raise ModelError(display, None, f"valid TOML ({msg})", line=int(m.group(1)) if m else None) from None
     model = Model(path, display, text, data)
     model.name, model.kind  # validate the two keys every model has
     return model
@@ -173,29 +212,58 @@ class Table:
 
     def name(self, k) -> str:
         v = self.str(k)
-        if not NAME_RE.match(v):
-            raise self.error(k, "a C identifier (letters, digits, _; not starting with a digit)", v)
+        if not NAME_RE.fullmatch(v) or len(v) > MAX_NAME:
+            raise self.error(k, f"a C identifier of at most {MAX_NAME} characters (letters, digits, _; not "
+                                "starting with a digit)", v[:60])
         return v
 
-    def float(self, k, default=..., positive: bool = False, nonnegative: bool = False) -> float:
+    def text(self, k, default=...) -> str:
+        """Free text (a title, a target's name): one printable line of bounded length."""
+        v = self.str(k, default)
+        if len(v) > MAX_TEXT or not v.isprintable():
+            raise self.error(k, f"one line of printable text, at most {MAX_TEXT} characters", v[:60])
+        return v
+
+    def float(self, k, default=..., positive: bool = False, nonnegative: bool = False,
+              maximum: float = 1e100) -> float:
         v = self.raw(k, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.error(k, "a number", v)
+        if isinstance(v, int) and abs(v) > 10 ** 300:
+            raise self.error(k, "a finite number", "a huge integer")
         if not math.isfinite(v):
             raise self.error(k, "a finite number", v)
         if positive and not v > 0:
             raise self.error(k, "a positive number", v)
         if nonnegative and v < 0:
             raise self.error(k, "a non-negative number", v)
+        if abs(v) > maximum:
+            raise self.error(k, f"a number of magnitude at most {maximum:g}", v)
         return float(v)
 
-    def int(self, k, default=..., minimum: int | None = None) -> int:
+    def int(self, k, default=..., minimum: int | None = None, maximum: int = 10 ** 6) -> int:
         v = self.raw(k, default)
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.error(k, "an integer", v)
         if minimum is not None and v < minimum:
             raise self.error(k, f"an integer >= {minimum}", v)
+        if v > maximum:
+            raise self.error(k, f"an integer <= {maximum}", v)
         return v
+
+    def parameters(self) -> dict[str, sp.Expr]:
+        """A table of named numbers (``[parameters]``) as exact values; names may not shadow the expression
+        language's constants and functions (``pi = 3`` would silently change ``alpha = "pi/2"``)."""
+        out = {}
+        for k in self.keys():
+            if not NAME_RE.fullmatch(k) or len(k) > MAX_NAME:
+                raise self.error(k, f"a parameter name that is an identifier of at most {MAX_NAME} characters",
+                                 k[:60])
+            if k in RESERVED_NAMES:
+                raise self.error(k, "a parameter name that is not a constant or function of expressions "
+                                    f"({', '.join(sorted(RESERVED_NAMES))})", k)
+            out[k] = exact(self.float(k))
+        return out
 
     def bool(self, k, default=...) -> bool:
         v = self.raw(k, default)
@@ -210,8 +278,8 @@ class Table:
             raise self.error(k, "an array of numbers", v)
         if length is not None and len(v) != length:
             raise self.error(k, f"an array of {length} numbers", f"{len(v)} numbers")
-        if not all(math.isfinite(x) for x in v):
-            raise self.error(k, "finite numbers only", v)
+        if not all(abs(x) <= 1e100 if isinstance(x, int) else math.isfinite(x) and abs(x) <= 1e100 for x in v):
+            raise self.error(k, "finite numbers of magnitude at most 1e100 only", v)
         return [float(x) for x in v]
 
     def matrix(self, k, rows: int, cols: int, default=...) -> list[list[float]]:
@@ -227,8 +295,8 @@ class Table:
         if isinstance(v, bool):
             raise self.error(k, "a number or an expression string", v)
         if isinstance(v, (int, float)):
-            if not math.isfinite(v):
-                raise self.error(k, "a finite number", v)
+            if isinstance(v, int) and abs(v) > 10 ** 15 or not math.isfinite(v) or abs(v) > 1e150:
+                raise self.error(k, "a finite number of magnitude at most 1e150", v)
             return exact(v)
         if not isinstance(v, str):
             raise self.error(k, "a number or an expression string", v)

@@ -46,7 +46,14 @@ import sympy as sp
 
 from . import lagrange
 from .model import Model, Table, exact
+from .kinds import header
 from .spec import Function, Input, Output, Spec
+
+TABLES = ("fingers", "object", "control", "simulation")
+UNITS = {"length": "m", "mass": "kg", "time": "s", "angle": "rad", "force": "N"}
+MAX_Q = 16                 # MG_PINCHING_MAX_Q of runtime/c/pinching_sim.h: finger joints + 3 object coordinates
+# upper bounds of [simulation] entries (s, 1/s, or relative), so a typo cannot ask for years of simulated time
+SIM_MAXIMA = {"duration": 3600.0, "step": 1.0, "rtol": 1.0, "atol": 1.0}
 
 J = sp.Matrix([[0, 1], [-1, 0]])
 
@@ -229,11 +236,18 @@ def _simplify_matrix(m: sp.Matrix) -> sp.Matrix:
 
 def derive(model: Model) -> Spec:
     root = model.root
-    root.check_keys(["kind", "name", "title", "units", "fingers", "object", "control", "simulation"])
     ftabs = root.tables("fingers")
     if len(ftabs) != 2:
         raise root.error("fingers", "exactly two [[fingers]] tables (a pinching pair)", f"{len(ftabs)} tables")
+    for t in ftabs:   # bound the size before anything is derived
+        links = t.raw("links", [])
+        if isinstance(links, list) and len(links) > MAX_Q - 4:
+            raise t.error("links", f"at most {MAX_Q - 4} links per finger (the C runtime's MG_PINCHING_MAX_Q = "
+                                   f"{MAX_Q} coordinates, 3 of them the object's)", f"{len(links)} links")
     fingers = [read_finger(t) for t in ftabs]
+    if sum(len(f.lengths) for f in fingers) + 3 > MAX_Q:
+        raise root.error("fingers", f"at most {MAX_Q - 3} finger joints in all (MG_PINCHING_MAX_Q = {MAX_Q})",
+                         sum(len(f.lengths) for f in fingers))
     ob = root.table("object")
     ob.check_keys(["mass", "inertia", "x0", "y0", "theta0", "adjust"])
     mass, inertia = exact(ob.float("mass", positive=True)), ob.expr("inertia", {})
@@ -254,8 +268,7 @@ def derive(model: Model) -> Spec:
     sim_keys = ["duration", "alpha", "beta", "adaptive_alpha", "adaptive_beta", "tangency_gain", "step", "rtol",
                 "atol"]
     sim.check_keys(sim_keys)
-    sim_meta = {k: sim.float(k, positive=True) for k in sim_keys}
-    units = {k: root.table("units").str(k) for k in root.table("units").keys()}
+    sim_meta = {k: sim.float(k, positive=True, maximum=SIM_MAXIMA.get(k, 1e6)) for k in sim_keys}
 
     sysm = System(fingers, mass, inertia)
     q, u, s = sysm.q, sysm.u, sysm.s
@@ -331,8 +344,7 @@ def derive(model: Model) -> Spec:
                   Output("tangents", frame_vecs(sysm.b), "2x2 tangents b_i"))),
     ]
     meta = _metadata(sysm, fingers, obj0, obj_adjust, sim_meta, f_d, damping, gamma, mass, inertia)
-    return Spec(model=model.name, kind="pinching", source=model.display, source_hash=model.digest(),
-                title=root.str("title"), units=units, functions=tuple(fns), metadata=meta)
+    return Spec(**header(model), functions=tuple(fns), metadata=meta)
 
 
 def _metadata(sysm, fingers, obj0, obj_adjust, sim, f_d, damping, gamma, mass, inertia) -> dict:

@@ -9,7 +9,7 @@ Model file section ``[serial]``::
     a = 0                            # length (a_{i-1} in the modified convention)
     d = "l2"                         # length; prismatic joints add q_i here
     theta = 0                        # rad offset; revolute joints add q_i here
-    limits = [-3.14159, 3.14159]     # q_i range (rad or length)
+    limits = ["-pi", "pi"]           # q_i range (rad or length; numbers or expressions)
 
 Entries may be numbers or expressions over ``[parameters]``.  Optional
 ``[serial.base]`` / ``[serial.tool]`` with ``matrix`` (4x4 rows) fix the base
@@ -24,20 +24,47 @@ import sympy as sp
 
 from .dh import LINKS
 from .model import Model, exact
+from .kinds import header
 from .spec import Function, Input, Output, Spec
 
 JOINT_TYPES = ("revolute", "prismatic")
-MAX_JOINTS = 16
+MAX_JOINTS = 16            # MG_SERIAL_IK_MAX_JOINTS of runtime/c/serial_ik.h
+TABLES = ("parameters", "serial", "targets", "alo")
+UNITS = {"length": "m", "angle": "rad"}
+CONVERTS_DEGREES = True    # alpha, revolute theta offsets, limits and home
+TWO_PI = 2 * math.pi
+# A revolute range within this of a full turn is one (a limit written +-3.14159 means +-pi): its angle wraps.
+FULL_TURN_SLACK = 1e-4
 
 
 def parameters(model: Model) -> dict[str, sp.Expr]:
-    table = model.root.table("parameters", default={})
-    params = {}
-    for k in table.keys():
-        if not k.isidentifier():
-            raise table.error(k, "a parameter name that is an identifier", k)
-        params[k] = exact(table.float(k))
-    return params
+    return model.root.table("parameters", default={}).parameters()
+
+
+def _limits(j, jtype: str, params: dict, deg: sp.Expr) -> list[float]:
+    """[lower, upper] of a joint: numbers or expressions; revolute ones in the model's angle unit."""
+    if not j.has("limits"):
+        return [-math.pi, math.pi] if jtype == "revolute" else j.raw("limits")
+    raw = j.raw("limits")
+    if not isinstance(raw, list) or len(raw) != 2:
+        raise j.error("limits", "[lower, upper]: two numbers or expressions", raw)
+    sub = type(j)(j.model, j.key("limits"), raw)
+    lim = []
+    for i in range(2):
+        v = sub.expr(i, params) * (deg if jtype == "revolute" else 1)
+        if v.free_symbols:
+            raise sub.error(i, "a number or an expression of numbers and [parameters]", str(v))
+        lim.append(float(v))
+    if not lim[0] < lim[1]:
+        raise j.error("limits", "[lower, upper] with lower < upper", lim)
+    if jtype == "revolute":
+        if max(abs(lim[0]), abs(lim[1])) > TWO_PI + 1e-9:
+            raise j.error("limits", "revolute limits within +-2 pi rad (these look like degrees: write radians, "
+                                    "or set [units] angle = \"deg\")", lim)
+        if abs(lim[1] - lim[0] - TWO_PI) < FULL_TURN_SLACK:   # a full turn written with a rounded pi
+            mid = 0.5 * (lim[0] + lim[1])
+            lim = [mid - math.pi, mid + math.pi]
+    return lim
 
 
 def _frame(model: Model, key: str) -> sp.Matrix:
@@ -63,13 +90,15 @@ def read_chain(model: Model):
     """Validate the ``[serial]`` section; return (convention, joints, base, tool, params)."""
     root = model.root
     params = parameters(model)
+    deg = model.angle_scale()
     serial = root.table("serial")
     serial.check_keys(["convention", "joints", "base", "tool", "home"])
     convention = serial.str("convention", choices=LINKS)
     joints = []
     rows = serial.tables("joints")
     if len(rows) > MAX_JOINTS:
-        raise serial.error("joints", f"at most {MAX_JOINTS} joints", len(rows))
+        raise serial.error("joints", f"at most {MAX_JOINTS} joints (the C runtime's MG_SERIAL_IK_MAX_JOINTS)",
+                           len(rows))
     for j in rows:
         j.check_keys(["type", "alpha", "a", "d", "theta", "limits", "name"])
         jtype = j.str("type", choices=JOINT_TYPES)
@@ -78,13 +107,14 @@ def read_chain(model: Model):
             entry[k] = j.expr(k, params, default=0)
             if entry[k].free_symbols:
                 raise j.error(k, "an expression of numbers and [parameters] only", str(entry[k]))
-        default_limits = [-math.pi, math.pi] if jtype == "revolute" else ...
-        lim = j.vector("limits", 2, default=default_limits)
-        if not lim[0] < lim[1]:
-            raise j.error("limits", "[lower, upper] with lower < upper", lim)
-        entry["limits"] = lim
+            if k == "alpha" or (k == "theta" and jtype == "revolute"):
+                entry[k] = entry[k] * deg
+        entry["limits"] = _limits(j, jtype, params, deg)
+        if j.has("name"):
+            entry["name"] = j.text("name")
         joints.append(entry)
     home = serial.vector("home", len(joints), default=[0.0] * len(joints))
+    home = [float(h * deg) if j["type"] == "revolute" else h for h, j in zip(home, joints)]
     return convention, joints, _frame(model, "base"), _frame(model, "tool"), home
 
 
@@ -93,7 +123,7 @@ def derive(model: Model) -> Spec:
     n = len(joints)
     link = LINKS[convention]
     q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
-    length = model.root.table("units", default={}).str("length", default="m")
+    length = model.units(UNITS)["length"]
     kinds = {j["type"] for j in joints}
     if kinds == {"revolute"}:
         q_in = Input("q", q, f"joint angles q1..q{n}", "rad")
@@ -157,14 +187,7 @@ def derive(model: Model) -> Spec:
     for i, j in enumerate(joints):
         notes.append(f"  {i + 1}: {j['type']:<9} alpha={j['alpha']}, a={j['a']}, d={j['d']}, theta={j['theta']}, "
                      f"limits=[{j['limits'][0]:.6g}, {j['limits'][1]:.6g}]")
-    return Spec(model=model.name, kind="serial", source=model.display, source_hash=model.digest(),
-                title=model.root.str("title", default=model.name), units=_units(model),
-                functions=tuple(functions), metadata=meta, notes=tuple(notes))
-
-
-def _units(model: Model) -> dict[str, str]:
-    t = model.root.table("units", default={})
-    return {k: t.str(k) for k in t.keys()}
+    return Spec(**header(model), functions=tuple(functions), metadata=meta, notes=tuple(notes))
 
 
 def _alo(model: Model) -> dict:
@@ -173,7 +196,8 @@ def _alo(model: Model) -> dict:
         return {}
     t = model.root.table("alo")
     t.check_keys(["ants", "iterations", "runs"])
-    return {k: t.int(k, minimum=1) for k in ("ants", "iterations", "runs") if t.has(k)}
+    bounds = {"ants": 10_000, "iterations": 100_000, "runs": 10_000}
+    return {k: t.int(k, minimum=2 if k != "runs" else 1, maximum=m) for k, m in bounds.items() if t.has(k)}
 
 
 def _targets(model: Model) -> list[dict]:
@@ -183,7 +207,7 @@ def _targets(model: Model) -> list[dict]:
     out = []
     for t in root.tables("targets"):
         t.check_keys(["name", "position", "paper"])
-        entry = {"name": t.str("name"), "position": t.vector("position", 3)}
+        entry = {"name": t.text("name"), "position": t.vector("position", 3)}
         if t.has("paper"):
             p = t.table("paper")
             p.check_keys(["min", "max", "mean", "std"])

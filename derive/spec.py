@@ -107,7 +107,7 @@ class Spec:
     model: str                 # C prefix and folder name
     kind: str
     source: str                # model file path, relative to the project
-    source_hash: str           # sha256 of the model file bytes plus the derive code
+    source_hash: str           # content hash (runtime/freshness.py): parsed model, derive code, templates, versions
     title: str
     units: dict[str, str]
     functions: tuple[Function, ...]

@@ -36,7 +36,11 @@ import sympy as sp
 
 from .model import Model, Table, exact
 from .resultant import bezout_matrix, coefficients, sylvester_matrix
+from .kinds import header
 from .spec import Function, Input, Output, Spec
+
+TABLES = ("base", "top", "links", "pose", "study")
+UNITS = {"length": "mm", "angle": "rad"}
 
 LOWER = ("A1A2", "B1B2", "C1C2", "A1B2", "B1C2", "C1A2")
 MIDDLE = ("m1", "m2", "m3", "m4", "m5", "m6")
@@ -88,7 +92,6 @@ def _positive(t: Table, key: str) -> sp.Expr:
 
 def read_geometry(model: Model) -> Geometry:
     root = model.root
-    root.check_keys(["kind", "name", "title", "units", "base", "top", "links", "pose", "study"])
     base, top = root.table("base"), root.table("top")
     for t in (base, top):
         t.check_keys(SIDES)
@@ -279,7 +282,7 @@ def _body_twist(pose: sp.Matrix, xi) -> sp.Matrix:
 
 def derive(model: Model) -> Spec:
     g = read_geometry(model)
-    length = model.root.table("units", default={}).str("length", default="mm")
+    length = model.units(UNITS)["length"]
     pose_rows = model.root.table("pose").matrix("T", 4, 4)
     T = _pose_symbols()
     ang = sp.Matrix(sp.symbols("psi1 psi2 psi3 theta1 theta2 theta3", real=True))
@@ -361,8 +364,4 @@ def derive(model: Model) -> Spec:
         "loop": [[p, q] for p, q, _, _ in LOOP],
         "actuators": [list(a) for a in ACTUATORS],
     }
-    return Spec(model=model.name, kind="vgt", source=model.display, source_hash=model.digest(),
-                title=model.root.str("title", default=model.name),
-                units={k_: model.root.table("units", default={}).str(k_) for k_ in
-                       model.root.table("units", default={}).keys()},
-                functions=functions, metadata=meta)
+    return Spec(**header(model), functions=functions, metadata=meta)

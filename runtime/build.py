@@ -10,7 +10,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "build"
-CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared"]
+# The one list of C flags, shared with the Makefile (which reads runtime/cflags.txt too).
+CFLAGS = (ROOT / "runtime" / "cflags.txt").read_text().split() + ["-fPIC", "-shared"]
 
 
 class BuildError(RuntimeError):

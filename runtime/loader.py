@@ -12,15 +12,17 @@ one, is derived, generated and compiled on demand into ``build/generated/``.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
+import threading
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from . import native
 from .build import BUILD, ROOT, compile_shared, stale
+from .freshness import Identity, current, identify
 
 GENERATED = ROOT / "generated"
 MODELS = ROOT / "models"
@@ -30,6 +32,10 @@ class ModelNotFound(LookupError):
     pass
 
 
+class ModelFileError(ValueError):
+    """A model file is malformed (the located message of derive.model.ModelError, without importing derive)."""
+
+
 class EvaluationError(ValueError):
     """A generated function refused its input or produced a non-finite output."""
 
@@ -37,10 +43,18 @@ class EvaluationError(ValueError):
 STATUS = {1: "an input is NaN or infinite", 2: "the result is NaN or infinite (outside the function's domain)"}
 
 
+def _declared_name(path: Path) -> str | None:
+    try:
+        name = tomllib.loads(path.read_text(encoding="utf-8")).get("name")
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+        return None
+    return name if isinstance(name, str) else None
+
+
 def resolve(model: str | Path) -> Path:
-    """The model file for a name in models/ or a path."""
+    """The model file for a name in models/ (the file's stem or its ``name``) or a path to a .toml file."""
     p = Path(model)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix == ".toml" or p.exists() or "/" in str(model):
         if not p.is_file():
             raise ModelNotFound(f"{model}: no such model file")
         return p.resolve()
@@ -48,32 +62,52 @@ def resolve(model: str | Path) -> Path:
     if candidate.is_file():
         return candidate
     for f in sorted(MODELS.glob("*.toml")):     # a model whose name differs from its file name
-        if f"name = \"{model}\"" in f.read_text():
+        if _declared_name(f) == model:
             return f
     names = ", ".join(sorted(f.stem for f in MODELS.glob("*.toml")))
     raise ModelNotFound(f"no model named {model!r} (known: {names}; or give a path to a .toml file)")
 
 
-def _sha(path: Path) -> str:
-    return hashlib.sha256(path.read_text(encoding="utf-8").encode()).hexdigest()
+def _on_demand_dir(ident: Identity) -> Path:
+    """Generated code of a model file that generated/ does not hold, keyed by content: two files with one
+    ``name`` (or two versions of one file) never share a folder."""
+    return BUILD / "generated" / ident.digest[:20] / ident.name
 
 
 def _generated_dir(model_file: Path) -> Path:
     """Where current generated code for ``model_file`` lives, deriving it first if there is none."""
-    from derive.model import load_model     # derive is only needed when code must be generated
-
-    model = load_model(model_file, root=ROOT)
-    sha = _sha(model_file)
-    for base in (GENERATED, BUILD / "generated"):
-        d = base / model.name
-        man = d / f"{model.name}.json"
-        if man.exists() and json.loads(man.read_text()).get("source_sha256") == sha:
-            return d
-    from derive.__main__ import generate
-    print(f"deriving {model.display} (no current generated code) ...", file=sys.stderr, flush=True)
-    name, _, secs = generate(model_file, BUILD / "generated")
-    print(f"generated build/generated/{name} in {secs:.1f} s", file=sys.stderr, flush=True)
-    return BUILD / "generated" / name
+    ident = identify(model_file)
+    if ident is not None:
+        for d in (GENERATED / ident.name, _on_demand_dir(ident)):
+            if current(d, ident.name, ident.digest):
+                return d
+    # derive is only imported when code must be generated
+    try:
+        from derive.__main__ import generate
+        from derive.model import ModelError
+    except ImportError as e:   # pragma: no cover - an installation without the derivation's dependencies
+        raise ModelFileError(f"{model_file}: no current generated code, and deriving needs {e.name}") from None
+    shown = model_file.relative_to(ROOT) if model_file.is_relative_to(ROOT) else model_file
+    # the progress line only once the derivation is under way (a refused file gets its one error line alone)
+    progress = threading.Timer(0.5, lambda: print(f"deriving {shown} (no current generated code) ...",
+                                                  file=sys.stderr, flush=True))
+    progress.daemon = True
+    progress.start()
+    try:
+        if ident is None:   # not a model file at all: let derive say where and why
+            from derive.model import load_model
+            load_model(model_file, root=ROOT)
+            raise ModelFileError(f"{shown}: expected a model file with string keys 'name' and 'kind'")
+        out = _on_demand_dir(ident).parent
+        name, _, secs = generate(model_file, out)
+    except ModelError as e:
+        raise ModelFileError(str(e)) from None
+    finally:
+        progress.cancel()
+    if name != ident.name or not current(out / name, name, ident.digest):
+        raise ModelFileError(f"{shown}: changed while it was being derived; run again")
+    print(f"generated {(out / name).relative_to(ROOT)} in {secs:.1f} s", file=sys.stderr, flush=True)
+    return out / name
 
 
 class Function:
@@ -139,6 +173,7 @@ class Model:
         self.metadata = manifest["metadata"]
         self.functions = {e["name"]: Function(self, e) for e in manifest["functions"]}
         self._casadi = None
+        self._casadi_functions = {}
 
     def __getattr__(self, name):
         try:
@@ -154,7 +189,8 @@ class Model:
         return getattr(self.lib, self.functions[name].entry["c_name"])
 
     def casadi_module(self):
-        """The generated CasADi module (``<model>_casadi.py``): one builder per function, ``functions()``."""
+        """The generated CasADi module (``<model>_casadi.py``): one builder per function, ``functions()``.
+        (Executes the generated Python; text from the model file appears there only in escaped docstrings.)"""
         if self._casadi is None:
             import importlib.util
             path = self.directory / f"{self.name}_casadi.py"
@@ -164,10 +200,14 @@ class Model:
         return self._casadi
 
     def casadi(self, name: str):
-        """A generated function rebuilt as a ``casadi.Function`` over SX (differentiable by CasADi)."""
+        """A generated function as a ``casadi.Function`` over SX (differentiable by CasADi), loaded from its
+        serialized ``<fn>.casadi`` file: no generated Python is executed."""
         if name not in self.functions:
             raise AttributeError(f"model {self.name} has no function {name!r}")
-        return getattr(self.casadi_module(), name)()
+        if name not in self._casadi_functions:
+            import casadi
+            self._casadi_functions[name] = casadi.Function.load(str(self.directory / f"{name}.casadi"))
+        return self._casadi_functions[name]
 
     def __repr__(self):
         return f"<mechgen model {self.name} ({self.manifest['kind']}): {', '.join(self.functions)}>"
@@ -184,7 +224,7 @@ def load(model: str | Path) -> Model:
         return _cache[directory]
     manifest = json.loads((directory / f"{directory.name}.json").read_text())
     name = manifest["model"]
-    lib_path = BUILD / f"{name}/lib{name}.so" if directory.parent == GENERATED else directory / f"lib{name}.so"
+    lib_path = BUILD / f"{name}/lib{name}.so" if directory.parent == GENERATED else directory.parent / f"lib{name}.so"
     sources = [directory / f"{name}.c", directory / f"{name}.h"]
     if stale(lib_path, sources):
         compile_shared([sources[0]], lib_path)

@@ -1,21 +1,43 @@
-"""Shared fixtures: the project root, running the CLI, compiling C."""
+"""Shared fixtures: the project root, running the CLI (in process, or as a subprocess where the process itself is
+what is tested), the test model zoo (tests/models/), and specs derived once per test run."""
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import subprocess
 import sys
+from functools import lru_cache
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+ZOO = ROOT / "tests" / "models"
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 def run_cli(*args, check=None):
-    """Run ``python -m runtime ARGS``; returns CompletedProcess (text)."""
-    res = subprocess.run([sys.executable, "-m", "runtime", *map(str, args)], cwd=ROOT,
-                         capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    """Run ``mechgen ARGS`` in this process; returns an object with returncode, stdout and stderr (text).
+
+    An exception escaping the CLI fails the test (it would be a traceback for a user)."""
+    from runtime.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    res = SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue(), args=args)
+    if check is not None:
+        assert res.returncode == check, (res.returncode, res.stdout[-2000:], res.stderr[-2000:])
+    return res
+
+
+def run_cli_process(*args, check=None, timeout=600, env=None):
+    """Run ``python -m runtime ARGS`` as a subprocess (for what only a process shows: exit codes, imports,
+    tracebacks printed by the interpreter)."""
+    res = subprocess.run([sys.executable, "-m", "runtime", *map(str, args)], cwd=ROOT, capture_output=True,
+                         text=True, timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg", **(env or {})})
     if check is not None:
         assert res.returncode == check, (res.returncode, res.stdout[-2000:], res.stderr[-2000:])
     return res
@@ -24,6 +46,24 @@ def run_cli(*args, check=None):
 def run_json(*args, check=0):
     res = run_cli(*args, "--json", check=check)
     return json.loads(res.stdout)
+
+
+def zoo(name: str) -> Path:
+    """A model file of the test zoo (tests/models/<name>.toml)."""
+    p = ZOO / f"{name}.toml"
+    assert p.is_file(), p
+    return p
+
+
+@lru_cache(maxsize=None)
+def spec_of(path: str | Path):
+    """The spec of a model file, derived once per test run (derivations take seconds to a minute)."""
+    from derive.kinds import derive
+    from derive.model import load_model
+    p = Path(path)
+    if not p.is_absolute():
+        p = ROOT / p
+    return derive(load_model(p, root=ROOT))
 
 
 @pytest.fixture(scope="session")

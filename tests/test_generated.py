@@ -91,4 +91,5 @@ def test_generated_c_under_address_and_undefined_sanitizers(name, tmp_path):
                     f"-I{GEN / name}", str(main), str(GEN / name / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True)
     res = subprocess.run([str(exe)], capture_output=True, text=True)
-    assert res.returncode == 0 and res.stdout.startswith("ok"), res.stderr[-3000:]
+    # every function returns 0 here: the inputs are finite and small, so a status of 2 would be a wrong answer
+    assert res.returncode == 0 and res.stdout.strip() == "ok 0", (res.stdout, res.stderr[-3000:])

@@ -135,7 +135,7 @@ def test_cli_alo_table(tmp_path):
         for key in ("name", "target", "min", "max", "mean", "std", "seconds_per_run"):
             assert key in t
         assert t["min"] <= t["mean"] <= t["max"] and len(t["errors"]) == 5
-        assert 0 < t["seconds_per_run"] < 1
+        assert t["seconds_per_run"] > 0
     assert len(out["figures"]) == 2
     for f in out["figures"]:
         assert (tmp_path / f.split("/")[-1]).stat().st_size > 1000

@@ -12,8 +12,8 @@ GOOD = (ROOT / "models/puma560.toml").read_text()
 CASES = {
     "missing_key": (GOOD.replace('convention = "standard"', ""), "serial.convention", "required"),
     "wrong_type": (GOOD.replace('a = "a2"', "a = true"), "serial.joints[1].a", "a number or an expression"),
-    "row_length": (GOOD.replace("limits = [-2.7925, 2.7925]", "limits = [-2.7925, 0, 2.7925]"),
-                   "serial.joints[0].limits", "an array of 2 numbers"),
+    "row_length": (GOOD.replace('limits = ["-160*pi/180", "160*pi/180"]', "limits = [-2.7925, 0, 2.7925]"),
+                   "serial.joints[0].limits", "[lower, upper]"),
     "unknown_convention": (GOOD.replace('convention = "standard"', 'convention = "craig"'),
                            "serial.convention", "one of ['modified', 'standard']"),
     "non_finite": (GOOD.replace("a2 = 0.4318", "a2 = nan"), "parameters.a2", "a finite number"),

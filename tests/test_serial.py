@@ -10,7 +10,7 @@ from derive.dh import link_modified
 from derive.kinds import module_for
 from derive.model import load_model
 
-from conftest import ROOT
+from conftest import ROOT, zoo
 
 TOZ = ROOT / "models/toz2017_offset_wrist.toml"
 
@@ -116,25 +116,9 @@ def test_jacobian_against_central_differences(name):
         del T0
 
 
-def test_prismatic_joint_and_tool_frame(tmp_path):
+def test_prismatic_joint_and_tool_frame():
     """A cartesian-ish arm with a prismatic joint and a tool offset: FK and Jacobian by hand."""
-    f = tmp_path / "rp_arm.toml"
-    f.write_text("""
-kind = "serial"
-name = "rp_arm"
-[units]
-length = "m"
-[serial]
-convention = "standard"
-tool = { matrix = [[1,0,0,0],[0,1,0,0],[0,0,1,0.1],[0,0,0,1]] }
-[[serial.joints]]
-type = "revolute"
-alpha = "-pi/2"
-[[serial.joints]]
-type = "prismatic"
-d = 0.2
-limits = [0, 1]
-""")
+    f = zoo("rp_arm")
     m = runtime.load(f)
     th, s = 0.3, 0.5
     T = m.fk_pose([th, s])

@@ -7,14 +7,12 @@ per run; writes the analogues of Fig. 2 (final error per trial) and Fig. 3a (bes
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
-from ..cli import UsageError, emit_json
+from ..cli import UsageError, load_kind, counted, emit_json, numbered, output_dir
 from ..serial.ik import Solver
-from ..serial.plots import alo_plots
-from ..loader import load
+
 
 STATS = ("min", "max", "mean", "std")
 PAPER = {"runs": 30, "ants": 40, "iterations": 80}     # Toz 2017, section 4.2
@@ -24,11 +22,11 @@ def add_parser(sub):
     p = sub.add_parser("alo-table", help="the paper's ALO statistics (Toz 2017 Table 3, Figs. 2 and 3a)",
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a serial model with [[targets]] in its model file")
-    p.add_argument("--runs", type=int, help="runs per target (default: the model's [alo] runs, else 30 as the paper)")
-    p.add_argument("--ants", type=int, help="ants = antlions (default: the model's [alo] ants, else 40)")
-    p.add_argument("--iterations", type=int, help="iterations T (default: the model's [alo] iterations, else 80)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--w-last", type=float, default=6.0,
+    p.add_argument("--runs", type=counted("--runs", 1, 10_000), help="runs per target (default: the model's [alo] runs, else 30 as the paper)")
+    p.add_argument("--ants", type=counted("--ants", 2, 10_000), help="ants = antlions (default: the model's [alo] ants, else 40)")
+    p.add_argument("--iterations", type=counted("--iterations", 2, 100_000), help="iterations T (default: the model's [alo] iterations, else 80)")
+    p.add_argument("--seed", type=counted("--seed", 0, 2 ** 63), default=0, help="random seed (default 0)")
+    p.add_argument("--w-last", type=numbered("--w-last", 0.0, 12.0), default=6.0,
                    help="exponent w of I = 1 + 10^w t/T for t > 0.95 T: 6 as in Mirjalili's paper and code "
                         "(default), 9 as printed in Toz's eq (13)")
     p.add_argument("--reference-code", action="store_true",
@@ -47,9 +45,7 @@ def statistics(errors: np.ndarray) -> dict:
 
 
 def run(args) -> int:
-    m = load(args.model)
-    if m.manifest["kind"] != "serial":
-        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; alo-table takes a serial arm")
+    m = load_kind(args.model, "serial", "alo-table")
     targets = m.metadata.get("targets") or []
     if not targets:
         raise UsageError(f"{m.name}: the model file has no [[targets]]")
@@ -77,7 +73,8 @@ def run(args) -> int:
                      "errors": errors.tolist()})
         curves_by_target[t["name"]] = curves
 
-    figures = [] if args.no_plots else alo_plots(Path(args.out), m.name, rows, curves_by_target, unit)
+    from ..serial.plots import alo_plots
+    figures = [] if args.no_plots else alo_plots(output_dir(args.out), m.name, rows, curves_by_target, unit)
     if args.json:
         emit_json({"model": m.name, "runs": args.runs, "ants": args.ants, "iterations": args.iterations,
                    "seed": args.seed, "w_last": args.w_last, "reference_code": args.reference_code,

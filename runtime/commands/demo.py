@@ -6,7 +6,6 @@ import io
 import json
 import sys
 import time
-from pathlib import Path
 
 STUDIES = [
     # (title, argv) — each a mechgen command run with --json; its plots land in out/ as well
@@ -34,8 +33,8 @@ def add_parser(sub):
 def run(args) -> int:
     from ..cli import main
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    from ..cli import output_dir
+    out = output_dir(args.out)
     report = ["# mechgen demo report", ""]
     failures = 0
     for i, (title, argv) in enumerate(STUDIES, 1):

@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cli import UsageError, emit_json, floats
-from ..loader import load
+from ..cli import emit_json, floats, load_kind, output_file
 
 
 def add_parser(sub):
@@ -18,14 +17,13 @@ def add_parser(sub):
 
 
 def run(args) -> int:
-    m = load(args.model)
-    if m.manifest["kind"] != "serial":
-        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; fk takes a serial arm")
+    m = load_kind(args.model, "serial", "fk")
     n = m.metadata["n_joints"]
     q = np.array(floats(args.q, n, f"--q ({n} joint positions of {m.name})"))
     T = m.fk_pose(q)
     J = m.jacobian_geometric(q)
-    if args.plot:
+    if args.plot is not None:
+        output_file(args.plot, "--plot")
         from ..serial.plots import serial_chain
         serial_chain(m, q, args.plot)
     if args.json:

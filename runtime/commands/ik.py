@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cli import UsageError, emit_json, floats
+from ..cli import UsageError, load_kind, counted, emit_json, floats, numbered
 from ..serial.ik import Solver
-from ..loader import load
 
 
 def add_parser(sub):
@@ -25,27 +24,23 @@ def add_parser(sub):
     p.add_argument("--seed-q", help="start configuration, and for "
                                     "position targets on redundant arms the configuration the solution stays "
                                     "nearest to (default: the model's home)")
-    p.add_argument("--tol", type=float, default=None,
+    p.add_argument("--tol", type=numbered("--tol", 1e-15, 1e3), default=None,
                    help="success tolerance on the position error, model units "
                         "(default 1e-11 for lm, 1e-3 for alo); lm also uses it in rad for the orientation")
-    p.add_argument("--ants", type=int, default=40, help="alo: ants = antlions (default 40)")
-    p.add_argument("--iterations", type=int, default=80, help="alo: iterations (default 80)")
-    p.add_argument("--seed", type=int, default=0, help="alo: random seed (default 0)")
+    p.add_argument("--ants", type=counted("--ants", 2, 10_000), default=40, help="alo: ants = antlions (default 40)")
+    p.add_argument("--iterations", type=counted("--iterations", 2, 100_000), default=80, help="alo: iterations (default 80)")
+    p.add_argument("--seed", type=counted("--seed", 0, 2 ** 63), default=0, help="alo: random seed (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     return p
 
 
 def run(args) -> int:
-    m = load(args.model)
-    if m.manifest["kind"] != "serial":
-        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; ik takes a serial arm")
+    m = load_kind(args.model, "serial", "ik")
     solver = Solver(m)
     n = solver.n
     seed_q = None
     if args.seed_q is not None:
         seed_q = np.array(floats(args.seed_q, n, f"--seed-q ({n} joint positions of {m.name})"))
-    if args.tol is not None and not (args.tol > 0 and np.isfinite(args.tol)):
-        raise UsageError(f"--tol must be a positive number, got {args.tol}")
     if args.position is not None:
         position, pose = np.array(floats(args.position, 3, "--position (x,y,z)")), None
     else:

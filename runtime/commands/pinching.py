@@ -9,19 +9,17 @@ equilibrium identities and the wall time; writes the analogue of the paper's Fig
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
-from ..cli import UsageError, emit_json
-from ..loader import load
+from ..cli import UsageError, load_kind, emit_json, numbered, output_dir
 
 
 def add_parser(sub):
     p = sub.add_parser("pinching", aliases=["pinch"], help="two fingers pinching an object: blind-grasping simulation (Yoshida 2010)",
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a pinching model (name in models/ or a .toml path)")
-    p.add_argument("--duration", type=float, default=None, help="simulated time in s (default: the model's, 5)")
+    p.add_argument("--duration", type=numbered("--duration", 0.0, 3600.0), default=None, help="simulated time in s (default: the model's, 5)")
     p.add_argument("--method", choices=["rk4", "dopri", "casadi"], default="rk4",
                    help="rk4: fixed step (model's step, 1 ms); dopri: adaptive Dormand-Prince 5(4); "
                         "casadi: CVODES over the generated CasADi functions (default rk4)")
@@ -74,9 +72,7 @@ class _CasadiAdapter:
 
 def run(args) -> int:
     from ..pinching.sim import PinchError, simulate
-    m = load(args.model)
-    if m.manifest["kind"] != "pinching":
-        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; pinch takes a pinching model")
+    m = load_kind(args.model, "pinching", "pinching")
     duration = m.metadata["simulation"]["duration"] if args.duration is None else args.duration
     if not (math.isfinite(duration) and 0 < duration <= 3600):
         raise UsageError(f"--duration must be a number of seconds in (0, 3600], got {args.duration}")
@@ -94,7 +90,7 @@ def run(args) -> int:
     report = _report(m, res, args.method, duration)
     if not args.no_plots:
         from ..pinching.plots import write_plots
-        report["plots"] = [str(p) for p in write_plots(m, res, Path(args.out))]
+        report["plots"] = [str(p) for p in write_plots(m, res, output_dir(args.out))]
     if args.json:
         emit_json(report)
     else:

@@ -7,12 +7,10 @@ each real configuration into out/<model>_truss.png.
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-from ..cli import UsageError, emit_json, floats
-from ..loader import load
+from ..cli import UsageError, load_kind, emit_json, floats, output_dir
 
 
 def add_parser(sub):
@@ -36,10 +34,8 @@ def _solution_json(s, vgt):
 
 def run(args) -> int:
     from ..vgt import solver as vgt
-    m = load(args.model)
-    if m.manifest["kind"] != "vgt":
-        raise UsageError(f"{m.name} is a {m.manifest['kind']} model; truss takes a vgt model")
-    given = np.array(floats(args.pose, 16, "--pose (4x4 row-major)") if args.pose else m.metadata["pose"])
+    m = load_kind(args.model, "vgt", "vgt")
+    given = np.array(floats(args.pose, 16, "--pose (4x4 row-major)") if args.pose is not None else m.metadata["pose"])
     given = given.reshape(4, 4)
     if not np.allclose(given[3], [0, 0, 0, 1]):
         raise UsageError(f"--pose: the last row must be 0, 0, 0, 1, got {given[3].tolist()}")
@@ -56,7 +52,7 @@ def run(args) -> int:
     picture = None
     if real and not args.no_plot:
         from ..vgt.plots import draw
-        picture = draw(m, res, Path(args.out) / f"{m.name}_truss.png")
+        picture = draw(m, res, output_dir(args.out) / f"{m.name}_truss.png")
     out = {"model": m.name, "pose": res.pose.tolist(), "pose_given": given.tolist(),
            "rotation_correction": res.rotation_correction, "warnings": notes,
            "complex_count": res.complex_count, "distinct_solutions": len(res.solutions),

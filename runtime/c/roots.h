@@ -1,0 +1,72 @@
+/* Small root solver shared by the runtime: Ehrlich-Aberth simultaneous iteration.
+ *
+ * mg_roots_aberth finds n simultaneous approximations to the zeros of any function f given only through its
+ * logarithmic derivative g(x) = f'(x) / f(x), supplied by the caller as a callback (e.g. det'/det of a matrix
+ * polynomial, or p'/p of a polynomial).  f must have exactly n zeros counted with multiplicity (a polynomial
+ * of degree n, the determinant of a matrix polynomial of determinant degree n, ...), otherwise the iterates
+ * that have no zero to go to wander and are reported not converged.
+ *
+ * One sweep updates every root in place (Gauss-Seidel):
+ *     x_i <- x_i - 1 / (g(x_i) - sum_{j != i} 1 / (x_i - x_j))
+ * A root is converged once its step is at most tol * (1 + |x_i|); converged roots keep their value and stop
+ * being evaluated, but still repel the others.  Simple zeros converge cubically, m-fold zeros only linearly
+ * and to about eps^(1/m): a cluster of iterates that does not converge is how a multiple zero shows up (its
+ * mean is the better estimate).
+ *
+ * Complex numbers are (re, im) pairs of doubles at the interface.  Caller-owned memory, no malloc, no
+ * mutable statics, every loop bounded by max_iter sweeps of n roots.  Status codes: runtime/c/mg_status.h.
+ */
+#ifndef MG_ROOTS_H
+#define MG_ROOTS_H
+
+#include "mg_status.h"
+
+/* cdef-begin */
+/* g(x) = f'(x)/f(x) at x = re + i im, written to *g_re, *g_im (neither NULL).  Return 0 when g was written,
+ * 1 when f(x) == 0 exactly (x is a zero: the root stops there), anything else when f cannot be evaluated at
+ * x (the root keeps its value for this sweep; counted in mg_roots_report.failures).  ctx: the caller's data,
+ * passed through (may be NULL). */
+typedef int (*mg_logderiv_fn)(void *ctx, double re, double im, double *g_re, double *g_im);
+
+typedef struct {
+    int status;          /* MG_OK: every root converged; MG_E_NOT_CONVERGED: max_iter sweeps done and some
+                            root did not converge (e.g. an m-fold zero, m > 1); MG_E_ARGUMENT: a NULL
+                            pointer or a size or option out of range, MG_E_INPUT: a non-finite start or
+                            coefficient (in both cases nothing is written but this report) */
+    int iterations;      /* sweeps done */
+    int converged;       /* roots converged */
+    long evaluations;    /* calls of g */
+    long failures;       /* calls of g that returned neither 0 nor 1 */
+    double max_step;     /* largest |step| / (1 + |x|) of the last sweep among roots not converged (0 if all) */
+} mg_roots_report;
+
+/* Ehrlich-Aberth on n roots.  roots[2n] in: distinct start points (e.g. mg_roots_start_circle, or the
+ * roots of a nearby problem: a warm start), out: the approximations.  g: not NULL; ctx passed to g.
+ * max_iter >= 1 sweeps at most; tol > 0 (relative step, see above; 1e-14 is near the floor).
+ * converged_mask[n] (may be NULL) out: 1 for a converged root, else 0.  rep (may be NULL) out.
+ * Returns rep->status. */
+int mg_roots_aberth(int n, mg_logderiv_fn g, void *ctx, double *roots, int max_iter, double tol,
+                    int *converged_mask, mg_roots_report *rep);
+
+/* n start points on a circle of the given centre and radius (> 0), turned 0.4 rad off the real axis so
+ * that no start is real and no two are mirror images.  roots[2n] out, not NULL.  Returns MG_OK, or
+ * MG_E_ARGUMENT (n < 1, roots NULL, radius not positive) or MG_E_INPUT (a non-finite centre or radius). */
+int mg_roots_start_circle(int n, double center_re, double center_im, double radius, double *roots);
+
+/* All roots of the real polynomial c[0] + c[1] x + ... + c[deg] x^deg (coefficients low to high, finite).
+ * Leading zero coefficients lower the degree: those roots are at infinity and are returned as +inf
+ * (real part) and counted neither converged nor not.  Zero trailing coefficients give exact zero roots.
+ * Start points: Bini's, from the upper convex hull of (i, log|c_i|) (one circle per hull edge), so roots
+ * of very different sizes start near their size.  p'/p is evaluated by Horner, in the reversed
+ * polynomial for |x| > 1 (no overflow).  roots[2 deg] out; deg >= 1, c not NULL; max_iter, tol,
+ * converged_mask, rep as for mg_roots_aberth (rep->converged counts the finite roots converged).
+ * Returns MG_OK, MG_E_NOT_CONVERGED, MG_E_ARGUMENT (also when every coefficient is zero) or MG_E_INPUT
+ * (a non-finite coefficient). */
+int mg_roots_poly(int deg, const double *c, double *roots, int max_iter, double tol, int *converged_mask,
+                  mg_roots_report *rep);
+/* As mg_roots_poly for complex coefficients c[2 (deg + 1)] = (re, im) of c_0 .. c_deg. */
+int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter, double tol,
+                          int *converged_mask, mg_roots_report *rep);
+/* cdef-end */
+
+#endif

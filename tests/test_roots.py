@@ -1,0 +1,97 @@
+"""runtime/c/roots.c: Ehrlich-Aberth over a log-derivative callback, and its real/complex polynomial forms,
+checked against numpy.roots (LAPACK eigenvalues of the companion matrix) and known roots."""
+import numpy as np
+import pytest
+
+from runtime import native
+
+ffi = native.ffi
+lib = native.lib()
+
+
+def _d(a):
+    return ffi.from_buffer("double[]", a)
+
+
+def poly_roots(c, complex_coefficients=False, max_iter=100, tol=1e-14):
+    c = np.ascontiguousarray(c, dtype=complex if complex_coefficients else float)
+    deg = c.size - 1
+    r = np.empty(deg, complex)
+    mask = np.empty(deg, np.intc)
+    rep = ffi.new("mg_roots_report *")
+    fn = lib.mg_roots_poly_complex if complex_coefficients else lib.mg_roots_poly
+    st = fn(deg, _d(c), _d(r), max_iter, tol, ffi.from_buffer("int[]", mask), rep)
+    return st, r, mask, rep
+
+
+def _match(ref, got):
+    """Largest relative distance from a reference root to the nearest computed one."""
+    return float(np.max(np.min(np.abs(ref[:, None] - got[None, :]), axis=1) / (1 + np.abs(ref))))
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+def test_random_polynomials_match_numpy(cplx):
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        d = int(rng.integers(1, 50))
+        c = rng.standard_normal(d + 1) + (1j * rng.standard_normal(d + 1) if cplx else 0)
+        st, r, mask, rep = poly_roots(c, cplx)
+        assert st == lib.MG_OK and rep.status == lib.MG_OK and mask.all() and rep.converged == d
+        assert _match(np.roots(c[::-1]), r) < 1e-11
+        assert _match(r, np.roots(c[::-1])) < 1e-11        # and no root twice
+
+
+def test_wide_magnitudes_and_degree_128():
+    roots = np.array([1e-6, 1e-3, 1, 1e3, 1e6, -2, 3 + 4j, 3 - 4j])
+    st, r, _, rep = poly_roots(np.real(np.poly(roots))[::-1])
+    assert st == lib.MG_OK and _match(roots, r) < 1e-12
+    assert rep.iterations < 20                             # Bini's starts: each size starts near its circle
+    st, r, _, rep = poly_roots(np.r_[-1.0, np.zeros(127), 1.0])   # x^128 = 1
+    assert st == lib.MG_OK and np.max(np.abs(np.abs(r) - 1)) < 1e-13
+    assert _match(np.exp(2j * np.pi * np.arange(128) / 128), r) < 1e-13
+
+
+def test_zeros_infinity_and_multiple_roots():
+    st, r, mask, rep = poly_roots([0.0, 0.0, 1.0, 2.0, 0.0, 0.0])    # x^2 (1 + 2x), degree 5 given
+    assert st == lib.MG_OK
+    assert np.allclose(r[:3], [0, 0, -0.5]) and np.all(np.isinf(r[3:].real))
+    assert mask.tolist() == [1, 1, 1, 0, 0]
+    # a triple root converges only linearly: reported, with the cluster's mean near the root
+    st, r, mask, rep = poly_roots(np.real(np.poly([1, 1, 1, 2, 3]))[::-1], max_iter=60)
+    assert st == lib.MG_E_NOT_CONVERGED and rep.status == st and rep.converged < 5 and rep.iterations == 60
+    near = r[np.abs(r - 1) < 0.1]
+    assert near.size == 3 and abs(near.mean() - 1) < 1e-4          # eps^(1/3) ~ 6e-6 each
+    assert sorted(np.round(r[np.abs(r - 1) >= 0.1].real, 12)) == [2, 3]
+
+
+def test_bad_arguments():
+    rep = ffi.new("mg_roots_report *")
+    r = np.empty(4, complex)
+    assert lib.mg_roots_poly(3, _d(np.zeros(4)), _d(r), 50, 1e-14, ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    assert lib.mg_roots_poly(3, _d(np.array([1, np.nan, 0, 1.0])), _d(r), 50, 1e-14, ffi.NULL, rep) == lib.MG_E_INPUT
+    assert lib.mg_roots_poly(3, ffi.NULL, _d(r), 50, 1e-14, ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    assert lib.mg_roots_poly(3, _d(np.ones(4)), _d(r), 0, 1e-14, ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    assert lib.mg_roots_poly(3, _d(np.ones(4)), _d(r), 10, 0.0, ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    assert lib.mg_roots_start_circle(4, 0.0, 0.0, -1.0, _d(r)) == lib.MG_E_ARGUMENT
+    assert lib.mg_roots_start_circle(4, 0.0, np.inf, 1.0, _d(r)) == lib.MG_E_INPUT
+
+
+@ffi.callback("int(void *, double, double, double *, double *)")
+def _logderiv_sin_like(ctx, re, im, g_re, g_im):
+    # f(x) = (x^2 + 1)(x - 2)(x + 0.5): g = f'/f = sum 1/(x - r)
+    x = complex(re, im)
+    roots = (1j, -1j, 2.0, -0.5)
+    if any(x == r for r in roots):
+        return 1
+    g = sum(1 / (x - r) for r in roots)
+    g_re[0], g_im[0] = g.real, g.imag
+    return 0
+
+
+def test_callback_interface_and_no_mask():
+    r = np.empty(4, complex)
+    assert lib.mg_roots_start_circle(4, 0.0, 0.0, 1.5, _d(r)) == lib.MG_OK
+    rep = ffi.new("mg_roots_report *")
+    st = lib.mg_roots_aberth(4, _logderiv_sin_like, ffi.NULL, _d(r), 50, 1e-14, ffi.NULL, rep)
+    assert st == lib.MG_OK and rep.converged == 4 and rep.failures == 0 and rep.evaluations >= 4
+    assert _match(np.array([1j, -1j, 2, -0.5]), r) < 1e-14

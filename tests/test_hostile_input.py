@@ -202,21 +202,21 @@ def test_help_and_current_model_do_not_import_sympy():
 
 def test_same_name_different_files_in_parallel(tmp_path):
     """Two model files with one name, run side by side: each run gets its own file's kinematics."""
+    puma = (ROOT / "models/puma560.toml").read_text()
     files = []
-    for k, l1 in enumerate((200, 333)):
+    for k, a2 in enumerate((0.4318, 0.9)):
         d = tmp_path / f"v{k}"
         d.mkdir()
-        files.append(_variant(d, TOZ.replace("l1 = 200", f"l1 = {l1}").replace(
-            'name = "toz2017_offset_wrist"', 'name = "same_name_arm"'), "arm.toml"))
-    procs = [(l1, subprocess.Popen([sys.executable, "-m", "runtime", "fk", str(f), "--q", "0,0,0,0,0,0", "--json"],
+        files.append(_variant(d, puma.replace("a2 = 0.4318", f"a2 = {a2}"), "arm.toml"))
+    procs = [(a2, subprocess.Popen([sys.executable, "-m", "runtime", "fk", str(f), "--q", "0,0,0,0,0,0", "--json"],
                                    cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-             for _ in range(3) for l1, f in zip((200, 333), files)]
-    zs = {}
-    for l1, p in procs:
+             for _ in range(2) for a2, f in zip((0.4318, 0.9), files)]
+    xs = {}
+    for a2, p in procs:
         out, err = p.communicate(timeout=600)
         assert p.returncode == 0, err
-        zs.setdefault(l1, set()).add(round(json.loads(out)["pose"][2][3], 9))
-    assert len(zs[200]) == 1 and len(zs[333]) == 1 and zs[200] != zs[333], zs
+        xs.setdefault(a2, set()).add(round(json.loads(out)["pose"][0][3], 9))
+    assert xs == {0.4318: {round(0.4318 + 0.0203, 9)}, 0.9: {round(0.9 + 0.0203, 9)}}, xs
 
 
 def test_mixed_generation_is_refused(tmp_path):

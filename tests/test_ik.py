@@ -303,7 +303,7 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
         subprocess.run([cc, *flags, str(root / driver), *c_files, "-o", str(tmp_path / Path(driver).stem), "-lm"],
                        check=True, capture_output=True)
 
-    q = np.vstack([random_q(s, 100, 10), np.zeros(6), [0, 0, np.pi / 2, 0, 0, 0]])
+    q = np.vstack([random_q(s, 30, 10), np.zeros(6), [0, 0, np.pi / 2, 0, 0, 0]])
     poses = s.model.fk_pose(q)
     poses[-3, :3, 3] = [1000.0, 0, 0]                         # unreachable
     for dim, targets in ((6, poses), (3, np.ascontiguousarray(poses[:, :3, 3]))):

@@ -12,6 +12,7 @@ import pytest
 import runtime
 from derive.model import ModelError, load_model
 from derive import vgt as dv
+from derive.kinds import derive as derive_model
 from runtime.vgt import solver as vgt
 from tests.conftest import ROOT, run_cli, run_json, zoo
 
@@ -474,7 +475,7 @@ def _broken(tmp_path, old, new):
 def test_malformed_model_is_a_located_error(tmp_path, old, new, key):
     path = _broken(tmp_path, old, new)
     with pytest.raises(ModelError) as err:
-        dv.derive(load_model(path))
+        derive_model(load_model(path))
     assert err.value.key == key and str(path) in str(err.value) or "broken.toml" in str(err.value)
     assert re.search(r"broken\.toml:\d+", str(err.value)), str(err.value)
     res = run_cli("truss", path)

@@ -19,7 +19,7 @@ RUNTIME_C := $(wildcard runtime/c/*.c)
 RUNTIME_H := $(wildcard runtime/c/*.h)
 STAMP  := $(VENV)/.installed
 NAMES   = $(notdir $(wildcard generated/*))
-PYTEST_ARGS ?=
+PYTEST_ARGS ?= -n 2 --dist loadfile
 
 .PHONY: all setup models libs regen check-generated fresh demo test bench clean
 all: build/libmechgen_runtime.so models

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import json
+import re
 import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
@@ -23,6 +24,7 @@ TEMPLATES = ROOT / "templates"
 SHARED = ("emit.py", "spec.py", "model.py", "expr.py", "kinds.py")
 VERSIONED = ("sympy", "casadi")
 HASH_KEY = "content_sha256"
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,47}")
 
 
 @dataclass(frozen=True)
@@ -99,8 +101,8 @@ def identify(path: Path) -> Identity | None:
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
         return None
     name, kind = data.get("name"), data.get("kind")
-    if not isinstance(name, str) or not isinstance(kind, str) or not kind.isidentifier():
-        return None
+    if not isinstance(name, str) or not isinstance(kind, str) or not (_IDENT.fullmatch(name) and _IDENT.fullmatch(kind)):
+        return None   # derive will say what is wrong; a name or kind is never used as a path before that
     return Identity(Path(path), name, kind, content_hash(Path(path), data, kind))
 
 

@@ -116,7 +116,7 @@ def test_invalid_parameters_are_refused():
     f = ffi.new("double *")
     x = np.empty(2)
     cb = ffi.callback("double(const double *, void *)", lambda x, c: 0.0)
-    assert lib.mg_alo_run(params, cb, ffi.NULL, rng, work, ffi.from_buffer("double[]", x), f, ffi.NULL) == 1
+    assert lib.mg_alo_run(params, cb, ffi.NULL, rng, work, ffi.from_buffer("double[]", x), f, ffi.NULL) == lib.MG_E_ARGUMENT
 
 
 def test_numpy_baseline_agrees_in_distribution(protocol, toz):

@@ -28,6 +28,7 @@ def test_lu_and_cholesky_match_numpy():
 
 def test_singular_and_indefinite_are_refused():
     A = np.array([[1.0, 2.0], [2.0, 4.0]])
-    assert _solve("mg_lu_solve", A, [1.0, 1.0])[0] == 1
-    assert _solve("mg_lu_solve", np.zeros((3, 3)), np.ones(3))[0] == 1
-    assert _solve("mg_cholesky_solve", np.diag([1.0, -1.0]), [1.0, 1.0])[0] == 1
+    singular = native.lib().MG_E_SINGULAR
+    assert _solve("mg_lu_solve", A, [1.0, 1.0])[0] == singular
+    assert _solve("mg_lu_solve", np.zeros((3, 3)), np.ones(3))[0] == singular
+    assert _solve("mg_cholesky_solve", np.diag([1.0, -1.0]), [1.0, 1.0])[0] == singular

@@ -17,6 +17,7 @@ void mg_rng_seed(mg_rng *rng, uint64_t seed, uint64_t stream)
 {
     uint64_t x = seed ^ (stream * 0xD1B54A32D192ED03ull);
     int i;
+    if (!rng) return;
     for (i = 0; i < 4; ++i) rng->s[i] = splitmix64(&x);
 }
 
@@ -24,9 +25,11 @@ static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
 uint64_t mg_rng_next(mg_rng *rng)
 {
-    uint64_t *s = rng->s;
-    uint64_t result = rotl(s[1] * 5u, 7) * 9u;
-    uint64_t t = s[1] << 17;
+    uint64_t *s, result, t;
+    if (!rng) return 0;
+    s = rng->s;
+    result = rotl(s[1] * 5u, 7) * 9u;
+    t = s[1] << 17;
     s[2] ^= s[0];
     s[3] ^= s[1];
     s[1] ^= s[2];
@@ -58,8 +61,16 @@ typedef struct {
 
 size_t mg_alo_workspace_bytes(int dim, int n_agents)
 {
-    size_t d = dim > 0 ? (size_t)dim : 0, n = n_agents > 0 ? (size_t)n_agents : 0;
-    return sizeof(double) * (3 * n * d + 5 * n + d) + sizeof(int) * n + 3 * 256;
+    size_t d, n, doubles;
+    if (dim < 1 || dim > MG_ALO_MAX_DIM || n_agents < 2 || n_agents > MG_ALO_MAX_AGENTS) return 0;
+    d = (size_t)dim;
+    n = (size_t)n_agents;
+    /* at most 3 * 1e5 * 1024 + 5e5 + 1024 < 2^29 doubles: every product below fits in 32 bits, but check
+     * anyway against the size_t of the target */
+    if (n > ((size_t)-1 / sizeof(double) - 6 - d) / (3 * d + 5)) return 0;
+    doubles = 3 * n * d + 5 * n + d;
+    if (doubles > ((size_t)-1 - sizeof(int) * n - 3 * 256) / sizeof(double)) return 0;
+    return sizeof(double) * doubles + sizeof(int) * n + 3 * 256;
 }
 
 static alo_work carve(void *work, size_t dim, size_t n)
@@ -248,11 +259,15 @@ int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng
     double elite_f;
     int n, dim, i, j, t;
 
-    if (!p || !objective || !rng || !work || !best_x || !best_f || p->dim < 1 || p->n_agents < 2 ||
-        p->max_iter < 2 || !p->lower || !p->upper || !(p->w_last >= 0.0 && p->w_last < 300.0))
-        return 1;
+    if (!p || !objective || !rng || !work || !best_x || !best_f || !p->lower || !p->upper ||
+        mg_alo_workspace_bytes(p->dim, p->n_agents) == 0 || p->max_iter < 2 || p->max_iter > MG_ALO_MAX_ITER ||
+        !(MG_ALO_WORK(p->n_agents, p->max_iter, p->dim) <= MG_ALO_MAX_WORK) ||
+        !(p->w_last >= 0.0 && p->w_last < 300.0) || (uintptr_t)work % sizeof(double) != 0)
+        return MG_E_ARGUMENT;
     for (j = 0; j < p->dim; ++j)
-        if (!(p->lower[j] < p->upper[j]) || !isfinite(p->lower[j]) || !isfinite(p->upper[j])) return 1;
+        if (!(p->lower[j] < p->upper[j]) || !(fabs(p->lower[j]) <= MG_ALO_MAX_BOUND) ||
+            !(fabs(p->upper[j]) <= MG_ALO_MAX_BOUND))
+            return MG_E_ARGUMENT;
 
     n = p->n_agents;
     dim = p->dim;
@@ -302,5 +317,5 @@ int mg_alo_run(const mg_alo_params *p, mg_objective objective, void *ctx, mg_rng
     }
     copy(best_x, w.elite, dim);
     *best_f = elite_f;
-    return 0;
+    return elite_f < HUGE_VAL ? MG_OK : MG_E_EVALUATION;
 }

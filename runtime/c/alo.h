@@ -25,8 +25,25 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "mg_status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Work of one run in random-walk steps (each ant walks around two antlions, T steps per dimension, eight
+ * dimensions per 64-bit draw); mg_alo_run refuses runs above MG_ALO_MAX_WORK (about a few seconds). */
+#define MG_ALO_WORK(n_agents, max_iter, dim) \
+    ((double)(n_agents) * (double)(max_iter) * ((double)(max_iter) / 8.0 + 1.0) * (double)(((dim) + 7) / 8))
+#define MG_ALO_MAX_WORK 2e9
+/* Search bounds are accepted within +-MG_ALO_MAX_BOUND (so every intermediate of eq (8) stays finite). */
+#define MG_ALO_MAX_BOUND 1e100
+
 /* cdef-begin */
-/* xoshiro256** state; seed it with mg_rng_seed. */
+enum { MG_ALO_MAX_DIM = 1024, MG_ALO_MAX_AGENTS = 100000, MG_ALO_MAX_ITER = 100000 };
+
+/* xoshiro256** state; seed it with mg_rng_seed. rng is never NULL in these three (NULL: nothing is done, 0 is
+ * returned). */
 typedef struct { uint64_t s[4]; } mg_rng;
 
 /* Seed the generator from (seed, stream) through splitmix64; distinct streams give independent sequences. */
@@ -40,23 +57,31 @@ double mg_rng_uniform(mg_rng *rng);
 typedef double (*mg_objective)(const double *x, void *ctx);
 
 typedef struct {
-    int dim;               /* number of variables, >= 1 */
-    int n_agents;          /* ants = antlions, >= 2 (paper: 40) */
-    int max_iter;          /* T, >= 2 (paper: 80); fitness evaluations = n_agents * max_iter */
-    const double *lower;   /* [dim] search bounds lb, finite */
-    const double *upper;   /* [dim] search bounds ub, finite, > lower */
-    double w_last;         /* exponent w for t > 0.95 T: 6 (Mirjalili) or 9 (Toz eq 13 as printed) */
+    int dim;               /* number of variables, 1..MG_ALO_MAX_DIM */
+    int n_agents;          /* ants = antlions, 2..MG_ALO_MAX_AGENTS (paper: 40) */
+    int max_iter;          /* T, 2..MG_ALO_MAX_ITER (paper: 80); fitness evaluations = n_agents * max_iter;
+                            * MG_ALO_WORK(n_agents, max_iter, dim) <= MG_ALO_MAX_WORK */
+    const double *lower;   /* [dim] search bounds lb, not NULL, finite, |lb| <= MG_ALO_MAX_BOUND */
+    const double *upper;   /* [dim] search bounds ub, not NULL, > lower, |ub| <= MG_ALO_MAX_BOUND */
+    double w_last;         /* exponent w for t > 0.95 T, in [0, 300): 6 (Mirjalili) or 9 (Toz eq 13 as printed) */
     int reference_code;    /* 0: as both papers describe; 1: frozen antlion fitness as in Mirjalili's code */
 } mg_alo_params;
 
-/* Bytes of workspace a run with these sizes needs. */
+/* Bytes of workspace a run with these sizes needs; 0 if a size is outside 1..MG_ALO_MAX_DIM or
+ * 2..MG_ALO_MAX_AGENTS (the size then always fits in a size_t). */
 size_t mg_alo_workspace_bytes(int dim, int n_agents);
 
-/* One ALO run. work: mg_alo_workspace_bytes(dim, n_agents) bytes, aligned for double.
- * Outputs: best_x[dim], *best_f, curve[max_iter] (elite fitness after iteration t = 1..T; may be NULL).
- * Returns 0 on success, 1 if a parameter is invalid (nothing written). */
+/* One ALO run. params, objective, rng, work, best_x and best_f must not be NULL; ctx is passed through (may be
+ * NULL); curve may be NULL. work: mg_alo_workspace_bytes(dim, n_agents) bytes, aligned for double.
+ * Outputs: best_x[dim], *best_f, curve[max_iter] (elite fitness after iteration t = 1..T).
+ * Returns MG_OK; MG_E_ARGUMENT if a pointer or a parameter is invalid (nothing written); MG_E_EVALUATION if
+ * every evaluation of the objective was non-finite (best_x is then a finite point of the box, *best_f +inf). */
 int mg_alo_run(const mg_alo_params *params, mg_objective objective, void *ctx, mg_rng *rng, void *work,
                double *best_x, double *best_f, double *curve);
 /* cdef-end */
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

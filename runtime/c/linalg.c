@@ -2,18 +2,29 @@
 
 #include <math.h>
 
+/* MG_OK if every x[i] (n of them) is finite, else `status`. */
+static int all_finite(const double *x, int n, int status)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!isfinite(x[i])) return status;
+    return MG_OK;
+}
+
 int mg_lu_solve(int n, double *A, double *b)
 {
     double scale = 0.0;
     int i, j, k;
+    if (!A || !b || n < 1 || n > MG_LINALG_MAX_N) return MG_E_ARGUMENT;
+    if (all_finite(A, n * n, 1) || all_finite(b, n, 1)) return MG_E_INPUT;
     for (i = 0; i < n * n; ++i)
         if (fabs(A[i]) > scale) scale = fabs(A[i]);
-    if (!(scale > 0.0)) return 1;
+    if (!(scale > 0.0)) return MG_E_SINGULAR;
     for (k = 0; k < n; ++k) {
         int p = k;
         for (i = k + 1; i < n; ++i)
             if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
-        if (!(fabs(A[p * n + k]) > 1e-14 * scale)) return 1;
+        if (!(fabs(A[p * n + k]) > 1e-14 * scale)) return MG_E_SINGULAR;
         if (p != k) {
             double t;
             for (j = k; j < n; ++j) {
@@ -32,18 +43,22 @@ int mg_lu_solve(int n, double *A, double *b)
         double s = b[i];
         for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
         b[i] = s / A[i * n + i];
-        if (!isfinite(b[i])) return 1;
+        if (!isfinite(b[i])) return MG_E_OUTPUT;
     }
-    return 0;
+    return MG_OK;
 }
 
 int mg_cholesky_solve(int n, double *A, double *b)
 {
     int i, j, k;
+    if (!A || !b || n < 1 || n > MG_LINALG_MAX_N) return MG_E_ARGUMENT;
+    for (i = 0; i < n; ++i)
+        if (all_finite(A + i * n, i + 1, 1)) return MG_E_INPUT;
+    if (all_finite(b, n, 1)) return MG_E_INPUT;
     for (j = 0; j < n; ++j) {
         double s = A[j * n + j];
         for (k = 0; k < j; ++k) s -= A[j * n + k] * A[j * n + k];
-        if (!(s > 0.0)) return 1;
+        if (!(s > 0.0) || !isfinite(s)) return MG_E_SINGULAR;
         s = sqrt(s);
         A[j * n + j] = s;
         for (i = j + 1; i < n; ++i) {
@@ -62,5 +77,5 @@ int mg_cholesky_solve(int n, double *A, double *b)
         for (k = i + 1; k < n; ++k) t -= A[k * n + i] * b[k];
         b[i] = t / A[i * n + i];
     }
-    return 0;
+    return all_finite(b, n, MG_E_OUTPUT);
 }

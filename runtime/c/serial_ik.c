@@ -41,6 +41,7 @@ typedef struct {
 
 void mg_serial_ik_default_options(mg_serial_ik_options *o)
 {
+    if (!o) return;
     o->max_iter = 30;
     o->max_restarts = 30;
     o->tol_position = 1e-11;
@@ -161,10 +162,15 @@ static double norm(const double *v, int n)
 
 /* ---- rotations ----------------------------------------------------------------------------------------------- */
 
-void mg_rotation_vector(const double *R, double *w)
+int mg_rotation_vector(const double *R, double *w)
 {
     /* Shepperd's quaternion from the largest of (trace, diagonal), then w = 2 atan2(|v|, s) v / |v|. */
-    double tr = R[0] + R[4] + R[8], q[4], vn, angle, f;
+    double tr, q[4], vn, angle, f;
+    int i;
+    if (!R || !w) return MG_E_ARGUMENT;
+    for (i = 0; i < 9; ++i)
+        if (!isfinite(R[i])) return MG_E_INPUT;
+    tr = R[0] + R[4] + R[8];
     if (tr >= R[0] && tr >= R[4] && tr >= R[8]) {
         double s = 2.0 * sqrt(1.0 + tr);
         q[0] = 0.25 * s;
@@ -197,6 +203,7 @@ void mg_rotation_vector(const double *R, double *w)
     w[0] = f * q[1];
     w[1] = f * q[2];
     w[2] = f * q[3];
+    return isfinite(w[0]) && isfinite(w[1]) && isfinite(w[2]) ? MG_OK : MG_E_OUTPUT;
 }
 
 /* ---- joints ------------------------------------------------------------------------------------------------- */
@@ -386,6 +393,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s
             if (!damped_step(J, m, n, G, cur->e, lambda, dq)) {
                 lambda = lambda * nu + 1e-12;
                 nu *= 2.0;
+                if (!(nu <= 1e15) || *iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;   /* bounded */
                 continue;
             }
             for (j = 0; j < n; ++j) trial->q[j] = cur->q[j] + dq[j];
@@ -427,7 +435,7 @@ KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s
                 nu *= 2.0;
                 if (norm(dq, n) < 1e-15 || nu > 1e15) goto done;   /* no descent left */
             }
-            if (*iterations > 1000000) goto done;
+            if (*iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;
         }
     }
 done:
@@ -559,9 +567,19 @@ static int valid_robot(const mg_serial_ik_robot *r)
     int j;
     if (!r || r->n < 1 || r->n > MAXN || !r->fk_pose || !r->jacobian || !r->lower || !r->upper || !r->revolute)
         return 0;
-    for (j = 0; j < r->n; ++j)
-        if (!isfinite(r->lower[j]) || !isfinite(r->upper[j]) || r->lower[j] > r->upper[j]) return 0;
+    for (j = 0; j < r->n; ++j)   /* the range itself finite too: restarts sample lower + u (upper - lower) */
+        if (!isfinite(r->lower[j]) || !isfinite(r->upper[j]) || r->lower[j] > r->upper[j] ||
+            !isfinite(r->upper[j] - r->lower[j]))
+            return 0;
     return 1;
+}
+
+static int valid_options(const mg_serial_ik_options *o)
+{
+    return o->max_iter >= 1 && o->max_iter <= MG_SERIAL_IK_MAX_ITER && o->max_restarts >= 0 &&
+           o->max_restarts <= MG_SERIAL_IK_MAX_RESTARTS && o->tol_position > 0.0 && o->tol_position < HUGE_VAL &&
+           o->tol_orientation > 0.0 && o->tol_orientation < HUGE_VAL && o->damping > 0.0 && o->damping <= 1e10 &&
+           (o->nearest == 0 || o->nearest == 1);
 }
 
 /* Fill the problem from a target; 0 if the target is not finite or not a rigid transform. */
@@ -620,6 +638,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
                 const double *q_seed, double *q_out, mg_serial_ik_result *result)
 {
     mg_serial_ik_options defaults;
+    mg_serial_ik_result local;
     const mg_serial_ik_options *o = options;
     problem pb;
     state s, best;
@@ -628,6 +647,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
     int attempt, status = MG_E_NOT_CONVERGED, j, have_best = 0, have_start = 0, use_table;
     candidates table;
 
+    if (!result) result = &local;
     result->success = 0;
     result->status = MG_E_ARGUMENT;
     result->iterations = 0;
@@ -639,6 +659,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
         mg_serial_ik_default_options(&defaults);
         o = &defaults;
     }
+    if (!valid_options(o)) return MG_E_ARGUMENT;
     pb.robot = robot;
     for (j = 0; j < robot->n; ++j) {   /* a usable start even when the seed is not */
         pb.wraps[j] = spans_turn(robot, j);
@@ -714,11 +735,17 @@ long mg_serial_ik_solve_batch(const mg_serial_ik_robot *robot, const mg_serial_i
                        mg_serial_ik_result *results)
 {
     long i, successes = 0;
-    int n = robot ? robot->n : 0, width = dim == 6 ? 16 : 3;
+    int n, width = dim == 6 ? 16 : 3;
+    mg_serial_ik_result local;
+    if (!valid_robot(robot) || (dim != 3 && dim != 6) || !targets || !q_seeds || !q_out || count < 0 ||
+        count > MG_SERIAL_IK_MAX_BATCH || (seed_stride != 0 && seed_stride != robot->n) ||
+        (options && !valid_options(options)))
+        return -MG_E_ARGUMENT;
+    n = robot->n;
     for (i = 0; i < count; ++i) {
-        mg_serial_ik_solve(robot, options, dim, targets + i * width, q_seeds + i * seed_stride, q_out + i * n,
-                    results + i);
-        successes += results[i].success;
+        mg_serial_ik_result *r = results ? results + i : &local;
+        mg_serial_ik_solve(robot, options, dim, targets + i * width, q_seeds + i * seed_stride, q_out + i * n, r);
+        successes += r->success;
     }
     return successes;
 }

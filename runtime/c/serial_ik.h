@@ -21,9 +21,17 @@
 #include "alo.h"
 #include "mg_status.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* cdef-begin */
 /* (runtime/native.py declares the headers this one includes first) */
 enum { MG_SERIAL_IK_MAX_JOINTS = 16 };
+/* Ranges of the options (MG_E_ARGUMENT outside) and the hard bound on the LM iterations of one solve (the search
+ * stops there and reports the best point found): every loop of a solve is bounded. */
+enum { MG_SERIAL_IK_MAX_ITER = 1000, MG_SERIAL_IK_MAX_RESTARTS = 1000, MG_SERIAL_IK_MAX_ITERATIONS = 1000000,
+       MG_SERIAL_IK_MAX_BATCH = 100000000 };
 
 /* Generated kernels: q[n] -> T[16] (fk_pose, row-major 4x4), p[3] (fk_position) or J[6*n] (jacobian_geometric,
  * row-major, linear rows first, base frame). Return 0, 1 if an input is non-finite, 2 if an output is. */
@@ -52,13 +60,17 @@ typedef struct {
 } mg_serial_ik_robot;
 
 typedef struct {
-    int max_iter;               /* accepted LM steps per attempt (default 30; up to 4x while each halves the cost;
-                                 * an attempt also ends after 3 accepted steps in a row of < 1 % each) */
-    int max_restarts;           /* further attempts from sampled configurations (default 30) */
-    double tol_position;        /* success when |p - p_target| < this, model units (default 1e-11) */
-    double tol_orientation;     /* and, for poses, |rotation vector| < this, rad (default 1e-11) */
-    double damping;             /* initial damping relative to the mean of diag(J^T J) (default 0.1) */
-    int nearest;                /* position problems with n > 3: return the solution nearest the seed (default 1) */
+    int max_iter;               /* accepted LM steps per attempt, 1..MG_SERIAL_IK_MAX_ITER (default 30; up to 4x
+                                 * while each halves the cost; an attempt also ends after 3 accepted steps in a
+                                 * row of < 1 % each) */
+    int max_restarts;           /* further attempts from sampled configurations, 0..MG_SERIAL_IK_MAX_RESTARTS
+                                 * (default 30) */
+    double tol_position;        /* success when |p - p_target| < this, model units, finite > 0 (default 1e-11) */
+    double tol_orientation;     /* and, for poses, |rotation vector| < this, rad, finite > 0 (default 1e-11) */
+    double damping;             /* initial damping relative to the mean of diag(J^T J), in (0, 1e10] (default
+                                 * 0.1) */
+    int nearest;                /* position problems with n > 3: return the solution nearest the seed (default 1);
+                                 * 0 or 1 */
     uint64_t restart_seed;      /* seed of the restart samples (default 0) */
 } mg_serial_ik_options;
 
@@ -71,22 +83,35 @@ typedef struct {
     double orientation_error;   /* rotation angle of R_target R^T, rad (0 for position problems) */
 } mg_serial_ik_result;
 
+/* options must not be NULL (NULL: nothing is done). */
 void mg_serial_ik_default_options(mg_serial_ik_options *options);
 
 /* Solve one target. dim 3: target[3] is a position; dim 6: target[16] a row-major 4x4 pose.
- * q_seed[n] is the start (and the configuration to stay near), q_out[n] the answer. Returns result->status. */
+ * q_seed[n] is the start (and the configuration to stay near; a non-finite entry starts mid-range), q_out[n] the
+ * answer. robot, target, q_seed and q_out must not be NULL; options may be NULL (the defaults); result may be
+ * NULL (not written). Returns result->status: MG_E_ARGUMENT for a NULL pointer, an invalid robot (n, limits not
+ * finite or lower > upper, missing fk_pose or jacobian), dim not 3 or 6, a non-finite target, a pose that is not
+ * a rigid transform, or an option out of its range (q_out then holds the projected seed if it could be read). */
 int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, const double *target,
                 const double *q_seed, double *q_out, mg_serial_ik_result *result);
 
 /* count targets back to back (3 or 16 numbers each); q_seeds holds count*n numbers when seed_stride is n, or
- * one configuration for all when it is 0. Returns the number of successes. */
+ * one configuration for all when it is 0. robot, targets, q_seeds and q_out must not be NULL; options and results
+ * may be NULL. Returns the number of successes, or -MG_E_ARGUMENT (nothing solved) for a NULL pointer, an
+ * invalid robot, dim or options, count outside 0..MG_SERIAL_IK_MAX_BATCH, or seed_stride not 0 or n. */
 long mg_serial_ik_solve_batch(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, long count,
                        const double *targets, const double *q_seeds, long seed_stride, double *q_out,
                        mg_serial_ik_result *results);
 
-/* Rotation vector (axis times angle, angle in [0, pi]) of the row-major 3x3 rotation R. */
-void mg_rotation_vector(const double *R, double *w);
+/* Rotation vector w[3] (axis times angle, angle in [0, pi]) of the row-major 3x3 rotation R[9]; neither may be
+ * NULL (MG_E_ARGUMENT). Returns MG_OK, MG_E_INPUT (R not finite, w not written) or MG_E_OUTPUT (R far from a
+ * rotation; w not finite). */
+int mg_rotation_vector(const double *R, double *w);
 
 /* cdef-end */
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -159,7 +159,8 @@ class Solver:
         seconds = time.perf_counter() - t0
         if status == self.lib.MG_E_ARGUMENT:
             raise ValueError("invalid IK input: the target must be finite and a pose a rigid transform "
-                             "(orthonormal rotation, det +1, last row 0 0 0 1)")
+                             "(orthonormal rotation, det +1, last row 0 0 0 1), and the options within their "
+                             "ranges (runtime/c/serial_ik.h)")
         return Result(q, bool(res.success), float(res.position_error),
                       float(res.orientation_error) if dim == 6 else None, int(res.iterations),
                       int(res.attempts), seconds)
@@ -187,8 +188,11 @@ class Solver:
         res = native.ffi.new("mg_serial_ik_result[]", max(count, 1))
         o = self.options(**options)
         t0 = time.perf_counter()
-        self.lib.mg_serial_ik_solve_batch(self._robot, o, dim, count, _ptr(t), _ptr(seeds), stride, _ptr(q), res)
+        done = self.lib.mg_serial_ik_solve_batch(self._robot, o, dim, count, _ptr(t), _ptr(seeds), stride, _ptr(q),
+                                                 res)
         seconds = time.perf_counter() - t0
+        if done < 0:
+            raise ValueError("invalid IK batch: the options out of their ranges (runtime/c/serial_ik.h)")
         raw = np.frombuffer(native.ffi.buffer(res, native.ffi.sizeof("mg_serial_ik_result") * count),
                             dtype=np.dtype([("success", np.intc), ("status", np.intc), ("iterations", np.intc),
                                             ("attempts", np.intc), ("position_error", float),
@@ -218,8 +222,11 @@ class Solver:
         status = self.lib.mg_serial_alo_study(self._robot, _ptr(target), params, seed, runs, work, _ptr(errors),
                                           _ptr(q), _ptr(curves))
         seconds = time.perf_counter() - t0
-        if status:
-            raise ValueError("invalid ALO parameters")
+        if status == self.lib.MG_E_ARGUMENT:
+            raise ValueError("invalid ALO parameters (sizes, bounds and the work bound of runtime/c/alo.h: "
+                             f"at most {self.lib.MG_ALO_MAX_AGENTS} ants, {self.lib.MG_ALO_MAX_ITER} iterations)")
+        if status != self.lib.MG_OK:
+            raise RuntimeError(f"ALO study: {native.ffi.string(self.lib.mg_status_text(status)).decode()}")
         return errors, q, curves, seconds
 
     def alo_solve(self, position, ants=40, iterations=80, seed=0, w_last=6.0, reference_code=False,

@@ -80,6 +80,8 @@ static double relative_residual_eq(const double *K, cx x, cx y)
 
 void mg_vgt_back_substitute(long n, const double *k, const double *y3, double *z, double *res)
 {
+    if (n <= 0 || n > MG_VGT_MAX_POINTS || !k || !y3 || !z || !res)
+        return;
     for (long t = 0; t < n; t++) {
         cx y = cx_load(y3 + 2 * t), x1[2], x3[2];
         roots_x(k + 9 * 1, y, &x1[0], &x1[1]);
@@ -109,6 +111,8 @@ void mg_vgt_back_substitute(long n, const double *k, const double *y3, double *z
 
 void mg_vgt_biquadratic_residual(long n, const double *k, const double *z, double *res)
 {
+    if (n <= 0 || n > MG_VGT_MAX_POINTS || !k || !z || !res)
+        return;
     for (long t = 0; t < n; t++)
         for (int i = 0; i < 6; i++)
             res[6 * t + i] = relative_residual_eq(k + 9 * i, cx_load(z + 12 * t + 2 * PAIR_A[i]),
@@ -156,6 +160,8 @@ static int cx_solve(int n, cx *A, cx *b)
 
 void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter, double *res)
 {
+    if (n <= 0 || n > MG_VGT_MAX_POINTS || !k || !z || !res || max_iter < 0 || max_iter > MG_VGT_MAX_STEPS)
+        return;
     for (long t = 0; t < n; t++) {
         double *zt = z + 12 * t;
         cx v[6];
@@ -288,7 +294,8 @@ static int det_logderiv(int deg, int size, const double *M, cx lam, cx *g)
 
 int mg_vgt_det_refine(long n, int deg, int size, const double *M, double *lam, int steps, double *work)
 {
-    if (n < 0 || deg < 0 || size < 1 || size > MG_VGT_MAXSIZE || !M || (n > 0 && (!lam || !work)))
+    if (n < 0 || n > MG_VGT_MAX_POINTS || deg < 0 || deg > MG_VGT_MAX_DEGREE || size < 1 || size > MG_VGT_MAXSIZE ||
+        !M || (n > 0 && (!lam || !work)) || steps < 0 || steps > MG_VGT_MAX_STEPS)
         return -1;
     int it = 0;
     for (; it < steps; it++) {
@@ -324,8 +331,9 @@ int mg_vgt_det_refine(long n, int deg, int size, const double *M, double *lam, i
 int mg_vgt_det_deflated(long n, int deg, int size, const double *M, double *lam, long nknown,
                         const double *known, const double *counts, int steps)
 {
-    if (n < 0 || deg < 0 || size < 1 || size > MG_VGT_MAXSIZE || !M || (n > 0 && !lam) ||
-        (nknown > 0 && (!known || !counts)))
+    if (n < 0 || n > MG_VGT_MAX_POINTS || deg < 0 || deg > MG_VGT_MAX_DEGREE || size < 1 || size > MG_VGT_MAXSIZE ||
+        !M || (n > 0 && !lam) || nknown < 0 || nknown > MG_VGT_MAX_POINTS || (nknown > 0 && (!known || !counts)) ||
+        steps < 0 || steps > MG_VGT_MAX_STEPS)
         return -1;
     for (long i = 0; i < n; i++) {
         cx x = cx_load(lam + 2 * i);

@@ -7,6 +7,9 @@
 #ifndef MG_VGT_OFFLOAD_H
 #define MG_VGT_OFFLOAD_H
 /* cdef-begin */
+/* Bounds of the arguments (the functions below do nothing, or return -1, outside them; NULL arrays likewise):
+ * points per call, degree of P(lam), iteration steps. */
+enum { MG_VGT_MAX_POINTS = 100000000, MG_VGT_MAX_DEGREE = 64, MG_VGT_MAX_STEPS = 100000 };
 /* --- All solutions (runtime/vgt.py): the numeric kernels of back-substitution and root polishing -------
  * Complex numbers are stored as (re, im) pairs of doubles.  k[54] are the k_ij of eqs (4) in the rotated
  * half-angles, row i a 3x3 form in [x^2, x, 1] x [y^2, y, 1]; equation i couples z[a_i] with z[b_i],

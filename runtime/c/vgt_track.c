@@ -73,7 +73,7 @@ int mg_vgt_track_step(const mg_vgt_model *model, const double *pose, double *ang
     mg_vgt_report rep = {MG_E_NOT_CONVERGED, 0, INFINITY};
     double r[6], J[36], q[6];
     if (!model || !model->constraint_residual || !pose || !angles || !all_finite(16, pose) ||
-        !all_finite(6, angles) || !(tol > 0.0) || max_iter < 1) {
+        !all_finite(6, angles) || !(tol > 0.0 && tol < HUGE_VAL) || max_iter < 1 || max_iter > MG_VGT_MAX_ITER) {
         rep.status = MG_E_ARGUMENT;
         goto done;
     }
@@ -116,7 +116,7 @@ long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const 
 {
     double q[6];
     long ok = 0;
-    if (!angles_start || !angles || !poses)
+    if (!angles_start || !angles || !poses || n < 0 || n > MG_VGT_MAX_TRACK)
         return 0;
     memcpy(q, angles_start, sizeof q);
     for (long k = 0; k < n; k++) {
@@ -137,7 +137,8 @@ int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pos
     mg_vgt_report rep = {MG_E_NOT_CONVERGED, 0, INFINITY};
     double T[16], q[6], r[12], J[144];
     if (!model || !model->fk_residual || !lengths || !pose || !angles || !all_finite(6, lengths) ||
-        !all_finite(16, pose) || !all_finite(6, angles) || !(tol > 0.0) || max_iter < 1) {
+        !all_finite(16, pose) || !all_finite(6, angles) || !(tol > 0.0 && tol < HUGE_VAL) || max_iter < 1 ||
+        max_iter > MG_VGT_MAX_ITER) {
         rep.status = MG_E_ARGUMENT;
         goto done;
     }

@@ -23,6 +23,9 @@ typedef int (*mg_vgt_fk_fn)(const double *pose, const double *angles, const doub
                             double *residual, double *jacobian);       /* residual[12], jacobian[144] */
 typedef int (*mg_vgt_lengths_fn)(const double *angles, double *lengths);  /* lengths[6] */
 
+/* Bounds of the arguments (MG_E_ARGUMENT above): Newton iterations per call, poses per mg_vgt_track. */
+enum { MG_VGT_MAX_ITER = 10000, MG_VGT_MAX_TRACK = 100000000 };
+
 typedef struct {
     mg_vgt_constraint_fn constraint_residual;
     mg_vgt_fk_fn fk_residual;

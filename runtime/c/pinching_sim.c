@@ -9,18 +9,21 @@
 #define MAXK (MAXQ + 4)
 #define MAXZ (2 * MAXQ + 2)
 
-int mg_pinching_sample_width(int nq) { return 1 + (2 * nq + 2) + 4 + 3; }
+int mg_pinching_sample_width(int nq) { return nq >= 1 && nq <= MAXQ ? 1 + (2 * nq + 2) + 4 + 3 : 0; }
 
 static int valid(const mg_pinching_model *m)
 {
     return m && m->nq >= 5 && m->nq <= MAXQ && m->n1 >= 1 && m->n1 <= m->nq - 4 && m->dynamics_terms &&
-           m->constraint_residual && m->contact_jacobian;
+           m->constraint_residual && m->contact_jacobian && m->alpha >= 0.0 && m->alpha < HUGE_VAL &&
+           m->beta >= 0.0 && m->beta < HUGE_VAL;
 }
 
 int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
                   double *residual)
 {
-    if (!valid(m) || !q || !s || !free_mask) return MG_E_ARGUMENT;
+    if (!valid(m) || !q || !s || !free_mask || !(tol > 0.0 && tol < HUGE_VAL) || max_iter < 1 ||
+        max_iter > MG_PINCHING_MAX_NEWTON)
+        return MG_E_ARGUMENT;
     const int nq = m->nq, nz = nq + 2;
     double phi[6], G[4 * (MAXQ + 2)], zero[2] = {0.0, 0.0};
     int status = MG_E_NOT_CONVERGED;
@@ -155,7 +158,9 @@ int mg_pinching_rk4(const mg_pinching_model *m, double *z, double t_end, double 
     mg_pinching_report local;
     mg_pinching_report *rep = report ? report : &local;
     tracker tr;
-    if (!valid(m) || !z || !(h > 0.0) || !(t_end >= 0.0) || sample_every < 1) return MG_E_ARGUMENT;
+    if (!valid(m) || !z || !(h > 0.0 && h < HUGE_VAL) || !(t_end >= 0.0 && t_end < HUGE_VAL) ||
+        !(t_end / h <= MG_PINCHING_MAX_STEPS) || sample_every < 1 || capacity < 0 || (capacity > 0 && !samples))
+        return MG_E_ARGUMENT;
     start(rep, &tr, m, samples, capacity);
     const int nz = 2 * m->nq + 2;
     const long nsteps = (long)ceil(t_end / h - 1e-9);
@@ -200,8 +205,9 @@ int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, doubl
     mg_pinching_report local;
     mg_pinching_report *rep = report ? report : &local;
     tracker tr;
-    if (!valid(m) || !z || !(t_end >= 0.0) || !(rtol > 0.0) || !(atol > 0.0) || !(h0 > 0.0) ||
-        !(sample_dt > 0.0))
+    if (!valid(m) || !z || !(t_end >= 0.0 && t_end < HUGE_VAL) || !(rtol > 0.0 && rtol < HUGE_VAL) ||
+        !(atol > 0.0 && atol < HUGE_VAL) || !(h0 > 0.0 && h0 < HUGE_VAL) ||
+        !(sample_dt > 0.0 && sample_dt < HUGE_VAL) || !(t_end / sample_dt <= MG_PINCHING_MAX_STEPS) || capacity < 0 || (capacity > 0 && !samples))
         return MG_E_ARGUMENT;
     (void)C2; (void)C3; (void)C4; (void)C5;  /* autonomous system: stage times are not needed */
     start(rep, &tr, m, samples, capacity);

@@ -25,6 +25,10 @@
 #define MG_PINCHING_MAX_Q 16
 
 /* cdef-begin */
+/* Bounds of the arguments (MG_E_ARGUMENT above): t_end / h (rk4) and t_end / sample_dt (dopri), Newton
+ * iterations of mg_pinching_init. Every time, step and tolerance must be finite; samples may be NULL only when
+ * capacity is 0; mg_pinching_sample_width returns 0 for nq outside 1..MG_PINCHING_MAX_Q. */
+enum { MG_PINCHING_MAX_STEPS = 100000000, MG_PINCHING_MAX_NEWTON = 10000 };
 
 typedef int (*mg_pinching_fn2)(const double *a, const double *b, double *out);
 typedef int (*mg_pinching_fn3)(const double *a, const double *b, const double *c, double *out);

@@ -57,3 +57,9 @@ bench: all
 
 clean:
 	rm -rf build out .pytest_cache
+
+# libFuzzer runs of tests/c/fuzz_*.c (clang): FUZZ_SECONDS each; `make test` runs them for 5 s
+FUZZ_SECONDS ?= 60
+.PHONY: fuzz
+fuzz: | $(STAMP)
+	MECHGEN_FUZZ_SECONDS=$(FUZZ_SECONDS) $(VPY) -m pytest -q tests/test_c_hostile.py -k fuzz

@@ -26,6 +26,7 @@
 #include <stdint.h>
 
 #include "mg_status.h"
+#include "rng.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -41,17 +42,6 @@ extern "C" {
 
 /* cdef-begin */
 enum { MG_ALO_MAX_DIM = 1024, MG_ALO_MAX_AGENTS = 100000, MG_ALO_MAX_ITER = 100000 };
-
-/* xoshiro256** state; seed it with mg_rng_seed. rng is never NULL in these three (NULL: nothing is done, 0 is
- * returned). */
-typedef struct { uint64_t s[4]; } mg_rng;
-
-/* Seed the generator from (seed, stream) through splitmix64; distinct streams give independent sequences. */
-void mg_rng_seed(mg_rng *rng, uint64_t seed, uint64_t stream);
-/* Next 64 random bits. */
-uint64_t mg_rng_next(mg_rng *rng);
-/* Uniform double in [0, 1) with 53 random bits. */
-double mg_rng_uniform(mg_rng *rng);
 
 /* Objective: x[dim] -> value to minimise; ctx is passed through. Non-finite values count as +infinity. */
 typedef double (*mg_objective)(const double *x, void *ctx);

@@ -1,19 +1,33 @@
 /* Numeric inverse kinematics of serial arms; see serial_ik.h. */
 #include "serial_ik.h"
-#include "alo.h"
 
 #include <math.h>
 #include <stddef.h>
 
 #define MAXN MG_SERIAL_IK_MAX_JOINTS
-#define TWO_PI 6.283185307179586476925
+#define TWO_PI MG_R(6.283185307179586476925)
 /* An attempt whose last STALL_STEPS accepted steps each kept more than STALL_RATIO of the cost is at (or crawling
  * into) a local minimum with a nonzero residual: it ends, and the next restart begins sooner. */
-#define STALL_RATIO 0.99
+#define STALL_RATIO MG_R(0.99)
 #define STALL_STEPS 3
+/* Default tolerances: 1e-11 in double; in single precision the same multiple of the machine epsilon
+ * (45000 eps = 5.4e-3), which a float evaluation of a metre- or millimetre-sized arm can meet. */
+#ifdef MG_REAL_FLOAT
+#define MG_SERIAL_IK_DEFAULT_TOL 5.4e-3f
+#else
+#define MG_SERIAL_IK_DEFAULT_TOL 1e-11
+#endif
 
-/* GCC: inline the size-generic kernels into their fixed-size dispatch copies and unroll those loops fully */
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+/* GCC: inline the size-generic kernels into their fixed-size dispatch copies and unroll those loops fully
+ * (MG_SERIAL_IK_UNROLL, serial_ik.h) */
+#ifndef MG_SERIAL_IK_UNROLL
+#ifdef __OPTIMIZE_SIZE__
+#define MG_SERIAL_IK_UNROLL 0
+#else
+#define MG_SERIAL_IK_UNROLL 1
+#endif
+#endif
+#if MG_SERIAL_IK_UNROLL && defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
 #define KERNEL static inline __attribute__((always_inline))
 #define UNROLL _Pragma("GCC unroll 16")
 #else
@@ -24,19 +38,19 @@
 typedef struct {
     const mg_serial_ik_robot *robot;
     int dim;               /* 3 or 6 residuals */
-    double p_target[3];
-    double R_target[9];
-    double scale;          /* weight of the orientation rows (a length), so both parts share units */
+    mg_real p_target[3];
+    mg_real R_target[9];
+    mg_real scale;          /* weight of the orientation rows (a length), so both parts share units */
     int wraps[MAXN];       /* revolute joint whose range spans a full turn: its angle wraps */
 } problem;
 
 typedef struct {
-    double q[MAXN];
-    double e[6];           /* weighted residual */
-    double cost;           /* |e|^2 / 2 */
-    double position_error, orientation_error;
+    mg_real q[MAXN];
+    mg_real e[6];           /* weighted residual */
+    mg_real cost;           /* |e|^2 / 2 */
+    mg_real position_error, orientation_error;
     int has_jacobian;      /* J holds the weighted Jacobian at q */
-    double J[6 * MAXN];
+    mg_real J[6 * MAXN];
 } state;
 
 void mg_serial_ik_default_options(mg_serial_ik_options *o)
@@ -44,9 +58,9 @@ void mg_serial_ik_default_options(mg_serial_ik_options *o)
     if (!o) return;
     o->max_iter = 30;
     o->max_restarts = 30;
-    o->tol_position = 1e-11;
-    o->tol_orientation = 1e-11;
-    o->damping = 1e-1;
+    o->tol_position = MG_SERIAL_IK_DEFAULT_TOL;
+    o->tol_orientation = MG_SERIAL_IK_DEFAULT_TOL;
+    o->damping = MG_R(1e-1);
     o->nearest = 1;
     o->restart_seed = 0;
 }
@@ -59,22 +73,22 @@ void mg_serial_ik_default_options(mg_serial_ik_options *o)
 /* Solve A x = b in place (b becomes x) for the symmetric positive definite m x m matrix A (lower triangle
  * used, overwritten) by an LDL^T factorisation: no square roots and one division per column. Returns 0 if A is
  * not positive definite. */
-KERNEL int ldlt_solve_m(double *A, int m, double *b)
+KERNEL int ldlt_solve_m(mg_real *A, int m, mg_real *b)
 {
     /* inv_d initialised: GCC cannot see that the unrolled loops only read what they wrote */
-    double inv_d[MAXN] = {0.0}, ld[MAXN];
+    mg_real inv_d[MAXN] = {MG_R(0.0)}, ld[MAXN];
     int i, j, k;
     UNROLL for (j = 0; j < m; ++j) {
-        double s = A[j * m + j];
+        mg_real s = A[j * m + j];
         UNROLL for (k = 0; k < j; ++k) {
             ld[k] = A[j * m + k] * A[k * m + k];      /* L_jk D_k */
             s -= A[j * m + k] * ld[k];
         }
-        if (!(s > 0.0)) return 0;
+        if (!(s > MG_R(0.0))) return 0;
         A[j * m + j] = s;
-        inv_d[j] = 1.0 / s;
+        inv_d[j] = MG_R(1.0) / s;
         UNROLL for (i = j + 1; i < m; ++i) {
-            double t = A[i * m + j];
+            mg_real t = A[i * m + j];
             UNROLL for (k = 0; k < j; ++k) t -= A[i * m + k] * ld[k];
             A[i * m + j] = t * inv_d[j];
         }
@@ -89,13 +103,13 @@ KERNEL int ldlt_solve_m(double *A, int m, double *b)
 
 /* The normal matrix of J (m x n, row-major) on its smaller side: J J^T (m x m) if m <= n, else J^T J.
  * Lower triangle. */
-KERNEL int normal_matrix_mn(const double *J, int m, int n, double *G)
+KERNEL int normal_matrix_mn(const mg_real *J, int m, int n, mg_real *G)
 {
     int i, j, k;
     if (m <= n) {
         UNROLL for (i = 0; i < m; ++i)
             UNROLL for (j = 0; j <= i; ++j) {
-                double s = 0.0;
+                mg_real s = MG_R(0.0);
                 UNROLL for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
                 G[i * m + j] = s;
             }
@@ -103,14 +117,14 @@ KERNEL int normal_matrix_mn(const double *J, int m, int n, double *G)
     }
     UNROLL for (i = 0; i < n; ++i)
         UNROLL for (j = 0; j <= i; ++j) {
-            double s = 0.0;
+            mg_real s = MG_R(0.0);
             UNROLL for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
             G[i * n + j] = s;
         }
     return n;
 }
 
-static int normal_matrix(const double *J, int m, int n, double *G)
+static int normal_matrix(const mg_real *J, int m, int n, mg_real *G)
 {
     if (m == 6 && n == 6) return normal_matrix_mn(J, 6, 6, G);
     if (m == 3 && n == 6) return normal_matrix_mn(J, 3, 6, G);
@@ -119,10 +133,10 @@ static int normal_matrix(const double *J, int m, int n, double *G)
 
 /* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n) with G = normal_matrix(J).
  * Returns 0 if the system is not positive definite. */
-KERNEL int damped_step_mn(const double *J, int m, int n, const double *G, const double *r, double lambda,
-                                 double *dq)
+KERNEL int damped_step_mn(const mg_real *J, int m, int n, const mg_real *G, const mg_real *r, mg_real lambda,
+                                 mg_real *dq)
 {
-    double A[MAXN * MAXN], b[MAXN];
+    mg_real A[MAXN * MAXN], b[MAXN];
     int i, k, size = m <= n ? m : n;
     UNROLL for (i = 0; i < size * size; ++i) A[i] = G[i];
     UNROLL for (i = 0; i < size; ++i) A[i * size + i] += lambda;
@@ -130,13 +144,13 @@ KERNEL int damped_step_mn(const double *J, int m, int n, const double *G, const 
         UNROLL for (i = 0; i < m; ++i) b[i] = r[i];
         if (!ldlt_solve_m(A, m, b)) return 0;
         UNROLL for (k = 0; k < n; ++k) {
-            double s = 0.0;
+            mg_real s = MG_R(0.0);
             UNROLL for (i = 0; i < m; ++i) s += J[i * n + k] * b[i];
             dq[k] = s;
         }
     } else {
         UNROLL for (i = 0; i < n; ++i) {
-            b[i] = 0.0;
+            b[i] = MG_R(0.0);
             UNROLL for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
         }
         if (!ldlt_solve_m(A, n, b)) return 0;
@@ -145,61 +159,61 @@ KERNEL int damped_step_mn(const double *J, int m, int n, const double *G, const 
     return 1;
 }
 
-static int damped_step(const double *J, int m, int n, const double *G, const double *r, double lambda, double *dq)
+static int damped_step(const mg_real *J, int m, int n, const mg_real *G, const mg_real *r, mg_real lambda, mg_real *dq)
 {
     if (m == 6 && n == 6) return damped_step_mn(J, 6, 6, G, r, lambda, dq);
     if (m == 3 && n == 6) return damped_step_mn(J, 3, 6, G, r, lambda, dq);
     return damped_step_mn(J, m, n, G, r, lambda, dq);
 }
 
-static double norm(const double *v, int n)
+static mg_real norm(const mg_real *v, int n)
 {
-    double s = 0.0;
+    mg_real s = MG_R(0.0);
     int i;
     for (i = 0; i < n; ++i) s += v[i] * v[i];
-    return sqrt(s);
+    return MG_SQRT(s);
 }
 
 /* ---- rotations ----------------------------------------------------------------------------------------------- */
 
-int mg_rotation_vector(const double *R, double *w)
+int mg_rotation_vector(const mg_real *R, mg_real *w)
 {
     /* Shepperd's quaternion from the largest of (trace, diagonal), then w = 2 atan2(|v|, s) v / |v|. */
-    double tr, q[4], vn, angle, f;
+    mg_real tr, q[4], vn, angle, f;
     int i;
     if (!R || !w) return MG_E_ARGUMENT;
     for (i = 0; i < 9; ++i)
         if (!isfinite(R[i])) return MG_E_INPUT;
     tr = R[0] + R[4] + R[8];
     if (tr >= R[0] && tr >= R[4] && tr >= R[8]) {
-        double s = 2.0 * sqrt(1.0 + tr);
-        q[0] = 0.25 * s;
+        mg_real s = MG_R(2.0) * MG_SQRT(MG_R(1.0) + tr);
+        q[0] = MG_R(0.25) * s;
         q[1] = (R[7] - R[5]) / s;
         q[2] = (R[2] - R[6]) / s;
         q[3] = (R[3] - R[1]) / s;
     } else if (R[0] >= R[4] && R[0] >= R[8]) {
-        double s = 2.0 * sqrt(1.0 + R[0] - R[4] - R[8]);
+        mg_real s = MG_R(2.0) * MG_SQRT(MG_R(1.0) + R[0] - R[4] - R[8]);
         q[0] = (R[7] - R[5]) / s;
-        q[1] = 0.25 * s;
+        q[1] = MG_R(0.25) * s;
         q[2] = (R[1] + R[3]) / s;
         q[3] = (R[2] + R[6]) / s;
     } else if (R[4] >= R[8]) {
-        double s = 2.0 * sqrt(1.0 + R[4] - R[0] - R[8]);
+        mg_real s = MG_R(2.0) * MG_SQRT(MG_R(1.0) + R[4] - R[0] - R[8]);
         q[0] = (R[2] - R[6]) / s;
         q[1] = (R[1] + R[3]) / s;
-        q[2] = 0.25 * s;
+        q[2] = MG_R(0.25) * s;
         q[3] = (R[5] + R[7]) / s;
     } else {
-        double s = 2.0 * sqrt(1.0 + R[8] - R[0] - R[4]);
+        mg_real s = MG_R(2.0) * MG_SQRT(MG_R(1.0) + R[8] - R[0] - R[4]);
         q[0] = (R[3] - R[1]) / s;
         q[1] = (R[2] + R[6]) / s;
         q[2] = (R[5] + R[7]) / s;
-        q[3] = 0.25 * s;
+        q[3] = MG_R(0.25) * s;
     }
-    if (q[0] < 0.0) { q[0] = -q[0]; q[1] = -q[1]; q[2] = -q[2]; q[3] = -q[3]; }
-    vn = sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    angle = 2.0 * atan2(vn, q[0]);
-    f = vn > 1e-300 ? angle / vn : 2.0 / q[0];
+    if (q[0] < MG_R(0.0)) { q[0] = -q[0]; q[1] = -q[1]; q[2] = -q[2]; q[3] = -q[3]; }
+    vn = MG_SQRT(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    angle = MG_R(2.0) * MG_ATAN2(vn, q[0]);
+    f = vn > MG_REAL_TINY ? angle / vn : MG_R(2.0) / q[0];
     w[0] = f * q[1];
     w[1] = f * q[2];
     w[2] = f * q[3];
@@ -210,20 +224,20 @@ int mg_rotation_vector(const double *R, double *w)
 
 static int spans_turn(const mg_serial_ik_robot *r, int j)
 {
-    return r->revolute[j] && r->upper[j] - r->lower[j] >= TWO_PI - 1e-9;
+    return r->revolute[j] && r->upper[j] - r->lower[j] >= TWO_PI - MG_R(1e-9);
 }
 
 /* Bring q into the joint limits: wrapping joints modulo 2 pi, the others clamped. Returns 1 if a joint was
  * clamped (the step then differs from the one computed). */
-static int project(const problem *pb, double *q)
+static int project(const problem *pb, mg_real *q)
 {
     const mg_serial_ik_robot *r = pb->robot;
     int j, clamped = 0;
     for (j = 0; j < r->n; ++j) {
         if (pb->wraps[j]) {
-            double top = r->lower[j] + TWO_PI;
+            mg_real top = r->lower[j] + TWO_PI;
             if (q[j] < r->lower[j] || q[j] >= top) {
-                q[j] = r->lower[j] + fmod(q[j] - r->lower[j], TWO_PI);
+                q[j] = r->lower[j] + MG_FMOD(q[j] - r->lower[j], TWO_PI);
                 if (q[j] < r->lower[j]) q[j] += TWO_PI;
             }
             if (q[j] > r->upper[j]) q[j] = r->upper[j];
@@ -239,12 +253,12 @@ static int project(const problem *pb, double *q)
 }
 
 /* a - b, angles of wrapping joints reduced to [-pi, pi]. */
-static void difference(const problem *pb, const double *a, const double *b, double *d)
+static void difference(const problem *pb, const mg_real *a, const mg_real *b, mg_real *d)
 {
     int j;
     for (j = 0; j < pb->robot->n; ++j) {
         d[j] = a[j] - b[j];
-        if (pb->wraps[j] && fabs(d[j]) > 0.5 * TWO_PI) d[j] -= TWO_PI * floor(d[j] / TWO_PI + 0.5);
+        if (pb->wraps[j] && MG_FABS(d[j]) > MG_R(0.5) * TWO_PI) d[j] -= TWO_PI * MG_FLOOR(d[j] / TWO_PI + MG_R(0.5));
     }
 }
 
@@ -253,12 +267,12 @@ static void difference(const problem *pb, const double *a, const double *b, doub
 /* Rotation vector of E (row-major 3x3 rotation): near the identity (angle < 0.03 rad) w = v asin|v| / |v| with
  * v = vee(E - E^T) / 2 = sin(angle) axis, by its series (exact to rounding there: the first term left out is
  * below 1e-16 relative), elsewhere mg_rotation_vector. */
-static void rotation_error(const double *E, double *w)
+static void rotation_error(const mg_real *E, mg_real *w)
 {
-    double v0 = 0.5 * (E[7] - E[5]), v1 = 0.5 * (E[2] - E[6]), v2 = 0.5 * (E[3] - E[1]);
-    double s2 = v0 * v0 + v1 * v1 + v2 * v2;
-    if (s2 < 1e-3 && E[0] + E[4] + E[8] > 1.0) {   /* cos(angle) > 0: angle = asin(|v|) */
-        double f = 1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0))));
+    mg_real v0 = MG_R(0.5) * (E[7] - E[5]), v1 = MG_R(0.5) * (E[2] - E[6]), v2 = MG_R(0.5) * (E[3] - E[1]);
+    mg_real s2 = v0 * v0 + v1 * v1 + v2 * v2;
+    if (s2 < MG_R(1e-3) && E[0] + E[4] + E[8] > MG_R(1.0)) {   /* cos(angle) > 0: angle = asin(|v|) */
+        mg_real f = MG_R(1.0) + s2 * (MG_R(1.0) / MG_R(6.0) + s2 * (MG_R(3.0) / MG_R(40.0) + s2 * (MG_R(5.0) / MG_R(112.0) + s2 * (MG_R(35.0) / MG_R(1152.0)))));
         w[0] = f * v0;
         w[1] = f * v1;
         w[2] = f * v2;
@@ -271,7 +285,7 @@ static void rotation_error(const double *E, double *w)
 static void weight_jacobian(const problem *pb, state *s)
 {
     int i, n = pb->robot->n;
-    if (pb->dim == 6 && pb->scale != 1.0)
+    if (pb->dim == 6 && pb->scale != MG_R(1.0))
         for (i = 3 * n; i < 6 * n; ++i) s->J[i] *= pb->scale;
     s->has_jacobian = 1;
 }
@@ -279,16 +293,16 @@ static void weight_jacobian(const problem *pb, state *s)
 /* Evaluate the residual at s->q (m = pb->dim rows, n = joints, passed as constants by the fixed-size callers), and
  * the Jacobian too when the robot has the fused kernel and want_jacobian is set. Returns 0, or 1 if the model
  * failed. */
-KERNEL int evaluate_mn(const problem *pb, state *s, int want_jacobian, const double *T_known, int m, int n)
+KERNEL int evaluate_mn(const problem *pb, state *s, int want_jacobian, const mg_real *T_known, int m, int n)
 {
-    double Tq[16], E[9];
-    const double *T = Tq;
+    mg_real Tq[16], E[9];
+    const mg_real *T = Tq;
     int i, a;
     s->has_jacobian = 0;
     if (T_known || (want_jacobian && pb->robot->fk_pose_jacobian)) {
         if (T_known) T = T_known;   /* the fused kernel already ran at s->q: T_known and the raw s->J */
         else if (pb->robot->fk_pose_jacobian(s->q, Tq, s->J) != 0) return 1;
-        if (m == 6 && pb->scale != 1.0)
+        if (m == 6 && pb->scale != MG_R(1.0))
             UNROLL for (i = 3 * n; i < 6 * n; ++i) s->J[i] *= pb->scale;
         s->has_jacobian = 1;
     } else if (pb->robot->fk_pose(s->q, Tq) != 0) {
@@ -297,26 +311,26 @@ KERNEL int evaluate_mn(const problem *pb, state *s, int want_jacobian, const dou
     s->e[0] = pb->p_target[0] - T[3];
     s->e[1] = pb->p_target[1] - T[7];
     s->e[2] = pb->p_target[2] - T[11];
-    s->cost = 0.5 * (s->e[0] * s->e[0] + s->e[1] * s->e[1] + s->e[2] * s->e[2]);
-    s->position_error = sqrt(2.0 * s->cost);
-    s->orientation_error = 0.0;
+    s->cost = MG_R(0.5) * (s->e[0] * s->e[0] + s->e[1] * s->e[1] + s->e[2] * s->e[2]);
+    s->position_error = MG_SQRT(MG_R(2.0) * s->cost);
+    s->orientation_error = MG_R(0.0);
     if (m == 6) {
-        double c;
+        mg_real c;
         UNROLL for (a = 0; a < 3; ++a) {   /* E = R_target R^T */
-            const double *Rt = pb->R_target + 3 * a;
+            const mg_real *Rt = pb->R_target + 3 * a;
             E[a * 3 + 0] = Rt[0] * T[0] + Rt[1] * T[1] + Rt[2] * T[2];
             E[a * 3 + 1] = Rt[0] * T[4] + Rt[1] * T[5] + Rt[2] * T[6];
             E[a * 3 + 2] = Rt[0] * T[8] + Rt[1] * T[9] + Rt[2] * T[10];
         }
         rotation_error(E, s->e + 3);
         c = s->e[3] * s->e[3] + s->e[4] * s->e[4] + s->e[5] * s->e[5];
-        s->orientation_error = sqrt(c);
+        s->orientation_error = MG_SQRT(c);
         s->e[3] *= pb->scale;
         s->e[4] *= pb->scale;
         s->e[5] *= pb->scale;
-        s->cost += 0.5 * pb->scale * pb->scale * c;
+        s->cost += MG_R(0.5) * pb->scale * pb->scale * c;
     }
-    return !(s->cost < HUGE_VAL);
+    return !(s->cost < MG_REAL_HUGE);
 }
 
 static int evaluate(const problem *pb, state *s, int want_jacobian)
@@ -350,15 +364,15 @@ KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s
 {
     const mg_serial_ik_robot *r = pb->robot;
     int it, i, j, size, status = MG_E_NOT_CONVERGED, stalled = 0;
-    double G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -1.0, nu = 2.0, ratio = 1.0;
+    mg_real G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -MG_R(1.0), nu = MG_R(2.0), ratio = MG_R(1.0);
     state other, *cur = s, *trial = &other, *swap;
 
     if (converged(pb, o, s)) return 0;
     /* max_iter accepted steps, and up to 4 max_iter while each step still halves the cost (slow but steady
      * convergence, e.g. onto a singular configuration); STALL_STEPS steps in a row of less than 1 % end it */
-    for (it = 0; it < o->max_iter || (it < 4 * o->max_iter && ratio < 0.5); ++it) {
-        const double *J;
-        double pred, Jdq, gain, gnorm = 0.0, diag = 0.0;
+    for (it = 0; it < o->max_iter || (it < 4 * o->max_iter && ratio < MG_R(0.5)); ++it) {
+        const mg_real *J;
+        mg_real pred, Jdq, gain, gnorm = MG_R(0.0), diag = MG_R(0.0);
         int accepted = 0, clipped = 0;
         if (jacobian(pb, cur)) {
             status = MG_E_EVALUATION;
@@ -366,59 +380,59 @@ KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s
         }
         J = cur->J;
         for (j = 0; j < n; ++j) {
-            g[j] = 0.0;
+            g[j] = MG_R(0.0);
             for (i = 0; i < m; ++i) g[j] += J[i * n + j] * cur->e[i];
         }
         for (j = 0; j < n; ++j) {   /* joints pressed against a limit leave the step */
             if (pb->wraps[j]) continue;
-            if ((cur->q[j] >= r->upper[j] && g[j] > 0.0) || (cur->q[j] <= r->lower[j] && g[j] < 0.0)) {
+            if ((cur->q[j] >= r->upper[j] && g[j] > MG_R(0.0)) || (cur->q[j] <= r->lower[j] && g[j] < MG_R(0.0))) {
                 if (!clipped) {   /* a copy: cur->J stays the model's */
                     for (i = 0; i < m * n; ++i) Jc[i] = J[i];
                     J = Jc;
                     clipped = 1;
                 }
-                for (i = 0; i < m; ++i) Jc[i * n + j] = 0.0;
-                g[j] = 0.0;
+                for (i = 0; i < m; ++i) Jc[i * n + j] = MG_R(0.0);
+                g[j] = MG_R(0.0);
             }
         }
         for (j = 0; j < n; ++j) gnorm += g[j] * g[j];
-        if (!(gnorm > 1e-30 * (cur->cost + 1e-300))) break;   /* stationary point that is not a solution */
+        if (!(gnorm > MG_R(1e-30) * (cur->cost + MG_REAL_TINY))) break;   /* stationary point that is not a solution */
         size = normal_matrix(J, m, n, G);
-        if (lambda < 0.0) {
+        if (lambda < MG_R(0.0)) {
             for (i = 0; i < size; ++i) diag += G[i * size + i];
-            lambda = o->damping * diag / size;
+            lambda = o->damping * diag / (mg_real)size;
         }
         while (!accepted) {
             ++*iterations;
             if (!damped_step(J, m, n, G, cur->e, lambda, dq)) {
-                lambda = lambda * nu + 1e-12;
-                nu *= 2.0;
-                if (!(nu <= 1e15) || *iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;   /* bounded */
+                lambda = lambda * nu + MG_R(1e-12);
+                nu *= MG_R(2.0);
+                if (!(nu <= MG_R(1e15)) || *iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;   /* bounded */
                 continue;
             }
             for (j = 0; j < n; ++j) trial->q[j] = cur->q[j] + dq[j];
-            pred = 0.0;   /* the model's decrease g.dq - |J dq|^2 / 2, which is (g + lambda dq).dq / 2 for the LM step */
+            pred = MG_R(0.0);   /* the model's decrease g.dq - |J dq|^2 / 2, which is (g + lambda dq).dq / 2 for the LM step */
             if (project(pb, trial->q)) {
                 difference(pb, trial->q, cur->q, dq);
                 for (j = 0; j < n; ++j) pred += g[j] * dq[j];
                 for (i = 0; i < m; ++i) {
-                    Jdq = 0.0;
+                    Jdq = MG_R(0.0);
                     for (j = 0; j < n; ++j) Jdq += J[i * n + j] * dq[j];
-                    pred -= 0.5 * Jdq * Jdq;
+                    pred -= MG_R(0.5) * Jdq * Jdq;
                 }
             } else {
-                for (j = 0; j < n; ++j) pred += 0.5 * (g[j] + lambda * dq[j]) * dq[j];
+                for (j = 0; j < n; ++j) pred += MG_R(0.5) * (g[j] + lambda * dq[j]) * dq[j];
             }
             if (evaluate_mn(pb, trial, 1, NULL, m, n)) {
                 status = MG_E_EVALUATION;
                 goto done;
             }
             if (trial->cost < cur->cost) {
-                gain = pred > 0.0 ? (cur->cost - trial->cost) / pred : 1.0;
-                gain = 2.0 * gain - 1.0;
-                gain = 1.0 - gain * gain * gain;
-                lambda *= gain > 0.1 ? gain : 0.1;
-                nu = 2.0;
+                gain = pred > MG_R(0.0) ? (cur->cost - trial->cost) / pred : MG_R(1.0);
+                gain = MG_R(2.0) * gain - MG_R(1.0);
+                gain = MG_R(1.0) - gain * gain * gain;
+                lambda *= gain > MG_R(0.1) ? gain : MG_R(0.1);
+                nu = MG_R(2.0);
                 ratio = trial->cost / cur->cost;
                 stalled = ratio > STALL_RATIO ? stalled + 1 : 0;
                 swap = cur;
@@ -432,8 +446,8 @@ KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s
                 if (stalled >= STALL_STEPS) goto done;   /* a local minimum: restart sooner */
             } else {
                 lambda *= nu;
-                nu *= 2.0;
-                if (norm(dq, n) < 1e-15 || nu > 1e15) goto done;   /* no descent left */
+                nu *= MG_R(2.0);
+                if (norm(dq, n) < MG_R(1e-15) || nu > MG_R(1e15)) goto done;   /* no descent left */
             }
             if (*iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;
         }
@@ -454,12 +468,12 @@ static int levenberg_marquardt(const problem *pb, const mg_serial_ik_options *o,
 /* One step on a position problem from cur: towards q_seed along the linearised solution manifold,
  * dq = d + J+ (e - J d) with d = q_seed - q, or (q_seed NULL) the Newton step dq = J+ e. The step is limited to
  * 0.5 in norm. Returns the step length, or -1 if the model failed. */
-static double manifold_step(const problem *pb, const double *q_seed, state *cur)
+static mg_real manifold_step(const problem *pb, const mg_real *q_seed, state *cur)
 {
     int n = pb->robot->n, i, j;
-    double G[MAXN * MAXN], d[MAXN], dq[MAXN], res[3], step, scale = 1.0;
-    const double *J = cur->J;
-    if (jacobian(pb, cur)) return -1.0;
+    mg_real G[MAXN * MAXN], d[MAXN], dq[MAXN], res[3], step, scale = MG_R(1.0);
+    const mg_real *J = cur->J;
+    if (jacobian(pb, cur)) return -MG_R(1.0);
     normal_matrix(J, 3, n, G);
     for (i = 0; i < 3; ++i) res[i] = cur->e[i];
     if (q_seed) {
@@ -467,30 +481,30 @@ static double manifold_step(const problem *pb, const double *q_seed, state *cur)
         for (i = 0; i < 3; ++i)
             for (j = 0; j < n; ++j) res[i] -= J[i * n + j] * d[j];
     }
-    if (!damped_step(J, 3, n, G, res, 1e-14 * (G[0] + G[4] + G[8]) + 1e-300, dq)) return -1.0;
+    if (!damped_step(J, 3, n, G, res, MG_R(1e-14) * (G[0] + G[4] + G[8]) + MG_REAL_TINY, dq)) return -MG_R(1.0);
     if (q_seed)
         for (j = 0; j < n; ++j) dq[j] += d[j];
     step = norm(dq, n);
-    if (step > 0.5) scale = 0.5 / step;
+    if (step > MG_R(0.5)) scale = MG_R(0.5) / step;
     for (j = 0; j < n; ++j) cur->q[j] += scale * dq[j];
     project(pb, cur->q);
-    return evaluate(pb, cur, 1) ? -1.0 : scale * step;
+    return evaluate(pb, cur, 1) ? -MG_R(1.0) : scale * step;
 }
 
 /* Move a converged position solution along the solution manifold to the point nearest q_seed (Gauss-Newton on
  * min |q - q_seed|^2 s.t. p(q) = p_target), then back onto the manifold by Newton steps. The result replaces
  * the LM solution only if it meets the tolerance and is nearer the seed. */
-static void nearest_solution(const problem *pb, const mg_serial_ik_options *o, const double *q_seed, state *s,
+static void nearest_solution(const problem *pb, const mg_serial_ik_options *o, const mg_real *q_seed, state *s,
                              int *iterations)
 {
     int n = pb->robot->n, k;
-    double d[MAXN], d_new, d_old, step = 1.0;
+    mg_real d[MAXN], d_new, d_old, step = MG_R(1.0);
     state cur = *s;
 
-    for (k = 0; k < 30 && step > 1e-9; ++k, ++*iterations)
-        if ((step = manifold_step(pb, q_seed, &cur)) < 0.0) return;
+    for (k = 0; k < 30 && step > MG_R(1e-9); ++k, ++*iterations)
+        if ((step = manifold_step(pb, q_seed, &cur)) < MG_R(0.0)) return;
     for (k = 0; k < 10 && !converged(pb, o, &cur); ++k, ++*iterations)
-        if (manifold_step(pb, NULL, &cur) < 0.0) return;
+        if (manifold_step(pb, NULL, &cur) < MG_R(0.0)) return;
     if (!converged(pb, o, &cur)) return;
     difference(pb, q_seed, cur.q, d);
     d_new = norm(d, n);
@@ -507,14 +521,14 @@ static void nearest_solution(const problem *pb, const mg_serial_ik_options *o, c
 typedef struct {
     int count;
     int index[MAX_CANDIDATES];
-    double distance[MAX_CANDIDATES];
+    mg_real distance[MAX_CANDIDATES];
 } candidates;
 
 /* Insert (index, d) into the sorted list if it is among the MAX_CANDIDATES nearest (ties keep the earlier). */
-static void candidate_insert(candidates *c, int index, double d)
+static void candidate_insert(candidates *c, int index, mg_real d)
 {
     int i;
-    if (!(d < HUGE_VAL)) return;
+    if (!(d < MG_REAL_HUGE)) return;
     if (c->count == MAX_CANDIDATES && !(d < c->distance[MAX_CANDIDATES - 1])) return;
     i = c->count < MAX_CANDIDATES ? c->count++ : MAX_CANDIDATES - 1;
     for (; i > 0 && d < c->distance[i - 1]; --i) {
@@ -528,30 +542,30 @@ static void candidate_insert(candidates *c, int index, double d)
 /* The table entries nearest the target, beside the seed at distance d_seed: pose distance
  * |p - p_k|^2 + L^2 (3 - trace(R_target^T R_k)) (position only for dim 3), no model evaluation. The distances
  * are computed a block at a time into a local array (a loop without branches), then the block is merged into the sorted list. */
-static void nearest_seeds(const problem *pb, double d_seed, candidates *c)
+static void nearest_seeds(const problem *pb, mg_real d_seed, candidates *c)
 {
     enum { BLOCK = 64 };
     const mg_serial_ik_robot *r = pb->robot;
-    const double *T0 = r->seed_pose;
-    double d[BLOCK], w[9], base, worst;
+    const mg_real *T0 = r->seed_pose;
+    mg_real d[BLOCK], w[9], base, worst;
     int k0, k, count, i, ori = pb->dim == 6;
     /* trace(R_target^T R_k) = sum_ab R_target,ab R_k,ab: 9 products with the weights L^2 R_target,ab */
-    double L2 = pb->scale * pb->scale;
-    double px = pb->p_target[0], py = pb->p_target[1], pz = pb->p_target[2];
-    for (i = 0; i < 9; ++i) w[i] = ori ? L2 * pb->R_target[i] : 0.0;
-    base = ori ? 3.0 * L2 : 0.0;
+    mg_real L2 = pb->scale * pb->scale;
+    mg_real px = pb->p_target[0], py = pb->p_target[1], pz = pb->p_target[2];
+    for (i = 0; i < 9; ++i) w[i] = ori ? L2 * pb->R_target[i] : MG_R(0.0);
+    base = ori ? MG_R(3.0) * L2 : MG_R(0.0);
     c->count = 0;
     candidate_insert(c, -1, d_seed);
     for (k0 = 0; k0 < r->n_seeds; k0 += BLOCK) {
         count = r->n_seeds - k0 < BLOCK ? r->n_seeds - k0 : BLOCK;
         for (k = 0; k < count; ++k) {
-            const double *T = T0 + 16 * (long)(k0 + k);
-            double dx = px - T[3], dy = py - T[7], dz = pz - T[11];
+            const mg_real *T = T0 + 16 * (long)(k0 + k);
+            mg_real dx = px - T[3], dy = py - T[7], dz = pz - T[11];
             d[k] = dx * dx + dy * dy + dz * dz + base -
                    (w[0] * T[0] + w[1] * T[1] + w[2] * T[2] + w[3] * T[4] + w[4] * T[5] + w[5] * T[6] +
                     w[6] * T[8] + w[7] * T[9] + w[8] * T[10]);
         }
-        worst = c->count < MAX_CANDIDATES ? HUGE_VAL : c->distance[MAX_CANDIDATES - 1];
+        worst = c->count < MAX_CANDIDATES ? MG_REAL_HUGE : c->distance[MAX_CANDIDATES - 1];
         for (k = 0; k < count; ++k)
             if (d[k] < worst) {
                 candidate_insert(c, k0 + k, d[k]);
@@ -577,17 +591,17 @@ static int valid_robot(const mg_serial_ik_robot *r)
 static int valid_options(const mg_serial_ik_options *o)
 {
     return o->max_iter >= 1 && o->max_iter <= MG_SERIAL_IK_MAX_ITER && o->max_restarts >= 0 &&
-           o->max_restarts <= MG_SERIAL_IK_MAX_RESTARTS && o->tol_position > 0.0 && o->tol_position < HUGE_VAL &&
-           o->tol_orientation > 0.0 && o->tol_orientation < HUGE_VAL && o->damping > 0.0 && o->damping <= 1e10 &&
+           o->max_restarts <= MG_SERIAL_IK_MAX_RESTARTS && o->tol_position > MG_R(0.0) && o->tol_position < MG_REAL_HUGE &&
+           o->tol_orientation > MG_R(0.0) && o->tol_orientation < MG_REAL_HUGE && o->damping > MG_R(0.0) && o->damping <= MG_R(1e10) &&
            (o->nearest == 0 || o->nearest == 1);
 }
 
 /* Fill the problem from a target; 0 if the target is not finite or not a rigid transform. */
-static int set_target(problem *pb, int dim, const double *target)
+static int set_target(problem *pb, int dim, const mg_real *target)
 {
     int i, a, b;
     pb->dim = dim;
-    pb->scale = 1.0;
+    pb->scale = MG_R(1.0);
     if (dim == 3) {
         for (i = 0; i < 3; ++i) {
             if (!isfinite(target[i])) return 0;
@@ -597,45 +611,45 @@ static int set_target(problem *pb, int dim, const double *target)
     }
     for (i = 0; i < 16; ++i)
         if (!isfinite(target[i])) return 0;
-    if (fabs(target[12]) + fabs(target[13]) + fabs(target[14]) + fabs(target[15] - 1.0) > 1e-9) return 0;
+    if (MG_FABS(target[12]) + MG_FABS(target[13]) + MG_FABS(target[14]) + MG_FABS(target[15] - MG_R(1.0)) > MG_R(1e-9)) return 0;
     for (a = 0; a < 3; ++a) {
         pb->p_target[a] = target[a * 4 + 3];
         for (b = 0; b < 3; ++b) pb->R_target[a * 3 + b] = target[a * 4 + b];
     }
     for (a = 0; a < 3; ++a)   /* R^T R = I */
         for (b = 0; b < 3; ++b) {
-            double s = 0.0;
+            mg_real s = MG_R(0.0);
             for (i = 0; i < 3; ++i) s += pb->R_target[i * 3 + a] * pb->R_target[i * 3 + b];
-            if (fabs(s - (a == b)) > 1e-6) return 0;
+            if (MG_FABS(s - (a == b)) > MG_R(1e-6)) return 0;
         }
     {
-        const double *R = pb->R_target;
-        double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
+        const mg_real *R = pb->R_target;
+        mg_real det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) +
                      R[2] * (R[3] * R[7] - R[4] * R[6]);
-        if (det < 0.0) return 0;
+        if (det < MG_R(0.0)) return 0;
     }
     return 1;
 }
 
 /* Orientation weight: the ratio of the linear to the angular Jacobian norms at q (a length). With the fused
  * kernel its pose lands in T and its raw Jacobian in J, for the first evaluation to reuse: returns 1 then. */
-static int orientation_scale(problem *pb, const double *q, double *T, double *J)
+static int orientation_scale(problem *pb, const mg_real *q, mg_real *T, mg_real *J)
 {
-    double lin = 0.0, ang = 0.0, s;
+    mg_real lin = MG_R(0.0), ang = MG_R(0.0), s;
     int i, n = pb->robot->n, fused = pb->robot->fk_pose_jacobian != NULL;
-    pb->scale = 1.0;
+    pb->scale = MG_R(1.0);
     if ((fused ? pb->robot->fk_pose_jacobian(q, T, J) : pb->robot->jacobian(q, J)) != 0) return 0;
     for (i = 0; i < 3 * n; ++i) lin += J[i] * J[i];
     for (i = 3 * n; i < 6 * n; ++i) ang += J[i] * J[i];
-    if (ang > 0.0 && lin > 0.0) {
-        s = sqrt(lin / ang);
-        pb->scale = s < 1e-6 ? 1e-6 : (s > 1e6 ? 1e6 : s);
+    if (ang > MG_R(0.0) && lin > MG_R(0.0)) {
+        s = MG_SQRT(lin / ang);
+        pb->scale = s < MG_R(1e-6) ? MG_R(1e-6) : (s > MG_R(1e6) ? MG_R(1e6) : s);
     }
     return fused;
 }
 
-int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, const double *target,
-                const double *q_seed, double *q_out, mg_serial_ik_result *result)
+int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, const mg_real *target,
+                const mg_real *q_seed, mg_real *q_out, mg_serial_ik_result *result)
 {
     mg_serial_ik_options defaults;
     mg_serial_ik_result local;
@@ -643,7 +657,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
     problem pb;
     state s, best;
     mg_rng rng;
-    double start[MAXN], T_start[16];
+    mg_real start[MAXN], T_start[16];
     int attempt, status = MG_E_NOT_CONVERGED, j, have_best = 0, have_start = 0, use_table;
     candidates table;
 
@@ -652,8 +666,8 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
     result->status = MG_E_ARGUMENT;
     result->iterations = 0;
     result->attempts = 0;
-    result->position_error = HUGE_VAL;
-    result->orientation_error = dim == 6 ? HUGE_VAL : 0.0;
+    result->position_error = MG_REAL_HUGE;
+    result->orientation_error = dim == 6 ? MG_REAL_HUGE : MG_R(0.0);
     if (!valid_robot(robot) || (dim != 3 && dim != 6) || !target || !q_seed || !q_out) return MG_E_ARGUMENT;
     if (!o) {
         mg_serial_ik_default_options(&defaults);
@@ -663,7 +677,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
     pb.robot = robot;
     for (j = 0; j < robot->n; ++j) {   /* a usable start even when the seed is not */
         pb.wraps[j] = spans_turn(robot, j);
-        start[j] = isfinite(q_seed[j]) ? q_seed[j] : 0.5 * (robot->lower[j] + robot->upper[j]);
+        start[j] = isfinite(q_seed[j]) ? q_seed[j] : MG_R(0.5) * (robot->lower[j] + robot->upper[j]);
     }
     project(&pb, start);
     for (j = 0; j < robot->n; ++j) q_out[j] = start[j];
@@ -679,7 +693,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
         else if (attempt < table.count) from = table.index[attempt];
         for (j = 0; j < robot->n; ++j)
             s.q[j] = from == -1 ? start[j] : from >= 0 ? robot->seed_q[(long)from * robot->n + j]
-                   : robot->lower[j] + mg_rng_uniform(&rng) * (robot->upper[j] - robot->lower[j]);
+                   : robot->lower[j] + mg_rng_uniform_real(&rng) * (robot->upper[j] - robot->lower[j]);
         if (from >= 0) {
             for (j = 0; j < robot->n; ++j)
                 if (!isfinite(s.q[j])) s.q[j] = start[j];
@@ -694,8 +708,8 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
         }
         if (attempt == 0 && use_table) {
             /* the seed's distance in the table's metric: 3 - trace(R_target^T R) = 2 (1 - cos angle) */
-            double d = s.position_error * s.position_error;
-            if (dim == 6) d += pb.scale * pb.scale * 2.0 * (1.0 - cos(s.orientation_error));
+            mg_real d = s.position_error * s.position_error;
+            if (dim == 6) d += pb.scale * pb.scale * MG_R(2.0) * (MG_R(1.0) - MG_COS(s.orientation_error));
             nearest_seeds(&pb, d, &table);
             if (table.index[0] >= 0) {   /* a table entry is nearer than the seed: start there */
                 for (j = 0; j < robot->n; ++j) {
@@ -731,7 +745,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
 }
 
 long mg_serial_ik_solve_batch(const mg_serial_ik_robot *robot, const mg_serial_ik_options *options, int dim, long count,
-                       const double *targets, const double *q_seeds, long seed_stride, double *q_out,
+                       const mg_real *targets, const mg_real *q_seeds, long seed_stride, mg_real *q_out,
                        mg_serial_ik_result *results)
 {
     long i, successes = 0;

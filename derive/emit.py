@@ -32,7 +32,10 @@ TEMPLATES = ROOT / "templates"
 
 # An output needs a finiteness check unless an interval bound proves it finite for every finite input: the
 # bound propagates |number|, |sin|, |cos| <= 1 through sums, products and integer powers; anything else (an
-# input used directly, a division, exp, log, sqrt, ...) is unbounded.
+# input used directly, a division, exp, log, sqrt, ...) is unbounded. |sin|, |cos| <= 1 holds only for a finite
+# argument: an input (checked on entry), an input times a number of magnitude <= 1, an input plus a number
+# below 1e290 (half an ulp of DBL_MAX: the sum rounds, it cannot overflow), or a bounded expression;
+# sin(q1 + q2) can be sin(inf) = NaN.
 _FINITE_LIMIT = 1e300
 
 
@@ -40,13 +43,25 @@ def output_bound(exprs) -> float:
     """An upper bound on |value| of every expression for all finite inputs (inf when none is known)."""
     memo: dict = {}
 
+    def finite(e) -> bool:
+        if e.is_Symbol:
+            return True
+        coeff, rest = e.as_coeff_Mul()
+        if coeff != 1 and rest.is_Symbol and abs(float(coeff)) <= 1.0:
+            return True
+        if e.is_Add:
+            const, rest = e.as_coeff_Add()
+            if const != 0 and abs(float(const)) <= 1e290 and not rest.is_Add and finite(rest):
+                return True
+        return bound(e) <= _FINITE_LIMIT
+
     def bound(e) -> float:
         if e in memo:
             return memo[e]
         if e.is_Number:
             b = abs(float(e))
         elif isinstance(e, (sp.sin, sp.cos)):
-            b = 1.0
+            b = 1.0 if finite(e.args[0]) else float("inf")
         elif e.is_Add:
             b = sum(bound(a) for a in e.args)
         elif e.is_Mul:

@@ -723,6 +723,22 @@ static void vgt_generated_outputs_finite(void)
     }
 }
 
+/* sin/cos of a sum of inputs: cos(q1 + q2) is cos(inf) = NaN for q1 = q2 = DBL_MAX, so |cos| <= 1 is no proof. */
+static void generated_trig_of_sum(void)
+{
+    size_t i;
+    int s;
+    for (i = 0; i < N_HOSTILE; ++i) {
+        fill(gin[0], 256, hostile_values[i]);
+        memset(gout, 0, sizeof gout);
+        s = disc_pinching_mass_matrix(gin[0], gout[0]);
+        EXPECT(s == 2 || (s == 0 && all_finite(gout[0], 64)));
+        memset(gout, 0, sizeof gout);
+        s = disc_pinching_contact_jacobian(gin[0], gin[0], gout[0]);
+        EXPECT(s == 2 || (s == 0 && all_finite(gout[0], 40)));
+    }
+}
+
 /* ---- cases ------------------------------------------------------------------------------------------------- */
 
 typedef struct {
@@ -757,6 +773,7 @@ static const test_case cases[] = {
     {"pinching_dopri_sample_dt_tiny", pinching_dopri_sample_dt_tiny, 1},
     {"pinching_bad_arguments", pinching_bad_arguments, 1},
     {"vgt_generated_outputs_finite", vgt_generated_outputs_finite, 0},
+    {"generated_trig_of_sum", generated_trig_of_sum, 0},
 };
 
 int main(int argc, char **argv)

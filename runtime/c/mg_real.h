@@ -23,6 +23,7 @@ typedef float mg_real;
 #define MG_FLOOR floorf
 #define MG_ATAN2 atan2f
 #define MG_COS cosf
+#define MG_SIN sinf
 #else
 /* cdef-begin */
 typedef double mg_real;
@@ -37,6 +38,7 @@ typedef double mg_real;
 #define MG_FLOOR floor
 #define MG_ATAN2 atan2
 #define MG_COS cos
+#define MG_SIN sin
 #endif
 
 #endif

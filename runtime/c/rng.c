@@ -36,14 +36,14 @@ uint64_t mg_rng_next(mg_rng *rng)
 }
 
 #ifndef MG_REAL_FLOAT
-double mg_rng_uniform(mg_rng *rng) { return (double)(mg_rng_next(rng) >> 11) * 0x1.0p-53; }
+double mg_rng_uniform(mg_rng *rng) { return (double)(mg_rng_next(rng) >> 11) * (1.0 / 9007199254740992.0); }
 #endif
 
 mg_real mg_rng_uniform_real(mg_rng *rng)
 {
 #ifdef MG_REAL_FLOAT
-    return (mg_real)(mg_rng_next(rng) >> 40) * 0x1.0p-24f;
+    return (mg_real)(mg_rng_next(rng) >> 40) * (1.0f / 16777216.0f);   /* 2^-24 */
 #else
-    return (mg_real)(mg_rng_next(rng) >> 11) * 0x1.0p-53;
+    return (mg_real)(mg_rng_next(rng) >> 11) * (1.0 / 9007199254740992.0);   /* 2^-53 */
 #endif
 }

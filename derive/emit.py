@@ -32,13 +32,31 @@ TEMPLATES = ROOT / "templates"
 
 # An output needs a finiteness check unless an interval bound proves it finite for every finite input: the
 # bound propagates |number|, |sin|, |cos| <= 1 through sums, products and integer powers; anything else (an
-# input used directly, a division, exp, log, sqrt, ...) is unbounded.
+# input used directly, a division, exp, log, sqrt, ...) is unbounded. |sin|, |cos| <= 1 holds only for a finite
+# argument: an input (checked on entry), an input times a number of magnitude <= 1, an input plus a number
+# below 1e290 (half an ulp of DBL_MAX: the sum rounds, it cannot overflow), or a bounded expression;
+# sin(q1 + q2) can be sin(inf) = NaN.
 _FINITE_LIMIT = 1e300
+# The same two limits for single-precision generation (FLT_MAX = 3.4e38, half an ulp of it 1e31).
+_FLOAT_LIMITS = (1e36, 1e30)
 
 
-def output_bound(exprs) -> float:
+def output_bound(exprs, limits=(_FINITE_LIMIT, 1e290)) -> float:
     """An upper bound on |value| of every expression for all finite inputs (inf when none is known)."""
     memo: dict = {}
+    limit, add_limit = limits
+
+    def finite(e) -> bool:
+        if e.is_Symbol:
+            return True
+        coeff, rest = e.as_coeff_Mul()
+        if coeff != 1 and rest.is_Symbol and abs(float(coeff)) <= 1.0:
+            return True
+        if e.is_Add:
+            const, rest = e.as_coeff_Add()
+            if const != 0 and abs(float(const)) <= add_limit and not rest.is_Add and finite(rest):
+                return True
+        return bound(e) <= limit
 
     def bound(e) -> float:
         if e in memo:
@@ -46,7 +64,7 @@ def output_bound(exprs) -> float:
         if e.is_Number:
             b = abs(float(e))
         elif isinstance(e, (sp.sin, sp.cos)):
-            b = 1.0
+            b = 1.0 if finite(e.args[0]) else float("inf")
         elif e.is_Add:
             b = sum(bound(a) for a in e.args)
         elif e.is_Mul:
@@ -66,7 +84,7 @@ def output_bound(exprs) -> float:
     worst = 0.0
     for e in exprs:
         worst = max(worst, bound(e))
-        if worst > _FINITE_LIMIT:
+        if worst > limit:
             return float("inf")
     return worst
 
@@ -99,11 +117,18 @@ def _env() -> jinja2.Environment:
 
 
 class _CPrinter(C99CodePrinter):
-    """C99 with exact-constant round trips, small integer powers as products, inputs as array elements."""
+    """C99 with exact-constant round trips, small integer powers as products, inputs as array elements.
+    ``precision="float"``: f-suffixed constants rounded to float (9 digits) and the float functions (sinf, ...),
+    so nothing is promoted to double."""
 
-    def __init__(self, names: dict[sp.Symbol, str]):
-        super().__init__({"precision": 17, "strict": False})
+    def __init__(self, names: dict[sp.Symbol, str], precision: str = "double"):
+        if precision == "float":
+            from sympy.codegen.ast import float32, real
+            super().__init__({"precision": 9, "strict": False, "type_aliases": {real: float32}})
+        else:
+            super().__init__({"precision": 17, "strict": False})
         self._names = names
+        self._f = "f" if precision == "float" else ""
 
     def _print_Symbol(self, expr):
         return self._names.get(expr, super()._print_Symbol(expr))
@@ -114,14 +139,15 @@ class _CPrinter(C99CodePrinter):
             b = self.parenthesize(base, 100)  # atomic or parenthesised
             return "(" + "*".join([b] * int(exp)) + ")"
         if exp.is_Integer and -4 <= int(exp) <= -1:
-            return "(1.0/" + self._print(sp.Pow(base, -exp, evaluate=False) if exp != -1 else base).join("()") + ")"
+            return f"(1.0{self._f}/" + self._print(sp.Pow(base, -exp, evaluate=False) if exp != -1 else base).join("()") + ")"
         return super()._print_Pow(expr)
 
     def _print_Rational(self, expr):
-        return f"({expr.p}.0/{expr.q}.0)" if expr.q != 1 else f"{expr.p}.0"
+        f = self._f
+        return f"({expr.p}.0{f}/{expr.q}.0{f})" if expr.q != 1 else f"{expr.p}.0{f}"
 
     def _print_Integer(self, expr):
-        return f"{int(expr)}.0"
+        return f"{int(expr)}.0{self._f}"
 
 
 class _CasadiPrinter(PythonCodePrinter):
@@ -251,8 +277,8 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
         output_bound=bound, input_names=names)
 
 
-def _c_body(k: Kernel) -> dict:
-    printer = _CPrinter({s: f"{arg}[{idx}]" for s, (arg, idx, _, _) in k.input_names.items()})
+def _c_body(k: Kernel, precision: str = "double") -> dict:
+    printer = _CPrinter({s: f"{arg}[{idx}]" for s, (arg, idx, _, _) in k.input_names.items()}, precision)
     return {
         "temps": [(str(s), printer.doprint(e)) for s, e in k.temps],
         "outputs": [{"name": a.name, "size": a.size,
@@ -296,7 +322,7 @@ def render(spec: Spec) -> dict[str, bytes]:
     """Every generated file of one spec, {file name: bytes}: C, CasADi module, .casadi files, manifest last."""
     env = _env()
     kernels = [_kernel(spec, f) for f in spec.functions]
-    ctx = {"spec": spec, "kernels": kernels, "guard": f"MECHGEN_{spec.model.upper()}_H"}
+    ctx = {"spec": spec, "kernels": kernels, "guard": f"MECHGEN_{spec.model.upper()}_H", "real": "double"}
 
     def preamble(template):
         return [f"autogenerated by mechgen from {spec.source} (content sha256 {spec.source_hash[:16]}) with "
@@ -316,6 +342,34 @@ def render(spec: Spec) -> dict[str, bytes]:
     files[f"{spec.model}.json"] = (json.dumps(manifest(spec, kernels, files), indent=2, sort_keys=True)
                                    + "\n").encode()
     return files
+
+
+def render_c(spec: Spec, precision: str = "double") -> dict[str, str]:
+    """The C files of one spec, {file name: text}, in double (the bytes of generated/) or single precision
+    (``precision="float"``: float arrays, f-suffixed constants, float functions; outputs checked unless bounded
+    below 1e36, the float analogue of the double proof)."""
+    if precision not in ("double", "float"):
+        raise ValueError(f"precision must be 'double' or 'float', got {precision!r}")
+    env = _env()
+    kernels = [_kernel(spec, f) for f in spec.functions]
+    if precision == "float":
+        for k, fn in zip(kernels, spec.functions):
+            k.output_bound = output_bound([e for o in fn.outputs for e in o.expr], _FLOAT_LIMITS)
+            k.check_outputs = k.output_bound > _FLOAT_LIMITS[0]
+    ctx = {"spec": spec, "kernels": kernels, "guard": f"MECHGEN_{spec.model.upper()}_H", "real": precision}
+    extra = ["Single precision: every array is float; constants are rounded to float."] if precision == "float" \
+        else []
+
+    def preamble(template):
+        return [f"autogenerated by mechgen from {spec.source} (content sha256 {spec.source_hash[:16]}) with "
+                f"{template}.", "Do not modify by hand: edit the model file or the derivation and run `make regen`.",
+                *extra]
+    bodies = {k.name: _c_body(k, precision) for k in kernels}
+    return {
+        f"{spec.model}.h": env.get_template("model.h.j2").render(**ctx, preamble=preamble("templates/model.h.j2")),
+        f"{spec.model}.c": env.get_template("model.c.j2").render(**ctx, bodies=bodies,
+                                                                 preamble=preamble("templates/model.c.j2")),
+    }
 
 
 def serialized_casadi(spec: Spec, casadi_source: str, workdir: Path) -> dict[str, bytes]:

@@ -1,6 +1,7 @@
 /* Numeric kernels of the truss's all-solutions path, called from Python (runtime/vgt); see vgt_offload.h. */
 #include "vgt_offload.h"
 #include "mg_complex.h"
+#include "roots.h"
 
 #include <math.h>
 #include <string.h>
@@ -222,32 +223,11 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
 
 #define MG_VGT_MAXSIZE 20
 
-/* det'/det of P(lam) = sum_j lam^j M[j] at lam: Gaussian elimination with partial pivoting carried along
- * with its derivative (forward mode), sum of u_ii' / u_ii.  Returns 0; 1 at an exactly singular P(lam)
- * (lam is a root); 2 if the result is not finite. */
-static int det_logderiv(int deg, int size, const double *M, cx lam, cx *g)
+/* det'/det of a matrix A (size x size, complex, row-major) whose derivative is D, by Gaussian elimination
+ * with partial pivoting carried along with its derivative (forward mode): sum of u_ii' / u_ii.  A and D are
+ * overwritten.  Returns 0; 1 at an exactly singular A; 2 if the result is not finite. */
+static int lu_logderiv(int size, cx *A, cx *D, cx *g)
 {
-    cx A[MG_VGT_MAXSIZE * MG_VGT_MAXSIZE], D[MG_VGT_MAXSIZE * MG_VGT_MAXSIZE];
-    const int nn = size * size;
-    for (int r = 0; r < size; r++) {
-        int top = 0;                                /* this row's degree */
-        for (int j = deg; j > 0 && !top; j--)
-            for (int c = 0; c < size; c++)
-                if (M[j * nn + r * size + c] != 0.0) {
-                    top = j;
-                    break;
-                }
-        for (int c = 0; c < size; c++) {
-            int e = r * size + c;
-            cx a = cx_make(M[top * nn + e], 0.0), d = cx_make(0.0, 0.0);
-            for (int j = top - 1; j >= 0; j--) {    /* Horner for the value and the derivative */
-                d = cx_add(cx_mul(d, lam), a);
-                a = cx_add(cx_mul(a, lam), cx_make(M[j * nn + e], 0.0));
-            }
-            A[e] = a;
-            D[e] = d;
-        }
-    }
     cx sum = cx_make(0.0, 0.0);
     for (int c = 0; c < size; c++) {
         int p = c;
@@ -284,6 +264,35 @@ static int det_logderiv(int deg, int size, const double *M, cx lam, cx *g)
     }
     *g = sum;
     return cx_finite(sum) ? 0 : 2;
+}
+
+/* det'/det of P(lam) = sum_j lam^j M[j] at lam: Gaussian elimination with partial pivoting carried along
+ * with its derivative (forward mode), sum of u_ii' / u_ii.  Returns 0; 1 at an exactly singular P(lam)
+ * (lam is a root); 2 if the result is not finite. */
+static int det_logderiv(int deg, int size, const double *M, cx lam, cx *g)
+{
+    cx A[MG_VGT_MAXSIZE * MG_VGT_MAXSIZE], D[MG_VGT_MAXSIZE * MG_VGT_MAXSIZE];
+    const int nn = size * size;
+    for (int r = 0; r < size; r++) {
+        int top = 0;                                /* this row's degree */
+        for (int j = deg; j > 0 && !top; j--)
+            for (int c = 0; c < size; c++)
+                if (M[j * nn + r * size + c] != 0.0) {
+                    top = j;
+                    break;
+                }
+        for (int c = 0; c < size; c++) {
+            int e = r * size + c;
+            cx a = cx_make(M[top * nn + e], 0.0), d = cx_make(0.0, 0.0);
+            for (int j = top - 1; j >= 0; j--) {    /* Horner for the value and the derivative */
+                d = cx_add(cx_mul(d, lam), a);
+                a = cx_add(cx_mul(a, lam), cx_make(M[j * nn + e], 0.0));
+            }
+            A[e] = a;
+            D[e] = d;
+        }
+    }
+    return lu_logderiv(size, A, D, g);
 }
 
 int mg_vgt_det_refine(long n, int deg, int size, const double *M, double *lam, int steps, double *work)
@@ -351,4 +360,397 @@ int mg_vgt_det_deflated(long n, int deg, int size, const double *M, double *lam,
         cx_store(lam + 2 * i, x);
     }
     return 0;
+}
+
+/* --- det (18) through its structure, and the whole all-solutions pass (see vgt_offload.h) ------------- */
+
+#define DP 16                                   /* p: degree 16 in y1 and in y3 */
+#define DQ 4                                    /* q: degree 4 in y1 and in y3 */
+
+/* value and derivative of the real polynomial c[0..e] at the complex y */
+static void horner_real(const double *c, int e, cx y, cx *v, cx *d)
+{
+    cx a = cx_make(c[e], 0.0), b = cx_make(0.0, 0.0);
+    for (int j = e - 1; j >= 0; j--) {
+        b = cx_add(cx_mul(b, y), a);
+        a = cx_add(cx_mul(a, y), cx_make(c[j], 0.0));
+    }
+    *v = a;
+    *d = b;
+}
+
+static void horner_cx(const cx *c, int e, cx x, cx *v, cx *d)
+{
+    cx a = c[e], b = cx_make(0.0, 0.0);
+    for (int j = e - 1; j >= 0; j--) {
+        b = cx_add(cx_mul(b, x), a);
+        a = cx_add(cx_mul(a, x), c[j]);
+    }
+    *v = a;
+    *d = b;
+}
+
+/* The four roots of the monic quartic x^4 + a[3] x^3 + ... + a[0] by Ehrlich-Aberth from a circle of radius
+ * |a0|^(1/4) (at most 40 sweeps; a root is converged once its step is below 4e-15 relative).  0 when converged. */
+static int quartic_roots(const cx *a, cx *x)
+{
+    static const double DIR[8] = {0.92106099400288508, 0.38941834230865049, -0.38941834230865049,
+                                  0.92106099400288508, -0.92106099400288508, -0.38941834230865049,
+                                  0.38941834230865049, -0.92106099400288508};   /* exp(i (0.4 + k pi/2)) */
+    double R = sqrt(sqrt(cx_abs(a[0])));
+    if (!(R > 1e-150) || !isfinite(R))
+        R = 1.0;
+    for (int k = 0; k < 4; k++)
+        x[k] = cx_make(R * DIR[2 * k], R * DIR[2 * k + 1]);
+    int done[4] = {0, 0, 0, 0}, ndone = 0;
+    for (int it = 0; it < 40 && ndone < 4; it++) {
+        for (int k = 0; k < 4; k++) {
+            if (done[k])
+                continue;
+            cx v = cx_add(x[k], a[3]), d = cx_make(1.0, 0.0);
+            for (int j = 2; j >= 0; j--) {              /* Horner, value and derivative */
+                d = cx_add(cx_mul(d, x[k]), v);
+                v = cx_add(cx_mul(v, x[k]), a[j]);
+            }
+            if (v.re == 0.0 && v.im == 0.0) {
+                done[k] = 1;
+                ndone++;
+                continue;
+            }
+            cx rep = cx_make(0.0, 0.0);
+            for (int j = 0; j < 4; j++)
+                if (j != k)
+                    rep = cx_add(rep, cx_div(cx_make(1.0, 0.0), cx_sub(x[k], x[j])));
+            cx step = cx_div(cx_make(1.0, 0.0), cx_sub(cx_div(d, v), rep));
+            if (!cx_finite(step))
+                return 1;
+            x[k] = cx_sub(x[k], step);
+            if (cx_abs1(step) <= 4e-15 * (1.0 + cx_abs1(x[k]))) {
+                done[k] = 1;
+                ndone++;
+            }
+        }
+    }
+    return ndone < 4;
+}
+
+/* det'/det of the 20x20 Sylvester matrix (18) from the values pv, qv and y3-derivatives pd, qd of the
+ * coefficients of y1^i (columns y1^19 .. 1; rows: p times y1^3 .. 1, then q times y1^15 .. 1) */
+static int sylvester_logderiv(const cx *pv, const cx *pd, const cx *qv, const cx *qd, cx *g)
+{
+    enum { N = DP + DQ };
+    cx A[N * N], D[N * N];
+    for (int i = 0; i < N * N; i++)
+        A[i] = D[i] = cx_make(0.0, 0.0);
+    for (int s = 0; s < DQ; s++)
+        for (int i = 0; i <= DP; i++) {
+            A[s * N + s + i] = pv[DP - i];
+            D[s * N + s + i] = pd[DP - i];
+        }
+    for (int t = 0; t < DP; t++)
+        for (int i = 0; i <= DQ; i++) {
+            A[(DQ + t) * N + t + i] = qv[DQ - i];
+            D[(DQ + t) * N + t + i] = qd[DQ - i];
+        }
+    return lu_logderiv(N, A, D, g);
+}
+
+int mg_vgt_eliminant_logderiv(void *ctx, double re, double im, double *g_re, double *g_im)
+{
+    const mg_vgt_eliminant *E = (const mg_vgt_eliminant *)ctx;
+    if (!E || !E->p || !E->q || !g_re || !g_im)
+        return 2;
+    cx y = cx_make(re, im), pv[DP + 1], pd[DP + 1], qv[DQ + 1], qd[DQ + 1], g;
+    for (int i = 0; i <= DP; i++)
+        horner_real(E->p + i * (DP + 1), DP, y, &pv[i], &pd[i]);
+    for (int i = 0; i <= DQ; i++)
+        horner_real(E->q + i * (DQ + 1), DQ, y, &qv[i], &qd[i]);
+    /* Res(q, p) = lc(q)^16 prod_{q(beta) = 0} p(beta): g = 16 lc'/lc + sum (p_y3 + p_y1 beta') / p,
+     * beta' = -q_y3 / q_y1, over the four roots beta of q in y1 */
+    double qmax = 0.0;
+    for (int i = 0; i <= DQ; i++)
+        qmax = fmax(qmax, cx_abs1(qv[i]));
+    int ok = cx_abs1(qv[DQ]) > 1e-6 * qmax;
+    cx beta[DQ], mono[DQ];
+    if (ok) {
+        for (int i = 0; i < DQ; i++)
+            mono[i] = cx_div(qv[i], qv[DQ]);
+        ok = quartic_roots(mono, beta) == 0;
+    }
+    if (ok) {                                   /* close roots beta: the terms are ill-conditioned */
+        for (int a = 0; a < DQ && ok; a++)
+            for (int b = a + 1; b < DQ && ok; b++)
+                ok = cx_abs1(cx_sub(beta[a], beta[b])) > 1e-3 * (1.0 + cx_abs1(beta[a]));
+    }
+    if (ok) {
+        g = cx_div(cx_scale(qd[DQ], (double)DP), qv[DQ]);
+        for (int k = 0; k < DQ; k++) {
+            cx b = beta[k], P, Py1, Py3, Qy1, Qy3, unused;
+            horner_cx(pv, DP, b, &P, &Py1);
+            horner_cx(pd, DP, b, &Py3, &unused);
+            horner_cx(qv, DQ, b, &unused, &Qy1);
+            horner_cx(qd, DQ, b, &Qy3, &unused);
+            if (P.re == 0.0 && P.im == 0.0)
+                return 1;
+            g = cx_add(g, cx_div(cx_sub(Py3, cx_mul(Py1, cx_div(Qy3, Qy1))), P));
+        }
+        if (cx_finite(g)) {
+            *g_re = g.re;
+            *g_im = g.im;
+            return 0;
+        }
+    }
+    int s = sylvester_logderiv(pv, pd, qv, qd, &g);
+    if (s)
+        return s;
+    *g_re = g.re;
+    *g_im = g.im;
+    return 0;
+}
+
+/* the angle-like coordinates (1 + i z) / (1 - i z) = exp(2 i atan z) of a rotated half-angle row: two
+ * rows are the same solution when these agree (also for |z| large) */
+static void unit_coords(const cx *z, cx *f)
+{
+    for (int i = 0; i < 6; i++) {
+        cx iz = cx_make(-z[i].im, z[i].re);
+        f[i] = cx_div(cx_add(cx_make(1.0, 0.0), iz), cx_sub(cx_make(1.0, 0.0), iz));
+    }
+}
+
+typedef struct {
+    int n, overflow;
+    cx z[MG_VGT_SOLUTIONS * 6], f[MG_VGT_SOLUTIONS * 6];
+} sol_set;
+
+/* add z (6 complex) unless it is already in S (max |f - f'| < 1e-7); 1 if added */
+static int add_distinct(sol_set *S, const cx *z)
+{
+    cx f[6];
+    unit_coords(z, f);
+    for (int i = 0; i < 6; i++)
+        if (!cx_finite(f[i]))
+            return 0;
+    for (int j = 0; j < S->n; j++) {
+        double d = 0.0;
+        for (int i = 0; i < 6 && d < 1e-7; i++)
+            d = fmax(d, cx_abs(cx_sub(f[i], S->f[6 * j + i])));
+        if (d < 1e-7)
+            return 0;
+    }
+    if (S->n >= MG_VGT_SOLUTIONS) {
+        S->overflow++;
+        return 0;
+    }
+    memcpy(S->z + 6 * S->n, z, 6 * sizeof(cx));
+    memcpy(S->f + 6 * S->n, f, 6 * sizeof(cx));
+    S->n++;
+    return 1;
+}
+
+/* Newton on (4) from chain rows zc (6 complex each) of one back-substitution, the ones in idx[0..m);
+ * the converged ones (relative residual < 1e-9) added to S.  Returns the number added. */
+static int polish_add(sol_set *S, const double *k, const double *zc, const int *idx, int m, long *newtons)
+{
+    int added = 0;
+    for (int t = 0; t < m; t++) {
+        double zz[12], res;
+        memcpy(zz, zc + 12 * idx[t], sizeof zz);
+        mg_vgt_newton_biquadratic(1, k, zz, 25, &res);
+        (*newtons)++;
+        if (res < 1e-9) {
+            cx v[6];
+            for (int i = 0; i < 6; i++)
+                v[i] = cx_load(zz + 2 * i);
+            added += add_distinct(S, v);
+        }
+    }
+    return added;
+}
+
+/* chains of one y3 ordered by residual (insertion sort of 32) */
+static void order_chains(const double *res, int *idx)
+{
+    for (int i = 0; i < 32; i++) {
+        int j = i;
+        idx[i] = i;
+        while (j > 0 && res[idx[j - 1]] > res[i]) {
+            idx[j] = idx[j - 1];
+            j--;
+        }
+        idx[j] = i;
+    }
+}
+
+/* 2. every chain of the (exact) y3 of solutions from..S->n-1 that fits eq 4 to 1e-6, polished: all the
+ * solutions sharing a multiple root y3 (each y3 once: done[] holds the ones treated) */
+static void shared_y3(sol_set *S, const double *k, int from, cx *done, int *ndone, long *newtons)
+{
+    for (int j = from; j < S->n; j++) {
+        cx y = S->z[6 * j + 5];
+        int seen = 0;
+        for (int t = 0; t < *ndone && !seen; t++)
+            seen = cx_abs(cx_sub(done[t], y)) <= 1e-9 * (1.0 + cx_abs(y));
+        if (seen || *ndone >= MG_VGT_SOLUTIONS)
+            continue;
+        done[(*ndone)++] = y;
+        double zc[32 * 12], res[32], yy[2] = {y.re, y.im};
+        int idx[32], m = 0;
+        mg_vgt_back_substitute(1, k, yy, zc, res);
+        for (int c = 0; c < 32; c++)
+            if (res[c] < 1e-6)
+                idx[m++] = c;
+        polish_add(S, k, zc, idx, m, newtons);
+    }
+}
+
+int mg_vgt_eliminant_roots(const double *p, const double *q, double *y3, int max_sweeps, double tol,
+                           int *converged_mask, mg_roots_report *report)
+{
+    mg_vgt_eliminant E;
+    E.p = p;
+    E.q = q;
+    if (!p || !q) {
+        mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
+        if (report)
+            *report = r;
+        return MG_E_ARGUMENT;
+    }
+    return mg_roots_aberth(MG_VGT_SOLUTIONS, mg_vgt_eliminant_logderiv, &E, y3, max_sweeps, tol, converged_mask,
+                           report);
+}
+
+int mg_vgt_solve_all(const double *k, const double *p, const double *q, double *y3, int max_sweeps,
+                     double tol, double *z, mg_vgt_solve_report *report)
+{
+    mg_roots_report rr;
+    int st = mg_vgt_eliminant_roots(p, q, y3, max_sweeps, tol, 0, &rr);
+    if (st == MG_E_ARGUMENT || st == MG_E_INPUT) {
+        mg_vgt_solve_report rep;
+        memset(&rep, 0, sizeof rep);
+        rep.status = st;
+        if (report)
+            *report = rep;
+        return st;
+    }
+    st = mg_vgt_recover_all(k, y3, z, report);
+    if (report) {
+        report->sweeps = rr.iterations;
+        report->roots_converged = rr.converged;
+        report->evaluations = rr.evaluations;
+    }
+    return st;
+}
+
+int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solve_report *report)
+{
+    mg_vgt_solve_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.status = MG_E_ARGUMENT;
+    if (!k || !y3 || !z) {
+        if (report)
+            *report = rep;
+        return rep.status;
+    }
+    for (int i = 0; i < 54; i++)
+        if (!isfinite(k[i])) {
+            rep.status = MG_E_INPUT;
+            if (report)
+                *report = rep;
+            return rep.status;
+        }
+    /* 2. each root's best chain (best four when even the best fits eq 4 worse than 1e-8), polished by
+     * Newton on (4); then every chain at each exact y3 found (the solutions of a multiple root) */
+    sol_set S;
+    S.n = S.overflow = 0;
+    cx done[MG_VGT_SOLUTIONS];
+    int ndone = 0;
+    for (int r = 0; r < MG_VGT_SOLUTIONS; r++) {
+        double zc[32 * 12], res[32];
+        int idx[32];
+        mg_vgt_back_substitute(1, k, y3 + 2 * r, zc, res);
+        order_chains(res, idx);
+        int m = res[idx[0]] > 1e-8 ? 4 : 1;
+        polish_add(&S, k, zc, idx, m, &rep.newton_runs);
+    }
+    rep.first_pass = S.n;
+    shared_y3(&S, k, 0, done, &ndone, &rep.newton_runs);
+    /* 3. roots not claimed by a found y3 (each distinct found y3 claims as many of its nearest roots,
+     * within 0.5 relative, as solutions share it): all 32 chains polished */
+    for (int round = 0; round < 2 && S.n < MG_VGT_SOLUTIONS; round++) {
+        int claimed[MG_VGT_SOLUTIONS] = {0};
+        for (int t = 0; t < ndone; t++) {
+            int share = 0;
+            for (int j = 0; j < S.n; j++)
+                share += cx_abs(cx_sub(S.z[6 * j + 5], done[t])) <= 1e-9 * (1.0 + cx_abs(done[t]));
+            for (int c = 0; c < share; c++) {
+                int best = -1;
+                double bd = 0.5;
+                for (int r = 0; r < MG_VGT_SOLUTIONS; r++) {
+                    if (claimed[r])
+                        continue;
+                    double d = cx_abs(cx_sub(cx_load(y3 + 2 * r), done[t])) / (1.0 + cx_abs(done[t]));
+                    if (d < bd) {
+                        bd = d;
+                        best = r;
+                    }
+                }
+                if (best >= 0)
+                    claimed[best] = 1;
+            }
+        }
+        int before = S.n;
+        for (int r = 0; r < MG_VGT_SOLUTIONS && S.n < MG_VGT_SOLUTIONS; r++) {
+            if (claimed[r])
+                continue;
+            double zc[32 * 12], res[32];
+            int idx[32], m = 0;
+            mg_vgt_back_substitute(1, k, y3 + 2 * r, zc, res);
+            order_chains(res, idx);
+            while (m < 32 && isfinite(res[idx[m]]))
+                m++;
+            rep.unclaimed++;
+            polish_add(&S, k, zc, idx, m, &rep.newton_runs);
+        }
+        if (S.n == before)
+            break;
+        shared_y3(&S, k, before, done, &ndone, &rep.newton_runs);
+    }
+    for (int j = 0; j < S.n; j++)
+        for (int i = 0; i < 6; i++)
+            cx_store(z + 12 * j + 2 * i, S.z[6 * j + i]);
+    rep.found = S.n;
+    rep.overflow = S.overflow;
+    rep.status = (S.n == MG_VGT_SOLUTIONS && !S.overflow) ? MG_OK : MG_E_NOT_CONVERGED;
+    if (report)
+        *report = rep;
+    return rep.status;
+}
+
+int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *distinct)
+{
+    if (!k || !z || n < 1 || n > MG_VGT_SOLUTIONS || max_iter < 1)
+        return MG_E_ARGUMENT;
+    for (int i = 0; i < 54; i++)
+        if (!isfinite(k[i]))
+            return MG_E_INPUT;
+    sol_set S;
+    S.n = S.overflow = 0;
+    int ok = 1;
+    for (long t = 0; t < n; t++) {
+        double res;
+        mg_vgt_newton_biquadratic(1, k, z + 12 * t, max_iter, &res);
+        if (!(res < 1e-9)) {
+            ok = 0;
+            continue;
+        }
+        cx v[6];
+        for (int i = 0; i < 6; i++)
+            v[i] = cx_load(z + 12 * t + 2 * i);
+        if (!add_distinct(&S, v))
+            ok = 0;                              /* two paths met: one of them jumped */
+    }
+    if (distinct)
+        *distinct = S.n;
+    return ok ? MG_OK : MG_E_NOT_CONVERGED;
 }

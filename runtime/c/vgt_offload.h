@@ -6,6 +6,10 @@
  */
 #ifndef MG_VGT_OFFLOAD_H
 #define MG_VGT_OFFLOAD_H
+#include "mg_status.h"
+#include "roots.h"
+
+#define MG_VGT_SOLUTIONS 128  /* the degree of (18): at most this many isolated solutions */
 /* cdef-begin */
 /* --- All solutions (runtime/vgt.py): the numeric kernels of back-substitution and root polishing -------
  * Complex numbers are stored as (re, im) pairs of doubles.  k[54] are the k_ij of eqs (4) in the rotated
@@ -36,5 +40,59 @@ int mg_vgt_det_refine(long n, int deg, int size, const double *M, double *lam, i
  * known[nknown] complex, counts[nknown] real. Returns 0, -1 on bad arguments. */
 int mg_vgt_det_deflated(long n, int deg, int size, const double *M, double *lam, long nknown,
                         const double *known, const double *counts, int steps);
+
+/* --- The all-solutions pass in C: det (18) by Ehrlich-Aberth through its structure, then recovery -------
+ * p[17*17]: p(y1, y3) = det (16), p[17 i + j] the coefficient of y1^i y3^j; q[5*5]: eq (12), q[5 i + j] of
+ * y1^i y3^j (both real, in the rotated half-angles, any scaling).  det (18) = Res_y1(p, q) is evaluated
+ * without forming the 20x20 matrix: Res(q, p) = lc(q)^16 prod p(beta) over the four roots beta of q in y1
+ * (mg_roots_poly_complex), so det'/det = 16 lc'/lc + sum (p_y3 + p_y1 beta') / p with beta' = -q_y3/q_y1;
+ * where that is ill-conditioned (two beta within 1e-3, or lc(q) below 1e-6 of q's largest coefficient) the
+ * 20x20 Sylvester matrix is eliminated with its derivative (partial pivoting) instead. */
+typedef struct {
+    const double *p;   /* [17*17], not NULL */
+    const double *q;   /* [5*5], not NULL */
+} mg_vgt_eliminant;
+
+/* mg_logderiv_fn of det (18) (see roots.h); ctx: a const mg_vgt_eliminant *.  Returns 0, 1 (exact zero) or 2. */
+int mg_vgt_eliminant_logderiv(void *ctx, double re, double im, double *g_re, double *g_im);
+
+typedef struct {
+    int status;          /* MG_OK: 128 distinct solutions (the list is complete); MG_E_NOT_CONVERGED: fewer
+                            (found); MG_E_ARGUMENT, MG_E_INPUT (non-finite k): nothing done */
+    int found;           /* distinct solutions written to z */
+    int overflow;        /* distinct solutions beyond 128 seen (a positive-dimensional solution set) */
+    int sweeps;          /* Ehrlich-Aberth sweeps */
+    int roots_converged; /* roots whose last step was below tol (multiple roots converge only linearly) */
+    long evaluations;    /* evaluations of det'/det */
+    int first_pass;      /* solutions from each root's best chain */
+    int unclaimed;       /* roots whose 32 chains were all polished (step 3) */
+    long newton_runs;    /* Newton runs on (4) */
+} mg_vgt_solve_report;
+
+/* All solutions of (4) at one pose.  k[54]: the rotated k_ij (as above); p, q as for mg_vgt_eliminant;
+ * y3[2*128] in: start points for the roots (distinct; e.g. the roots of a nearby pose: a warm start), out:
+ * the Ehrlich-Aberth approximations; max_sweeps >= 1, tol > 0: of mg_roots_aberth.  Then each root's best
+ * chain of back-substitution (best four if even the best fits eq 4 worse than 1e-8) is polished by Newton
+ * on (4), every chain at each exact y3 found that fits to 1e-6 too (so all solutions sharing a multiple
+ * root are found, each once), and, while fewer than 128, all chains of the roots no found y3 claims.
+ * z[2*6*128] out: the distinct solutions (rotated half-angles x1, x2, x3, y1, y2, y3), report->found of
+ * them.  report may be NULL.  Returns report->status. */
+int mg_vgt_solve_all(const double *k, const double *p, const double *q, double *y3, int max_sweeps,
+                     double tol, double *z, mg_vgt_solve_report *report);
+
+/* The two halves of mg_vgt_solve_all.  Roots: Ehrlich-Aberth on the 128 roots of det (18), y3[2*128]
+ * in: starts, out: roots (mg_roots_aberth's arguments and statuses; converged_mask, report may be NULL).
+ * Recovery: from the 128 roots y3 (const here), the distinct solutions z as above (sweeps, roots_converged
+ * and evaluations of the report are 0). */
+int mg_vgt_eliminant_roots(const double *p, const double *q, double *y3, int max_sweeps, double tol,
+                           int *converged_mask, mg_roots_report *report);
+int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solve_report *report);
+
+/* Warm start along a trajectory: Newton on (4) with this pose's k[54] from each of n <= 128 solutions z[2*6*n]
+ * of a nearby pose (in/out), at most max_iter steps each.  MG_OK when every row converged (relative
+ * residual < 1e-9) to a different solution: with n = 128 the list is complete, no eliminant needed.
+ * MG_E_NOT_CONVERGED otherwise (a row failed, or two rows met: a path jumped; solve anew).  distinct (may
+ * be NULL) out: distinct converged rows.  MG_E_ARGUMENT, MG_E_INPUT (non-finite k): nothing done. */
+int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *distinct);
 /* cdef-end */
 #endif

@@ -396,6 +396,41 @@ class Kernels:
             self.lib.mg_vgt_biquadratic_residual(z.shape[0], self._d(kr), self._d(z), self._d(res))
         return res
 
+    def eliminant_roots(self, p, q, starts, max_sweeps=60, tol=1e-10):
+        """Ehrlich-Aberth on the 128 roots of det (18) from starts (128 complex): (roots, converged mask,
+        report dict)."""
+        p = np.ascontiguousarray(p, dtype=float)
+        q = np.ascontiguousarray(q, dtype=float)
+        y3 = np.array(starts, dtype=complex).ravel()
+        if y3.size != 128:
+            raise ValueError(f"need 128 start points, got {y3.size}")
+        mask = np.zeros(128, np.intc)
+        rep = self.ffi.new("mg_roots_report *")
+        self.lib.mg_vgt_eliminant_roots(self._d(p), self._d(q), self._d(y3), max_sweeps, tol,
+                                        self.ffi.from_buffer("int[]", mask), rep)
+        return y3, mask.astype(bool), {"status": rep.status, "sweeps": rep.iterations,
+                                       "converged": rep.converged, "evaluations": rep.evaluations}
+
+    def recover_all(self, kr, y3):
+        """The distinct solutions (rows of 6 rotated half-angles) recovered in C from the 128 roots y3."""
+        kr = np.ascontiguousarray(kr, dtype=float)
+        y3 = np.ascontiguousarray(y3, dtype=complex).ravel()
+        z = np.empty((128, 6), complex)
+        rep = self.ffi.new("mg_vgt_solve_report *")
+        self.lib.mg_vgt_recover_all(self._d(kr), self._d(y3), self._d(z), rep)
+        return z[:rep.found].copy(), {"status": rep.status, "found": rep.found, "overflow": rep.overflow,
+                                      "first_pass": rep.first_pass, "unclaimed": rep.unclaimed,
+                                      "newton_runs": rep.newton_runs}
+
+    def continue_all(self, kr, z, max_iter=8):
+        """(z at this pose, ok): Newton on (4) from the solutions z of a nearby pose; ok when every row
+        converged to a different solution."""
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z = np.array(z, dtype=complex, order="C").reshape(-1, 6)
+        d = self.ffi.new("int *")
+        st = self.lib.mg_vgt_continue_all(self._d(kr), z.shape[0], self._d(z), max_iter, d)
+        return z, st == 0
+
     def refine_roots(self, M, lam, steps=3):
         lam = np.array(lam[np.isfinite(lam)], dtype=complex)
         if lam.size:
@@ -461,9 +496,9 @@ class Solver:
     offsets (default OFFSETS; PREVIOUS_OFFSETS with method "reference" is the path before the C
     kernels exactly)."""
 
-    METHODS = ("fast", "reference")
+    METHODS = ("c", "fast", "reference")
 
-    def __init__(self, model=NAME, method: str = "fast", offsets=None):
+    def __init__(self, model=NAME, method: str = "c", offsets=None):
         from .. import load
         if method not in self.METHODS:
             raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
@@ -473,7 +508,9 @@ class Solver:
         single_thread_blas()
         self.method = method
         self.offsets = np.array(OFFSETS if offsets is None else offsets, dtype=float).reshape(6)
-        self.k = Kernels() if method == "fast" else NumpyKernels()
+        self.k = NumpyKernels() if method == "reference" else Kernels()
+        self._seed = None                   # roots y3 of the model's own pose: the "c" method's starts
+        self.max_sweeps = 60                # Ehrlich-Aberth sweeps of the "c" method
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
@@ -481,6 +518,11 @@ class Solver:
     # --- the elimination -------------------------------------------------------------------------
     def eliminant_matrix(self, kr: np.ndarray) -> np.ndarray:
         """Eq (18) as coefficient matrices of y3^j (17 x 20 x 20), from the rotated k_ij."""
+        return sylvester_18(*self.eliminant_pq(kr))
+
+    def eliminant_pq(self, kr: np.ndarray):
+        """p(y1, y3) = det (16) (17 x 17) and q (12) (5 x 5), coefficients of y1^i y3^j, each scaled to
+        max |coefficient| = 1: (18) is their Sylvester matrix in y1."""
         m = self.m
         # normalise each equation: the eliminant's roots do not change, the numbers stay O(1)
         kr = kr / np.abs(kr).max(axis=1, keepdims=True)
@@ -491,7 +533,7 @@ class Solver:
         p = det_bivariate(entries, 16)                  # eq (17): det (16), y1^i y3^j
         p /= np.abs(p).max()
         q = q / np.abs(q).max()
-        return sylvester_18(p, q)                       # eq (18), coefficients of y3^j
+        return p, q
 
     def eliminant_roots(self, kr: np.ndarray):
         """The 128 roots y3 (rotated) of det (18), with multiplicity, as eigenvalues; and (18) itself."""
@@ -501,12 +543,23 @@ class Solver:
     def _rcond(self):
         # the standard eigenproblem on H^-1 (...) loses about cond(H) * eps (more near multiple roots);
         # fast: QZ on the pencil once cond(H) > 1e8; reference: as before, QZ only when H is singular
-        return 1e-8 if self.method == "fast" else 1e-10
+        return 1e-10 if self.method == "reference" else 1e-8
 
     # --- everything --------------------------------------------------------------------------------
-    def solve(self, T) -> Result:
+    def seed_roots(self) -> np.ndarray:
+        """The 128 roots y3 of det (18) at the model's own pose, from a circle (computed once per Solver):
+        the start points of the "c" method's roots at any other pose (warm=None)."""
+        if self._seed is None:
+            pose, _ = nearest_pose(np.array(self.m.metadata["pose"], dtype=float).reshape(4, 4))
+            p, q = self.eliminant_pq(rotate_k(self.m.biquadratic_coefficients(pose), self.offsets))
+            circle = np.exp(1j * (2 * np.pi * np.arange(128) / 128 + 0.4))
+            self._seed, _, _ = self.k.eliminant_roots(p, q, circle, 300)
+        return self._seed
+
+    def solve(self, T, warm=None) -> Result:
         """Every solution at pose T.  Result.seconds: wall time of this call (pose projection included,
-        loading and compiling the model not)."""
+        loading and compiling the model not).  warm (method "c"): a Result of a nearby pose, or its 128
+        roots y3, as the start points of the eliminant's roots (default: seed_roots())."""
         t0 = time.perf_counter()
         T = np.asarray(T, dtype=float).reshape(4, 4)
         if not np.all(np.isfinite(T)):
@@ -517,17 +570,53 @@ class Solver:
                           f"norm to the nearest one, used instead)", PoseWarning, stacklevel=2)
         k = self.m.biquadratic_coefficients(pose)
         kr = rotate_k(k, self.offsets)
-        M = self.eliminant_matrix(kr)
-        t1 = time.perf_counter()
         stats: dict = {}
-        y3 = companion_roots(M, [16] * 4 + [4] * 16, self._rcond(), stats)
-        t2 = time.perf_counter()
-        finite = np.isfinite(y3)
-        raw = y3[finite]
-        start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
-        found = self._recover(kr, start, raw, M, stats)
-        t3 = time.perf_counter()
+        found = None
+        if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
+            found, ok = self.k.continue_all(kr, warm.stats["z"])     # the 128 paths, one Newton each
+            if ok:
+                stats["start"] = "continued"
+                y3 = np.repeat(np.nan + 0j, 128)
+                t1 = t2 = t3 = time.perf_counter()
+                stats["roots"] = warm.stats["roots"]
+                finite = np.zeros(128, bool)
+            else:
+                found = None
+        if found is not None:
+            pass
+        elif self.method == "c":
+            p, q = self.eliminant_pq(kr)
+            t1 = time.perf_counter()
+            if warm is not None:
+                starts = warm.stats["roots"] if isinstance(warm, Result) else np.asarray(warm, complex)
+                stats["start"] = "warm"
+            else:
+                starts = self.seed_roots()
+                stats["start"] = "seed"
+            y3, conv, stats["aberth"] = self.k.eliminant_roots(p, q, starts, self.max_sweeps)
+            t2 = time.perf_counter()
+            found, stats["recovery_c"] = self.k.recover_all(kr, y3)
+            if len(found) < y3.size:            # what the C pass missed: the full recovery from its roots
+                stats["fallback"] = True
+                more = self._recover(kr, y3, y3, sylvester_18(p, q), stats)
+                merged = np.concatenate([found, more])
+                found = merged[_distinct_z(merged, 1e-7)]
+            stats["roots"] = y3
+            finite = np.isfinite(y3)
+            t3 = time.perf_counter()
+        else:
+            M = self.eliminant_matrix(kr)
+            t1 = time.perf_counter()
+            y3 = companion_roots(M, [16] * 4 + [4] * 16, self._rcond(), stats)
+            t2 = time.perf_counter()
+            finite = np.isfinite(y3)
+            raw = y3[finite]
+            start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
+            found = self._recover(kr, start, raw, M, stats)
+            t3 = time.perf_counter()
         sols = self._solutions(kr, pose, found, y3)
+        if len(found) == 128 and len(sols) == 128:
+            stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
         t4 = time.perf_counter()
         real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
@@ -557,7 +646,7 @@ class Solver:
         #    det (18) (its value there is rounding noise), but in the six variables of (4) it is
         #    well separated: the chains of each eigenvalue that no found root claims are polished,
         #    the best 8 of each first, then (if roots are still missing) all 32.
-        if self.method == "fast" and len(found) < y3.size:
+        if self.method != "reference" and len(found) < y3.size:
             known, counts = _values_and_counts(found[:, 5])
             free = raw[np.isfinite(raw) & _unclaimed(raw, known, counts)]
             if free.size:
@@ -584,7 +673,7 @@ class Solver:
             if len(found) >= y3.size:
                 break
             known, counts = _values_and_counts(found[:, 5])
-            if rnd == 0 and self.method == "fast":
+            if rnd == 0 and self.method != "reference":
                 starts = raw[np.isfinite(raw) & _unclaimed(raw, known, counts)]
             else:
                 starts = raw[np.isfinite(raw) & ~_near(raw, known, 1e-6)]
@@ -641,7 +730,7 @@ class Solver:
         y3s = found[_distinct_z(found[:, 5:6], 1e-9), 5]
         zz, res = self.k.back_substitute(kr, y3s)
         more = zz[np.isfinite(res) & (res < 1e-6)]
-        if self.method == "fast":             # the rows of found are polished already
+        if self.method != "reference":        # the rows of found are polished already
             merged = np.concatenate([found, self._polish(kr, more)])
             return merged[_distinct_z(merged, 1e-7)]
         return self._polish(kr, np.concatenate([found, more]))

@@ -35,7 +35,10 @@ def _solution_json(s, vgt):
 def run(args) -> int:
     from ..vgt import solver as vgt
     m = load_kind(args.model, "vgt", "vgt")
-    given = np.array(floats(args.pose, 16, "--pose (4x4 row-major)") if args.pose is not None else m.metadata["pose"])
+    if args.pose is not None and not args.pose.strip():
+        raise UsageError("--pose: empty; give 16 comma-separated numbers (the 4x4 pose, row-major)")
+    given = np.array(floats(args.pose, 16, "--pose (4x4 row-major)") if args.pose is not None
+                     else m.metadata["pose"])
     given = given.reshape(4, 4)
     if not np.allclose(given[3], [0, 0, 0, 1]):
         raise UsageError(f"--pose: the last row must be 0, 0, 0, 1, got {given[3].tolist()}")
@@ -47,33 +50,49 @@ def run(args) -> int:
         res = solver.solve(given)
     notes = [str(w.message) for w in caught if issubclass(w.category, vgt.PoseWarning)]
     real = res.real
-    message = (f"{len(real)} real solution(s)" if real else
-               "the pose is outside the workspace: no real solution (all solutions are complex)")
+    feasible = [s for s in real if s.feasible]
+    if res.degenerate:
+        message = res.message
+    elif feasible:
+        message = f"{len(real)} real solution(s), {len(feasible)} feasible"
+    elif real:
+        message = (f"no feasible real solution: all {len(real)} real solutions have an actuator of zero "
+                   f"length (a middle triangle collapsed to a point)")
+    else:
+        message = "the pose is outside the workspace: no real solution (all solutions are complex)"
+    if res.message and not res.degenerate:
+        message += "; " + res.message
     picture = None
     if real and not args.no_plot:
         from ..vgt.plots import draw
         picture = draw(m, res, output_dir(args.out) / f"{m.name}_truss.png")
     out = {"model": m.name, "pose": res.pose.tolist(), "pose_given": given.tolist(),
            "rotation_correction": res.rotation_correction, "warnings": notes,
-           "complex_count": res.complex_count, "distinct_solutions": len(res.solutions),
+           "degenerate": res.degenerate,
+           "complex_count": res.complex_count,
+           "distinct_solutions": None if res.degenerate else min(len(res.solutions), 128),
            "real_count": len(real), "real_solutions": [_solution_json(s, vgt) for s in real],
            "infeasible_count": sum(not s.feasible for s in real), "message": message,
            "seconds": res.seconds, "seconds_by_stage": res.stats["stages_s"],
            "picture": str(picture) if picture else None, "units": m.manifest["units"]}
+    code = 0 if feasible else 1          # a study that ran but found no real feasible configuration
     if args.json:
         emit_json(out)
-        return 0
+        return code
     for n in notes:
         print(f"warning: {n}")
-    print(f"{m.name}: {res.complex_count} complex solutions (with multiplicity; {len(res.solutions)} distinct), "
-          f"{message}; solved in {res.seconds * 1e3:.1f} ms")
+    if res.degenerate:
+        print(f"{m.name}: {message}; solved in {res.seconds * 1e3:.1f} ms")
+    else:
+        print(f"{m.name}: {res.complex_count} complex solutions (with multiplicity; "
+              f"{min(len(res.solutions), 128)} distinct), {message}; solved in {res.seconds * 1e3:.1f} ms")
     if real:
         print(f"{'#':>3} {'psi1..3 [deg]':>26} {'theta1..3 [deg]':>26}  {'l1..l6 [' + m.manifest['units'].get('length', '') + ']':>44}  residual")
         for i, s in enumerate(real, 1):
             d = np.degrees(s.angles)
-            flag = "" if s.feasible else "  infeasible: " + s.note
+            flag = ("" if s.feasible else "  infeasible: ") + s.note
             print(f"{i:>3} {d[0]:8.3f} {d[1]:8.3f} {d[2]:8.3f} {d[3]:8.3f} {d[4]:8.3f} {d[5]:8.3f}  "
                   + " ".join(f"{v:7.3f}" for v in s.lengths) + f"  {s.residual:.1e}{flag}")
     if picture:
         print(f"picture: {picture}")
-    return 0
+    return code

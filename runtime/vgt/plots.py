@@ -18,11 +18,12 @@ def draw(m, res, path: Path) -> Path:
     links = [("A1", "A2"), ("C1", "A2"), ("A1", "B2"), ("B1", "B2"), ("B1", "C2"), ("C1", "C2"),
              *[tuple(p) for p in meta["loop"]],
              ("A3", "A4"), ("A3", "B4"), ("B3", "B4"), ("B3", "C4"), ("C3", "C4"), ("C3", "A4")]
-    n = len(res.real)
+    shown = res.real[:36]                # a degenerate pose can list up to 128
+    n = len(shown)
     cols = min(n, 6)
     rows = -(-n // cols)
     fig = plt.figure(figsize=(2.6 * cols, 2.8 * rows))
-    for i, s in enumerate(res.real):
+    for i, s in enumerate(shown):
         pts = dict(fixed)
         pts.update(zip(("A2", "B2", "C2", "A3", "B3", "C3"), m.joint_positions(res.pose, s.angles)))
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
@@ -35,5 +36,6 @@ def draw(m, res, path: Path) -> Path:
             ax.plot(*seg.T, color="tab:blue", lw=0.8)
         ax.set_title(f"#{i + 1}" + ("" if s.feasible else " (collapsed)"), fontsize=8)
         ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
-    fig.suptitle(f"{m.name}: {n} real configurations (actuators red)", fontsize=10)
+    more = f" (first {n} of {len(res.real)})" if len(res.real) > n else ""
+    fig.suptitle(f"{m.name}: {n} real configurations{more} (actuators red)", fontsize=10)
     return save(fig, path)

@@ -396,7 +396,7 @@ class Kernels:
             self.lib.mg_vgt_biquadratic_residual(z.shape[0], self._d(kr), self._d(z), self._d(res))
         return res
 
-    def eliminant_roots(self, p, q, starts, max_sweeps=60, tol=1e-10):
+    def eliminant_roots(self, p, q, starts, max_sweeps=30, tol=1e-8):
         """Ehrlich-Aberth on the 128 roots of det (18) from starts (128 complex): (roots, converged mask,
         report dict)."""
         p = np.ascontiguousarray(p, dtype=float)
@@ -482,6 +482,8 @@ class Result:
     seconds: float
     rotation_correction: float
     stats: dict = field(default_factory=dict)
+    degenerate: bool = False    # a positive-dimensional solution set (self-motion): see message
+    message: str = ""           # what is unusual about this pose ("" for a generic one)
 
 
 class Solver:
@@ -510,7 +512,8 @@ class Solver:
         self.offsets = np.array(OFFSETS if offsets is None else offsets, dtype=float).reshape(6)
         self.k = NumpyKernels() if method == "reference" else Kernels()
         self._seed = None                   # roots y3 of the model's own pose: the "c" method's starts
-        self.max_sweeps = 60                # Ehrlich-Aberth sweeps of the "c" method
+        self.max_sweeps = 30                # Ehrlich-Aberth sweeps of the "c" method
+        self.check_degenerate = True        # multistart Newton on (3) when the count is not 128
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
@@ -558,8 +561,11 @@ class Solver:
 
     def solve(self, T, warm=None) -> Result:
         """Every solution at pose T.  Result.seconds: wall time of this call (pose projection included,
-        loading and compiling the model not).  warm (method "c"): a Result of a nearby pose, or its 128
-        roots y3, as the start points of the eliminant's roots (default: seed_roots())."""
+        loading and compiling the model not, nor the one-time seed_roots()).  warm (method "c"): a Result of a
+        nearby pose (its 128 solutions are continued by Newton on (4); if a path fails or two meet, its
+        roots y3 start the eliminant's roots), or 128 roots y3 (default start: seed_roots())."""
+        if self.method == "c" and warm is None:
+            self.seed_roots()
         t0 = time.perf_counter()
         T = np.asarray(T, dtype=float).reshape(4, 4)
         if not np.all(np.isfinite(T)):
@@ -617,8 +623,51 @@ class Solver:
         sols = self._solutions(kr, pose, found, y3)
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
+        real = [s for s in sols if s.is_real]
+        degenerate, message = False, ""
+        # 128 distinct solutions prove the list complete (the Bezout bound).  Anything else (fewer; more,
+        # i.e. rounding noise of an eliminant that vanishes identically; roots that never converge) is
+        # checked without the eliminant: multistart Newton on (3) and a self-motion test.
+        suspect = (len(sols) != 128 or stats.get("recovery_c", {}).get("overflow", 0) > 0)
+        if suspect and self.check_degenerate:
+            from . import degenerate as dg
+            a = dg.analyse(self.m, pose, np.array([s.angles for s in real]).reshape(-1, 6), scale=self.scale)
+            stats["multistart"] = {"starts": a["starts"], "isolated": len(a["isolated"][0]),
+                                   "singular": len(a["singular"][0]), "curves": len(a["curves"])}
+            known = np.array([s.angles for s in real]).reshape(-1, 6)
+            extra = []
+            if a["curves"]:
+                degenerate = True
+                real = []
+                for pts, res in a["curves"]:
+                    extra += self._verified(pose, pts, res, "on a self-motion (the truss moves with the actuators locked)")
+                pts, res = a["isolated"]
+                extra += self._verified(pose, pts, res, "")
+                pts, res = a["singular"]
+                extra += self._verified(pose, pts, res, "singular Jacobian of (3)")
+                extra = extra[:128]
+                ncurve = len(a["curves"])
+                message = (f"degenerate pose: the solutions of eqs (3) include {ncurve} one-parameter self-motion(s) "
+                           f"(a positive-dimensional solution set: the truss can move with all six actuators "
+                           f"locked, and the 128-solution count does not apply); real_solutions holds "
+                           f"configurations sampled along it and the isolated ones found by multistart Newton")
+                sols = extra
+            else:
+                for pts, res in (a["isolated"], a["singular"]):
+                    new = [i for i in range(len(pts)) if known.size == 0 or
+                           np.min(np.max(np.abs((pts[i] - known + np.pi) % (2 * np.pi) - np.pi), axis=1)) > 1e-6]
+                    extra += self._verified(pose, pts[new], res[new], "found by multistart Newton on (3)")
+                if len(sols) > 128:
+                    sols = [s for s in sols if s.is_real]
+                    message = ("the eliminant is numerically singular at this pose (more than 128 apparent "
+                               "solutions); only verified real solutions are listed")
+                elif len(sols) < 128:
+                    message = (f"{len(sols)} distinct solutions (fewer than 128: some are multiple, or the "
+                               f"list is incomplete); real solutions cross-checked by multistart Newton on (3)")
+                sols = sols + extra
+            real = real + extra
         t4 = time.perf_counter()
-        real = sorted((s for s in sols if s.is_real), key=lambda s: tuple(np.round(s.angles, 9)))
+        real = sorted(real, key=lambda s: tuple(np.round(s.angles, 9)))
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
         # those at infinity included (infinite eigenvalues)
         stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
@@ -626,7 +675,25 @@ class Solver:
                       "stages_s": {"elimination": t1 - t0, "eigenvalues": t2 - t1, "recovery": t3 - t2,
                                    "real_polish": t4 - t3}})
         seconds = time.perf_counter() - t0
-        return Result(pose, int(y3.size), sols, real, seconds, corr, stats=stats)
+        return Result(pose, None if degenerate else int(y3.size), sols, real, seconds, corr, stats=stats,
+                      degenerate=degenerate, message=message)
+
+    def _verified(self, pose, angles, resid, note):
+        """Solutions from real angle rows already verified on (3) (residual given)."""
+        out = []
+        if len(angles) == 0:
+            return out
+        lengths = self.m.actuator_lengths(np.asarray(angles, float))
+        for a, r, L in zip(angles, resid, lengths):
+            s = Solution(np.asarray(a, float).copy(), float(r), lengths=L.copy(), note=note)
+            tiny = L < 1e-6 * self.scale
+            if tiny.any():
+                s.feasible = False
+                names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny))
+                s.note = (note + "; " if note else "") + \
+                    f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
+            out.append(s)
+        return out
 
     def _recover(self, kr, y3, raw, M, stats):
         """Every distinct solution of (4) in rotated half-angles (rows of 6 complex), from the roots y3

@@ -1,6 +1,8 @@
 """Triple-octahedron VGT (Xu et al. 2001): wall time of
 
-  - all inverse-kinematics solutions of one pose (runtime/vgt/solver.py, method "fast": generated C for k_ij
+  - all inverse-kinematics solutions of one pose, all in runtime C (method "c": Ehrlich-Aberth on det (18)
+    through Res(q, p), recovery in one C call; cold from the seed roots, and warm-started along a smooth
+    trajectory), and (method "fast", the previous default: generated C for k_ij
     and the elimination coefficients, the 128x128 eigenproblem, back-substitution and Newton in
     runtime/c/vgt_offload.c), on the paper's pose (median of >= 20 runs, with the per-stage breakdown) and
     on 20 seeded random poses (one run each); baselines timed in the same run: the NumPy path
@@ -32,7 +34,7 @@ import runtime  # noqa: E402
 from runtime.vgt import solver as vgt  # noqa: E402
 
 MODEL = "xu2001_triple_octahedron"
-STAGES = ("elimination", "eigenvalues", "recovery", "real_polish")
+STAGES = ("elimination", "roots", "recovery", "real_polish")
 
 
 def random_pose(rng):
@@ -61,7 +63,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     m = runtime.load(MODEL)
-    fast = vgt.Solver(m)              # also puts OpenBLAS on one thread
+    fast = vgt.Solver(m, method="fast")   # also puts OpenBLAS on one thread
+    cpath = vgt.Solver(m, method="c")     # all in runtime C: Ehrlich-Aberth on det (18), C recovery
+    cpath.seed_roots()                    # one-time per solver (the roots at the model's own pose)
     ref = vgt.Solver(m, method="reference")
     prev = vgt.Solver(m, method="reference", offsets=vgt.PREVIOUS_OFFSETS)   # the path before this one
     nat = vgt.Native(m)
@@ -88,6 +92,38 @@ def main(argv=None) -> int:
     rand = [fast.solve(T) for T in poses]
     rand_ref = [ref.solve(T) for T in poses[:ref_reps]]
     rand_prev = [prev.solve(T) for T in poses[:ref_reps]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", vgt.PoseWarning)
+        cpath.solve(m.metadata["pose"])
+        paper_c = [cpath.solve(m.metadata["pose"]) for _ in range(reps)]
+    rand_c = [cpath.solve(T) for T in poses]
+    t_paper_c = float(np.median([r.seconds for r in paper_c]))
+    t_rand_c = float(np.median([r.seconds for r in rand_c]))
+    t_rand_c_max = float(max(r.seconds for r in rand_c))
+    stages_c = {k: float(np.median([r.stats["stages_s"][k] for r in rand_c])) for k in STAGES}
+    c_agree = same_real(paper_c[0], paper[0]) and all(same_real(a, b) for a, b in zip(rand_c, rand))
+    c_complete = sum(len(r.solutions) == 128 for r in paper_c + rand_c)
+    c_fallback = sum(bool(r.stats.get("fallback")) for r in paper_c + rand_c)
+    c_evals = float(np.median([r.stats["aberth"]["evaluations"] for r in rand_c]))
+    c_sweeps = float(np.median([r.stats["aberth"]["sweeps"] for r in rand_c]))
+    # warm starts along a smooth trajectory (0.05 mm and 0.2 mrad a step) from a random pose
+    nw = 20 if args.quick else 60
+    Tw0 = random_pose(rng)
+    w_prev = cpath.solve(Tw0)
+    warm, w_start, w_ok = [], [], True
+    for i in range(1, nw + 1):
+        T = Tw0.copy()
+        c_, s_ = np.cos(2e-4 * i), np.sin(2e-4 * i)
+        T[:3, :3] = Tw0[:3, :3] @ np.array([[c_, -s_, 0], [s_, c_, 0], [0, 0, 1]])
+        T[:3, 3] += [0.05 * i * 0.6, -0.05 * i * 0.5, 0.05 * i * 0.62]
+        w_prev = cpath.solve(T, warm=w_prev)
+        warm.append(w_prev.seconds)
+        w_start.append(w_prev.stats["start"])
+        if i % 10 == 0:
+            w_ok = w_ok and same_real(w_prev, fast.solve(T)) and len(w_prev.solutions) == 128
+    t_warm = float(np.median(warm))
+    t_warm_mean = float(np.mean(warm))
+    continued = w_start.count("continued")
     t_paper = float(np.median([r.seconds for r in paper]))
     t_rand = float(np.median([r.seconds for r in rand]))
     t_rand_max = float(max(r.seconds for r in rand))
@@ -148,6 +184,13 @@ def main(argv=None) -> int:
         "max_residual_mm": worst,
         "tracking_step_us": step * 1e6, "residual_kernel_us": kernel * 1e6, "ratio_step_to_kernel": step / kernel,
         "tracking_steps_converged": int((status == 0).sum()), "tracking_steps": n,
+        "c_paper_pose_ms": t_paper_c * 1e3, "c_random_pose_ms": t_rand_c * 1e3,
+        "c_random_pose_max_ms": t_rand_c_max * 1e3, "c_stages_random_ms": {k: v * 1e3 for k, v in stages_c.items()},
+        "c_ratio_random_to_eig": t_rand_c / eig, "c_ratio_paper_to_eig": t_paper_c / eig,
+        "c_same_real_as_fast": c_agree, "c_complete_128": c_complete, "c_runs": len(paper_c + rand_c),
+        "c_fallbacks": c_fallback, "c_eliminant_evaluations_median": c_evals, "c_sweeps_median": c_sweeps,
+        "warm_ms_median": t_warm * 1e3, "warm_ms_mean": t_warm_mean * 1e3, "warm_ratio_to_eig": t_warm / eig,
+        "warm_continued": continued, "warm_steps": nw, "warm_same_real_as_fast": w_ok,
     }
     fmt = lambda st: ", ".join(f"{k.replace('_', ' ')} {v * 1e3:.2f}" for k, v in st.items())
     print(f"all IK solutions, paper pose   : {t_paper * 1e3:8.2f} ms  median of {reps} ({t_paper / eig:4.1f} x one "
@@ -169,11 +212,21 @@ def main(argv=None) -> int:
           f"eigenproblem in {standard}/{len(results)} runs (QZ in the others); with the previous offsets: median "
           f"{np.median(cond_prev):.1e} on {ref_reps} poses")
     print(f"max residual of a reported solution: {worst:.1e} mm")
+    print(f"all in C (method c), paper pose: {t_paper_c * 1e3:8.2f} ms  median of {reps} ({t_paper_c / eig:4.2f} x eig)")
+    print(f"all in C (method c), random    : {t_rand_c * 1e3:8.2f} ms  median of 20 poses, max {t_rand_c_max * 1e3:.2f} ms "
+          f"({t_rand_c / eig:4.2f} x eig; fast {t_rand * 1e3:.2f} ms = {t_rand / eig:4.2f} x eig)")
+    print(f"  stages [ms]                  : {fmt(stages_c)}  (roots: Ehrlich-Aberth, median {c_sweeps:.0f} sweeps, "
+          f"{c_evals:.0f} evaluations of det'/det)")
+    print(f"  128 distinct: {c_complete}/{len(paper_c + rand_c)}; Python fallback recovery in {c_fallback}; same real "
+          f"solutions as fast: {'yes' if c_agree else 'NO'}")
+    print(f"warm-started along a trajectory: {t_warm * 1e3:8.2f} ms  median of {nw} steps (mean {t_warm_mean * 1e3:.2f} ms, "
+          f"{t_warm / eig:4.3f} x eig); {continued}/{nw} continued without the eliminant; same real solutions as "
+          f"fast: {'yes' if w_ok else 'NO'}")
     print(f"tracking step (C)              : {step * 1e6:8.2f} us  ({step / kernel:5.1f} x one residual+Jacobian "
           f"kernel = {kernel * 1e6:.2f} us); {int((status == 0).sum())}/{n} converged")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
-    return 0 if agree and prev_within and complete == len(results) else 1
+    return 0 if agree and prev_within and complete == len(results) and c_agree and w_ok else 1
 
 
 if __name__ == "__main__":

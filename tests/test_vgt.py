@@ -230,28 +230,30 @@ def test_random_pose_against_multistart_newton(solver, seed):
     assert len(newton) <= len(res.real)
 
 
-def test_fast_and_reference_methods_agree(model):
-    """The C kernels (method fast) and the NumPy path with Aberth refinement (reference) give the same
-    128 solutions and the same real ones, on the paper's pose and a random one."""
-    fast, ref = vgt.Solver(model), vgt.Solver(model, method="reference")
+@pytest.mark.parametrize("method", ["c", "fast"])
+def test_fast_and_reference_methods_agree(model, method):
+    """The all-C path (method c: Ehrlich-Aberth on det (18), C recovery), the C kernels after LAPACK
+    eigenvalues (fast) and the NumPy path with Aberth refinement (reference) give the same 128 solutions
+    and the same real ones, on the paper's pose and a random one."""
+    fast, ref = vgt.Solver(model, method=method), vgt.Solver(model, method="reference")
     rng = np.random.default_rng(21)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", vgt.PoseWarning)
         for T in (model.metadata["pose"], _random_pose(rng)):
             a, b = fast.solve(T), ref.solve(T)
-            assert a.stats["method"] == "fast" and b.stats["method"] == "reference"
+            assert a.stats["method"] == method and b.stats["method"] == "reference"
             assert len(a.solutions) == len(b.solutions) == 128 and len(a.real) == len(b.real)
             for s in a.real:
                 assert any(_match(s.angles, t.angles, 1e-8) for t in b.real)
             ea = np.exp(1j * np.array([s.angles for s in a.solutions]))
             eb = np.exp(1j * np.array([s.angles for s in b.solutions]))
             assert all(np.abs(eb - x).max(axis=1).min() < 1e-7 for x in ea)
-            assert set(a.stats["stages_s"]) == {"elimination", "eigenvalues", "recovery", "real_polish"}
+            assert set(a.stats["stages_s"]) == {"elimination", "roots", "recovery", "real_polish"}
 
 
 def test_generalised_eigenproblem_path(model, paper):
     """QZ on the unexpanded pencil (used when H of (18) is ill-conditioned) gives the same solutions."""
-    qz = vgt.Solver(model)
+    qz = vgt.Solver(model, method="fast")
     qz._rcond = lambda: 1.0                      # force the generalised eigenproblem
     res = qz.solve(paper.pose)
     assert res.stats["eigenproblem"] == "generalised" and res.complex_count == 128

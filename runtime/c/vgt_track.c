@@ -111,24 +111,126 @@ done:
     return rep.status;
 }
 
+static double wrap_pi(double a)
+{
+    return a - 2.0 * PI * ceil((a - PI) / (2.0 * PI));
+}
+
 long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const double *angles_start,
                   double *angles, double *lengths, int max_iter, double tol, mg_vgt_report *reports)
 {
-    double q[6];
+    double q[6], qprev[6];
+    int have_prev = 0;
     long ok = 0;
     if (!angles_start || !angles || !poses)
         return 0;
     memcpy(q, angles_start, sizeof q);
     for (long k = 0; k < n; k++) {
         mg_vgt_report rep;
-        int s = mg_vgt_track_step(model, poses + 16 * k, q, lengths ? lengths + 6 * k : (double *)0,
-                                  max_iter, tol, &rep);
+        double *Lk = lengths ? lengths + 6 * k : (double *)0;
+        int s = MG_E_NOT_CONVERGED;
+        if (have_prev) {
+            /* secant predictor q + (q - q_prev): it steps over a near-singular stretch where Newton from
+             * q alone would stall, and is kept only if it stays on this branch (moved no more than
+             * twice the last step, plus 1 mrad) */
+            double qp[6], last = 0.0, moved = 0.0;
+            for (int i = 0; i < 6; i++) {
+                double d = wrap_pi(q[i] - qprev[i]);
+                qp[i] = q[i] + d;
+                last = fmax(last, fabs(d));
+            }
+            s = mg_vgt_track_step(model, poses + 16 * k, qp, Lk, max_iter, tol, &rep);
+            for (int i = 0; i < 6 && s == MG_OK; i++)
+                moved = fmax(moved, fabs(wrap_pi(qp[i] - q[i])));
+            if (s == MG_OK && moved <= 2.0 * last + 1e-3) {
+                memcpy(qprev, q, sizeof q);
+                memcpy(q, qp, sizeof q);
+            } else {
+                s = MG_E_NOT_CONVERGED;
+            }
+        }
+        if (s != MG_OK) {
+            double qn[6];
+            memcpy(qn, q, sizeof qn);
+            s = mg_vgt_track_step(model, poses + 16 * k, qn, Lk, max_iter, tol, &rep);
+            if (s == MG_OK) {
+                memcpy(qprev, q, sizeof q);
+                memcpy(q, qn, sizeof q);
+            }
+        }
+        have_prev = (s == MG_OK);
         memcpy(angles + 6 * k, q, sizeof q);    /* on failure: the last good solution, flagged */
         if (reports)
             reports[k] = rep;
         ok += (s == MG_OK);
     }
     return ok;
+}
+
+int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
+                        int substeps, int max_iter, double tol, mg_vgt_report *report)
+{
+    mg_vgt_report rep = {MG_E_ARGUMENT, 0, INFINITY};
+    double L0[6], L[6], T[16], q[6];
+    if (!model || !model->actuator_lengths || !model->fk_residual || !lengths || !pose || !angles ||
+        substeps < 1 || substeps > 1000 || max_iter < 1 || !(tol > 0.0)) {
+        if (report)
+            *report = rep;
+        return rep.status;
+    }
+    if (!all_finite(6, lengths) || !all_finite(16, pose) || !all_finite(6, angles)) {
+        rep.status = MG_E_INPUT;
+        if (report)
+            *report = rep;
+        return rep.status;
+    }
+    if (model->actuator_lengths(angles, L0)) {
+        rep.status = MG_E_EVALUATION;
+        if (report)
+            *report = rep;
+        return rep.status;
+    }
+    memcpy(T, pose, sizeof T);
+    memcpy(q, angles, sizeof q);
+    double t = 0.0, h = 1.0 / substeps, hmin = h / 64.0;
+    int total = 0;
+    /* bounded: each pass either advances t by h >= hmin or halves h (at most 6 times per advance) */
+    for (int pass = 0; pass < 7 * 64 * substeps && t < 1.0; pass++) {
+        double tn = t + h > 1.0 ? 1.0 : t + h, Tn[16], qn[6];
+        for (int i = 0; i < 6; i++)
+            L[i] = L0[i] + tn * (lengths[i] - L0[i]);
+        memcpy(Tn, T, sizeof Tn);
+        memcpy(qn, q, sizeof qn);
+        mg_vgt_report r;
+        int s = mg_vgt_forward(model, L, Tn, qn, max_iter, tol, &r);
+        total += r.iterations;
+        double moved = 0.0;
+        for (int i = 0; i < 6 && s == MG_OK; i++)
+            moved = fmax(moved, fabs(wrap_pi(qn[i] - q[i])));
+        if (s == MG_OK && moved < 0.5) {        /* a sub-step that jumps 0.5 rad is not continuation */
+            memcpy(T, Tn, sizeof T);
+            memcpy(q, qn, sizeof q);
+            t = tn;
+            rep = r;
+        } else if (h > hmin) {
+            h *= 0.5;
+        } else {
+            rep = r;
+            if (rep.status == MG_OK)
+                rep.status = MG_E_NOT_CONVERGED;
+            break;
+        }
+    }
+    rep.iterations = total;
+    if (t >= 1.0 && rep.status == MG_OK) {
+        memcpy(pose, T, sizeof T);
+        memcpy(angles, q, sizeof q);
+    } else if (rep.status == MG_OK) {
+        rep.status = MG_E_NOT_CONVERGED;
+    }
+    if (report)
+        *report = rep;
+    return rep.status;
 }
 
 int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,

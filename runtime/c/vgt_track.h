@@ -42,6 +42,9 @@ int mg_vgt_track_step(const mg_vgt_model *model, const double *pose, double *ang
                       int max_iter, double tol, mg_vgt_report *report);
 
 /* Track a trajectory of n poses (poses[16*n]): angles[6*n] out, angles_start[6] the solution at the start;
+ * from the second step on, Newton starts from the secant predictor q + (q - q_prev) (kept if it moved at
+ * most twice the last step) and falls back to q itself, so a near-singular stretch is stepped over on the
+ * same branch;
  * lengths[6*n] out (may be NULL); reports[n] out (may be NULL). Returns the number of steps that converged. */
 long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const double *angles_start,
                   double *angles, double *lengths, int max_iter, double tol, mg_vgt_report *reports);
@@ -50,6 +53,15 @@ long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const 
  * out: the answer. Returns report->status. */
 int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
                    int max_iter, double tol, mg_vgt_report *report);
+/* Forward kinematics that stays on the assembly it starts on: continuation in the lengths from those of
+ * angles[6] (the start's own, by model->actuator_lengths, not NULL) to lengths[6], in substeps (1..1000)
+ * equal steps, each solved by mg_vgt_forward from the previous one; a step that fails or moves an angle by
+ * 0.5 rad or more is halved (down to 1/64 of a step).  pose[16], angles[6] in: a solution of the start,
+ * out (only on MG_OK): the answer.  report->iterations: Newton iterations in all.  Returns report->status
+ * (MG_OK, MG_E_NOT_CONVERGED: the lengths cannot be reached continuously from the start (a singular
+ * assembly on the way), MG_E_ARGUMENT, MG_E_INPUT, MG_E_EVALUATION). */
+int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
+                        int substeps, int max_iter, double tol, mg_vgt_report *report);
 /* cdef-end */
 
 #endif

@@ -422,7 +422,7 @@ class Kernels:
                                       "first_pass": rep.first_pass, "unclaimed": rep.unclaimed,
                                       "newton_runs": rep.newton_runs}
 
-    def continue_all(self, kr, z, max_iter=8):
+    def continue_all(self, kr, z, max_iter=12):
         """(z at this pose, ok): Newton on (4) from the solutions z of a nearby pose; ok when every row
         converged to a different solution."""
         kr = np.ascontiguousarray(kr, dtype=float)
@@ -582,10 +582,11 @@ class Solver:
             found, ok = self.k.continue_all(kr, warm.stats["z"])     # the 128 paths, one Newton each
             if ok:
                 stats["start"] = "continued"
-                y3 = np.repeat(np.nan + 0j, 128)
-                t1 = t2 = t3 = time.perf_counter()
-                stats["roots"] = warm.stats["roots"]
-                finite = np.zeros(128, bool)
+                t1 = t2 = time.perf_counter()
+                y3 = warm.stats["roots"]                 # the roots are not recomputed: only a count here
+                stats["roots"] = y3
+                finite = np.isfinite(y3)
+                t3 = time.perf_counter()
             else:
                 found = None
         if found is not None:
@@ -672,7 +673,7 @@ class Solver:
         # those at infinity included (infinite eigenvalues)
         stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
                       "multiplicity_sum": sum(s.multiplicity for s in sols), "method": self.method,
-                      "stages_s": {"elimination": t1 - t0, "eigenvalues": t2 - t1, "recovery": t3 - t2,
+                      "stages_s": {"elimination": t1 - t0, "roots": t2 - t1, "recovery": t3 - t2,
                                    "real_polish": t4 - t3}})
         seconds = time.perf_counter() - t0
         return Result(pose, None if degenerate else int(y3.size), sols, real, seconds, corr, stats=stats,
@@ -1024,6 +1025,16 @@ class Native:
         T = np.array(pose_start, dtype=float).reshape(16)
         q = np.array(angles_start, dtype=float).reshape(6)
         self.lib.mg_vgt_forward(self.model, self._buf(L), self._buf(T), self._buf(q), max_iter, tol, self._rep)
+        return T.reshape(4, 4), q, self._report(self._rep)
+
+    def forward_path(self, lengths, pose_start, angles_start, substeps=8, max_iter=30, tol=1e-11):
+        """(pose, angles, report dict): FK by continuation in the lengths from the start's own, so the
+        answer stays on the start's assembly (mg_vgt_forward_path)."""
+        L = np.ascontiguousarray(lengths, dtype=float).reshape(6)
+        T = np.array(pose_start, dtype=float).reshape(16)
+        q = np.array(angles_start, dtype=float).reshape(6)
+        self.lib.mg_vgt_forward_path(self.model, self._buf(L), self._buf(T), self._buf(q), substeps, max_iter,
+                                     tol, self._rep)
         return T.reshape(4, 4), q, self._report(self._rep)
 
     def _report(self, rep):

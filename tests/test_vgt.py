@@ -44,7 +44,9 @@ def model():
 
 @pytest.fixture(scope="module")
 def solver(model):
-    return vgt.Solver(model)
+    # the LAPACK-eigenvalue path, whose stages these tests inspect; the all-C default ("c") is checked
+    # against it in tests/test_vgt_round2.py
+    return vgt.Solver(model, method="fast")
 
 
 @pytest.fixture(scope="module")
@@ -345,7 +347,7 @@ def test_pose_outside_the_workspace(solver):
     T[2, 3] = 200.0           # three octahedra of 30 mm links cannot reach 200 mm
     res = solver.solve(T)
     assert res.complex_count == 128 and res.real == []
-    out = run_json("truss", "xu2001_triple_octahedron", "--pose", "1,0,0,0,0,1,0,0,0,0,1,200,0,0,0,1")
+    out = run_json("truss", "xu2001_triple_octahedron", "--pose", "1,0,0,0,0,1,0,0,0,0,1,200,0,0,0,1", check=1)
     assert out["real_solutions"] == [] and "outside the workspace" in out["message"]
 
 

@@ -109,8 +109,8 @@ def test_c_path_matches_lapack_path_on_random_poses(model):
     128 distinct solutions and the same real ones on 16 random poses."""
     c, fast = vgt.Solver(model, method="c"), vgt.Solver(model, method="fast")
     rng = np.random.default_rng(101)
-    for _ in range(16):
-        T = _random_pose(rng)
+    # the first pose needed the second Ehrlich-Aberth round (127 distinct after the first)
+    for T in [_random_pose(np.random.default_rng(13))] + [_random_pose(rng) for _ in range(16)]:
         a, b = c.solve(T), fast.solve(T)
         assert len(a.solutions) == len(b.solutions) == 128 and not a.degenerate
         ka = np.array([s.angles for s in a.real]).reshape(-1, 6)

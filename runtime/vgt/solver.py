@@ -603,6 +603,13 @@ class Solver:
             y3, conv, stats["aberth"] = self.k.eliminant_roots(p, q, starts, self.max_sweeps)
             t2 = time.perf_counter()
             found, stats["recovery_c"] = self.k.recover_all(kr, y3)
+            if len(found) < y3.size and not stats["recovery_c"]["overflow"]:
+                # roots missed: a second, tighter Ehrlich-Aberth round from these roots, and recovery again
+                y3b, _, stats["aberth_2"] = self.k.eliminant_roots(p, q, y3, 100, 1e-13)
+                more, _ = self.k.recover_all(kr, y3b)
+                merged = np.concatenate([found, more])
+                found = merged[_distinct_z(merged, 1e-7)]
+                y3 = y3b
             if len(found) < y3.size:            # what the C pass missed: the full recovery from its roots
                 stats["fallback"] = True
                 more = self._recover(kr, y3, y3, sylvester_18(p, q), stats)

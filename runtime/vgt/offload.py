@@ -1,0 +1,98 @@
+"""Python side of runtime/c/vgt_offload.c: the all-solutions kernels (not needed by a controller)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Kernels:
+    """The numeric kernels of runtime/c/vgt_offload.c for back-substitution and polishing (same algorithms as the
+    NumPy functions above, which stay as the ``reference`` method): one C call over all candidates."""
+
+    def __init__(self):
+        from .. import native
+        self.ffi, self.lib = native.ffi, native.lib()
+
+    def _d(self, a):
+        return self.ffi.from_buffer("double[]", a)
+
+    def back_substitute(self, kr, y3):
+        kr = np.ascontiguousarray(kr, dtype=float)
+        y3 = np.ascontiguousarray(y3, dtype=complex).ravel()
+        n = y3.size
+        z = np.empty((n, 32, 6), complex)
+        res = np.empty((n, 32))
+        if n:
+            self.lib.mg_vgt_back_substitute(n, self._d(kr), self._d(y3), self._d(z), self._d(res))
+        return z, res
+
+    def newton(self, kr, z, iterations=25):
+        """(z polished, max relative residual of (4) per row)."""
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z = np.array(z, dtype=complex, order="C").reshape(-1, 6)
+        res = np.empty(z.shape[0])
+        if z.shape[0]:
+            self.lib.mg_vgt_newton_biquadratic(z.shape[0], self._d(kr), self._d(z), iterations, self._d(res))
+        return z, res
+
+    def residual(self, kr, z):
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z = np.ascontiguousarray(z, dtype=complex).reshape(-1, 6)
+        res = np.empty((z.shape[0], 6))
+        if z.shape[0]:
+            self.lib.mg_vgt_biquadratic_residual(z.shape[0], self._d(kr), self._d(z), self._d(res))
+        return res
+
+    def eliminant_roots(self, p, q, starts, max_sweeps=30, tol=1e-8):
+        """Ehrlich-Aberth on the 128 roots of det (18) from starts (128 complex): (roots, converged mask,
+        report dict)."""
+        p = np.ascontiguousarray(p, dtype=float)
+        q = np.ascontiguousarray(q, dtype=float)
+        y3 = np.array(starts, dtype=complex).ravel()
+        if y3.size != 128:
+            raise ValueError(f"need 128 start points, got {y3.size}")
+        mask = np.zeros(128, np.intc)
+        rep = self.ffi.new("mg_roots_report *")
+        self.lib.mg_vgt_eliminant_roots(self._d(p), self._d(q), self._d(y3), max_sweeps, tol,
+                                        self.ffi.from_buffer("int[]", mask), rep)
+        return y3, mask.astype(bool), {"status": rep.status, "sweeps": rep.iterations,
+                                       "converged": rep.converged, "evaluations": rep.evaluations}
+
+    def recover_all(self, kr, y3):
+        """The distinct solutions (rows of 6 rotated half-angles) recovered in C from the 128 roots y3."""
+        kr = np.ascontiguousarray(kr, dtype=float)
+        y3 = np.ascontiguousarray(y3, dtype=complex).ravel()
+        z = np.empty((128, 6), complex)
+        rep = self.ffi.new("mg_vgt_solve_report *")
+        self.lib.mg_vgt_recover_all(self._d(kr), self._d(y3), self._d(z), rep)
+        return z[:rep.found].copy(), {"status": rep.status, "found": rep.found, "overflow": rep.overflow,
+                                      "first_pass": rep.first_pass, "unclaimed": rep.unclaimed,
+                                      "newton_runs": rep.newton_runs}
+
+    def continue_all(self, kr, z, max_iter=12):
+        """(z at this pose, ok): Newton on (4) from the solutions z of a nearby pose; ok when every row
+        converged to a different solution."""
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z = np.array(z, dtype=complex, order="C").reshape(-1, 6)
+        d = self.ffi.new("int *")
+        st = self.lib.mg_vgt_continue_all(self._d(kr), z.shape[0], self._d(z), max_iter, d)
+        return z, st == 0
+
+    def refine_roots(self, M, lam, steps=3):
+        lam = np.array(lam[np.isfinite(lam)], dtype=complex)
+        if lam.size:
+            M = np.ascontiguousarray(M, dtype=float)
+            work = np.empty(lam.size, complex)
+            self.lib.mg_vgt_det_refine(lam.size, M.shape[0] - 1, M.shape[1], self._d(M), self._d(lam), steps,
+                                       self._d(work))
+        return lam
+
+    def deflated_newton(self, M, lam, known, counts, steps=15):
+        lam = np.array(lam, dtype=complex).ravel()
+        known = np.ascontiguousarray(known, dtype=complex).ravel()
+        counts = np.ascontiguousarray(counts, dtype=float).ravel()
+        if lam.size:
+            M = np.ascontiguousarray(M, dtype=float)
+            self.lib.mg_vgt_det_deflated(lam.size, M.shape[0] - 1, M.shape[1], self._d(M), self._d(lam),
+                                         known.size, self._d(known) if known.size else self.ffi.NULL,
+                                         self._d(counts) if counts.size else self.ffi.NULL, steps)
+        return lam

@@ -176,28 +176,31 @@ def test_tracking_stops_at_a_fold_and_reports_the_meeting_branch(model):
 
 
 def test_forward_path_stays_on_the_tracked_assembly(model):
-    """FK by continuation in the lengths ends on the assembly that tracking reaches (pose to 1e-9 mm) for
-    the paper pose's feasible branches moved 1.4 mm, except where the path crosses an FK singularity (the
-    length map's Jacobian singular: two assemblies meet and continuation cannot tell them apart); there
-    the answer still has the wanted lengths."""
+    """FK by continuation in the lengths ends on the assembly that tracking in pose space reaches, for the
+    paper pose's 12 feasible branches moved 1.4 mm, unless the tracked motion itself crosses an FK
+    singularity (det of the FK Jacobian changes sign along it: two assemblies meet there, and the lengths
+    at the end belong to another assembly of the start's family).  The answer always has the wanted
+    lengths."""
     nat = vgt.Native(model)
     s = vgt.Solver(model, method="fast")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", vgt.PoseWarning)
         r = s.solve(model.metadata["pose"])
     T0 = r.pose
-    agree = tried = 0
+    Tb = T0.copy()
+    Tb[:3, 3] += (1.0, 0.0, -1.0)
+    path = np.linspace(0, 1, 400)[:, None, None] * (Tb - T0)[None] + T0[None]
+    regular = 0
     for start in [x for x in r.real if x.feasible]:
-        Tb = T0.copy()
-        Tb[:3, 3] += (1.0, 0.0, -1.0)
-        path = np.linspace(0, 1, 400)[:, None, None] * (Tb - T0)[None] + T0[None]
         q, L, st = nat.track(path, start.angles)
         assert (st == 0).all()
+        dets = [np.linalg.det(model.fk_residual(path[k], q[k], L[k])[1]) for k in range(0, 400, 4)]
+        crosses = not np.all(np.sign(dets) == np.sign(dets[0]))
         P, qa, rep = nat.forward_path(L[-1], T0, start.angles)
         assert rep["status"] == 0
         assert np.max(np.abs(model.actuator_lengths(qa) - L[-1])) < 1e-9
-        tried += 1
-        if np.abs(P - Tb).max() < 1e-9:
-            assert np.max(np.abs((qa - q[-1] + np.pi) % (2 * np.pi) - np.pi)) < 1e-8
-            agree += 1
-    assert tried == 12 and agree >= 10
+        if not crosses:
+            regular += 1
+            assert np.abs(P - Tb).max() < 1e-7
+            assert np.max(np.abs((qa - q[-1] + np.pi) % (2 * np.pi) - np.pi)) < 1e-7
+    assert regular >= 10

@@ -167,6 +167,40 @@ long mg_vgt_track(const mg_vgt_model *model, long n, const double *poses, const 
     return ok;
 }
 
+/* sign of det of the 12x12 FK Jacobian at (T, q) with lengths L (Gaussian elimination, partial pivoting):
+ * +1, -1, or 0 (singular or not evaluated) */
+static int fk_det_sign(const mg_vgt_model *model, const double *T, const double *q, const double *L)
+{
+    double r[12], J[144];
+    if (model->fk_residual(T, q, L, r, J))
+        return 0;
+    int sign = 1;
+    for (int c = 0; c < 12; c++) {
+        int p = c;
+        for (int i = c + 1; i < 12; i++)
+            if (fabs(J[i * 12 + c]) > fabs(J[p * 12 + c]))
+                p = i;
+        if (!(fabs(J[p * 12 + c]) > 0.0))
+            return 0;
+        if (p != c) {
+            sign = -sign;
+            for (int j = 0; j < 12; j++) {
+                double t = J[c * 12 + j];
+                J[c * 12 + j] = J[p * 12 + j];
+                J[p * 12 + j] = t;
+            }
+        }
+        if (J[c * 12 + c] < 0.0)
+            sign = -sign;
+        for (int i = c + 1; i < 12; i++) {
+            double f = J[i * 12 + c] / J[c * 12 + c];
+            for (int j = c + 1; j < 12; j++)
+                J[i * 12 + j] -= f * J[c * 12 + j];
+        }
+    }
+    return sign;
+}
+
 int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
                         int substeps, int max_iter, double tol, mg_vgt_report *report)
 {
@@ -193,7 +227,7 @@ int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double
     memcpy(T, pose, sizeof T);
     memcpy(q, angles, sizeof q);
     double t = 0.0, h = 1.0 / substeps, hmin = h / 64.0;
-    int total = 0;
+    int total = 0, sign0 = fk_det_sign(model, T, q, L0), crossed = 0;
     /* bounded: each pass either advances t by h >= hmin or halves h (at most 6 times per advance) */
     for (int pass = 0; pass < 7 * 64 * substeps && t < 1.0; pass++) {
         double tn = t + h > 1.0 ? 1.0 : t + h, Tn[16], qn[6];
@@ -212,6 +246,11 @@ int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double
             memcpy(q, qn, sizeof q);
             t = tn;
             rep = r;
+            int sg = fk_det_sign(model, T, q, L);
+            if (sg != 0 && sign0 != 0 && sg != sign0)
+                crossed = 1;                    /* det of the FK Jacobian changed sign on the way */
+            if (sg != 0)
+                sign0 = sg;
         } else if (h > hmin) {
             h *= 0.5;
         } else {
@@ -225,6 +264,8 @@ int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double
     if (t >= 1.0 && rep.status == MG_OK) {
         memcpy(pose, T, sizeof T);
         memcpy(angles, q, sizeof q);
+        if (crossed)
+            rep.status = MG_E_SINGULAR;
     } else if (rep.status == MG_OK) {
         rep.status = MG_E_NOT_CONVERGED;
     }
@@ -278,4 +319,39 @@ done:
     if (report)
         *report = rep;
     return rep.status;
+}
+
+int mg_vgt_polish(const mg_vgt_model *model, const double *pose, long n, double *angles, double *lengths,
+                  double *residual, int max_iter, double tol)
+{
+    if (!model || !model->constraint_residual || !pose || !angles || !residual || n < 0 || max_iter < 0 ||
+        !(tol > 0.0))
+        return MG_E_ARGUMENT;
+    if (!all_finite(16, pose))
+        return MG_E_INPUT;
+    for (long t = 0; t < n; t++) {
+        double *q = angles + 6 * t, r[6], J[36];
+        residual[t] = INFINITY;
+        if (!all_finite(6, q))
+            continue;
+        for (int it = 0;; it++) {
+            if (model->constraint_residual(pose, q, r, J))
+                break;
+            residual[t] = max_abs(6, r);
+            if (residual[t] < tol || it >= max_iter || mg_lu_solve(6, J, r))
+                break;
+            if (!all_finite(6, r))
+                break;
+            for (int i = 0; i < 6; i++)
+                q[i] -= r[i];
+        }
+        if (!isfinite(residual[t]))
+            residual[t] = INFINITY;
+        for (int i = 0; i < 6; i++)
+            q[i] = wrap_pi(q[i]);
+        if (lengths && (!model->actuator_lengths || model->actuator_lengths(q, lengths + 6 * t)))
+            for (int i = 0; i < 6; i++)
+                lengths[6 * t + i] = NAN;
+    }
+    return MG_OK;
 }

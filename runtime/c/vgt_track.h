@@ -57,11 +57,20 @@ int mg_vgt_forward(const mg_vgt_model *model, const double *lengths, double *pos
  * angles[6] (the start's own, by model->actuator_lengths, not NULL) to lengths[6], in substeps (1..1000)
  * equal steps, each solved by mg_vgt_forward from the previous one; a step that fails or moves an angle by
  * 0.5 rad or more is halved (down to 1/64 of a step).  pose[16], angles[6] in: a solution of the start,
- * out (only on MG_OK): the answer.  report->iterations: Newton iterations in all.  Returns report->status
- * (MG_OK, MG_E_NOT_CONVERGED: the lengths cannot be reached continuously from the start (a singular
- * assembly on the way), MG_E_ARGUMENT, MG_E_INPUT, MG_E_EVALUATION). */
+ * out (on MG_OK and MG_E_SINGULAR): the answer.  report->iterations: Newton iterations in all.  Returns
+ * report->status: MG_OK; MG_E_SINGULAR: the lengths were reached, but the determinant of the FK Jacobian
+ * changed sign on the way (an FK singularity, where two assemblies meet, was passed: the answer may be on
+ * another assembly than the start's); MG_E_NOT_CONVERGED: the lengths cannot be reached continuously
+ * from the start; MG_E_ARGUMENT, MG_E_INPUT, MG_E_EVALUATION. */
 int mg_vgt_forward_path(const mg_vgt_model *model, const double *lengths, double *pose, double *angles,
                         int substeps, int max_iter, double tol, mg_vgt_report *report);
+/* Newton on (3) at one pose[16] from each of n rows of angles[6n] (in/out, wrapped to (-pi, pi] at the
+ * end), at most max_iter steps or until max |residual| < tol; residual[n] out: max |residual| at the end
+ * (+inf if it could not be evaluated); lengths[6n] out (may be NULL): l1..l6 at the end (NaN if not
+ * evaluated).  A row that does not converge is left where it stopped (check residual).  Returns MG_OK,
+ * MG_E_ARGUMENT or MG_E_INPUT (non-finite pose). */
+int mg_vgt_polish(const mg_vgt_model *model, const double *pose, long n, double *angles, double *lengths,
+                  double *residual, int max_iter, double tol);
 /* cdef-end */
 
 #endif

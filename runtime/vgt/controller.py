@@ -61,6 +61,17 @@ class Native:
                                      tol, self._rep)
         return T.reshape(4, 4), q, self._report(self._rep)
 
+    def polish(self, pose, angles, max_iter=6, tol=1e-13):
+        """(angles, lengths, residual): Newton on (3) at one pose from each row of angles (n, 6), in C."""
+        pose = np.ascontiguousarray(pose, dtype=float).reshape(16)
+        q = np.array(angles, dtype=float, order="C").reshape(-1, 6)
+        L = np.empty_like(q)
+        r = np.empty(q.shape[0])
+        if q.shape[0]:
+            self.lib.mg_vgt_polish(self.model, self._buf(pose), q.shape[0], self._buf(q), self._buf(L),
+                                   self._buf(r), max_iter, tol)
+        return q, L, r
+
     def _report(self, rep):
         return {"status": rep.status, "message": self.STATUS.get(rep.status, str(rep.status)),
                 "iterations": rep.iterations, "residual": rep.residual}

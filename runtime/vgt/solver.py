@@ -140,6 +140,7 @@ class Solver:
         self._seed = None                   # roots y3 of the model's own pose: the "c" method's starts
         self.max_sweeps = 30                # Ehrlich-Aberth sweeps of the "c" method
         self.check_degenerate = True        # multistart Newton on (3) when the count is not 128
+        self.nat = None                     # runtime/c/vgt_track.c (Newton on (3) of the real solutions)
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
@@ -443,30 +444,13 @@ class Solver:
         sols: list = [None] * n
         near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
         if near_real.size:
-            r = angles[near_real].real.copy()
-            P = np.repeat(pose[None], r.shape[0], axis=0)
-            active = np.ones(r.shape[0], bool)
-            for _ in range(6):
-                res, J = self.m.constraint_residual(P[active], r[active])
-                idx = np.flatnonzero(active)
-                go = np.max(np.abs(res), axis=1) >= 1e-13 * self.scale
-                active[idx[~go]] = False
-                if not go.any():
-                    break
-                idx, res, J = idx[go], res[go], J[go]
-                try:
-                    step = np.linalg.solve(J, res[..., None])[..., 0]
-                except np.linalg.LinAlgError:
-                    step = np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, res)])
-                r[idx] -= np.where(np.isfinite(step), step, 0)
-            res, _ = self.m.constraint_residual(P, r)
-            resid = np.max(np.abs(res), axis=1)
+            if self.nat is None:
+                self.nat = Native(self.m)
+            r, lengths, resid = self.nat.polish(pose, angles[near_real].real, 6, 1e-13 * self.scale)
             good = np.isfinite(resid) & (resid < 1e-9)
-            r = (r + np.pi) % (2 * np.pi) - np.pi
-            lengths = self.m.actuator_lengths(r) if good.any() else None
             for j, i in enumerate(near_real):
                 if good[j]:
-                    s = Solution(r[j].copy(), float(resid[j]), lengths=lengths[j].copy())
+                    s = Solution(r[j], float(resid[j]), lengths=lengths[j])
                     tiny = s.lengths < 1e-6 * self.scale
                     if tiny.any():
                         s.feasible = False

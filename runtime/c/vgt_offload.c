@@ -155,46 +155,6 @@ static int cx_solve(int n, cx *A, cx *b)
     return 0;
 }
 
-/* The Jacobian of (4) has two entries a row, Ja[i] at z[a_i] and Jb[i] at z[b_i], and the equations form
- * one cycle x1 -(0)- y1 -(5)- x2 -(4)- y2 -(3)- x3 -(2)- y3 -(1)- x1: every step is affine in the step of
- * x1, which the closing equation fixes (O(6) instead of an LU).  F in: the values, out: the step.
- * Returns 1 (use pivoted elimination instead) when a divisor is small against its row. */
-static int cyclic_solve(const cx *Ja, const cx *Jb, cx *F)
-{
-    /* chain order: (eq, known variable is its a or b side) */
-    static const int EQ[5] = {0, 5, 4, 3, 2};
-    static const int KNOWN_IS_A[5] = {1, 0, 1, 0, 1};
-    static const int NEXT[5] = {3, 1, 4, 2, 5};
-    cx al[6], be[6];
-    al[0] = cx_make(0.0, 0.0);
-    be[0] = cx_make(1.0, 0.0);
-    int prev = 0;
-    for (int t = 0; t < 5; t++) {
-        int e = EQ[t];
-        cx known = KNOWN_IS_A[t] ? Ja[e] : Jb[e], other = KNOWN_IS_A[t] ? Jb[e] : Ja[e];
-        if (!(cx_abs1(other) > 1e-8 * (cx_abs1(known) + cx_abs1(other))))
-            return 1;
-        int v = NEXT[t];
-        al[v] = cx_div(cx_sub(F[e], cx_mul(known, al[prev])), other);
-        be[v] = cx_div(cx_scale(cx_mul(known, be[prev]), -1.0), other);
-        prev = v;
-    }
-    /* eq 1: Ja[1] s_x1 + Jb[1] s_y3 = F1 */
-    cx den = cx_add(Ja[1], cx_mul(Jb[1], be[5]));
-    if (!(cx_abs1(den) > 1e-10 * (cx_abs1(Ja[1]) + cx_abs1(cx_mul(Jb[1], be[5])))))
-        return 1;
-    cx s0 = cx_div(cx_sub(F[1], cx_mul(Jb[1], al[5])), den);
-    cx out[6];
-    for (int v = 0; v < 6; v++)
-        out[v] = cx_add(al[v], cx_mul(be[v], s0));
-    for (int v = 0; v < 6; v++) {
-        if (!cx_finite(out[v]))
-            return 1;
-        F[v] = out[v];
-    }
-    return 0;
-}
-
 void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter, double *res)
 {
     for (long t = 0; t < n; t++) {
@@ -207,6 +167,7 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
         for (int it = 0; it < max_iter; it++) {
             cx F[6], J[36];
             int ok = 1;
+            double worst_rel = 0.0;
             for (int i = 0; i < 36; i++)
                 J[i] = cx_make(0.0, 0.0);
             for (int i = 0; i < 6 && ok; i++) {
@@ -223,26 +184,22 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
                                    cx_make(K[6 + r], 0.0));
                 }
                 F[i] = cx_add(cx_add(cx_mul(ma[0], Kb[0]), cx_mul(ma[1], Kb[1])), Kb[2]);
+                {                                   /* |F_i| against the size of its terms */
+                    double aa[3] = {cx_abs1(ma[0]), cx_abs1(ma[1]), 1.0};
+                    double ab[3] = {cx_abs1(mb[0]), cx_abs1(mb[1]), 1.0}, sc = 0.0;
+                    for (int r = 0; r < 3; r++)
+                        for (int c = 0; c < 3; c++)
+                            sc += aa[r] * fabs(K[3 * r + c]) * ab[c];
+                    double rel = cx_abs1(F[i]) / (sc > 1e-300 ? sc : 1e-300);
+                    worst_rel = rel > worst_rel ? rel : worst_rel;
+                }
                 J[6 * i + a] = cx_add(cx_mul(cx_scale(xa, 2.0), Kb[0]), Kb[1]);
                 J[6 * i + b] = cx_add(cx_mul(cx_scale(yb, 2.0), Ka[0]), Ka[1]);
                 ok = cx_finite(F[i]) && cx_finite(J[6 * i + a]) && cx_finite(J[6 * i + b]);
             }
-            if (!ok)
+            /* at the rounding floor already (each |E_i| below 4 eps of its terms): no step can improve it */
+            if (!ok || worst_rel <= 4.0 * 2.220446049250313e-16 || cx_solve(6, J, F))
                 break;
-            {
-                cx Ja[6], Jb[6], F2[6];
-                for (int i = 0; i < 6; i++) {
-                    Ja[i] = J[6 * i + PAIR_A[i]];
-                    Jb[i] = J[6 * i + PAIR_B[i]];
-                    F2[i] = F[i];
-                }
-                if (cyclic_solve(Ja, Jb, F2) == 0) {
-                    for (int i = 0; i < 6; i++)
-                        F[i] = F2[i];
-                } else if (cx_solve(6, J, F)) {
-                    break;
-                }
-            }
             double step = 0.0, size = 0.0;
             int finite = 1;
             for (int i = 0; i < 6; i++)

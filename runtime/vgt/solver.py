@@ -76,7 +76,12 @@ def single_thread_blas() -> None:
 def nearest_pose(T) -> tuple[np.ndarray, float]:
     """The pose with the rotation nearest (Frobenius, via SVD) to T's 3x3 block; and that distance."""
     T = np.asarray(T, dtype=float).reshape(4, 4)
-    U, _, Vt = np.linalg.svd(T[:3, :3])
+    R0 = T[:3, :3]
+    if np.abs(R0.T @ R0 - np.eye(3)).max() < 1e-15 and np.linalg.det(R0) > 0:
+        out = T.copy()                      # a rotation already (to rounding): no SVD
+        out[3] = [0, 0, 0, 1]
+        return out, 0.0
+    U, _, Vt = np.linalg.svd(R0)
     D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
     R = U @ D @ Vt
     out = T.copy()
@@ -255,7 +260,7 @@ class Solver:
             start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
             found = self._recover(kr, start, raw, M, stats)
             t3 = time.perf_counter()
-        sols = self._solutions(kr, pose, found, y3)
+        sols = self._solutions(kr, pose, found, y3, distinct=stats.get("start") == "continued")
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
         real = [s for s in sols if s.is_real]
@@ -408,9 +413,11 @@ class Solver:
                 found = merged[_distinct_z(merged, 1e-7)]
         return found
 
-    def _solutions(self, kr, pose, found, y3):
+    def _solutions(self, kr, pose, found, y3, distinct=False):
+        """Solutions from the rows found (rotated half-angles); distinct: the rows are known to be distinct
+        (the C continuation checked), so the de-duplication is skipped."""
         angles = 2 * np.arctan(found) + self.offsets
-        keep = _distinct(angles)
+        keep = np.arange(len(angles)) if distinct else _distinct(angles)
         sols = self._finish(pose, angles[keep])
         if sols and len(sols) < y3.size:
             rcond = reciprocal_condition(kr, found[keep])

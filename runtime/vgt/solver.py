@@ -454,19 +454,22 @@ class Solver:
             if self.nat is None:
                 self.nat = Native(self.m)
             r, lengths, resid = self.nat.polish(pose, angles[near_real].real, 6, 1e-13 * self.scale)
-            good = np.isfinite(resid) & (resid < 1e-9)
-            for j, i in enumerate(near_real):
+            good = (np.isfinite(resid) & (resid < 1e-9)).tolist()
+            tiny = lengths < 1e-6 * self.scale
+            anytiny = tiny.any(axis=1).tolist()
+            rl, resl = list(r), resid.tolist()
+            for j, i in enumerate(near_real.tolist()):
                 if good[j]:
-                    s = Solution(r[j], float(resid[j]), lengths=lengths[j])
-                    tiny = s.lengths < 1e-6 * self.scale
-                    if tiny.any():
+                    s = Solution(rl[j], resl[j], lengths=lengths[j])
+                    if anytiny[j]:
                         s.feasible = False
-                        names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny))
+                        names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny[j]))
                         s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
                     sols[i] = s
-        for i in range(n):
+        nan = float("nan")
+        for i, a in enumerate(angles):
             if sols[i] is None:
-                sols[i] = Solution(angles[i], float("nan"))
+                sols[i] = Solution(a, nan)
         return sols
 
     @staticmethod

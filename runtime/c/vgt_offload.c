@@ -167,7 +167,6 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
         for (int it = 0; it < max_iter; it++) {
             cx F[6], J[36];
             int ok = 1;
-            double worst_rel = 0.0;
             for (int i = 0; i < 36; i++)
                 J[i] = cx_make(0.0, 0.0);
             for (int i = 0; i < 6 && ok; i++) {
@@ -184,21 +183,11 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
                                    cx_make(K[6 + r], 0.0));
                 }
                 F[i] = cx_add(cx_add(cx_mul(ma[0], Kb[0]), cx_mul(ma[1], Kb[1])), Kb[2]);
-                {                                   /* |F_i| against the size of its terms */
-                    double aa[3] = {cx_abs1(ma[0]), cx_abs1(ma[1]), 1.0};
-                    double ab[3] = {cx_abs1(mb[0]), cx_abs1(mb[1]), 1.0}, sc = 0.0;
-                    for (int r = 0; r < 3; r++)
-                        for (int c = 0; c < 3; c++)
-                            sc += aa[r] * fabs(K[3 * r + c]) * ab[c];
-                    double rel = cx_abs1(F[i]) / (sc > 1e-300 ? sc : 1e-300);
-                    worst_rel = rel > worst_rel ? rel : worst_rel;
-                }
                 J[6 * i + a] = cx_add(cx_mul(cx_scale(xa, 2.0), Kb[0]), Kb[1]);
                 J[6 * i + b] = cx_add(cx_mul(cx_scale(yb, 2.0), Ka[0]), Ka[1]);
                 ok = cx_finite(F[i]) && cx_finite(J[6 * i + a]) && cx_finite(J[6 * i + b]);
             }
-            /* at the rounding floor already (each |E_i| below 4 eps of its terms): no step can improve it */
-            if (!ok || worst_rel <= 4.0 * 2.220446049250313e-16 || cx_solve(6, J, F))
+            if (!ok || cx_solve(6, J, F))
                 break;
             double step = 0.0, size = 0.0;
             int finite = 1;

@@ -68,7 +68,7 @@ class Kernels:
                                       "first_pass": rep.first_pass, "unclaimed": rep.unclaimed,
                                       "newton_runs": rep.newton_runs}
 
-    def continue_all(self, kr, z, max_iter=12):
+    def continue_all(self, kr, z, max_iter=6):
         """(z at this pose, ok): Newton on (4) from the solutions z of a nearby pose; ok when every row
         converged to a different solution."""
         kr = np.ascontiguousarray(kr, dtype=float)

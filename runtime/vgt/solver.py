@@ -446,7 +446,10 @@ class Solver:
 
     def _finish(self, pose, angles):
         """Solutions from distinct angle rows: the (near-)real ones polished by Newton on the original
-        distances (3) with the generated Jacobian, all at once; residual, lengths, feasibility."""
+        distances (3) with the generated Jacobian (method c: in C, mg_vgt_polish; else NumPy, batched);
+        residual, lengths, feasibility."""
+        if self.method != "c":
+            return self._finish_numpy(pose, angles)
         n = len(angles)
         sols: list = [None] * n
         near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
@@ -470,6 +473,47 @@ class Solver:
         for i, a in enumerate(angles):
             if sols[i] is None:
                 sols[i] = Solution(a, nan)
+        return sols
+
+    def _finish_numpy(self, pose, angles):
+        """_finish with the real polish in NumPy (methods fast and reference, as before the C polish)."""
+        n = len(angles)
+        sols: list = [None] * n
+        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
+        if near_real.size:
+            r = angles[near_real].real.copy()
+            P = np.repeat(pose[None], r.shape[0], axis=0)
+            active = np.ones(r.shape[0], bool)
+            for _ in range(6):
+                res, J = self.m.constraint_residual(P[active], r[active])
+                idx = np.flatnonzero(active)
+                go = np.max(np.abs(res), axis=1) >= 1e-13 * self.scale
+                active[idx[~go]] = False
+                if not go.any():
+                    break
+                idx, res, J = idx[go], res[go], J[go]
+                try:
+                    step = np.linalg.solve(J, res[..., None])[..., 0]
+                except np.linalg.LinAlgError:
+                    step = np.stack([np.linalg.lstsq(j, f, rcond=None)[0] for j, f in zip(J, res)])
+                r[idx] -= np.where(np.isfinite(step), step, 0)
+            res, _ = self.m.constraint_residual(P, r)
+            resid = np.max(np.abs(res), axis=1)
+            good = np.isfinite(resid) & (resid < 1e-9)
+            r = (r + np.pi) % (2 * np.pi) - np.pi
+            lengths = self.m.actuator_lengths(r) if good.any() else None
+            for j, i in enumerate(near_real):
+                if good[j]:
+                    s = Solution(r[j].copy(), float(resid[j]), lengths=lengths[j].copy())
+                    tiny = s.lengths < 1e-6 * self.scale
+                    if tiny.any():
+                        s.feasible = False
+                        names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny))
+                        s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
+                    sols[i] = s
+        for i in range(n):
+            if sols[i] is None:
+                sols[i] = Solution(angles[i], float("nan"))
         return sols
 
     @staticmethod

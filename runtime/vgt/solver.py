@@ -212,6 +212,19 @@ class Solver:
         found = None
         if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
             found, ok = self.k.continue_all(kr, warm.stats["z"])     # the 128 paths, one Newton each
+            kr0 = warm.stats.get("kr")
+            for parts in ((2, 4) if not ok and kr0 is not None else ()):
+                # a path failed or two met: the same homotopy in smaller steps of the k_ij (linear in
+                # between: the biquadratic form is kept), before falling back to the eliminant
+                z = warm.stats["z"]
+                for j in range(1, parts + 1):
+                    z, ok = self.k.continue_all(kr0 + (kr - kr0) * (j / parts), z)
+                    if not ok:
+                        break
+                if ok:
+                    found = z
+                    stats["continuation_parts"] = parts
+                    break
             if ok:
                 stats["start"] = "continued"
                 t1 = t2 = time.perf_counter()
@@ -263,6 +276,7 @@ class Solver:
         sols = self._solutions(kr, pose, found, y3, distinct=stats.get("start") == "continued")
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
+            stats["kr"] = kr
         real = [s for s in sols if s.is_real]
         degenerate, message = False, ""
         # 128 distinct solutions prove the list complete (the Bezout bound).  Anything else (fewer; more,

@@ -555,7 +555,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         if (polish(robot, T, q, tol, &pe, &oe, &singular)) {
             if (singular) result->flags |= MG_IK_ALL_SINGULAR;
             add_solution(robot, result, q, pe, oe);
-        } else {
+        } else if (fabs(cx_abs(z) - 1.0) < 1e-6) {    /* a root on the unit circle that did not polish */
             result->flags |= MG_IK_ALL_DROPPED;
         }
         }

@@ -21,7 +21,7 @@ STAMP  := $(VENV)/.installed
 NAMES   = $(notdir $(wildcard generated/*))
 PYTEST_ARGS ?= -n 2 --dist loadfile
 
-.PHONY: all setup models libs regen check-generated fresh demo test bench clean
+.PHONY: all setup models libs regen check-generated fresh demo test test-long bench clean
 all: build/libmechgen_runtime.so models
 
 setup: $(STAMP)
@@ -65,6 +65,10 @@ demo: all
 test: fresh
 	@$(MAKE) --no-print-directory all
 	$(VPY) -m pytest -q $(PYTEST_ARGS)
+
+# the tests whose models take tens of minutes to derive (left out of make test)
+test-long: all
+	$(VPY) -m pytest -q -m long_derivation
 
 bench: all
 	@for b in bench/bench_*.py; do echo "== $$b"; $(VPY) $$b || exit 1; done

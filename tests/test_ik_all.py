@@ -17,9 +17,10 @@ from runtime.serial.ik_all import AllSolver
 from conftest import ROOT, run_cli
 
 TOZ = "toz2017_offset_wrist"
-# the test-only arms are derived on first use (minutes for a general chain): marked slow
+# the test-only arms are derived on first use (tens of minutes for a general chain on this machine): marked
+# long_derivation, which `make test` leaves out and `make test-long` runs
 ARMS = [TOZ, "puma560", "ur5", "kr5"] + [
-    pytest.param(str(ROOT / f"tests/models/{n}.toml"), marks=pytest.mark.slow, id=n)
+    pytest.param(str(ROOT / f"tests/models/{n}.toml"), marks=pytest.mark.long_derivation, id=n)
     for n in ("general6r_standard", "general6r_modified", "symmetric6r")]
 N_POSES = 1000
 FK_TOL = 1e-10
@@ -140,9 +141,9 @@ def test_exact_degree_toz():
     assert (k, mpow, degree, total) == (4, 0, 16, 24)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name,degree", [("puma560", 8), ("ur5", 8), ("kr5", 8),
-                                         ("tests/models/general6r_standard.toml", 16)])
+                                         pytest.param("tests/models/general6r_standard.toml", 16,
+                                                      marks=pytest.mark.long_derivation)])
 def test_exact_degree_special(name, degree):
     """Fewer where the geometry is special (Pieper arms, parallel axes), 16 for a general chain."""
     info = runtime.load(name if "/" not in name else str(ROOT / name)).metadata["ik_all"]
@@ -150,7 +151,7 @@ def test_exact_degree_special(name, degree):
 
 
 @pytest.mark.parametrize("name", ["ur5", TOZ, pytest.param("tests/models/general6r_standard.toml",
-                                                               marks=pytest.mark.slow)])
+                                                               marks=pytest.mark.long_derivation)])
 def test_theta_pi(name):
     """The hidden joint at exactly pi (z = e^(i theta) = -1: no half-angle at infinity in this formulation), and on the
     Toz arm also a non-hidden joint at pi. On the Toz arm the hidden joint (2) at pi is a structural multiple root

@@ -229,7 +229,7 @@ def _simplify_matrix(m: sp.Matrix) -> sp.Matrix:
 
 def derive(model: Model) -> Spec:
     root = model.root
-    root.check_keys(["kind", "name", "title", "units", "fingers", "object", "control", "simulation"])
+    root.check_keys(["kind", "name", "title", "units", "fingers", "object", "control", "simulation", "sweeps"])
     ftabs = root.tables("fingers")
     if len(ftabs) != 2:
         raise root.error("fingers", "exactly two [[fingers]] tables (a pinching pair)", f"{len(ftabs)} tables")

@@ -88,7 +88,7 @@ def _positive(t: Table, key: str) -> sp.Expr:
 
 def read_geometry(model: Model) -> Geometry:
     root = model.root
-    root.check_keys(["kind", "name", "title", "units", "base", "top", "links", "pose", "study"])
+    root.check_keys(["kind", "name", "title", "units", "base", "top", "links", "pose", "study", "sweeps"])
     base, top = root.table("base"), root.table("top")
     for t in (base, top):
         t.check_keys(SIDES)

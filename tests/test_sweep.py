@@ -1,0 +1,231 @@
+"""Sweeps on Dask (runtime/sweep): a real scheduler and two workers on 127.0.0.1, started here.
+
+The cluster runs must equal an in-process run (no Dask) bit for bit; a worker killed mid-sweep loses no
+chunk; a resumed sweep recomputes no finished chunk.  Sweeps are small (tens of truss poses): 2 cores.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from conftest import ROOT, run_cli
+
+from runtime.sweep import engine
+from runtime.sweep.grid import Grid, GridError, parse_axis, uniform
+from runtime.sweep.registry import declarations
+from runtime.sweep.store import ChunkStore, PlanMismatch
+
+TRUSS = ROOT / "models" / "xu2001_triple_octahedron.toml"
+PINCH = ROOT / "models" / "yoshida2010_pinching.toml"
+DASK = Path(sys.executable).with_name("dask")
+
+
+def truss_plan(grid, chunk):
+    decl = {d.name: d for d in declarations(TRUSS)}["workspace"]
+    return engine.make_plan(decl, "xu2001_triple_octahedron", TRUSS, grid=grid, chunk=chunk)
+
+
+class LoopbackCluster:
+    """``dask scheduler`` and two ``dask worker`` processes (no nanny: killing one kills the worker)."""
+
+    def __init__(self, tmp: Path, workers=2):
+        self.file = tmp / "scheduler.json"
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+        self.procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                                        "--no-dashboard", "--scheduler-file", str(self.file)],
+                                       cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+        for _ in range(200):
+            if self.file.exists() and self.file.stat().st_size:
+                break
+            time.sleep(0.1)
+        self.address = json.loads(self.file.read_text())["address"]
+        assert self.address.startswith("tcp://127.0.0.1:")
+        self.workers = {}
+        for i in range(workers):
+            name = f"w{i}"
+            self.workers[name] = subprocess.Popen(
+                [str(DASK), "worker", self.address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                 "--no-dashboard", "--name", name], cwd=ROOT, env=env,
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            self.procs.append(self.workers[name])
+
+    def close(self):
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                p.terminate()
+        for p in self.procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@pytest.fixture
+def loopback(tmp_path):
+    c = LoopbackCluster(tmp_path)
+    yield c
+    c.close()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The in-process run of the plan the cluster tests use: 24 truss poses in chunks of 3."""
+    plan = truss_plan(["x=-12:12:4", "y=-12:12:3", "z=58,62"], 3)
+    out = engine.run(plan, "xu2001_triple_octahedron", tmp_path_factory.mktemp("ref"), in_process=True,
+                     progress=False, plots=False)
+    return plan, out
+
+
+def test_counter_random_numbers_do_not_depend_on_chunking():
+    whole = uniform(7, 0, 1000, 6)
+    parts = np.concatenate([uniform(7, a, min(a + 37, 1000), 6) for a in range(0, 1000, 37)])
+    assert np.array_equal(whole, parts)
+    assert whole.min() >= 0 and whole.max() < 1
+    assert not np.array_equal(whole, uniform(8, 0, 1000, 6))
+    assert abs(whole.mean() - 0.5) < 0.02 and abs(np.corrcoef(whole[:, 0], whole[:, 1])[0, 1]) < 0.1
+
+
+def test_grid_points_in_c_order():
+    g = Grid((parse_axis("a=0:1:3"), parse_axis("b=5,6")))
+    p = g.points(0, g.size)
+    assert p["a"].tolist() == [0, 0, 0.5, 0.5, 1, 1] and p["b"].tolist() == [5, 6] * 3
+    assert g.points(3, 5)["a"].tolist() == [0.5, 1.0]
+    for bad in ("a", "a=1:2", "a=1:2:0", "a=x", "a=0:1:1", "a=nan"):
+        with pytest.raises(GridError):
+            parse_axis(bad)
+
+
+def test_declarations_are_validated_with_the_line(root):
+    from derive.model import ModelError
+    with pytest.raises(ModelError, match=r"sweep_bad_declarations.toml:11: key 'sweeps\[0\]\.grid\.w'"):
+        declarations(root / "tests" / "models" / "sweep_bad_declarations.toml")
+    d = declarations(TRUSS)[0]
+    assert d.name == "workspace" and d.study.kind == "vgt" and d.grid["x"].values[0] == -24.0
+
+
+def test_cluster_run_equals_in_process_bit_for_bit(reference, loopback, tmp_path):
+    plan, ref = reference
+    out = engine.run(plan, "xu2001_triple_octahedron", tmp_path / "cluster", scheduler=loopback.address,
+                     workers=2, progress=False, plots=False)
+    assert out.workers == 2 and out.computed == list(range(8)) and out.reused == []
+    assert out.table.equals(ref.table)
+    assert pq.read_table(out.results).equals(pq.read_table(ref.results))
+    assert out.summary == ref.summary
+    assert ref.table.column("index").to_pylist() == list(range(24))
+    assert sum(ref.summary["histogram"].values()) == 24
+
+
+def test_killed_worker_loses_no_chunk(reference, loopback, tmp_path):
+    plan, ref = reference
+    seen = {}
+
+    def kill_one(k, outcome):
+        if seen:
+            return
+        client = cluster.client
+        names = {a: w["name"] for a, w in client.scheduler_info()["workers"].items()}
+        busy = {names[a]: keys for a, keys in client.processing().items() if a in names}
+        victim = next(n for n, keys in busy.items() if keys)     # a worker with a chunk in hand
+        seen.update(victim=victim, keys=list(busy[victim]), after=list(outcome.computed))
+        os.kill(loopback.workers[victim].pid, signal.SIGKILL)
+        loopback.workers[victim].wait(timeout=20)
+
+    with engine.Cluster(loopback.address, 2) as cluster:
+        out = engine.run(plan, "xu2001_triple_octahedron", tmp_path / "kill", progress=False, plots=False,
+                         on_chunk=kill_one, cluster=cluster)
+        assert len(cluster.client.scheduler_info()["workers"]) == 1      # the victim is gone
+    assert seen["keys"], "the killed worker had no chunk in hand"
+    assert out.computed == list(range(8))
+    assert sorted(ChunkStore(tmp_path / "kill", plan).done()) == list(range(8))
+    assert out.table.equals(ref.table)
+
+
+class Stop(Exception):
+    pass
+
+
+def test_resume_recomputes_no_finished_chunk(reference, loopback, tmp_path):
+    plan, ref = reference
+    d = tmp_path / "resume"
+
+    def stop_after_three(k, outcome):
+        if len(outcome.computed) == 3:
+            raise Stop
+
+    with pytest.raises(Stop):
+        engine.run(plan, "xu2001_triple_octahedron", d, scheduler=loopback.address, workers=2, progress=False,
+                   plots=False, on_chunk=stop_after_three)
+    store = ChunkStore(d, plan)
+    first = sorted(store.done())
+    assert len(first) == 3
+    stamps = {k: (store.chunk_path(k).stat().st_ino, store.chunk_path(k).stat().st_mtime_ns) for k in first}
+    out = engine.run(plan, "xu2001_triple_octahedron", d, scheduler=loopback.address, workers=2, progress=False,
+                     plots=False)
+    assert out.reused == first
+    assert out.computed == sorted(set(range(8)) - set(first))
+    assert {k: (store.chunk_path(k).stat().st_ino, store.chunk_path(k).stat().st_mtime_ns) for k in first} == stamps
+    assert out.table.equals(ref.table)
+    again = engine.run(plan, "xu2001_triple_octahedron", d, in_process=True, progress=False, plots=False)
+    assert again.computed == [] and again.table.equals(ref.table)
+    other = truss_plan(["x=-12:12:4", "y=-12:12:3", "z=58,62"], 4)      # another chunk size: refused
+    with pytest.raises(PlanMismatch):
+        engine.run(other, "xu2001_triple_octahedron", d, in_process=True, progress=False, plots=False)
+
+
+def test_cli_json_and_errors(tmp_path):
+    res = run_cli("sweep", "xu2001_triple_octahedron", "--grid", "x=-6,6", "--grid", "y=0", "--chunk", "1",
+                  "--in-process", "--out", tmp_path / "cli", "--json", check=0)
+    rep = json.loads(res.stdout)
+    assert {"study", "n", "seconds", "results", "summary"} <= set(rep)
+    assert rep["study"] == "workspace" and rep["n"] == 2 and rep["chunks"]["computed"] == 2
+    assert pq.read_table(rep["results"]).num_rows == 2 and all(Path(p).exists() for p in rep["plots"])
+    again = json.loads(run_cli("sweep", "xu2001_triple_octahedron", "--grid", "x=-6,6", "--grid", "y=0",
+                               "--chunk", "1", "--in-process", "--out", tmp_path / "cli", "--json",
+                               "--no-plots", check=0).stdout)
+    assert again["chunks"]["reused"] == 2 and again["chunks"]["computed"] == 0 and again["summary"] == rep["summary"]
+    for args, msg in ((["--grid", "w=1"], "has the axes"), (["--n", "5"], "grid study"),
+                      (["--study", "nope"], "declares workspace"), (["--grid", "x=1:2"], "START:STOP:COUNT"),
+                      (["--grid", "x=-6,6", "--chunk", "2"], "holds another sweep")):
+        r = run_cli("sweep", "xu2001_triple_octahedron", *args, "--in-process", "--out", tmp_path / "cli", check=2)
+        assert msg in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
+def test_pinching_grasp_at_the_model_gains_matches_a_direct_run(tmp_path):
+    from runtime.pinching.sim import simulate
+    decl = declarations(PINCH)[0]
+    plan = engine.make_plan(decl, "yoshida2010_pinching", PINCH, grid=["shape=self", "f_d_scale=1",
+                                                                         "damping_scale=1"])
+    out = engine.run(plan, "yoshida2010_pinching", tmp_path, in_process=True, progress=False, plots=True)
+    row = out.table.to_pylist()[0]
+    res = simulate("yoshida2010_pinching", method="dopri")
+    assert row["outcome"] == "settled" and row["error"] == ""
+    assert row["final_theta"] == res.z[-1, res.nq - 1] and row["f1"] == res.multipliers[-1, 0]
+    assert row["f_d"] == 1.0 and 0 < row["settle_time"] < 5
+    assert out.summary["outcomes"]["settled"] == 1 and out.plots and out.plots[0].exists()
+
+
+def test_variant_model_text_round_trips():
+    from runtime.pinching.sweep import toml_dumps
+    data = tomllib.loads(PINCH.read_text())
+    assert tomllib.loads(toml_dumps(data)) == data
+
+
+@pytest.mark.slow
+def test_pinching_gain_variant_is_derived_with_scaled_gains(tmp_path):
+    from runtime.loader import load
+    from runtime.pinching.sweep import variant_file
+    f = variant_file(PINCH, (2.0, 0.5, 1.0))
+    m = load(f)
+    ctl = m.metadata["control"]
+    assert ctl["f_d"] == 2.0 and ctl["damping"] == [0.003, 0.003] and ctl["gamma"] == [0.001, 0.001]
+    assert m.name.startswith("yoshida2010_pinching_g")

@@ -40,7 +40,9 @@ class LoopbackCluster:
 
     def __init__(self, tmp: Path, workers=2):
         self.file = tmp / "scheduler.json"
-        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+               "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False", "DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL": "1s",
+               "DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL": "2s"}
         self.procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0",
                                         "--no-dashboard", "--scheduler-file", str(self.file)],
                                        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
@@ -60,14 +62,17 @@ class LoopbackCluster:
             self.procs.append(self.workers[name])
 
     def close(self):
-        for p in reversed(self.procs):
-            if p.poll() is None:
-                p.terminate()
-        for p in self.procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        """Workers first (while the scheduler can still say goodbye to them), then the scheduler."""
+        for group in (self.procs[1:], self.procs[:1]):
+            for p in group:
+                if p.poll() is None:
+                    p.terminate()
+            for p in group:
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
 
 
 @pytest.fixture
@@ -193,11 +198,36 @@ def test_cli_json_and_errors(tmp_path):
                                "--chunk", "1", "--in-process", "--out", tmp_path / "cli", "--json",
                                "--no-plots", check=0).stdout)
     assert again["chunks"]["reused"] == 2 and again["chunks"]["computed"] == 0 and again["summary"] == rep["summary"]
-    for args, msg in ((["--grid", "w=1"], "has the axes"), (["--n", "5"], "grid study"),
-                      (["--study", "nope"], "declares workspace"), (["--grid", "x=1:2"], "START:STOP:COUNT"),
-                      (["--grid", "x=-6,6", "--chunk", "2"], "holds another sweep")):
-        r = run_cli("sweep", "xu2001_triple_octahedron", *args, "--in-process", "--out", tmp_path / "cli", check=2)
-        assert msg in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
+
+@pytest.mark.parametrize("args, msg", [
+    (["xu2001_triple_octahedron", "--grid", "w=1"], "has the axes"),
+    (["xu2001_triple_octahedron", "--n", "5"], "grid study"),
+    (["xu2001_triple_octahedron", "--study", "nope"], "declares workspace"),
+    (["xu2001_triple_octahedron", "--grid", "x=1:2"], "START:STOP:COUNT"),
+    (["xu2001_triple_octahedron", "--chunk", "0"], "--chunk must be"),
+    (["xu2001_triple_octahedron", "--workers", "0"], "--workers must be"),
+    (["yoshida2010_pinching", "--grid", "shape=xu2001_triple_octahedron"], "not a pinching one"),
+    (["yoshida2010_pinching", "--grid", "shape=nosuchmodel"], "no model named"),
+    (["yoshida2010_pinching", "--grid", "f_d_scale=0,1"], "factors must be in"),
+    (["puma560"], "declares no [[sweeps]]")])
+def test_cli_refuses_bad_input_in_one_line(args, msg, tmp_path, capsys):
+    from runtime.cli import main
+    assert main(["sweep", *args, "--in-process", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert msg in err and err.count("\n") == 1, err
+
+
+def test_resume_with_another_plan_is_refused(tmp_path, capsys):
+    from runtime.cli import main
+    base = ["sweep", "xu2001_triple_octahedron", "--grid", "x=-6", "--grid", "y=0", "--in-process", "--no-plots",
+            "--no-progress", "--out", str(tmp_path)]
+    assert main(base) == 0
+    capsys.readouterr()
+    assert main(base + ["--chunk", "2"]) == 2
+    assert "holds another sweep" in capsys.readouterr().err
+    assert main(base + ["--chunk", "2", "--restart"]) == 0
 
 
 def test_pinching_grasp_at_the_model_gains_matches_a_direct_run(tmp_path):

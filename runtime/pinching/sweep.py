@@ -209,13 +209,29 @@ def plot_grasp(table, plan: dict, out: Path, stem: str) -> list:
     return [save(fig, out / f"{stem}_outcome.png")]
 
 
-def check_grasp(options: dict) -> None:
+def check_grasp(plan: dict) -> None:
+    from derive.model import ModelError, load_model
+    from ..loader import ModelNotFound, resolve
+    options = plan["options"]
     if options["method"] not in ("rk4", "dopri"):
         raise ValueError(f"options.method must be 'rk4' or 'dopri', got {options['method']!r}")
     if not 0 <= options["duration"] <= 3600:
         raise ValueError(f"options.duration must be in [0, 3600] s (0: the model's), got {options['duration']}")
     if not options["settle_velocity"] > 0:
         raise ValueError(f"options.settle_velocity must be > 0, got {options['settle_velocity']}")
+    axes = {a["name"]: a["values"] for a in plan["grid"]}
+    for name in ("f_d_scale", "damping_scale", "gamma_scale"):
+        if not all(0 < v <= 1e3 for v in axes[name]):
+            raise ValueError(f"{name}: factors must be in (0, 1000], got {axes[name]}")
+    for shape in axes["shape"]:
+        if shape == "self":
+            continue
+        try:
+            kind = load_model(resolve(shape)).kind
+        except (ModelNotFound, ModelError) as e:
+            raise ValueError(f"shape {shape!r}: {e}") from None
+        if kind != "pinching":
+            raise ValueError(f"shape {shape!r} is a {kind} model, not a pinching one")
 
 
 STUDIES = {

@@ -20,6 +20,7 @@ import math
 import os
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +31,14 @@ from .registry import Declaration, study_type
 from .store import ChunkStore, table_from_columns
 
 PLAN_FORMAT = 1
+# Worker settings of the LocalCluster.  An idle worker's own threads cost (measured here) 5 % of a core with
+# Dask's defaults, 2.6 % without the statistical profiler (every thread's stack sampled every 10 ms), 0.8 %
+# with also the event-loop health tick at 1 s instead of 20 ms and the system monitor at 2 s instead of
+# 0.5 s; a sweep uses none of them.  Workers started by `dask worker`: the same through their environment,
+# DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL=1s
+# DASK_DISTRIBUTED__ADMIN__SYSTEM_MONITOR__INTERVAL=2s.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "2s"}
 
 
 class SweepError(RuntimeError):
@@ -68,18 +77,19 @@ def make_plan(decl: Declaration, model_name: str, model_file: Path, n: int | Non
         seed = decl.seed if seed is None else seed
         if not 0 <= seed < 2 ** 20:
             raise GridError(f"--seed must be in [0, 2^20), got {seed}")
-    if study.check is not None:
-        try:
-            study.check(decl.options)
-        except ValueError as e:
-            raise GridError(f"study {decl.name}: {e}") from None
     chunk = decl.chunk if chunk is None else chunk
     if not (isinstance(chunk, int) and chunk >= 1):
         raise GridError(f"--chunk must be an integer >= 1, got {chunk}")
-    return {"format": PLAN_FORMAT, "study": decl.name, "kind": study.kind, "type": study.type,
+    plan = {"format": PLAN_FORMAT, "study": decl.name, "kind": study.kind, "type": study.type,
             "model": model_name, "model_sha256": _sha256(model_file), "n": total, "chunk": chunk,
             "seed": seed, "grid": [a.as_json() for a in axes.values()] if study.sampling == "grid" else [],
             "options": decl.options}
+    if study.check is not None:
+        try:
+            study.check(plan)
+        except ValueError as e:
+            raise GridError(f"study {decl.name}: {e}") from None
+    return plan
 
 
 def chunks(plan: dict) -> list[tuple[int, int, int]]:
@@ -89,10 +99,10 @@ def chunks(plan: dict) -> list[tuple[int, int, int]]:
 
 
 def evaluate_chunk(kind: str, type_name: str, model_ref: str, plan: dict, start: int, stop: int):
-    """One task: evaluations start..stop-1 of the plan.  Returns (columns, seconds of work on the worker)."""
-    t0 = time.perf_counter()
+    """One task: evaluations start..stop-1 of the plan.  Returns (columns, (wall, CPU) seconds in the study)."""
+    t0, c0 = time.perf_counter(), time.process_time()
     cols = study_type(kind, type_name).evaluate(model_ref, plan, start, stop)
-    seconds = time.perf_counter() - t0
+    seconds = (time.perf_counter() - t0, time.process_time() - c0)
     index = np.arange(start, stop, dtype=np.int64)
     out = {"index": index}
     for k, v in cols.items():
@@ -158,7 +168,8 @@ class Outcome:
     seconds: float                  # wall time of this run (cluster start-up excluded)
     computed: list = field(default_factory=list)    # chunks computed by this run
     reused: list = field(default_factory=list)      # chunks found finished in the store
-    work_seconds: float = 0.0       # sum over computed chunks of the time spent in the study code
+    work_seconds: float = 0.0       # sum over computed chunks of the wall time spent in the study code
+    work_cpu_seconds: float = 0.0   # the same in CPU time of the worker process
     workers: int = 0
     scheduler: str = "in-process"
     startup_seconds: float = 0.0
@@ -181,6 +192,7 @@ class Cluster:
         self.cluster = self.client = None
 
     def __enter__(self):
+        import dask
         from distributed import Client, LocalCluster
         t0 = time.perf_counter()
         if self.address:
@@ -197,8 +209,12 @@ class Cluster:
                                       f"{self.timeout:.0f} s (start them with `dask worker {self.address}`)") from None
         else:
             k = self.workers or default_workers()
-            self.cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+            # The scheduler's small HTTP server (health routes) binds 127.0.0.1 too; when its default port
+            # is taken (another cluster on this machine) it takes a free one: not worth a warning.
+            with dask.config.set(WORKER_CONFIG), warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+                self.cluster = LocalCluster(n_workers=k, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                            dashboard_address=None, silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
         self.startup_seconds = time.perf_counter() - t0
         return self
@@ -246,7 +262,8 @@ def run(plan: dict, model_ref: str, out: str | Path, *, scheduler: str | None = 
     def finished(k, cols, secs):
         store.write(k, table_from_columns(cols))
         outcome.computed.append(k)
-        outcome.work_seconds += secs
+        outcome.work_seconds += secs[0]
+        outcome.work_cpu_seconds += secs[1]
         bar.update(len(cols["index"]))
         if on_chunk is not None:
             on_chunk(k, outcome)

@@ -44,13 +44,18 @@ class Study:
     axes: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)
     n: int = 0                       # default sample count (random types)
-    check: Callable | None = None    # (options: dict) -> None, raises ValueError on a bad option value
+    check: Callable | None = None    # (plan: dict) -> None, raises ValueError on a bad option or axis value
 
 
 def studies_of(kind: str) -> dict[str, Study]:
     if kind not in KIND_MODULES:
         return {}
-    return importlib.import_module(KIND_MODULES[kind]).STUDIES
+    try:
+        return importlib.import_module(KIND_MODULES[kind]).STUDIES
+    except ModuleNotFoundError as e:
+        if e.name != KIND_MODULES[kind]:
+            raise
+        return {}                       # a kind without sweep studies
 
 
 def study_type(kind: str, type_name: str) -> Study:

@@ -150,7 +150,7 @@ def grasp(model_ref: str, plan: dict, start: int, stop: int) -> dict:
             outcome[i] = "contact lost"
         else:
             outcome[i], error[i] = "failed", res.status_text
-    out = {"shape": [str(s) for s in pts["shape"]]}
+    out = {"shape": [plan["model"] if s == "self" else str(s) for s in pts["shape"]]}
     out.update({a: pts[a].astype(float) for a in ("f_d_scale", "damping_scale", "gamma_scale")})
     out.update(cols)
     out["outcome"], out["error"] = outcome, error
@@ -201,7 +201,8 @@ def plot_grasp(table, plan: dict, out: Path, stem: str) -> list:
                               shading="nearest", **kw)
             ax.set_xticks(range(len(aj)), [f"{v:g}" for v in aj]), ax.set_yticks(range(len(ai)), [f"{v:g}" for v in ai])
             ax.set_xlabel(sl_names[1]), ax.set_ylabel(sl_names[0]), ax.grid(False)
-            ax.set_title(f"{grid.axes[0].values[s]}: {title}", fontsize=9)
+            name = grid.axes[0].values[s]
+            ax.set_title(f"{plan['model'] if name == 'self' else name}: {title}", fontsize=9)
             cb = fig.colorbar(m, ax=ax)
             if title == "outcome":
                 cb.set_ticks(range(4), labels=list(OUTCOMES))

@@ -187,8 +187,9 @@ class Cluster:
     """A Dask client: on an existing scheduler (``address``), or on a LocalCluster of ``workers`` processes
     with one thread each, listening on 127.0.0.1 only.  Use as a context manager."""
 
-    def __init__(self, address: str | None = None, workers: int | None = None, timeout: float = 60.0):
-        self.address, self.workers, self.timeout = address, workers, timeout
+    def __init__(self, address: str | None = None, workers: int | None = None, timeout: float = 120.0,
+                 connect_timeout: float = 20.0):
+        self.address, self.workers, self.timeout, self.connect_timeout = address, workers, timeout, connect_timeout
         self.cluster = self.client = None
 
     def __enter__(self):
@@ -197,8 +198,8 @@ class Cluster:
         t0 = time.perf_counter()
         if self.address:
             try:
-                self.client = Client(self.address, timeout=self.timeout)
-            except (OSError, TimeoutError) as e:
+                self.client = Client(self.address, timeout=self.connect_timeout)
+            except (OSError, TimeoutError, ValueError) as e:
                 raise ConnectionError(f"cannot reach the Dask scheduler at {self.address}: {e}") from None
             want = self.workers or 1
             try:

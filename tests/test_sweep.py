@@ -259,3 +259,56 @@ def test_pinching_gain_variant_is_derived_with_scaled_gains(tmp_path):
     ctl = m.metadata["control"]
     assert ctl["f_d"] == 2.0 and ctl["damping"] == [0.003, 0.003] and ctl["gamma"] == [0.001, 0.001]
     assert m.name.startswith("yoshida2010_pinching_g")
+
+
+TOZ = ROOT / "models" / "toz2017_offset_wrist.toml"
+
+
+def test_serial_solution_counts_do_not_depend_on_chunking(tmp_path):
+    decl = {d.name: d for d in declarations(TOZ)}["solution_counts"]
+    runs = [engine.run(engine.make_plan(decl, "toz2017_offset_wrist", TOZ, n=240, chunk=c), "toz2017_offset_wrist",
+                       tmp_path / str(c), in_process=True, progress=False, plots=False) for c in (240, 70)]
+    a, b = runs[0].table, runs[1].table
+    assert a.equals(b) and len(runs[1].computed) == 4
+    s = runs[0].summary
+    assert sum(s["histogram"].values()) == 240 and s["max_position_error"] < 1e-9
+    assert s["generator_found"] >= 0.98 * 240          # the generating joints are among the solutions
+    from runtime.loader import load
+    m = load("toz2017_offset_wrist")
+    q = np.stack([a.column(f"q{j + 1}").to_numpy() for j in range(6)], axis=1)
+    lim = np.array(m.metadata["limits"])
+    assert np.all((q >= lim[:, 0]) & (q <= lim[:, 1])) and np.ptp(q, axis=0).min() > 3    # uniform over limits
+    from runtime.serial.ik_all import AllSolver
+    ik = AllSolver(m)
+    for i in (0, 77, 239):                                                 # counts from single solves
+        assert ik.solve(m.fk_pose(q[i])).count == a.column("count")[i].as_py()
+
+
+def test_serial_reachability_best_manipulability(tmp_path):
+    decl = {d.name: d for d in declarations(TOZ)}["reachability"]
+    plan = engine.make_plan(decl, "toz2017_offset_wrist", TOZ, chunk=20,
+                            grid=["x=100", "y=-120", "z=250:290:3", "orientation=0:7:8"])
+    out = engine.run(plan, "toz2017_offset_wrist", tmp_path, in_process=True, progress=False, plots=False)
+    t = out.table.to_pylist()
+    assert len(t) == 24 and all(r["within_limits"] <= r["count"] for r in t)
+    assert any(r["within_limits"] > 0 for r in t)
+    from runtime.loader import load
+    from runtime.serial.ik_all import AllSolver
+    from runtime.serial.sweep import orientation
+    m = load("toz2017_offset_wrist")
+    ik = AllSolver(m)
+    for r in t[::5]:
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = orientation(r["orientation"], 24), (r["x"], r["y"], r["z"])
+        res = ik.solve(T)
+        ok = res.q[res.within_limits]
+        best = max((abs(np.linalg.det(m.jacobian_geometric(qq))) for qq in ok), default=0.0)
+        assert res.count == r["count"] and best == pytest.approx(r["best_manipulability"], rel=1e-12)
+    assert out.summary["positions"] == 3 and out.summary["orientations"] == 8
+
+
+def test_toz_default_study_is_the_count_distribution(tmp_path):
+    rep = json.loads(run_cli("sweep", "toz2017_offset_wrist", "--n", "50", "--in-process", "--no-progress",
+                             "--out", tmp_path, "--json", check=0).stdout)
+    assert rep["study"] == "solution_counts" and rep["n"] == 50
+    assert sum(rep["summary"]["histogram"].values()) == 50 and Path(rep["plots"][0]).exists()

@@ -187,7 +187,7 @@ def plot_grasp(table, plan: dict, out: Path, stem: str) -> list:
     settle = table.column("settle_time").to_numpy().reshape(shape)
     theta = np.degrees(table.column("final_theta").to_numpy().reshape(shape))
     ns = shape[0]
-    fig, axes = plt.subplots(ns, 3, figsize=(12, 3.4 * ns), squeeze=False)
+    fig, axes = plt.subplots(ns, 3, figsize=(13, 3.8 * ns), squeeze=False, layout="constrained")
     colors = plt.matplotlib.colors.ListedColormap(["tab:green", "tab:olive", "tab:red", "tab:gray"])
     for s in range(ns):
         sl = tuple(s if k == 0 else slice(None) if k in big else 0 for k in range(4))

@@ -111,8 +111,8 @@ def test_grid_points_in_c_order():
 
 
 def test_declarations_are_validated_with_the_line(root):
-    from derive.model import ModelError
-    with pytest.raises(ModelError, match=r"sweep_bad_declarations.toml:11: key 'sweeps\[0\]\.grid\.w'"):
+    from runtime.sweep.registry import DeclarationError
+    with pytest.raises(DeclarationError, match=r"sweep_bad_declarations.toml:11: key 'sweeps\[0\]\.grid\.w'"):
         declarations(root / "tests" / "models" / "sweep_bad_declarations.toml")
     d = declarations(TRUSS)[0]
     assert d.name == "workspace" and d.study.kind == "vgt" and d.grid["x"].values[0] == -24.0
@@ -201,19 +201,30 @@ def test_cli_json_and_errors(tmp_path):
 
 
 
+def test_sweep_of_a_current_model_does_not_import_sympy(tmp_path):
+    code = ("import sys, runtime.cli as c\n"
+            f"assert c.main(['sweep', 'xu2001_triple_octahedron', '--grid', 'x=0', '--grid', 'y=0', '--in-process', "
+            f"'--no-plots', '--no-progress', '--out', {str(tmp_path)!r}]) == 0\n"
+            "assert 'sympy' not in sys.modules and 'derive' not in sys.modules\n")
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, capture_output=True, timeout=600)
+
+
 @pytest.mark.parametrize("args, msg", [
     (["xu2001_triple_octahedron", "--grid", "w=1"], "has the axes"),
     (["xu2001_triple_octahedron", "--n", "5"], "grid study"),
     (["xu2001_triple_octahedron", "--study", "nope"], "declares workspace"),
     (["xu2001_triple_octahedron", "--grid", "x=1:2"], "START:STOP:COUNT"),
-    (["xu2001_triple_octahedron", "--chunk", "0"], "--chunk must be"),
-    (["xu2001_triple_octahedron", "--workers", "0"], "--workers must be"),
+    (["xu2001_triple_octahedron", "--chunk", "0"], "--chunk: expected a whole number"),
+    (["xu2001_triple_octahedron", "--workers", "0"], "--workers: expected a whole number"),
+    (["xu2001_triple_octahedron", "--n", "1e3"], "--n: expected a whole number"),
+    (["tests/models/sweep_bad_declarations.toml"], "sweep_bad_declarations.toml:11: key 'sweeps[0].grid.w'"),
     (["yoshida2010_pinching", "--grid", "shape=xu2001_triple_octahedron"], "not a pinching one"),
     (["yoshida2010_pinching", "--grid", "shape=nosuchmodel"], "no model named"),
     (["yoshida2010_pinching", "--grid", "f_d_scale=0,1"], "factors must be in"),
     (["puma560"], "declares no [[sweeps]]")])
-def test_cli_refuses_bad_input_in_one_line(args, msg, tmp_path, capsys):
+def test_cli_refuses_bad_input_in_one_line(args, msg, tmp_path, capsys, monkeypatch):
     from runtime.cli import main
+    monkeypatch.chdir(ROOT)
     assert main(["sweep", *args, "--in-process", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert msg in err and err.count("\n") == 1, err

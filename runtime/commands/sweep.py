@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..cli import UsageError, emit_json
+from ..cli import UsageError, counted, emit_json, output_dir
 
 
 def add_parser(sub):
@@ -23,13 +23,13 @@ def add_parser(sub):
     p.add_argument("model", metavar="MODEL", help="a model name in models/ or a path to a model file")
     p.add_argument("--study", help="a [[sweeps]] name of the model (default: its first)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--n", type=int, help="number of random samples (random studies)")
+    g.add_argument("--n", type=counted("--n", 1, 10 ** 9), help="number of random samples (random studies)")
     g.add_argument("--grid", action="append", default=[], metavar="AXIS=SPEC",
                    help="replace a grid axis: AXIS=START:STOP:COUNT or AXIS=V1,V2,... (repeatable)")
-    p.add_argument("--seed", type=int, help="random stream (random studies; default: the declaration's)")
-    p.add_argument("--chunk", type=int, help="evaluations per task (default: the declaration's)")
+    p.add_argument("--seed", type=counted("--seed", 0, 2 ** 20 - 1), help="random stream (random studies; default: the declaration's)")
+    p.add_argument("--chunk", type=counted("--chunk", 1, 10 ** 8), help="evaluations per task (default: the declaration's)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per core); with "
+    p.add_argument("--workers", type=counted("--workers", 1, 1024), help="LocalCluster worker processes (default: one per core); with "
                                                 "--scheduler: wait until that many workers are connected")
     p.add_argument("--in-process", action="store_true", help="evaluate the chunks in this process, without Dask")
     p.add_argument("--out", help="folder of the sweep (default out/<model>_<study>)")
@@ -42,23 +42,28 @@ def add_parser(sub):
 
 
 def _declarations(args):
+    from ..freshness import identify
     from ..loader import MODELS, resolve
-    from ..sweep.registry import declarations
+    from ..sweep.registry import DeclarationError, declarations
     model_file = Path(resolve(args.model))
-    decls = declarations(model_file)
-    return model_file, decls, (model_file.stem if model_file.parent.resolve() == MODELS.resolve()
-                               else str(model_file.resolve()))
+    ident = identify(model_file)
+    if ident is None:
+        raise UsageError(f"{model_file}: expected a model file (TOML) with string keys 'name' and 'kind'")
+    try:
+        decls = declarations(model_file)
+    except DeclarationError as e:
+        raise UsageError(str(e)) from None
+    ref = model_file.stem if model_file.parent.resolve() == MODELS.resolve() else str(model_file.resolve())
+    return model_file, decls, ref, ident
 
 
 def run(args) -> int:
-    from derive.model import load_model
     from ..sweep import engine
     from ..sweep.grid import GridError
     from ..sweep.registry import studies_of
     from ..sweep.store import PlanMismatch
 
-    model_file, decls, model_ref = _declarations(args)
-    model = load_model(model_file)
+    model_file, decls, model_ref, model = _declarations(args)
     if args.list:
         rows = [{"name": d.name, "type": d.study.type, "doc": d.study.doc, "n": d.n, "chunk": d.chunk,
                  "axes": {k: list(a.values) if len(a.values) <= 4 else
@@ -80,8 +85,6 @@ def run(args) -> int:
         if args.study not in by_name:
             raise UsageError(f"--study {args.study!r}: {model.name} declares {', '.join(by_name)}")
         decl = by_name[args.study]
-    if args.workers is not None and not 1 <= args.workers <= 1024:
-        raise UsageError(f"--workers must be in [1, 1024], got {args.workers}")
     if args.in_process and (args.scheduler or args.workers):
         raise UsageError("--in-process runs without Dask: no --scheduler or --workers with it")
     try:
@@ -89,7 +92,7 @@ def run(args) -> int:
                                 seed=args.seed)
     except GridError as e:
         raise UsageError(str(e)) from None
-    out = Path(args.out or f"out/{model.name}_{decl.name}")
+    out = output_dir(args.out or f"out/{model.name}_{decl.name}")
     try:
         outcome = engine.run(plan, model_ref, out, scheduler=args.scheduler, workers=args.workers,
                              in_process=args.in_process, restart=args.restart, progress=not args.no_progress,

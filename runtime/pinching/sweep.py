@@ -211,7 +211,7 @@ def plot_grasp(table, plan: dict, out: Path, stem: str) -> list:
 
 
 def check_grasp(plan: dict) -> None:
-    from derive.model import ModelError, load_model
+    from ..freshness import identify
     from ..loader import ModelNotFound, resolve
     options = plan["options"]
     if options["method"] not in ("rk4", "dopri"):
@@ -228,9 +228,10 @@ def check_grasp(plan: dict) -> None:
         if shape == "self":
             continue
         try:
-            kind = load_model(resolve(shape)).kind
-        except (ModelNotFound, ModelError) as e:
+            ident = identify(resolve(shape))
+        except ModelNotFound as e:
             raise ValueError(f"shape {shape!r}: {e}") from None
+        kind = ident.kind if ident else "unreadable"
         if kind != "pinching":
             raise ValueError(f"shape {shape!r} is a {kind} model, not a pinching one")
 

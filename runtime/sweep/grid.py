@@ -8,11 +8,15 @@ which worker ran them, so a sweep gives the same results on any scheduler and an
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 MAX_EVALUATIONS = 10 ** 9        # refuse grids and sample counts beyond this (a typo, not a study)
+MAX_AXIS_POINTS = 10 ** 6
+_DECIMAL = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d{1,3})?$")
+_COUNT = re.compile(r"^\d{1,7}$")
 
 
 class GridError(ValueError):
@@ -31,8 +35,8 @@ class Axis:
 def linspace_axis(name: str, start: float, stop: float, count: int) -> Axis:
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise GridError(f"axis {name}: start and stop must be finite, got {start}, {stop}")
-    if not (isinstance(count, int) and count >= 1):
-        raise GridError(f"axis {name}: count must be an integer >= 1, got {count!r}")
+    if not (isinstance(count, int) and 1 <= count <= MAX_AXIS_POINTS):
+        raise GridError(f"axis {name}: count must be an integer in [1, {MAX_AXIS_POINTS}], got {count!r}")
     if count == 1 and start != stop:
         raise GridError(f"axis {name}: one point needs start == stop, got {start}:{stop}:1")
     return Axis(name, tuple(float(v) for v in np.linspace(start, stop, count)))
@@ -54,15 +58,14 @@ def parse_axis(text: str, categorical: bool = False) -> Axis:
         parts = spec.split(":")
         if len(parts) != 3:
             raise GridError(f"--grid {text!r}: expected START:STOP:COUNT")
-        try:
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-        except ValueError:
-            raise GridError(f"--grid {text!r}: START and STOP must be numbers, COUNT an integer") from None
-        return linspace_axis(name, start, stop, count)
-    try:
-        values = tuple(float(v) for v in spec.split(","))
-    except ValueError:
-        raise GridError(f"--grid {text!r}: expected comma-separated numbers") from None
+        if not (_DECIMAL.match(parts[0].strip()) and _DECIMAL.match(parts[1].strip())
+                and _COUNT.match(parts[2].strip())):
+            raise GridError(f"--grid {text!r}: START and STOP must be decimal numbers, COUNT a whole number")
+        return linspace_axis(name, float(parts[0]), float(parts[1]), int(parts[2]))
+    parts = [v.strip() for v in spec.split(",")]
+    if not all(_DECIMAL.match(v) for v in parts) or len(parts) > MAX_AXIS_POINTS:
+        raise GridError(f"--grid {text!r}: expected comma-separated decimal numbers")
+    values = tuple(float(v) for v in parts)
     if not all(math.isfinite(v) for v in values):
         raise GridError(f"--grid {text!r}: every value must be finite")
     return Axis(name, values)

@@ -20,7 +20,9 @@ Random types take ``n`` and ``seed`` instead of ``grid``.  The first ``[[sweeps]
 from __future__ import annotations
 
 import importlib
+import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable
 
 from .grid import MAX_EVALUATIONS, Axis, Grid, GridError, linspace_axis
@@ -77,6 +79,119 @@ class Declaration:
     seed: int
 
 
+class DeclarationError(ValueError):
+    """A malformed ``[[sweeps]]`` entry: ``str(err)`` names the file, the line, the key and what was expected."""
+
+
+def _locate(text: str, key: str) -> int | None:
+    """The line of a key such as ``sweeps[1].grid.x`` in TOML text (best effort; None if not found): the
+    k-th ``[[sweeps]]`` header, then the sub-table header or assignment of each further segment."""
+    import re
+    segs = re.findall(r"([A-Za-z_][\w-]*)(?:\[(\d+)\])?", key)
+    lines = text.splitlines()
+    start, found, table = 0, None, ""
+    for depth, (name, index) in enumerate(segs):
+        table = f"{table}.{name}" if table else name
+        header = re.compile(rf"^\s*\[\[?\s*{re.escape(table)}\s*\]\]?\s*(#.*)?$")
+        hits = [i for i in range(start, len(lines)) if header.match(lines[i])]
+        if index:
+            if len(hits) <= int(index):
+                return None if found is None else found + 1
+            start = found = hits[int(index)]
+            continue
+        assign = re.compile(rf"(^|[\s{{,]){re.escape(name)}\s*=")
+        for i in range(start, len(lines)):
+            if i > start and re.match(r"^\s*\[\[", lines[i]) and found is not None:
+                break                          # the next entry of the array of tables
+            if assign.search(lines[i]) or header.match(lines[i]):
+                found = start = i
+                break
+        else:
+            return None if found is None else found + 1
+    return None if found is None else found + 1
+
+
+class _Table:
+    """Typed access to a parsed TOML table with located errors (standard library only: the runtime reads
+    sweep declarations without importing derive/ or SymPy)."""
+
+    def __init__(self, display: str, text: str, path: str, data):
+        self.display, self.text, self.path, self.data = display, text, path, data
+
+    def key(self, k) -> str:
+        return f"{self.path}[{k}]" if isinstance(k, int) else (f"{self.path}.{k}" if self.path else k)
+
+    def error(self, k, expected: str, got=None) -> DeclarationError:
+        key = self.key(k)
+        line = _locate(self.text, key)
+        where = f"{self.display}:{line}" if line else self.display
+        tail = "" if got is None else f", got {got!r}"
+        return DeclarationError(f"{where}: key '{key}': expected {expected}{tail}")
+
+    def has(self, k) -> bool:
+        return isinstance(self.data, dict) and k in self.data
+
+    def raw(self, k, default=...):
+        if self.has(k):
+            return self.data[k]
+        if default is ...:
+            raise self.error(k, "this key to be present (it is required)")
+        return default
+
+    def check_keys(self, allowed) -> None:
+        allowed = set(allowed)
+        for k in self.data:
+            if k not in allowed:
+                raise self.error(k, f"one of the known keys {sorted(allowed)}", k)
+
+    def table(self, k, default=...) -> "_Table":
+        v = self.raw(k, {} if default is not ... else ...)
+        if not isinstance(v, dict):
+            raise self.error(k, "a table", v)
+        return _Table(self.display, self.text, self.key(k), v)
+
+    def tables(self, k) -> list:
+        v = self.raw(k)
+        if not isinstance(v, list) or not v or not all(isinstance(x, dict) for x in v):
+            raise self.error(k, "a non-empty array of tables ([[sweeps]])", v)
+        return [_Table(self.display, self.text, f"{self.key(k)}[{i}]", x) for i, x in enumerate(v)]
+
+    def str(self, k, default=..., choices=None) -> str:
+        v = self.raw(k, default)
+        if not isinstance(v, str):
+            raise self.error(k, "a string", v)
+        if choices is not None and v not in choices:
+            raise self.error(k, f"one of {sorted(choices)}", v)
+        return v
+
+    def name(self, k) -> str:
+        v = self.str(k)
+        if not (v.isascii() and v.replace("_", "a").isalnum() and not v[0].isdigit() and len(v) <= 64):
+            raise self.error(k, "a name of letters, digits and _ (not starting with a digit)", v)
+        return v
+
+    def float(self, k, default=...) -> float:
+        v = self.raw(k, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.error(k, "a finite number", v)
+        return float(v)
+
+    def int(self, k, default=..., minimum=None) -> int:
+        v = self.raw(k, default)
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.error(k, "an integer", v)
+        if minimum is not None and v < minimum:
+            raise self.error(k, f"an integer >= {minimum}", v)
+        return v
+
+    def vector(self, k) -> list[float]:
+        v = self.raw(k)
+        if not (isinstance(v, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                            and math.isfinite(x) for x in v)):
+            raise self.error(k, "an array of finite numbers", v)
+        return [float(x) for x in v]
+
+
 def _axis(table, name: str, default: tuple) -> Axis:
     categorical = isinstance(default[0], str)
     v = table.raw(name)
@@ -100,18 +215,27 @@ def _axis(table, name: str, default: tuple) -> Axis:
     try:
         return linspace_axis(name, t.float("from"), t.float("to"), t.int("count", minimum=1))
     except GridError as e:
-        raise t.error("count", str(e)) from None
+        raise t.error("count", str(e).split(": ", 1)[-1]) from None
 
 
 def declarations(model_file) -> list[Declaration]:
-    """The validated ``[[sweeps]]`` of a model file (empty when it has none).  Raises ModelError (located)."""
-    from derive.model import load_model
-    model = load_model(model_file)
-    root = model.root
+    """The validated ``[[sweeps]]`` of a model file (empty when it has none).  Raises DeclarationError (located)."""
+    import tomllib
+    from ..freshness import display_path
+    path = Path(model_file)
+    display = display_path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = tomllib.loads(text)
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError) as e:
+        raise DeclarationError(f"{display}: expected a readable TOML model file ({e})") from None
+    root = _Table(display, text, "", data)
     if not root.has("sweeps"):
         return []
-    kind = model.kind
+    kind = root.str("kind")
     types = studies_of(kind)
+    if not types:
+        raise root.error("sweeps", f"no [[sweeps]]: kind {kind!r} has no sweep study types")
     out, seen = [], set()
     for t in root.tables("sweeps"):
         t.check_keys(["name", "type", "chunk", "grid", "options", "n", "seed"])

@@ -193,7 +193,7 @@ def plot_grasp(table, plan: dict, out: Path, stem: str) -> list:
         sl = tuple(s if k == 0 else slice(None) if k in big else 0 for k in range(4))
         ai, aj = grid.axes[big[0]].values, grid.axes[big[1]].values
         for ax, img, title, kw in ((axes[s, 0], out_codes[sl], "outcome", {"cmap": colors, "vmin": -0.5, "vmax": 3.5}),
-                                   (axes[s, 1], settle[sl], "time to settle [s]", {"cmap": "viridis"}),
+                                   (axes[s, 1], settle[sl], "time to settle [s] (blank: never)", {"cmap": "viridis"}),
                                    (axes[s, 2], theta[sl], "final object angle [deg]", {"cmap": "coolwarm"})):
             if len(ai) == 1 and len(aj) == 1:
                 img = np.asarray(img).reshape(1, 1)

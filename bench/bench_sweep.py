@@ -86,11 +86,13 @@ def bench(name: str, repeats: int, tmp: str) -> dict:
                 if k not in best or out.seconds < best[k].seconds:
                     best[k] = out
         for k, out in best.items():
+            got = out.worker_cpu / (k * out.seconds)     # below 1: the workers waited for a core (other load)
             rows[f"workers_{k}"] = {"seconds": out.seconds, "per_second": n / out.seconds,
-                                    "startup_seconds": clusters[k].startup_seconds, "cpu_overhead": out.cpu_overhead}
+                                    "startup_seconds": clusters[k].startup_seconds, "cpu_overhead": out.cpu_overhead,
+                                    "cpu_per_worker_per_second": got}
             print(f"  LocalCluster {k} worker(s): {out.seconds:.2f} s, {n / out.seconds:.4g} {unit}/s (best of "
                   f"{repeats}; start-up {clusters[k].startup_seconds:.1f} s, not counted); Dask's share of the "
-                  f"workers' CPU {100 * out.cpu_overhead:.2f} %")
+                  f"workers' CPU {100 * out.cpu_overhead:.2f} %; each worker got {100 * got:.0f} % of a core")
         rows["chunk_sweep_2_workers"] = []
         for c in sweep:
             o = timed(plan(name, c), tmp, cluster=c2)

@@ -3,8 +3,8 @@
 ``workspace``: every inverse-kinematics solution (runtime/vgt/solver.py) at each pose of a grid of top-frame
 poses  T = [Rz(rz) Ry(ry) Rx(rx), (x, y, z)]  (lengths in the model's units, angles in rad), recording how
 many of the 128 solutions are real, how many of those are feasible (no actuator of zero length) and the
-largest residual.  Where the solver reports degenerate poses (a self-motion: a continuum of real solutions),
-their flag is recorded too; otherwise the summary says that degenerate poses are not told apart.
+largest residual, and whether the pose is degenerate (a self-motion: a continuum of real solutions, of which
+the solver returns a sample; such poses are counted apart from the histograms).
 """
 from __future__ import annotations
 
@@ -58,7 +58,8 @@ def workspace(model_ref: str, plan: dict, start: int, stop: int) -> dict:
             errors[i] = f"{type(e).__name__}: {e}"[:300]
             continue
         real = res.real
-        counts["complex_count"][i] = res.complex_count
+        # complex_count: solutions of the eliminant with multiplicity; undefined (-1) at a degenerate pose
+        counts["complex_count"][i] = -1 if res.complex_count is None else res.complex_count
         counts["distinct"][i] = len(res.solutions)
         counts["real"][i] = len(real)
         counts["feasible"][i] = sum(bool(s.feasible) for s in real)
@@ -87,10 +88,13 @@ def summarise_workspace(table, plan: dict) -> dict:
     feasible = table.column("feasible").to_numpy()
     errors = [e for e in table.column("error").to_pylist() if e]
     ok = np.array([not e for e in table.column("error").to_pylist()])
+    degenerate = (table.column("degenerate").to_numpy() if "degenerate" in table.column_names
+                  else np.zeros(table.num_rows, bool))
+    generic = ok & ~degenerate          # at a degenerate pose the real solutions are a sample of a continuum
     out = {"poses": table.num_rows, "solved": int(ok.sum()), "errors": len(errors),
            "first_errors": errors[:3],
-           "histogram": _histogram(feasible[ok]),
-           "real_histogram": _histogram(table.column("real").to_numpy()[ok]),
+           "histogram": _histogram(feasible[generic]),
+           "real_histogram": _histogram(table.column("real").to_numpy()[generic]),
            "reachable_poses": int(((feasible > 0) & ok).sum()),
            "reachable_fraction": float(((feasible > 0) & ok).sum() / max(int(ok.sum()), 1)),
            "max_feasible": int(feasible[ok].max()) if ok.any() else 0,
@@ -98,7 +102,9 @@ def summarise_workspace(table, plan: dict) -> dict:
            "max_residual": float(table.column("max_residual").to_numpy()[ok].max()) if ok.any() else 0.0,
            "distinct_above_128": int((table.column("distinct").to_numpy()[ok] > 128).sum())}
     if "degenerate" in table.column_names:
-        out["degenerate_poses"] = int(table.column("degenerate").to_numpy()[ok].sum())
+        out["degenerate_poses"] = int((degenerate & ok).sum())
+        out["degenerate_note"] = ("degenerate poses (a self-motion: a continuum of real solutions) are left out of "
+                                  "the histograms; their real solutions are a sample along the self-motion")
     else:
         out["degenerate_poses"] = None
         out["degenerate_note"] = ("this solver does not tell degenerate (self-motion) poses apart: there the counts "

@@ -35,8 +35,6 @@ def _solution_json(s, vgt):
 def run(args) -> int:
     from ..vgt import solver as vgt
     m = load_kind(args.model, "vgt", "vgt")
-    if args.pose is not None and not args.pose.strip():
-        raise UsageError("--pose: empty; give 16 comma-separated numbers (the 4x4 pose, row-major)")
     given = np.array(floats(args.pose, 16, "--pose (4x4 row-major)") if args.pose is not None
                      else m.metadata["pose"])
     given = given.reshape(4, 4)

@@ -183,6 +183,10 @@ def derive(model: Model) -> Spec:
         "targets": _targets(model),
         "alo": _alo(model),
     }
+    if n == 6 and kinds == {"revolute"}:   # every IK solution: derive/serial_ik6r.py
+        from .serial_ik6r import derive_functions
+        extra, meta["ik_all"] = derive_functions(convention, joints, base, tool)
+        functions += extra
     notes = [f"{convention} DH table baked in ({'alpha_{i-1}, a_{i-1}' if convention == 'modified' else 'alpha_i, a_i'}, d_i, theta_i offset; q adds to theta (revolute) or d (prismatic)):"]
     for i, j in enumerate(joints):
         notes.append(f"  {i + 1}: {j['type']:<9} alpha={j['alpha']}, a={j['a']}, d={j['d']}, theta={j['theta']}, "

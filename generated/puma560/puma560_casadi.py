@@ -372,6 +372,195 @@ def jacobian_geometric():
                        ["q"], ["J"])
 
 
+def ik6r_coefficients():
+    """Raghavan-Roth equations of split (direction -1, shift 5; hidden joint 5): (P0 + Pc cos + Ps sin) X1 = Q X2, lengths divided by the model's largest; layout: joint order J1..J6 (0-based), their signs, the degree, the powers of the spurious factors (1 + x^2) and x. (w[9])->(P[14x27],Q[14x8],layout[15])"""
+    w = ca.SX.sym("w", 9, 1)
+    t0 = ((5000/2159))*w[2]
+    t1 = w[5]*t0
+    t2 = w[3]*w[6]
+    t3 = ((5000/2159))*w[0]
+    t4 = w[4]*w[6]
+    t5 = ((5000/2159))*w[1]
+    t6 = w[0]**2
+    t7 = ((25000000/4661281))*t6
+    t8 = w[1]**2
+    t9 = ((25000000/4661281))*t8
+    t10 = w[2]**2
+    t11 = ((25000000/4661281))*t10
+    t12 = w[3]*w[7]
+    t13 = w[7]*w[4]
+    t14 = w[3]*w[8]
+    t15 = w[5]*t14
+    t16 = w[4]*w[8]
+    t17 = w[5]*t16
+    t18 = -w[6]*w[8]*t0 - t12*t5 + t13*t3 + t15*t3 + t17*t5
+    t19 = w[5]*t12
+    t20 = w[5]*t13
+    t21 = ((5000/2159))*w[7]*w[2]*w[6] + ((5000/2159))*w[0]*w[4]*w[8] - t14*t5 - t19*t3 - t20*t5
+    t22 = t13 + t15
+    t23 = w[4]*w[8] - t19
+    t24 = -w[5]*w[4]*w[8] + t12
+    t25 = -t14 - t20
+    t26 = w[6]*t5
+    t27 = -(5000/2159)*w[3]*w[7]*w[2] + w[8]*t26 + t1*t16
+    t28 = w[7]*t26 + t0*t14 + t1*t13
+    t29 = w[6]*t3
+    t30 = w[8]*t29 + t0*t13 + t1*t14
+    t31 = -w[7]*t29 + ((5000/2159))*w[2]*w[4]*w[8] - t1*t12
+    t32 = ((50000000/4661281))*w[0]
+    t33 = w[1]*t32
+    t34 = w[2]*w[6]
+    t35 = t32*t34
+    t36 = w[8]*t35 + t11*t13 + t11*t15 + t12*t33 - t13*t7 + t13*t9 - t15*t7 + t15*t9 - t17*t33
+    t37 = -w[7]*t35 + t11*t16 - t11*t19 + t14*t33 - t16*t7 + t16*t9 + t19*t7 - t19*t9 + t20*t33
+    t38 = -(25000000/4661281)*w[3]*w[7]*t8 - (25000000/4661281)*w[5]*w[4]*w[8]*t10 - (25000000/4661281)*w[5]*w[4]*w[8]*t6 - (50000000/4661281)*w[1]*w[2]*w[6]*w[8] + t11*t12 + t12*t7 + t13*t33 + t15*t33 + t17*t9
+    t39 = ((50000000/4661281))*w[1]
+    t40 = ((50000000/4661281))*w[3]*w[5]*w[7]*w[0]*w[1] + ((25000000/4661281))*w[3]*w[8]*t8 + ((25000000/4661281))*w[5]*w[7]*w[4]*t8 - w[7]*t34*t39 - t11*t14 - t11*t20 - t14*t7 - t16*t33 - t20*t7
+    t41 = w[5]*w[2]
+    out_P = ca.SX.zeros(14, 27)
+    out_P[0, 12] = -1
+    out_P[0, 13] = (-3001/8636)
+    out_P[0, 14] = (-203/4318)
+    out_P[0, 24] = 1
+    out_P[0, 26] = 1
+    out_P[1, 8] = t1 + t2*t3 + t4*t5
+    out_P[1, 15] = -1
+    out_P[1, 17] = -1
+    out_P[1, 21] = -1
+    out_P[1, 22] = (-3001/8636)
+    out_P[1, 23] = (-203/4318)
+    out_P[2, 1] = 1
+    out_P[2, 4] = (203/4318)
+    out_P[2, 5] = (-3001/8636)
+    out_P[3, 13] = 1
+    out_P[4, 22] = 1
+    out_P[5, 5] = 1
+    out_P[6, 6] = 2
+    out_P[6, 7] = (203/2159)
+    out_P[6, 8] = -t11 - t7 - t9 + (547861/258064)
+    out_P[7, 8] = (-3001/8636)
+    out_P[8, 11] = -1
+    out_P[8, 14] = -1
+    out_P[8, 25] = -1
+    out_P[8, 26] = (-203/4318)
+    out_P[9, 16] = 1
+    out_P[9, 17] = (203/4318)
+    out_P[9, 20] = -1
+    out_P[9, 23] = -1
+    out_P[10, 0] = 1
+    out_P[10, 4] = 1
+    out_P[11, 9] = 2
+    out_P[11, 10] = (203/2159)
+    out_P[11, 12] = (-3001/4318)
+    out_P[11, 13] = (140319827/74580496)
+    out_P[11, 14] = (-609203/18645124)
+    out_P[11, 24] = (3001/4318)
+    out_P[11, 26] = (3001/4318)
+    out_P[12, 15] = (-3001/4318)
+    out_P[12, 17] = (-3001/4318)
+    out_P[12, 18] = 2
+    out_P[12, 19] = (203/2159)
+    out_P[12, 21] = (-3001/4318)
+    out_P[12, 22] = (140319827/74580496)
+    out_P[12, 23] = (-609203/18645124)
+    out_P[13, 1] = (3001/4318)
+    out_P[13, 2] = 2
+    out_P[13, 3] = (203/2159)
+    out_P[13, 4] = (609203/18645124)
+    out_P[13, 5] = (140319827/74580496)
+    out_Q = ca.SX.zeros(14, 8)
+    out_Q[0, 6] = t18
+    out_Q[0, 7] = t21
+    out_Q[2, 6] = t21
+    out_Q[2, 7] = -t18
+    out_Q[3, 0] = t22
+    out_Q[3, 1] = t23
+    out_Q[3, 2] = -t24
+    out_Q[3, 3] = t25
+    out_Q[4, 4] = -t2
+    out_Q[4, 5] = -t4
+    out_Q[5, 0] = t23
+    out_Q[5, 1] = -t22
+    out_Q[5, 2] = t25
+    out_Q[5, 3] = t24
+    out_Q[7, 4] = t3
+    out_Q[7, 5] = t5
+    out_Q[8, 0] = -t27
+    out_Q[8, 1] = t28
+    out_Q[8, 2] = t30
+    out_Q[8, 3] = t31
+    out_Q[9, 4] = -w[5]*t5 + ((5000/2159))*w[2]*w[4]*w[6]
+    out_Q[9, 5] = ((5000/2159))*w[5]*w[0] - t0*t2
+    out_Q[10, 0] = t28
+    out_Q[10, 1] = t27
+    out_Q[10, 2] = t31
+    out_Q[10, 3] = -t30
+    out_Q[11, 0] = t36
+    out_Q[11, 1] = t37
+    out_Q[11, 2] = -t38
+    out_Q[11, 3] = t40
+    out_Q[12, 4] = -t11*t2 + t2*t7 - t2*t9 + t32*t41 + t33*t4
+    out_Q[12, 5] = -t11*t4 + t2*t33 + t39*t41 - t4*t7 + t4*t9
+    out_Q[13, 0] = t37
+    out_Q[13, 1] = -t36
+    out_Q[13, 2] = t40
+    out_Q[13, 3] = t38
+    out_layout = ca.SX.zeros(15, 1)
+    out_layout[1, 0] = 5
+    out_layout[2, 0] = 4
+    out_layout[3, 0] = 3
+    out_layout[4, 0] = 2
+    out_layout[5, 0] = 1
+    out_layout[6, 0] = -1
+    out_layout[7, 0] = -1
+    out_layout[8, 0] = -1
+    out_layout[9, 0] = -1
+    out_layout[10, 0] = -1
+    out_layout[11, 0] = -1
+    out_layout[12, 0] = 8
+    out_layout[13, 0] = 4
+    out_layout[14, 0] = 4
+    return ca.Function("puma560_ik6r_coefficients", [w], [out_P, out_Q, out_layout],
+                       ["w"], ["P", "Q", "layout"])
+
+
+def ik6r_last_joint():
+    """(cos, sin) of joint 2 (up to a positive factor) from the other five and the pose. (q[6],T[4x4])->(cs[2])"""
+    q = ca.SX.sym("q", 6, 1)
+    T = ca.SX.sym("T", 4, 4)
+    t0 = ca.cos(q[2])
+    t1 = ca.cos(q[4])
+    t2 = ca.cos(q[3])
+    t3 = ca.sin(q[2])
+    t4 = ca.sin(q[4])
+    t5 = t3*t4
+    t6 = t0*t1 - t2*t5
+    t7 = ca.cos(q[0])
+    t8 = ca.sin(q[0])
+    t9 = T[0, 2]*t7 + T[1, 2]*t8
+    t10 = t1*t3
+    t11 = t0*t4
+    t12 = -t10 - t11*t2
+    t13 = ca.sin(q[5])
+    t14 = ca.sin(q[3])
+    t15 = t14*t3
+    t16 = ca.cos(q[5])
+    t17 = t10*t2 + t11
+    t18 = -t13*t15 + t16*t17
+    t19 = -t13*t17 - t15*t16
+    t20 = T[0, 0]*t7 + T[1, 0]*t8
+    t21 = t0*t14
+    t22 = t0*t1*t2 - t5
+    t23 = -t13*t21 + t16*t22
+    t24 = T[0, 1]*t7 + T[1, 1]*t8
+    t25 = -t13*t22 - t16*t21
+    out_cs = ca.SX.zeros(2, 1)
+    out_cs[0, 0] = T[2, 2]*t6 + T[2, 0]*t18 + T[2, 1]*t19 + t12*t9 + t20*t23 + t24*t25
+    out_cs[1, 0] = T[2, 2]*t12 + T[2, 0]*t23 + T[2, 1]*t25 - t18*t20 - t19*t24 - t6*t9
+    return ca.Function("puma560_ik6r_last_joint", [q, T], [out_cs],
+                       ["q", "T"], ["cs"])
+
+
 def functions():
     """Every function of the model, by spec name."""
     return {
@@ -385,4 +574,6 @@ def functions():
         "fk_pose": fk_pose(),
         "fk_position": fk_position(),
         "jacobian_geometric": jacobian_geometric(),
+        "ik6r_coefficients": ik6r_coefficients(),
+        "ik6r_last_joint": ik6r_last_joint(),
     }

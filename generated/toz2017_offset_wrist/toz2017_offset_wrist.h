@@ -126,6 +126,28 @@ int toz2017_offset_wrist_fk_position_batch(long mg_n, const double *q, double *p
  */
 int toz2017_offset_wrist_jacobian_geometric(const double *q, double *J);
 int toz2017_offset_wrist_jacobian_geometric_batch(long mg_n, const double *q, double *J);
+/* toz2017_offset_wrist_ik6r_coefficients: Raghavan-Roth equations of split (direction 1, shift 5;
+ * hidden joint 2): (P0 + Pc cos + Ps sin) X1 = Q X2, lengths divided by the model's largest;
+ * layout: joint order J1..J6 (0-based), their signs, the degree, the powers of the spurious
+ * factors (1 + x^2) and x.
+ *   (w[9])->(P[14x27],Q[14x8],layout[15])
+ *   in  w[9]: target pose as position x, y, z [model length] and ZYZ Euler (cos, sin) pairs of
+ *       a, b, g with R = Rz(a) Ry(b) Rz(g)
+ *   out P[378] (14x27): [P0 | Pc | Ps], 14 x 27 (X1 = s4s5 s4c5 c4s5 c4c5 s4 c4 s5 c5 1)
+ *   out Q[112] (14x8): 14 x 8 (X2 = s1s2 s1c2 c1s2 c1c2 s1 c1 s2 c2)
+ *   out layout[15]: constants of the split
+ */
+int toz2017_offset_wrist_ik6r_coefficients(const double *w, double *P, double *Q, double *layout);
+int toz2017_offset_wrist_ik6r_coefficients_batch(long mg_n, const double *w, double *P, double *Q, double *layout);
+/* toz2017_offset_wrist_ik6r_last_joint: (cos, sin) of joint 5 (up to a positive factor) from the
+ * other five and the pose.
+ *   (q[6],T[4x4])->(cs[2])
+ *   in  q[6]: joint angles (the one solved for is not read) [rad]
+ *   in  T[16] (4x4): target pose, 4x4 row-major
+ *   out cs[2]: cos and sin times a positive factor
+ */
+int toz2017_offset_wrist_ik6r_last_joint(const double *q, const double *T, double *cs);
+int toz2017_offset_wrist_ik6r_last_joint_batch(long mg_n, const double *q, const double *T, double *cs);
 /* cdef-end */
 
 #ifdef __cplusplus

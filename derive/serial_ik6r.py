@@ -1,0 +1,402 @@
+"""All inverse-kinematics solutions of a 6R arm: Raghavan–Roth equations, Manocha–Canny elimination.
+
+The chain (either DH convention, offsets, base and tool) is first written as
+``T = C0 Z(q1) C1 Z(q2) ... Z(q6) C6`` with ``Z`` the pure rotation about z and ``C_i`` constant
+transforms.  Closing the loop, ``Z(q1) C1 ... Z(q6) (C6 T^-1 C0) = I``; a *split* reads the loop from
+one of its 6 joints, forwards or backwards (12 splits), naming the joints J1..J6 and the links after them
+L1..L6 (one of them holds the pose).  Then
+
+    Z(J3) L3 Z(J4) L4 Z(J5) L5 = L2^-1 Z(J2)^-1 L1^-1 Z(J1)^-1 L6^-1 Z(J6)^-1
+
+applied to the origin and to e_z (both fixed by Z(J6)^-1) gives a point p and an axis l on each side.
+Raghavan and Roth (1993): the 14 quantities p, l, p.p, p.l, p x l, (p.p) l - 2 (p.l) p stay of degree <= 1
+in (cos, sin) of every joint, so the 14 equations read
+
+    (P0 + Pc cos J3 + Ps sin J3) X1 = Q X2,
+    X1 = [s4 s5, s4 c5, c4 s5, c4 c5, s4, c4, s5, c5, 1],  X2 = [s1 s2, s1 c2, c1 s2, c1 c2, s1, c1, s2, c2]
+
+(indices of J).  P0, Pc, Ps (14x9) and Q (14x8) are polynomials in the pose: these are what the generated C
+computes.  The runtime (runtime/c/serial_ik_all.c) eliminates X2 numerically (the 6 rows of the left null space of
+Q), goes to half-angle tangents and multiplies by x4 (Manocha & Canny 1994): a 12x12 quadratic matrix
+polynomial M(x3) whose determinant is (1 + x3^2)^4 times the degree-16 characteristic polynomial.  The split is
+chosen per model, at derivation, by the conditioning it shows on seeded random poses.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+import numpy as np
+
+from .dh import LINKS
+from .spec import Function, Input, Output
+
+X1_NAMES = ("s4s5", "s4c5", "c4s5", "c4c5", "s4", "c4", "s5", "c5", "1")
+X2_NAMES = ("s1s2", "s1c2", "c1s2", "c1c2", "s1", "c1", "s2", "c2")
+
+
+def _rz(c, s):
+    return sp.Matrix([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def _inv(T: sp.Matrix) -> sp.Matrix:
+    R, p = T[:3, :3], T[:3, 3]
+    out = sp.eye(4)
+    out[:3, :3] = R.T
+    out[:3, 3] = -R.T * p
+    return out
+
+
+def length_scale(joints, base, tool) -> sp.Expr:
+    """The largest length of the chain (exact): lengths are divided by it so the 14 equations are balanced."""
+    vals = [abs(j[k]) for j in joints for k in ("a", "d")] + [abs(x) for M in (base, tool) for x in M[:3, 3]]
+    ell = max(vals, key=lambda v: float(v))
+    return ell if float(ell) > 0 else sp.Integer(1)
+
+
+def canonical(convention: str, joints: list[dict], base: sp.Matrix, tool: sp.Matrix, scale=1) -> list[sp.Matrix]:
+    """[C0, ..., C6] with T = C0 Z(q1) C1 ... Z(q6) C6 (exact), lengths divided by ``scale``."""
+    pre, post = [], []
+    zero = sp.Integer(0)
+    for j in joints:
+        off = _rz(sp.cos(j["theta"]), sp.sin(j["theta"]))
+        if convention == "standard":     # Rz(q + off) Tz(d) Tx(a) Rx(alpha)
+            pre.append(sp.eye(4))
+            post.append(off * LINKS["standard"](j["alpha"], j["a"], j["d"], zero))
+        else:                            # Rx(alpha) Tx(a) Rz(q + off) Tz(d)
+            pre.append(LINKS["modified"](j["alpha"], j["a"], zero, zero) * off)
+            post.append(LINKS["modified"](zero, zero, j["d"], zero))
+    C = [base * pre[0]]
+    for i in range(5):
+        C.append(post[i] * pre[i + 1])
+    C.append(post[5] * tool)
+    for M in C:
+        M[:3, 3] = M[:3, 3] / scale
+    return C
+
+
+def constant_pairs(C: list[sp.Matrix]):
+    """Replace cos/sin of numeric angles that SymPy keeps unevaluated by symbol pairs (exact identities again).
+
+    Returns (C with symbols, [(c, s)], {symbol: value}) for the reduction and the back-substitution."""
+    angles = sorted({a.args[0] for M in C for e in M for a in e.atoms(sp.cos, sp.sin)}, key=sp.default_sort_key)
+    pairs, back, subs = [], {}, {}
+    for k, x in enumerate(angles):
+        c, s = sp.symbols(f"kc{k} ks{k}", real=True)
+        pairs.append((c, s))
+        back[c], back[s] = sp.cos(x), sp.sin(x)
+        subs[sp.cos(x)], subs[sp.sin(x)] = c, s
+    return [M.xreplace(subs) for M in C], pairs, back
+
+
+def pose_symbols(scale=1):
+    """The pose as position (px, py, pz) and ZYZ Euler (cos, sin) pairs: T = Tr(p) Rz(a) Ry(b) Rz(g).
+
+    Exact rotation identities (s^2 + c^2 = 1 per pair) keep the Raghavan–Roth degree cancellations exact in
+    SymPy whichever link of the loop holds the pose.  Returns (symbols, pairs, 4x4 matrix)."""
+    p = sp.symbols("px py pz", real=True)
+    pairs = [sp.symbols(f"c{n} s{n}", real=True) for n in ("a", "b", "g")]
+    (ca, sa), (cb, sb), (cg, sg) = pairs
+    Ry = sp.Matrix([[cb, 0, sb, 0], [0, 1, 0, 0], [-sb, 0, cb, 0], [0, 0, 0, 1]])
+    T = _rz(ca, sa) * Ry * _rz(cg, sg)
+    T[:3, 3] = sp.Matrix(p) / scale
+    return list(p) + [x for pr in pairs for x in pr], pairs, T
+
+
+def _inv_pose(T: sp.Matrix) -> sp.Matrix:
+    return _inv(T)
+
+
+SPLITS = tuple((d, k) for d in (1, -1) for k in range(6))
+
+
+def loop(C: list[sp.Matrix], T: sp.Matrix, direction: int, shift: int):
+    """Joints [(index 0..5, sign)] and links [L1..L6] of the closed loop read from ``shift``."""
+    if direction == 1:
+        J = [(i, 1) for i in range(6)]
+        L = [C[i + 1] for i in range(5)] + [C[6] * _inv_pose(T) * C[0]]
+    else:
+        J = [(5 - i, -1) for i in range(6)]
+        L = [_inv(C[5 - i]) for i in range(5)] + [_inv(C[0]) * T * _inv(C[6])]
+    J = J[shift:] + J[:shift]
+    L = L[shift:] + L[:shift]
+    return J, L
+
+
+class _Ring:
+    """Sparse polynomials over QQ (SymPy's ``ring``) with the reduction s^2 -> 1 - c^2 for each (c, s) pair."""
+
+    def __init__(self, symbols, pairs):
+        self.R, *self.gens = sp.ring(list(symbols), sp.QQ)
+        index = {s: i for i, s in enumerate(symbols)}
+        self.pairs = [(index[c], index[s]) for c, s in pairs]
+        self.symbols = list(symbols)
+
+    def of(self, e):
+        return self.R.from_expr(sp.sympify(e)) if not isinstance(e, type(self.R.zero)) else e
+
+    def reduce(self, p):
+        terms = dict(p)
+        for ic, js in self.pairs:
+            out = {}
+            for m, k in terms.items():
+                e = m[js]
+                if e < 2:
+                    out[m] = out.get(m, 0) + k
+                    continue
+                # s^e = s^(e mod 2) (1 - c^2)^(e // 2)
+                base = list(m)
+                base[js] = e % 2
+                n = e // 2
+                for j in range(n + 1):
+                    mm = list(base)
+                    mm[ic] += 2 * j
+                    cf = k * sp.binomial(n, j) * (-1) ** j
+                    mm = tuple(mm)
+                    out[mm] = out.get(mm, 0) + cf
+            terms = {m: k for m, k in out.items() if k != 0}
+        return self.R.from_dict(terms) if terms else self.R.zero
+
+    def mat(self, M):
+        return [[self.of(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
+
+    def mul(self, A, B):
+        return [[self.reduce(sum((A[i][k] * B[k][j] for k in range(len(B))), self.R.zero))
+                 for j in range(len(B[0]))] for i in range(len(A))]
+
+
+def _rz_ring(c, s, one, zero):
+    return [[c, -s, zero, zero], [s, c, zero, zero], [zero, zero, one, zero], [zero, zero, zero, one]]
+
+
+def equations(C, T, direction, shift, extra_pairs=(), pose=()):
+    """The 14 Raghavan–Roth equations of one split, as (J, P0, Pc, Ps, Q) (SymPy matrices over the pose)."""
+    J, L = loop(C, T, direction, shift)
+    cs = [sp.symbols(f"c{m} s{m}", real=True) for m in range(1, 6)]
+    consts = sorted({x for M in C for e in M for x in e.free_symbols}, key=sp.default_sort_key)
+    symbols = [x for pr in cs for x in pr] + [x for x in pose] + consts
+    pairs = list(cs) + [pr for pr in extra_pairs if pr[0] in symbols]
+    K = _Ring(symbols, pairs)
+    one, zero = K.R.one, K.R.zero
+    g = K.gens
+    Z = [_rz_ring(g[2 * m], g[2 * m + 1], one, zero) for m in range(5)]
+    Zi = [_rz_ring(g[2 * m], -g[2 * m + 1], one, zero) for m in range(5)]
+    Lr = [K.mat(M) for M in L]
+    Li = [K.mat(_inv(M)) for M in L]
+    ML = K.mul(K.mul(K.mul(K.mul(K.mul(Z[2], Lr[2]), Z[3]), Lr[3]), Z[4]), Lr[4])
+    # right side applied to the columns origin and e_z only
+    cols = [[Li[5][i][3], Li[5][i][2]] for i in range(4)]
+    MR = K.mul(Li[1], K.mul(Zi[1], K.mul(Li[0], K.mul(Zi[0], cols))))
+    pL, lL = [ML[i][3] for i in range(3)], [ML[i][2] for i in range(3)]
+    pR, lR = [MR[i][0] for i in range(3)], [MR[i][1] for i in range(3)]
+
+    def quantities(p, l):
+        dot = lambda a, b: K.reduce(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+        pp, pl = dot(p, p), dot(p, l)
+        cross = [K.reduce(p[1] * l[2] - p[2] * l[1]), K.reduce(p[2] * l[0] - p[0] * l[2]),
+                 K.reduce(p[0] * l[1] - p[1] * l[0])]
+        last = [K.reduce(pp * l[i] - 2 * pl * p[i]) for i in range(3)]
+        return list(p) + list(l) + [pp, pl] + cross + last
+
+    left, right = quantities(pL, lL), quantities(pR, lR)
+    x1 = [(7, 9), (7, 8), (6, 9), (6, 8), (7,), (6,), (9,), (8,), ()]     # generator indices of X1's monomials
+    x2 = [(1, 3), (1, 2), (0, 3), (0, 2), (1,), (0,), (3,), (2,)]
+    nj = 10
+    P0, Pc, Ps = sp.zeros(14, 9), sp.zeros(14, 9), sp.zeros(14, 8 + 1)[:, :9]
+    Q = sp.zeros(14, 8)
+    tail = K.symbols[nj:]
+    for r in range(14):
+        eq = left[r] - right[r]
+        for monom, coeff in eq.terms():
+            jm = monom[:nj]
+            rest = sp.Mul(sp.Rational(coeff.numerator, coeff.denominator),
+                          *[x**k for x, k in zip(tail, monom[nj:]) if k])
+            if max(jm) > 1 or any(jm[2 * m] + jm[2 * m + 1] > 1 for m in range(5)):
+                raise ValueError(f"equation {r}: monomial {jm} is not multilinear")
+            idx = tuple(i for i in range(nj) if jm[i])
+            rhs = tuple(i for i in idx if i < 4)
+            lhs = tuple(i for i in idx if i >= 4)
+            if rhs and lhs:
+                raise ValueError(f"equation {r}: mixed monomial {jm}")
+            if rhs:
+                Q[r, x2.index(rhs)] -= rest
+            else:
+                hidden = [i for i in lhs if i in (4, 5)]
+                col = x1.index(tuple(i for i in lhs if i >= 6))
+                target = Pc if hidden == [4] else Ps if hidden == [5] else P0
+                target[r, col] += rest
+    return J, P0, Pc, Ps, Q
+
+
+# ---- the half-angle step and the 12x12 matrix polynomial (mirrors runtime/c/serial_ik_all.c) -------------------
+def half_angle_map() -> np.ndarray:
+    """H[k, 3 i + j]: X1 monomial k times (1 + x4^2)(1 + x5^2) as coefficients of x4^i x5^j."""
+    poly = {"s": (0, 2, 0), "c": (1, 0, -1), "1": (1, 0, 1)}
+    pairs = [("s", "s"), ("s", "c"), ("c", "s"), ("c", "c"), ("s", "1"), ("c", "1"), ("1", "s"), ("1", "c"),
+             ("1", "1")]     # (joint J4, joint J5) factors of X1_NAMES
+    H = np.zeros((9, 9))
+    for k, (a, b) in enumerate(pairs):
+        for i in range(3):
+            for j in range(3):
+                H[k, 3 * i + j] = poly[a][i] * poly[b][j]
+    return H
+
+
+def pose_parameters(T: np.ndarray) -> list[float]:
+    """The 9 inputs of ik6r_coefficients from a 4x4 pose (as runtime/c/serial_ik_all.c computes them)."""
+    R = T[:3, :3]
+    h = np.hypot(R[0, 2], R[1, 2])
+    ca, sa = (R[0, 2] / h, R[1, 2] / h) if h > 0 else (1.0, 0.0)
+    v = np.array([[ca, sa, 0], [-sa, ca, 0], [0, 0, 1]]) @ R
+    sb, cb = v[0, 2], v[2, 2]
+    n = np.hypot(sb, cb)
+    sb, cb = sb / n, cb / n
+    w = np.array([[cb, 0, -sb], [0, 1, 0], [sb, 0, cb]]) @ v
+    cg, sg = w[0, 0], w[1, 0]
+    n = np.hypot(cg, sg)
+    return [T[0, 3], T[1, 3], T[2, 3], ca, sa, cb, sb, cg / n, sg / n]
+
+
+def matrix_polynomial(P0, Pc, Ps, Q, phi=0.0):
+    """(C, B, A) with M(x) = A x^2 + B x + C (12x12), the half-angle of J3 - phi; and Q's singular values."""
+    H = half_angle_map()
+    c, s = np.cos(phi), np.sin(phi)
+    P0, Pc, Ps = P0, Pc * c + Ps * s, -Pc * s + Ps * c
+    U, S, _ = np.linalg.svd(Q)
+    N = U[:, 8:].T
+    S0, Sc, Ss = N @ P0 @ H, N @ Pc @ H, N @ Ps @ H
+    out = []
+    for Cf in (S0 + Sc, 2 * Ss, S0 - Sc):
+        M = np.zeros((12, 12))
+        for r in range(6):
+            for col in range(9):
+                i, j = divmod(col, 3)
+                M[r, col] = Cf[r, col]
+                M[6 + r, 3 * (i + 1) + j] = Cf[r, col]
+        out.append(M)
+    return out, S
+
+
+def det_coefficients(Ms, n=32) -> np.ndarray:
+    """Coefficients (ascending) of det M(x) from n samples on the unit circle (inverse DFT)."""
+    xs = np.exp(1j * np.pi * (2 * np.arange(n) + 1) / n)
+    d = np.array([np.linalg.det(Ms[0] + Ms[1] * x + Ms[2] * x * x) for x in xs])
+    k = np.arange(n)
+    return (np.exp(-1j * np.pi * np.outer(k, 2 * k + 1) / n) @ d / n).real
+
+
+def _structure(a: np.ndarray, tol=1e-9):
+    """(k, m, top): a = (1 + x^2)^k x^m b, b of degree top - 2k - m (numerically: roots within 0.02 of +i, of 0).
+
+    A k-fold root perturbed by rounding splits into k roots at distance ~ eps^(1/k), well inside 0.02 for k <= 4."""
+    scale = np.abs(a).max()
+    nz = np.nonzero(np.abs(a) > tol * scale)[0]
+    lo, top = int(nz.min()), int(nz.max())
+    r = np.roots(a[lo:top + 1][::-1])
+    k = int(np.sum(np.abs(r - 1j) < 0.02))
+    m = lo + int(np.sum(np.abs(r) < 1e-4))
+    return k, m, top
+
+
+def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
+    """Evaluate every split on seeded random poses; the best-conditioned non-degenerate one, with its structure.
+
+    Score: the least of (median over poses of) the smallest singular value of M at a random x relative to its
+    largest (0 when M(x) is singular for every x), the gap to the second-smallest at the true root, and Q's
+    smallest singular value relative to its largest (X2 back-substitution)."""
+    rng = np.random.default_rng(20170517)
+    qs = rng.uniform(-np.pi, np.pi, (samples, 6))
+    xs = rng.normal(size=samples)
+
+    def fk(q):
+        out = Cnum[0].copy()
+        for i in range(6):
+            c, s = np.cos(q[i]), np.sin(q[i])
+            out = out @ np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]) @ Cnum[i + 1]
+        return out
+
+    report = []
+    best = None
+    for d, k in SPLITS:
+        J, P0, Pc, Ps, Q = equations(C_sym, T, d, k, pairs, pose)
+        mats = [M.xreplace(back) for M in (P0, Pc, Ps, Q)]
+        f = sp.lambdify([pose], mats, "numpy")
+        gen, gap, qc, structs = [], [], [], []
+        for q, x in zip(qs, xs):
+            w = pose_parameters(fk(q))
+            P0n, Pcn, Psn, Qn = [np.array(m, dtype=float) for m in f(w)]
+            Ms, S = matrix_polynomial(P0n, Pcn, Psn, Qn)
+            sv = np.linalg.svd(Ms[0] + Ms[1] * x + Ms[2] * x * x, compute_uv=False)
+            j3, sg = J[2]
+            xr = np.tan(sg * q[j3] / 2)
+            sr = np.linalg.svd(Ms[0] + Ms[1] * xr + Ms[2] * xr * xr, compute_uv=False)
+            gen.append(sv[-1] / sv[0])
+            gap.append(sr[-2] / sr[0])
+            qc.append(S[-1] / S[0])
+            if sv[-1] / sv[0] > 1e-10:
+                structs.append(_structure(det_coefficients(Ms)))
+        score = min(np.median(gen), np.median(gap), np.median(qc))
+        if np.median(gen) < 1e-10:
+            score = 0.0
+        entry = {"direction": d, "shift": k, "hidden_joint": J[2][0] + 1, "score": float(f"{score:.3g}")}
+        if structs and score > 0:
+            # the generic structure: fewest spurious factors seen (special poses only add factors)
+            kk = min(s[0] for s in structs)
+            mm = min(s[1] for s in structs)
+            top = max(s[2] for s in structs)
+            entry.update(spurious_1px2=kk, spurious_x=mm, degree=top - 2 * kk - mm)
+        report.append(entry)
+        if score > 0 and (best is None or score > best[0]):
+            best = (score, (d, k), J, (P0, Pc, Ps, Q), entry)
+    return best, report
+
+
+def derive_functions(convention, joints, base, tool):
+    """Spec functions ``ik6r_coefficients`` and ``ik6r_last_joint`` and the manifest entry, or ([], entry) when
+    every split is degenerate (then there is no all-solutions path: the CLI says so)."""
+    ell = length_scale(joints, base, tool)
+    C_sym, cpairs, back = constant_pairs(canonical(convention, joints, base, tool, ell))
+    C_unscaled = canonical(convention, joints, base, tool)
+    Cnum = [np.array(sp.N(M), dtype=float) for M in C_unscaled]
+    w, ppairs, T = pose_symbols(ell)
+    best, report = select_split(C_sym, T, cpairs + ppairs, w, back, Cnum)
+    entry = {"splits": report}
+    if best is None:
+        entry["status"] = "degenerate: every split gives a matrix polynomial singular for all x"
+        return [], entry
+    score, (d, k), J, (P0, Pc, Ps, Q), chosen = best
+    P = sp.Matrix.hstack(P0, Pc, Ps).xreplace(back)
+    Qm = Q.xreplace(back)
+    layout = [j for j, _ in J] + [s for _, s in J] + [chosen["degree"], chosen["spurious_1px2"],
+                                                       chosen["spurious_x"]]
+    entry.update(status="ok", direction=d, shift=k, joints=[j + 1 for j, _ in J], signs=[s for _, s in J],
+                 degree=chosen["degree"], spurious=f"(1 + x^2)^{chosen['spurious_1px2']} x^{chosen['spurious_x']}",
+                 length_scale=float(ell), layout=layout)
+    w_in = Input("w", sp.Matrix(w), "target pose as position x, y, z [model length] and ZYZ Euler (cos, sin) "
+                                    "pairs of a, b, g with R = Rz(a) Ry(b) Rz(g)")
+    f1 = Function(
+        "ik6r_coefficients",
+        f"Raghavan-Roth equations of split (direction {d}, shift {k}; hidden joint {J[2][0] + 1}): "
+        "(P0 + Pc cos + Ps sin) X1 = Q X2, lengths divided by the model's largest; layout: joint order J1..J6 "
+        "(0-based), their signs, the degree, the powers of the spurious factors (1 + x^2) and x.",
+        (w_in,),
+        (Output("P", P, "[P0 | Pc | Ps], 14 x 27 (X1 = s4s5 s4c5 c4s5 c4c5 s4 c4 s5 c5 1)"),
+         Output("Q", Qm, "14 x 8 (X2 = s1s2 s1c2 c1s2 c1c2 s1 c1 s2 c2)"),
+         Output("layout", sp.Matrix([sp.Integer(v) for v in layout]), "constants of the split")))
+    # the joint the 14 equations leave out, from the other five and the pose
+    j6 = J[5][0]
+    q = sp.Matrix(sp.symbols("q1:7", real=True))
+    Tin = sp.Matrix(4, 4, sp.symbols("T0:16", real=True))
+    G = C_unscaled[0]
+    for i in range(j6):
+        G = G * _rz(sp.cos(q[i]), sp.sin(q[i])) * C_unscaled[i + 1]
+    Hm = C_unscaled[j6 + 1]
+    for i in range(j6 + 1, 6):
+        Hm = Hm * _rz(sp.cos(q[i]), sp.sin(q[i])) * C_unscaled[i + 1]
+    Z = (_inv(G) * Tin * _inv(Hm))
+    f2 = Function(
+        "ik6r_last_joint",
+        f"(cos, sin) of joint {j6 + 1} (up to a positive factor) from the other five and the pose.",
+        (Input("q", q, "joint angles (the one solved for is not read)", "rad"),
+         Input("T", Tin, "target pose, 4x4 row-major")),
+        (Output("cs", sp.Matrix([Z[0, 0] + Z[1, 1], Z[1, 0] - Z[0, 1]]), "cos and sin times a positive factor"),))
+    return [f1, f2], entry

@@ -1,0 +1,83 @@
+/* Every inverse-kinematics solution of a 6R arm (kind `serial`, six revolute joints), over generated code.
+ *
+ * derive/serial_ik6r.py writes, per model, `<model>_ik6r_coefficients` (the 14 Raghavan-Roth equations
+ * (P0 + Pc cos + Ps sin) X1 = Q X2 of the split it chose, as functions of the pose) and `<model>_ik6r_last_joint`.
+ * This solver: Householder QR of Q (X2 eliminated: the 6 rows of its left null space, Manocha-Canny), half-angle
+ * tangents and the x4 multiple -> the 12x12 matrix polynomial M(x) = A x^2 + B x + C in the hidden joint's half-angle
+ * tangent (of the angle minus a shift phi, a Moebius change of variable that keeps the hidden joint at pi finite);
+ * det M at points on the unit circle (complex LU; conjugate symmetry halves the work), its coefficients by an
+ * inverse DFT, the spurious factor (1 + x^2)^k x^m the derivation identified divided out; the univariate's roots by
+ * Ehrlich-Aberth; per real root the null vector of M(x) -> the two other hidden-side joints, Q's QR -> two more, the
+ * last one from the pose; Newton polish on the full FK (generated fk_pose_jacobian); de-duplication, limits flag,
+ * sort by distance to a seed.
+ *
+ * Embeddable C99: the caller owns the workspace (MG_SERIAL_IK_ALL_WORK_DOUBLES doubles), no malloc, no mutable
+ * statics, libm only. Outputs are always finite. Units: the model's length unit, radians.
+ */
+#ifndef MG_SERIAL_IK_ALL_H
+#define MG_SERIAL_IK_ALL_H
+
+#include "mg_status.h"
+
+/* cdef-begin */
+enum {
+    MG_SERIAL_IK_ALL_MAX = 16,                 /* real solutions of a 6R arm: at most 16 */
+    MG_SERIAL_IK_ALL_WORK_DOUBLES = 3072       /* workspace size, doubles */
+};
+
+/* result->flags: hard poses reported plainly (several may be set) */
+enum {
+    MG_IK_ALL_REPEATED = 1,     /* two real roots (nearly) coincide: a double root, solutions may merge */
+    MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration (Jacobian rank < 6) */
+    MG_IK_ALL_SHIFTED = 4,      /* a root near infinity (hidden joint near pi at shift 0): solved after a shift */
+    MG_IK_ALL_DEGENERATE = 8,   /* det M vanishes for every x at this pose: a continuum of solutions; the
+                                 * solutions returned are a sample (Newton from the seed and from the roots
+                                 * of a perturbed problem), not the set */
+    MG_IK_ALL_DROPPED = 16      /* a (near-)real root did not polish to a solution (reported, not returned) */
+};
+
+/* Generated kernels (see generated/<model>/<model>.h) */
+typedef int (*mg_ik6r_coefficients_fn)(const double *w, double *P, double *Q, double *layout);
+typedef int (*mg_ik6r_last_joint_fn)(const double *q, const double *T, double *cs);
+typedef int (*mg_ik6r_pose_jacobian_fn)(const double *q, double *T, double *J);
+
+typedef struct {
+    mg_ik6r_coefficients_fn coefficients;     /* required */
+    mg_ik6r_last_joint_fn last_joint;         /* required */
+    mg_ik6r_pose_jacobian_fn fk_pose_jacobian;   /* required: q[6] -> T[16], J[36] (geometric, base frame) */
+    const double *lower;                      /* [6] joint limits, rad; nullable (then no limits) */
+    const double *upper;                      /* [6]; nullable together with lower */
+    double tol;                               /* a solution's position (model units) and orientation (rad)
+                                               * residuals are at most this (<= 0: 1e-10) */
+} mg_serial_ik_all_robot;
+
+typedef struct {
+    double q[6];                 /* joint angles, rad: within the limits when a representative q + 2 pi k is */
+    double position_error;       /* |p(q) - p_target|, model units */
+    double orientation_error;    /* rotation angle of R_target R(q)^T, rad */
+    int within_limits;           /* 1 if lower <= q <= upper on every joint */
+} mg_serial_ik_all_solution;
+
+typedef struct {
+    int status;                  /* MG_OK, MG_E_ARGUMENT (NULL, non-finite or non-rigid pose), MG_E_EVALUATION */
+    int count;                   /* distinct real solutions found (solutions[0..count-1]) */
+    int flags;                   /* MG_IK_ALL_* */
+    int degree;                  /* degree of the univariate solved */
+    int real_roots;              /* (near-)real roots tried */
+    double shift;                /* phi used, rad */
+    mg_serial_ik_all_solution solutions[16];   /* sorted by distance to the seed (wrapped angles) */
+} mg_serial_ik_all_result;
+
+/* All solutions of one pose T[16] (row-major 4x4). q_seed[6] nullable (then zeros): the sort key.
+ * work: MG_SERIAL_IK_ALL_WORK_DOUBLES doubles, not NULL. Returns result->status. */
+int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
+                           double *work, mg_serial_ik_all_result *result);
+
+/* count poses back to back (16 numbers each); q_seeds: count*6 numbers (seed_stride 6), one configuration for
+ * all (seed_stride 0), or NULL. Returns the number of poses solved with status MG_OK. */
+long mg_serial_ik_all_solve_batch(const mg_serial_ik_all_robot *robot, long count, const double *T,
+                                  const double *q_seeds, long seed_stride, double *work,
+                                  mg_serial_ik_all_result *results);
+/* cdef-end */
+
+#endif

@@ -1,0 +1,130 @@
+"""Every inverse-kinematics solution of a 6R arm from Python: runtime/c/serial_ik_all.c over a loaded model's
+generated ``ik6r_coefficients``, ``ik6r_last_joint`` and ``fk_pose_jacobian`` (derive/serial_ik6r.py).
+
+    m = runtime.load("toz2017_offset_wrist")
+    s = runtime.serial.ik_all.AllSolver(m)
+    r = s.solve(T)                      # AllResult: solutions sorted by distance to seed_q, count, flags, seconds
+    rs = s.solve_batch(T_array)         # (N, 4, 4) poses, looped in C; one AllResult per pose
+
+Lengths are in the model's units, angles in radians.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import native
+
+FLAGS = {1: "repeated_root", 2: "singular", 4: "shifted", 8: "degenerate", 16: "dropped_root"}
+
+
+def _ptr(array: np.ndarray, ctype: str = "double[]"):
+    return native.ffi.from_buffer(ctype, array)
+
+
+@dataclass
+class AllResult:
+    q: np.ndarray                  # (count, 6) solutions, nearest the seed first
+    position_error: np.ndarray     # (count,) model units
+    orientation_error: np.ndarray  # (count,) rad
+    within_limits: np.ndarray      # (count,) bool
+    flags: list[str]
+    degree: int
+    real_roots: int
+    seconds: float                 # wall time of the C solve
+    status: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def count(self) -> int:
+        return int(self.q.shape[0])
+
+    def as_dict(self) -> dict:
+        return {"solutions": [{"q": self.q[k].tolist(), "position_error": float(self.position_error[k]),
+                               "orientation_error": float(self.orientation_error[k]),
+                               "within_limits": bool(self.within_limits[k])} for k in range(self.count)],
+                "count": self.count, "seconds": self.seconds, "flags": self.flags, "degree": self.degree}
+
+
+class AllSolver:
+    """All IK solutions for one 6R model (its manifest must carry an ``ik_all`` entry with status ok)."""
+
+    def __init__(self, model, tol: float = 1e-10, lower=None, upper=None):
+        meta = model.metadata
+        info = meta.get("ik_all")
+        if model.manifest.get("kind") != "serial" or info is None:
+            raise ValueError(f"{model.name}: all-solutions IK needs a serial arm of six revolute joints")
+        if info.get("status") != "ok":
+            raise ValueError(f"{model.name}: no all-solutions IK: {info.get('status')}")
+        if not (tol > 0 and np.isfinite(tol)):
+            raise ValueError("tol: a positive number")
+        self.model = model
+        self.info = info
+        limits = np.asarray(meta["limits"], dtype=float).reshape(6, 2)
+        self.lower = np.ascontiguousarray(limits[:, 0] if lower is None else lower, dtype=float)
+        self.upper = np.ascontiguousarray(limits[:, 1] if upper is None else upper, dtype=float)
+        self.lib = native.lib()
+        ffi = native.ffi
+        self._robot = ffi.new("mg_serial_ik_all_robot *")
+        self._robot.coefficients = ffi.cast("mg_ik6r_coefficients_fn", model.fnptr("ik6r_coefficients"))
+        self._robot.last_joint = ffi.cast("mg_ik6r_last_joint_fn", model.fnptr("ik6r_last_joint"))
+        self._robot.fk_pose_jacobian = ffi.cast("mg_ik6r_pose_jacobian_fn", model.fnptr("fk_pose_jacobian"))
+        self._robot.lower = _ptr(self.lower)
+        self._robot.upper = _ptr(self.upper)
+        self._robot.tol = float(tol)
+        self._work = np.zeros(int(self.lib.MG_SERIAL_IK_ALL_WORK_DOUBLES))
+        self._res = ffi.new("mg_serial_ik_all_result *")
+
+    @staticmethod
+    def _convert(res, seconds) -> AllResult:
+        n = int(res.count)
+        sol = res.solutions
+        q = np.array([[sol[k].q[i] for i in range(6)] for k in range(n)]).reshape(n, 6)
+        return AllResult(q, np.array([sol[k].position_error for k in range(n)]),
+                         np.array([sol[k].orientation_error for k in range(n)]),
+                         np.array([bool(sol[k].within_limits) for k in range(n)], dtype=bool),
+                         [name for bit, name in FLAGS.items() if res.flags & bit], int(res.degree),
+                         int(res.real_roots), seconds, int(res.status))
+
+    def _seed(self, seed_q):
+        if seed_q is None:
+            return native.ffi.NULL, None
+        s = np.ascontiguousarray(np.asarray(seed_q, dtype=float).reshape(6))
+        if not np.all(np.isfinite(s)):
+            raise ValueError("seed_q: six finite joint angles")
+        return _ptr(s), s
+
+    def solve(self, pose, seed_q=None) -> AllResult:
+        """All solutions of one (4, 4) pose, sorted by distance to ``seed_q`` (default zeros)."""
+        T = np.ascontiguousarray(np.asarray(pose, dtype=float).reshape(16))
+        sp, keep = self._seed(seed_q)
+        t0 = time.perf_counter()
+        status = self.lib.mg_serial_ik_all_solve(self._robot, _ptr(T), sp, _ptr(self._work), self._res)
+        seconds = time.perf_counter() - t0
+        if status == self.lib.MG_E_ARGUMENT:
+            raise ValueError("invalid pose: must be finite and rigid (orthonormal rotation, last row 0 0 0 1)")
+        if status != self.lib.MG_OK:
+            raise RuntimeError(f"all-solutions IK failed: {native.ffi.string(self.lib.mg_status_text(status)).decode()}")
+        return self._convert(self._res, seconds)
+
+    def solve_batch(self, poses, seed_q=None) -> tuple[list[AllResult], float]:
+        """(N, 4, 4) poses looped in C; returns (results, total seconds of the C loop)."""
+        T = np.ascontiguousarray(np.asarray(poses, dtype=float))
+        if T.ndim != 3 or T.shape[1:] != (4, 4):
+            raise ValueError(f"poses: expected (N, 4, 4), got {T.shape}")
+        count = T.shape[0]
+        stride, seeds = 0, None
+        if seed_q is not None:
+            seeds = np.ascontiguousarray(np.asarray(seed_q, dtype=float))
+            stride = 6 if seeds.ndim == 2 else 0
+            if seeds.size != (count * 6 if stride else 6):
+                raise ValueError("seed_q: (6,) or (N, 6)")
+        res = native.ffi.new("mg_serial_ik_all_result[]", max(count, 1))
+        t0 = time.perf_counter()
+        self.lib.mg_serial_ik_all_solve_batch(self._robot, count, _ptr(T),
+                                              _ptr(seeds) if seeds is not None else native.ffi.NULL, stride,
+                                              _ptr(self._work), res)
+        seconds = time.perf_counter() - t0
+        return [self._convert(res[k], seconds / max(count, 1)) for k in range(count)], seconds

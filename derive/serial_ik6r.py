@@ -350,6 +350,70 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
     return best, report
 
 
+def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
+    """(k, m, degree) of det M(x) = (1 + x^2)^k x^m q(x) in exact rational arithmetic, on ``poses`` random rational
+    poses (ZYZ (cos, sin) pairs from rational half-angle tangents), the fewest factors seen (special poses only add).
+
+    Constant (cos, sin) pairs of generic twists are replaced by rational pairs within 1e-3 of their values (the
+    structure is generic); arms with exact twists (multiples of pi/2, pi/3 ...) are exact as they stand."""
+    from fractions import Fraction
+    from sympy.polys.matrices import DomainMatrix
+
+    rng = np.random.default_rng(seed)
+    x = sp.Symbol("x")
+
+    def rational_pair(t):
+        return (1 - t**2) / (1 + t**2), 2 * t / (1 + t**2)
+
+    H = sp.Matrix(half_angle_map().astype(int).tolist())
+    best = None
+    for _ in range(poses):
+        sub = {}
+        for sym in pose[:3]:
+            sub[sym] = sp.Rational(int(rng.integers(-40, 40)), 17)
+        for c, s in pairs:
+            if c in pose:
+                t = sp.Rational(int(rng.integers(-30, 30)), int(rng.integers(1, 30)))
+            else:       # a constant pair: a rational pair near its value
+                t = sp.Rational(Fraction(float(sp.tan(sp.atan2(back[s], back[c]) / 2))).limit_denominator(1000))
+            sub[c], sub[s] = rational_pair(t)
+        mats = [M.xreplace(sub) for M in (P0, Pc, Ps, Q)]
+        P0n, Pcn, Psn, Qn = mats
+        N = sp.Matrix.hstack(*Qn.T.nullspace()).T
+        if N.rows != 6:
+            return None
+        coef = [(N * P0n + N * Pcn) * H, 2 * N * Psn * H, (N * P0n - N * Pcn) * H]
+
+        def Mx(xv):
+            M = sp.zeros(12, 12)
+            for r in range(6):
+                for col in range(9):
+                    i, j = divmod(col, 3)
+                    v = coef[0][r, col] + coef[1][r, col] * xv + coef[2][r, col] * xv**2
+                    M[r, col] = v
+                    M[6 + r, 3 * (i + 1) + j] = v
+            return M
+        pts = list(range(-12, 13))
+        vals = [sp.Rational(DomainMatrix.from_Matrix(Mx(sp.Integer(p))).convert_to(sp.QQ).det()) for p in pts]
+        d = sp.Poly(sp.interpolate(list(zip(pts, vals)), x), x)
+        if d.is_zero:
+            continue
+        k = 0
+        f = d
+        while True:
+            q, r = sp.div(f, sp.Poly(x**2 + 1, x))
+            if not r.is_zero:
+                break
+            f, k = q, k + 1
+        m = 0
+        while f.eval(0) == 0:
+            f, m = sp.Poly(sp.quo(f, sp.Poly(x, x)), x), m + 1
+        entry = (k, m, f.degree(), d.degree())
+        if best is None or entry[2] < best[2]:
+            best = entry
+    return best
+
+
 def derive_functions(convention, joints, base, tool):
     """Spec functions ``ik6r_coefficients`` and ``ik6r_last_joint`` and the manifest entry, or ([], entry) when
     every split is degenerate (then there is no all-solutions path: the CLI says so)."""
@@ -364,6 +428,9 @@ def derive_functions(convention, joints, base, tool):
         entry["status"] = "degenerate: every split gives a matrix polynomial singular for all x"
         return [], entry
     score, (d, k), J, (P0, Pc, Ps, Q), chosen = best
+    exact = exact_structure(P0, Pc, Ps, Q, w, cpairs + ppairs, back)
+    if exact is not None:   # exact arithmetic overrides the numerical estimate of the structure
+        chosen.update(spurious_1px2=exact[0], spurious_x=exact[1], degree=exact[2], exact=True)
     P = sp.Matrix.hstack(P0, Pc, Ps).xreplace(back)
     Qm = Q.xreplace(back)
     layout = [j for j, _ in J] + [s for _, s in J] + [chosen["degree"], chosen["spurious_1px2"],

@@ -540,12 +540,13 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         cx z = W->roots[i];
         double x, v[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
         int singular = 0, k, t;
-        if (!cx_finite(z) || fabs(z.im) > 1e-4 * (1.0 + z.re * z.re + z.im * z.im)) continue;
+        if (!cx_finite(z) || fabs(z.im) > 1e-3 * (1.0 + z.re * z.re + z.im * z.im)) continue;
         x = z.re;
         result->real_roots++;
-        for (k = 0; k < result->real_roots - 1; k++)
-            if (fabs(W->candx[k] - x) < 1e-6 * (1.0 + fabs(x))) result->flags |= MG_IK_ALL_REPEATED;
-        if (result->real_roots <= MAXDEG) W->candx[result->real_roots - 1] = x;
+        /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
+         * ~eps^(1/k)): its solutions may merge in the back-substitution; say so */
+        for (k = 0; k < nroots; k++)
+            if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 3e-3 * (1.0 + cx_abs(z))) result->flags |= MG_IK_ALL_REPEATED;
         for (r = 0; r < 12; r++)
             for (c = 0; c < 12; c++) {
                 cx e = m_entry(W, r, c, cx_make(x, 0.0), cx_make(x * x, 0.0));

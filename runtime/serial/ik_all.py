@@ -128,3 +128,56 @@ class AllSolver:
                                               _ptr(self._work), res)
         seconds = time.perf_counter() - t0
         return [self._convert(res[k], seconds / max(count, 1)) for k in range(count)], seconds
+
+
+# ---- figures (house style of runtime/plots.py) -------------------------------------------------------------------
+def _frames(model, q):
+    """Joint-frame origins of the arm at q (link transforms), then the tool origin."""
+    T = np.eye(4)
+    pts = [T[:3, 3].copy()]
+    for i in range(6):
+        T = T @ getattr(model, f"link_transform_{i + 1}")(q[i])
+        pts.append(T[:3, 3].copy())
+    pts.append(np.asarray(model.fk_pose(q))[:3, 3])
+    return np.array(pts)
+
+
+def plot_solutions(model, result: AllResult, pose, path, title=None):
+    """Every solution of one pose drawn as an arm configuration (one colour each), the target frame in black."""
+    from ..plots import plt, save
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    cmap = plt.get_cmap("tab20")
+    allp = []
+    for k in range(result.count):
+        P = _frames(model, result.q[k])
+        allp.append(P)
+        ax.plot(P[:, 0], P[:, 1], P[:, 2], "-o", color=cmap(k % 20), lw=2, ms=3,
+                label=f"{k + 1}: q = {np.round(result.q[k], 2).tolist()}" + ("" if result.within_limits[k]
+                                                                             else " (outside limits)"))
+    T = np.asarray(pose)
+    P = np.vstack(allp) if allp else T[None, :3, 3]
+    span = np.ptp(P, axis=0).max() or 1.0
+    for j, c in enumerate(("tab:red", "tab:green", "tab:blue")):
+        ax.quiver(*T[:3, 3], *(0.15 * span * T[:3, j]), color=c, lw=2)
+    unit = model.manifest["units"].get("length", "")
+    ax.set_xlabel(f"x [{unit}]"), ax.set_ylabel(f"y [{unit}]"), ax.set_zlabel(f"z [{unit}]")
+    c, r = (P.max(axis=0) + P.min(axis=0)) / 2, span * 0.55
+    ax.set_xlim(c[0] - r, c[0] + r), ax.set_ylim(c[1] - r, c[1] + r), ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_title(title or f"{model.name}: all {result.count} IK solutions of one pose (target frame at the tip)")
+    ax.legend(loc="upper left", fontsize=6)
+    return save(fig, path)
+
+
+def plot_counts(model, counts, path, title=None):
+    """Histogram of the number of real solutions over poses."""
+    from ..plots import plt, save
+    counts = np.asarray(counts, dtype=int)
+    dist = np.bincount(counts, minlength=17)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.bar(np.arange(len(dist)), dist / max(len(counts), 1), color="tab:blue")
+    ax.set_xlabel("distinct real IK solutions of a pose")
+    ax.set_ylabel("fraction of poses")
+    ax.set_xticks(np.arange(0, len(dist), 2))
+    ax.set_title(title or f"{model.name}: solutions per pose over {len(counts)} random reachable poses")
+    return save(fig, path)

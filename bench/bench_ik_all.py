@@ -1,0 +1,185 @@
+"""All IK solutions of 6R arms (runtime/c/serial_ik_all.c) against one LM full-pose solve (runtime/c/serial_ik.c) in
+the same run, and against the peers that install from the package index: ssik (all solutions, Raghavan-Roth /
+subproblems), ik-geo (general 6R search) and roboticstoolbox-python (one solution, ikine_LM). Per-pose median and p99
+wall times of single calls, ratios to LM and to ours, completeness (the LM solution and ssik's solutions among ours).
+
+    .venv/bin/python bench/bench_ik_all.py [--poses N] [--peer-poses M] [--no-peer] [--json]
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import runtime  # noqa: E402
+from runtime.serial.ik import Solver  # noqa: E402
+from runtime.serial.ik_all import AllSolver  # noqa: E402
+
+ARMS = ["toz2017_offset_wrist", "puma560", "ur5", "kr5", "tests/models/general6r_standard.toml"]
+
+
+def wrapped(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def contains(sols, q, tol=1e-6):
+    return any(np.max(np.abs(wrapped(np.asarray(s) - q))) < tol for s in sols)
+
+
+def stats(times):
+    t = np.asarray(times) * 1e6
+    return {"median_us": float(np.median(t)), "p99_us": float(np.percentile(t, 99))}
+
+
+_installed = {"tried": False}
+
+
+def import_peer(name):
+    """A peer module, installed into this interpreter's environment from bench/requirements-peer.lock if missing."""
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        pass
+    if not _installed["tried"]:
+        _installed["tried"] = True
+        print("installing the benchmark peers (bench/requirements-peer.lock) ...", file=sys.stderr, flush=True)
+        res = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                              "-r", str(ROOT / "bench" / "requirements-peer.lock"),
+                              "-c", str(ROOT / "requirements.lock")], capture_output=True, text=True)
+        if res.returncode != 0:
+            print(f"peer install failed: {res.stderr.strip()[-300:]}", file=sys.stderr)
+    try:
+        importlib.invalidate_caches()
+        return importlib.import_module(name)
+    except Exception as e:    # a peer that does not install or import is skipped, not a failure
+        print(f"skipping the {name} peer: {e}", file=sys.stderr)
+        return None
+
+
+def chain_transforms(m):
+    """[C0..C6] with FK = C0 Rz(q1) C1 ... Rz(q6) C6, from the same model file (derive/serial_ik6r.canonical)."""
+    import sympy as sp
+    from derive import serial, serial_ik6r
+    from derive.model import load_model
+    model = load_model(ROOT / m.manifest["source"], root=ROOT)
+    conv, joints, base, tool, _ = serial.read_chain(model)
+    return [np.array(sp.N(C), dtype=float) for C in serial_ik6r.canonical(conv, joints, base, tool)]
+
+
+def bench_arm(name, n_poses, n_peer, peers, seed=0):
+    m = runtime.load(str(ROOT / name) if "/" in name else name)
+    alls, lm = AllSolver(m), Solver(m)
+    rng = np.random.default_rng(seed)
+    lo, hi = np.asarray(m.metadata["limits"], dtype=float).T
+    qs = rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi), (n_poses, 6))
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    for T in Ts[:20]:                                 # warm-up
+        alls.solve(T), lm.solve(pose=T)
+    t_all, t_lm, counts, complete, lm_in, lm_ok = [], [], [], 0, 0, 0
+    results = []
+    for q, T in zip(qs, Ts):
+        r = alls.solve(T)
+        results.append(r)
+        t_all.append(r.seconds)
+        counts.append(r.count)
+        complete += contains(r.q, q)
+        l = lm.solve(pose=T)
+        t_lm.append(l.seconds)
+        if l.success:
+            lm_ok += 1
+            lm_in += contains(r.q, l.q)
+    batch, secs = alls.solve_batch(Ts)
+    row = {"arm": Path(name).stem, "poses": n_poses, "all": stats(t_all), "lm": stats(t_lm),
+           "batch_mean_us": secs / n_poses * 1e6,
+           "ratio_all_to_lm_median": float(np.median(t_all) / np.median(t_lm)),
+           "generating_found": complete / n_poses, "lm_solution_found": lm_in / max(lm_ok, 1),
+           "counts": np.bincount(counts, minlength=17).tolist(), "degree": results[0].degree}
+    sub = slice(0, min(n_peer, n_poses))
+    C = chain_transforms(m)
+    if peers.get("ssik") is not None:
+        ssik = peers["ssik"]
+        try:
+            arm = ssik.Manipulator.from_transforms(np.array(C))
+            fk_ok = np.allclose(np.asarray(arm.fk(qs[0])), Ts[0], atol=1e-9)
+            ts, same, found = [], 0, 0
+            for q, T, r in zip(qs[sub], Ts[sub], results[sub]):
+                t0 = time.perf_counter()
+                sols = arm.solve(T, respect_limits=False)
+                ts.append(time.perf_counter() - t0)
+                sq = [s.q for s in sols]
+                same += len({tuple(np.round(wrapped(x), 6)) for x in sq}) == r.count
+                found += all(contains(r.q, x, 1e-5) for x in sq)
+            row["ssik"] = {**stats(ts), "fk_agrees": bool(fk_ok), "same_count": same / len(ts),
+                           "ssik_solutions_among_ours": found / len(ts),
+                           "ratio_to_ours_median": float(np.median(ts) / np.median(t_all)),
+                           "solver": str(arm.solver_name) if hasattr(arm, "solver_name") else ""}
+        except Exception as e:     # noqa: BLE001  (a peer failing on an arm is reported, not fatal)
+            row["ssik"] = {"error": f"{type(e).__name__}: {e}"[:200]}
+    if peers.get("ik_geo") is not None:
+        try:
+            ik_geo = peers["ik_geo"]
+            F, H, P = C[0].copy(), [], []
+            origin = np.zeros(3)
+            for i in range(6):
+                H.append(F[:3, 2].tolist())
+                P.append((F[:3, 3] - origin).tolist())
+                origin = F[:3, 3].copy()
+                F = F @ C[i + 1]
+            P.append((F[:3, 3] - origin).tolist())
+            R6 = F[:3, :3]
+            robot = ik_geo.Robot.gen_six_dof(H, P)
+            ts, found = [], 0
+            for q, T, r in zip(qs[sub], Ts[sub], results[sub]):
+                R = T[:3, :3] @ R6.T
+                t0 = time.perf_counter()
+                sols = robot.get_ik(R.tolist(), T[:3, 3].tolist())
+                ts.append(time.perf_counter() - t0)
+                exact = [np.asarray(s[0]) for s in sols if s[1]] if sols and isinstance(sols[0], tuple) else \
+                    [np.asarray(s) for s in sols]
+                found += contains(exact, q, 1e-5)
+            row["ik_geo"] = {**stats(ts), "generating_found": found / len(ts),
+                             "ratio_to_ours_median": float(np.median(ts) / np.median(t_all))}
+        except Exception as e:     # noqa: BLE001
+            row["ik_geo"] = {"error": f"{type(e).__name__}: {e}"[:200]}
+    return row
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--poses", type=int, default=1000)
+    ap.add_argument("--peer-poses", type=int, default=100)
+    ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    peers = {} if args.no_peer else {"ssik": import_peer("ssik"), "ik_geo": import_peer("ik_geo")}
+    rows = [bench_arm(a, args.poses, args.peer_poses, peers) for a in ARMS]
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    print(f"{'arm':24s} {'all med':>8s} {'p99':>8s} {'LM med':>8s} {'all/LM':>7s} {'found':>6s} {'LM in':>6s}"
+          f" {'ssik med':>9s} {'ssik/all':>8s} {'ikgeo med':>9s} {'ikgeo/all':>9s}   [us]")
+    for r in rows:
+        s, g = r.get("ssik", {}), r.get("ik_geo", {})
+        print(f"{r['arm']:24s} {r['all']['median_us']:8.1f} {r['all']['p99_us']:8.1f} {r['lm']['median_us']:8.1f} "
+              f"{r['ratio_all_to_lm_median']:7.2f} {r['generating_found']:6.3f} {r['lm_solution_found']:6.3f} "
+              f"{s.get('median_us', float('nan')):9.1f} {s.get('ratio_to_ours_median', float('nan')):8.1f} "
+              f"{g.get('median_us', float('nan')):9.1f} {g.get('ratio_to_ours_median', float('nan')):9.1f}")
+        for peer in ("ssik", "ik_geo"):
+            if peer in r:
+                print(f"    {peer}: " + ", ".join(f"{k}={v}" for k, v in r[peer].items()
+                                                  if k not in ("median_us", "p99_us")))
+        print(f"    real-solution counts 0..16: {r['counts']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,210 @@
+"""Every IK solution of a 6R arm (derive/serial_ik6r.py -> generated ik6r_* -> runtime/c/serial_ik_all.c through
+runtime/serial/ik_all.py and `mechgen ik --all`): exact degree of the characteristic polynomial, round trips on
+1000 seeded poses per arm (the generating configuration found, every solution's FK residual recomputed here),
+equality with an independent dense multistart search, the Toz count distribution, hard poses, the CLI."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import runtime
+from runtime.serial.ik import Solver
+from runtime.serial.ik_all import AllSolver
+
+from conftest import ROOT, run_cli
+
+TOZ = "toz2017_offset_wrist"
+ARMS = [TOZ, "puma560", "ur5", "kr5", str(ROOT / "tests/models/general6r_standard.toml"),
+        str(ROOT / "tests/models/general6r_modified.toml"), str(ROOT / "tests/models/symmetric6r.toml")]
+N_POSES = 1000
+FK_TOL = 1e-10
+
+
+def wrapped(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def fk_residuals(m, q, T):
+    """Position and orientation residuals of FK(q) against T, computed here (numpy), not by the solver."""
+    F = np.asarray(m.fk_pose(np.atleast_2d(q))).reshape(-1, 4, 4)
+    dp = np.linalg.norm(F[:, :3, 3] - T[:3, 3], axis=1)
+    Rd = np.einsum("ij,nkj->nik", T[:3, :3], F[:, :3, :3])
+    cosang = np.clip((np.trace(Rd, axis1=1, axis2=2) - 1) / 2, -1, 1)
+    # accurate small angles from the skew part
+    skew = np.stack([Rd[:, 2, 1] - Rd[:, 1, 2], Rd[:, 0, 2] - Rd[:, 2, 0], Rd[:, 1, 0] - Rd[:, 0, 1]], axis=1)
+    ang = np.arctan2(np.linalg.norm(skew, axis=1) / 2, cosang)
+    return dp, ang
+
+
+@pytest.fixture(scope="module", params=ARMS, ids=lambda p: Path(p).stem)
+def arm(request):
+    m = runtime.load(request.param)
+    return m, AllSolver(m)
+
+
+def random_configurations(m, count, seed):
+    lo, hi = np.asarray(m.metadata["limits"], dtype=float).T
+    lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
+    return np.random.default_rng(seed).uniform(lo, hi, (count, 6))
+
+
+def test_round_trip_1000_poses(arm):
+    """The generating configuration is among the solutions; every solution reaches the pose to 1e-10."""
+    m, s = arm
+    qs = random_configurations(m, N_POSES, seed=11)
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    results, _ = s.solve_batch(Ts, seed_q=qs)
+    missed, worst = [], 0.0
+    for k, (q, T, r) in enumerate(zip(qs, Ts, results)):
+        assert r.status == 0
+        assert np.all(np.isfinite(r.q))
+        if r.count == 0 or np.min(np.max(np.abs(wrapped(r.q - q)), axis=1)) > 1e-6:
+            missed.append(k)
+            continue
+        # sorted by distance to the seed: the generating configuration comes first
+        assert np.max(np.abs(wrapped(r.q[0] - q))) < 1e-6
+        dp, da = fk_residuals(m, r.q, T)
+        worst = max(worst, dp.max(), da.max())
+        assert np.all(r.position_error <= FK_TOL) and np.all(r.orientation_error <= FK_TOL)
+        # distinct solutions
+        for i in range(r.count):
+            for j in range(i):
+                assert np.max(np.abs(wrapped(r.q[i] - r.q[j]))) > 1e-7
+    assert not missed, f"{len(missed)} of {N_POSES} generating configurations not found (first {missed[:5]})"
+    assert worst <= FK_TOL
+
+
+def multistart(m, lm, T, starts, rng):
+    sols = []
+    for _ in range(starts):
+        r = lm.solve(pose=T, seed_q=rng.uniform(-np.pi, np.pi, 6), max_restarts=0)
+        if r.success:
+            w = wrapped(r.q)
+            if all(np.max(np.abs(wrapped(w - x))) > 1e-6 for x in sols):
+                sols.append(w)
+    return sols
+
+
+def test_equals_dense_multistart(arm):
+    """On a subset, the solution set equals that of 400 LM runs from uniform random starts (an independent search)."""
+    m, s = arm
+    lm = Solver(m, lower=np.full(6, -4 * np.pi), upper=np.full(6, 4 * np.pi))
+    rng = np.random.default_rng(3)
+    for q in random_configurations(m, 12, seed=5):
+        T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+        r = s.solve(T)
+        found = multistart(m, lm, T, 400, rng)
+        mine = [wrapped(x) for x in r.q]
+        for x in found:     # everything the search finds, we have
+            assert any(np.max(np.abs(wrapped(x - y))) < 1e-6 for y in mine), (Path(m.name).stem, x)
+        # and the search (400 starts) finds all of ours on these arms
+        assert len(found) == r.count
+
+
+def test_toz_count_distribution():
+    """Toz arm: real-solution counts over 1000 random poses are even, at most 12 here, and spread over 2..12."""
+    m = runtime.load(TOZ)
+    s = AllSolver(m)
+    qs = random_configurations(m, N_POSES, seed=21)
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    results, _ = s.solve_batch(Ts)
+    counts = np.array([r.count for r in results])
+    assert np.all(counts % 2 == 0) and counts.min() >= 2 and counts.max() <= 16
+    dist = np.bincount(counts, minlength=17)
+    assert np.count_nonzero(dist) >= 5 and counts.max() >= 10, dist
+
+
+def test_exact_degree_toz():
+    """Exact arithmetic (SymPy, rational poses): det M = (1 + x^2)^4 q(x), q of degree 16, for the Toz arm."""
+    from derive import serial, serial_ik6r as K
+    from derive.model import load_model
+    model = load_model(ROOT / "models" / f"{TOZ}.toml", root=ROOT)
+    conv, joints, base, tool, _ = serial.read_chain(model)
+    info = runtime.load(TOZ).metadata["ik_all"]
+    ell = K.length_scale(joints, base, tool)
+    C, cp, back = K.constant_pairs(K.canonical(conv, joints, base, tool, ell))
+    w, pp, T = K.pose_symbols(ell)
+    J, P0, Pc, Ps, Q = K.equations(C, T, info["direction"], info["shift"], cp + pp, w)
+    k, mpow, degree, total = K.exact_structure(P0, Pc, Ps, Q, w, cp + pp, back)
+    assert (k, mpow, degree, total) == (4, 0, 16, 24)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,degree", [("puma560", 8), ("ur5", 8), ("kr5", 8),
+                                         ("tests/models/general6r_standard.toml", 16)])
+def test_exact_degree_special(name, degree):
+    """Fewer where the geometry is special (Pieper arms, parallel axes), 16 for a general chain."""
+    info = runtime.load(name if "/" not in name else str(ROOT / name)).metadata["ik_all"]
+    assert info["degree"] == degree and info["splits"]
+
+
+def test_theta_pi_and_home():
+    """A hidden joint at exactly pi (its half-angle tangent at infinity at shift 0) and the home pose."""
+    m = runtime.load(TOZ)
+    s = AllSolver(m)
+    hidden = m.metadata["ik_all"]["joints"][2] - 1
+    for q in (np.zeros(6), np.full(6, np.pi), np.array([0.3, -0.7, 1.1, 0.4, -0.9, 0.2])):
+        q = q.copy()
+        q[hidden] = np.pi
+        T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+        r = s.solve(T, seed_q=q)
+        assert r.count >= 1
+        assert np.max(np.abs(wrapped(r.q[0] - q))) < 1e-6
+        dp, da = fk_residuals(m, r.q, T)
+        assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+
+
+def test_singular_pose_flagged():
+    """PUMA 560 at its wrist singularity (q5 = 0: a continuum of q4 + q6): flagged, never a plain count."""
+    m = runtime.load("puma560")
+    s = AllSolver(m)
+    q = np.array([0.4, -0.6, 0.5, 0.7, 0.0, -0.3])
+    T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+    r = s.solve(T, seed_q=q)
+    assert r.flags, r.flags
+    assert r.count >= 1
+    dp, da = fk_residuals(m, r.q, T)
+    assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+
+
+def test_bad_input():
+    m = runtime.load(TOZ)
+    s = AllSolver(m)
+    T = np.eye(4)
+    T[0, 0] = np.nan
+    with pytest.raises(ValueError):
+        s.solve(T)
+    with pytest.raises(ValueError):
+        s.solve(np.diag([1.0, 2.0, 1.0, 1.0]))
+
+
+def test_cli_all_json():
+    m = runtime.load(TOZ)
+    q = np.array([0.2, -0.4, 0.9, 0.3, -1.2, 0.5])
+    T = np.asarray(m.fk_pose(q)).reshape(16)
+    res = run_cli("ik", TOZ, "--pose", ",".join(repr(float(v)) for v in T), "--all",
+                  "--seed-q", ",".join(map(str, q)), "--json", check=0)
+    out = json.loads(res.stdout)
+    assert {"solutions", "count", "seconds"} <= set(out)
+    assert out["count"] == len(out["solutions"]) >= 1
+    assert set(out["solutions"][0]) == {"q", "position_error", "orientation_error", "within_limits"}
+    assert np.max(np.abs(wrapped(np.array(out["solutions"][0]["q"]) - q))) < 1e-6
+
+
+def test_cli_poses(tmp_path):
+    m = runtime.load("puma560")
+    qs = random_configurations(m, 5, seed=2)
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    f = tmp_path / "poses.json"
+    f.write_text(json.dumps(Ts.tolist()))
+    out = json.loads(run_cli("ik", "puma560", "--poses", f, "--all", "--json", check=0).stdout)
+    assert len(out["results"]) == 5 and out["median_seconds"] > 0
+    assert all(r["count"] == 8 for r in out["results"])
+    out = json.loads(run_cli("ik", "puma560", "--poses", f, "--json").stdout)
+    assert len(out["results"]) == 5 and "median_seconds" in out and "q" in out["results"][0]
+    f.write_text("[[1, 2]]")
+    assert run_cli("ik", "puma560", "--poses", f, "--all").returncode == 2
+    assert run_cli("ik", "puma560", "--poses", tmp_path / "missing.json").returncode == 2

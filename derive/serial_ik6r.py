@@ -351,7 +351,7 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
 
 
 def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
-    """(k, m, degree) of det M(x) = (1 + x^2)^k x^m q(x) in exact rational arithmetic, on ``poses`` random rational
+    """(k, m, degree, total) of det M(x) = (1 + x^2)^k x^m q(x), exactly (modulo a large prime), on ``poses`` random rational
     poses (ZYZ (cos, sin) pairs from rational half-angle tangents), the fewest factors seen (special poses only add).
 
     Constant (cos, sin) pairs of generic twists are replaced by rational pairs within 1e-3 of their values (the
@@ -378,36 +378,58 @@ def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
                 t = sp.Rational(Fraction(float(sp.tan(sp.atan2(back[s], back[c]) / 2))).limit_denominator(1000))
             sub[c], sub[s] = rational_pair(t)
         mats = [M.xreplace(sub) for M in (P0, Pc, Ps, Q)]
-        P0n, Pcn, Psn, Qn = mats
-        N = sp.Matrix.hstack(*Qn.T.nullspace()).T
-        if N.rows != 6:
-            return None
-        coef = [(N * P0n + N * Pcn) * H, 2 * N * Psn * H, (N * P0n - N * Pcn) * H]
+        # modular arithmetic (prime 2^31 - 1): degrees and factor multiplicities of the rational determinant,
+        # with probability ~ 1 - 24/p (a bad prime only lowers a degree; two poses are taken)
+        from sympy.polys.matrices import DomainMatrix
+        from sympy import GF
+        p = 2147483647
+        F = GF(p)
 
-        def Mx(xv):
-            M = sp.zeros(12, 12)
+        def modp(M):
+            return DomainMatrix([[F(int(sp.numer(e)) * pow(int(sp.denom(e)), -1, p) % p) for e in M.row(i)]
+                                 for i in range(M.rows)], M.shape, F)
+        P0n, Pcn, Psn, Qn = (modp(M) for M in mats)
+        Nn = Qn.transpose().nullspace()
+        if Nn.shape[0] != 6:
+            return None
+        Hn = modp(H)
+        coef = [(Nn * (P0n + Pcn)) * Hn, (Nn * Psn) * Hn * F(2), (Nn * (P0n - Pcn)) * Hn]
+        pts = list(range(25))
+        vals = []
+        for xv in pts:
+            Cx = coef[0] + coef[1] * F(xv) + coef[2] * F(xv * xv)
+            rows = [[F(0)] * 12 for _ in range(12)]
             for r in range(6):
                 for col in range(9):
                     i, j = divmod(col, 3)
-                    v = coef[0][r, col] + coef[1][r, col] * xv + coef[2][r, col] * xv**2
-                    M[r, col] = v
-                    M[6 + r, 3 * (i + 1) + j] = v
-            return M
-        pts = list(range(-12, 13))
-        vals = [sp.Rational(DomainMatrix.from_Matrix(Mx(sp.Integer(p))).convert_to(sp.QQ).det()) for p in pts]
-        d = sp.Poly(sp.interpolate(list(zip(pts, vals)), x), x)
+                    v = Cx[r, col].element
+                    rows[r][col] = v
+                    rows[6 + r][3 * (i + 1) + j] = v
+            vals.append(int(DomainMatrix(rows, (12, 12), F).det()) % p)
+        # Lagrange interpolation mod p (integer arithmetic), coefficients highest first
+        coeffs = [0] * len(pts)
+        for i, (xi, yi) in enumerate(zip(pts, vals)):
+            basis, denom = [1], 1
+            for j, xj in enumerate(pts):
+                if j != i:
+                    basis = [(bc - xj * bp) % p for bc, bp in zip(basis + [0], [0] + basis)]
+                    denom = denom * (xi - xj) % p
+            scale = yi * pow(denom, -1, p) % p
+            coeffs = [(c + scale * b) % p for c, b in zip(coeffs, basis)]
+        d = sp.Poly(coeffs, x, modulus=p)
         if d.is_zero:
             continue
         k = 0
         f = d
-        while True:
-            q, r = sp.div(f, sp.Poly(x**2 + 1, x))
+        one = sp.Poly(x**2 + 1, x, modulus=p)
+        while f.degree() >= 2:
+            q, r = sp.div(f, one)
             if not r.is_zero:
                 break
             f, k = q, k + 1
         m = 0
-        while f.eval(0) == 0:
-            f, m = sp.Poly(sp.quo(f, sp.Poly(x, x)), x), m + 1
+        while f.degree() > 0 and f.eval(0) == 0:
+            f, m = sp.quo(f, sp.Poly(x, x, modulus=p)), m + 1
         entry = (k, m, f.degree(), d.degree())
         if best is None or entry[2] < best[2]:
             best = entry

@@ -22,11 +22,8 @@ typedef struct {
     double Hq[14 * 8];         /* Householder vectors (column j in rows j..13) */
     double beta[8];
     double S[3][6 * 9];        /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 */
-    double E[3][6 * 9];        /* shifted: coefficients of x^0, x^1, x^2 */
-    double coef[MAXDEG + 1];
+    cx coef[MAXDEG + 1];
     double cand[MAXDEG][6];
-    double candx[MAXDEG];
-    cx lu[144];
     cx roots[MAXDEG];
     double M[144];
 } work_t;
@@ -110,19 +107,6 @@ static void householder(work_t *W)
         for (c = 0; c < 8; c++) W->R[8 * i + c] = c < i ? 0.0 : W->Q[8 * i + c];
 }
 
-/* M(x) entry (r, col) of the 12 x 12 polynomial matrix at complex x */
-static cx m_entry(const work_t *W, int r, int col, cx x, cx x2)
-{
-    int rr = r < 6 ? r : r - 6, c = r < 6 ? col : col - 3;
-    if (c < 0 || c > 8) return cx_make(0.0, 0.0);
-    {
-        int k = 6 * 0 + 9 * rr + c;
-        cx v = cx_make(W->E[0][k], 0.0);
-        v = cx_add(v, cx_scale(x, W->E[1][k]));
-        return cx_add(v, cx_scale(x2, W->E[2][k]));
-    }
-}
-
 static cx cx_div(cx a, cx b)
 {
     double d = b.re * b.re + b.im * b.im;
@@ -130,66 +114,76 @@ static cx cx_div(cx a, cx b)
     return cx_make((a.re * b.re + a.im * b.im) / d, (a.im * b.re - a.re * b.im) / d);
 }
 
-/* det M(x), complex LU with partial pivoting */
-static cx det_at(work_t *W, cx x)
+/* N(theta) = S0 + Sc cos + Ss sin in the 12 x 12 layout: rows 0-5 over x4^i x5^j (i <= 2), rows 6-11 the same
+ * equations times x4 (columns shifted by 3) */
+static void build_n(const work_t *W, double c, double s, double *N)
 {
-    cx x2 = cx_mul(x, x), det = cx_make(1.0, 0.0), inv;
-    int r, c, k;
-    for (r = 0; r < 144; r++) W->lu[r] = cx_make(0.0, 0.0);
+    int r, k;
+    memset(N, 0, 144 * sizeof(double));
     for (r = 0; r < 6; r++)
-        for (c = 0; c < 9; c++) {
-            int i = 9 * r + c;
-            cx v = cx_make(W->E[0][i] + x.re * W->E[1][i] + x2.re * W->E[2][i], x.im * W->E[1][i] + x2.im * W->E[2][i]);
-            W->lu[12 * r + c] = v;
-            W->lu[12 * (r + 6) + c + 3] = v;
+        for (k = 0; k < 9; k++) {
+            int i = 9 * r + k;
+            double v = W->S[0][i] + c * W->S[1][i] + s * W->S[2][i];
+            N[12 * r + k] = v;
+            N[12 * (r + 6) + k + 3] = v;
         }
+}
+
+/* det of the real 12 x 12 N (partial pivoting; N is overwritten); *ratio: smallest pivot / largest */
+static double det_real(double *N, double *ratio)
+{
+    double det = 1.0, pmin = HUGE_VAL, pmax = 0.0;
+    int r, c, k;
     for (k = 0; k < 12; k++) {
         int p = k;
-        double best = cx_abs1(W->lu[12 * k + k]);
+        double best = fabs(N[12 * k + k]), inv;
         for (r = k + 1; r < 12; r++)
-            if (cx_abs1(W->lu[12 * r + k]) > best) { best = cx_abs1(W->lu[12 * r + k]); p = r; }
-        if (!(best > 0.0)) return cx_make(0.0, 0.0);
+            if (fabs(N[12 * r + k]) > best) { best = fabs(N[12 * r + k]); p = r; }
+        if (best < pmin) pmin = best;
+        if (best > pmax) pmax = best;
+        if (!(best > 0.0)) { *ratio = 0.0; return 0.0; }
         if (p != k) {
-            for (c = k; c < 12; c++) { cx t = W->lu[12 * k + c]; W->lu[12 * k + c] = W->lu[12 * p + c]; W->lu[12 * p + c] = t; }
-            det = cx_scale(det, -1.0);
+            for (c = k; c < 12; c++) { double t = N[12 * k + c]; N[12 * k + c] = N[12 * p + c]; N[12 * p + c] = t; }
+            det = -det;
         }
-        det = cx_mul(det, W->lu[12 * k + k]);
-        inv = cx_div(cx_make(1.0, 0.0), W->lu[12 * k + k]);
+        det *= N[12 * k + k];
+        inv = 1.0 / N[12 * k + k];
         for (r = k + 1; r < 12; r++) {
-            cx f = cx_mul(W->lu[12 * r + k], inv);
-            if (f.re == 0.0 && f.im == 0.0) continue;
-            for (c = k + 1; c < 12; c++) W->lu[12 * r + c] = cx_sub(W->lu[12 * r + c], cx_mul(f, W->lu[12 * k + c]));
+            double f = N[12 * r + k] * inv;
+            if (f == 0.0) continue;
+            for (c = k + 1; c < 12; c++) N[12 * r + c] -= f * N[12 * k + c];
         }
     }
+    *ratio = pmax > 0.0 ? pmin / pmax : 0.0;
     return det;
 }
 
-/* p(z) / p'(z) for the real polynomial a[0..D] (ascending), through the reversed polynomial when |z| > 1 */
-static cx newton_ratio(int D, const double *a, cx z)
+/* p(z) / p'(z) for the complex polynomial a[0..D] (ascending), through the reversed polynomial when |z| > 1 */
+static cx newton_ratio(int D, const cx *a, cx z)
 {
     int k;
     if (cx_abs(z) <= 1.0) {
-        cx p = cx_make(a[D], 0.0), dp = cx_make(0.0, 0.0);
-        for (k = D - 1; k >= 0; k--) { dp = cx_add(cx_mul(dp, z), p); p = cx_add(cx_mul(p, z), cx_make(a[k], 0.0)); }
+        cx p = a[D], dp = cx_make(0.0, 0.0);
+        for (k = D - 1; k >= 0; k--) { dp = cx_add(cx_mul(dp, z), p); p = cx_add(cx_mul(p, z), a[k]); }
         return cx_div(p, dp);
     } else {
-        cx y = cx_div(cx_make(1.0, 0.0), z), r = cx_make(a[0], 0.0), dr = cx_make(0.0, 0.0), t;
-        for (k = 1; k <= D; k++) { dr = cx_add(cx_mul(dr, y), r); r = cx_add(cx_mul(r, y), cx_make(a[k], 0.0)); }
+        cx y = cx_div(cx_make(1.0, 0.0), z), r = a[0], dr = cx_make(0.0, 0.0), t;
+        for (k = 1; k <= D; k++) { dr = cx_add(cx_mul(dr, y), r); r = cx_add(cx_mul(r, y), a[k]); }
+        if (r.re == 0.0 && r.im == 0.0) return cx_make(0.0, 0.0);
         /* p/p' = z / (D - y r'(y)/r(y)) */
         t = cx_sub(cx_make((double)D, 0.0), cx_mul(y, cx_div(dr, r)));
-        if (r.re == 0.0 && r.im == 0.0) return cx_make(0.0, 0.0);
         return cx_div(z, t);
     }
 }
 
 /* Ehrlich-Aberth simultaneous iteration on a[0..D], a[D] != 0; a root stops moving once its correction is
  * below 1e-13 of its size (the Newton polish on the FK equations does the rest) */
-static void aberth(int D, const double *a, cx *z)
+static void aberth(int D, const cx *a, cx *z)
 {
     int k, j, it, done[MAXDEG], hull[MAXDEG + 1], nh = 0, placed = 0;
     double la[MAXDEG + 1];
     /* starting points from the Newton polygon of log|a_k| (Bini 1996): one circle per edge of the upper hull */
-    for (k = 0; k <= D; k++) la[k] = a[k] != 0.0 ? log(fabs(a[k])) : -1e30;
+    for (k = 0; k <= D; k++) la[k] = cx_abs(a[k]) > 0.0 ? log(cx_abs(a[k])) : -1e30;
     for (k = 0; k <= D; k++) {
         if (la[k] < -1e29) continue;
         while (nh >= 2) {
@@ -229,32 +223,74 @@ static void aberth(int D, const double *a, cx *z)
     }
 }
 
-/* null vector of the real 12 x 12 M (complete pivoting); v[12] */
-static void null_vector(double *M, double *v)
+/* Null vectors of the real 12 x 12 M by Gaussian elimination with complete pivoting. Returns 1 with the
+ * monomial vector in v1, or 2 when the null space is two-dimensional (two solutions share the hidden angle: a
+ * double root): then the two monomial vectors v1 + t v2 (rank-one structure x4^i x5^j: u_a u_c = u_b^2 along x4 or
+ * x5, a quadratic in t) are returned in v1 and v2. */
+static int null_vectors(double *M, double *v1, double *v2, double dim2)
 {
-    int perm_r[12], perm_c[12], k, r, c;
-    for (k = 0; k < 12; k++) { perm_r[k] = k; perm_c[k] = k; }
+    int pr[12], pc[12], k, r, c, dim = 1, rank;
+    double piv0 = 0.0;
+    for (k = 0; k < 12; k++) { pr[k] = k; pc[k] = k; }
     for (k = 0; k < 11; k++) {
-        int pr = k, pc = k;
+        int br = k, bc = k;
         double best = -1.0;
         for (r = k; r < 12; r++)
             for (c = k; c < 12; c++)
-                if (fabs(M[12 * perm_r[r] + perm_c[c]]) > best) { best = fabs(M[12 * perm_r[r] + perm_c[c]]); pr = r; pc = c; }
-        { int t = perm_r[k]; perm_r[k] = perm_r[pr]; perm_r[pr] = t; }
-        { int t = perm_c[k]; perm_c[k] = perm_c[pc]; perm_c[pc] = t; }
+                if (fabs(M[12 * pr[r] + pc[c]]) > best) { best = fabs(M[12 * pr[r] + pc[c]]); br = r; bc = c; }
+        { int t = pr[k]; pr[k] = pr[br]; pr[br] = t; }
+        { int t = pc[k]; pc[k] = pc[bc]; pc[bc] = t; }
+        if (k == 0) piv0 = best;
+        if (k == 10 && best < dim2 * piv0) { dim = 2; break; }
         if (!(best > 0.0)) break;
         for (r = k + 1; r < 12; r++) {
-            double f = M[12 * perm_r[r] + perm_c[k]] / M[12 * perm_r[k] + perm_c[k]];
-            for (c = k; c < 12; c++) M[12 * perm_r[r] + perm_c[c]] -= f * M[12 * perm_r[k] + perm_c[c]];
+            double f = M[12 * pr[r] + pc[k]] / M[12 * pr[k] + pc[k]];
+            for (c = k; c < 12; c++) M[12 * pr[r] + pc[c]] -= f * M[12 * pr[k] + pc[c]];
         }
     }
-    memset(v, 0, 12 * sizeof(double));
-    v[perm_c[11]] = 1.0;
-    for (k = 10; k >= 0; k--) {
-        double s = 0.0, piv = M[12 * perm_r[k] + perm_c[k]];
-        for (c = k + 1; c < 12; c++) s += M[12 * perm_r[k] + perm_c[c]] * v[perm_c[c]];
-        v[perm_c[k]] = piv != 0.0 ? -s / piv : 0.0;
+    rank = 12 - dim;
+    for (c = 0; c < dim; c++) {
+        double *v = c == 0 ? v1 : v2;
+        memset(v, 0, 12 * sizeof(double));
+        v[pc[rank + c]] = 1.0;
+        for (k = rank - 1; k >= 0; k--) {
+            double s = 0.0, piv = M[12 * pr[k] + pc[k]];
+            for (r = k + 1; r < 12; r++) s += M[12 * pr[k] + pc[r]] * v[pc[r]];
+            v[pc[k]] = piv != 0.0 ? -s / piv : 0.0;
+        }
     }
+    if (dim == 2) {
+        double bestw = -1.0, A = 0.0, B = 0.0, C = 0.0, n1 = 0.0, n2 = 0.0, disc, t1, t2, u[12];
+        int i, j, d;
+        for (k = 0; k < 12; k++) { n1 += v1[k] * v1[k]; n2 += v2[k] * v2[k]; }
+        n1 = sqrt(n1); n2 = sqrt(n2);
+        for (k = 0; k < 12; k++) { v1[k] /= n1; v2[k] /= n2; }
+        for (d = 0; d < 2; d++)              /* along x4 (step 3, i <= 1) or x5 (step 1, j == 0) */
+            for (i = 0; i < 12; i++) {
+                int st = d == 0 ? 3 : 1, a0 = i, b0 = i + st, c0 = i + 2 * st;
+                double Aa, Bb, Cc, wgt;
+                if (d == 0 && i / 3 > 1) continue;
+                if (d == 1 && i % 3 != 0) continue;
+                Aa = v2[a0] * v2[c0] - v2[b0] * v2[b0];
+                Bb = v1[a0] * v2[c0] + v2[a0] * v1[c0] - 2.0 * v1[b0] * v2[b0];
+                Cc = v1[a0] * v1[c0] - v1[b0] * v1[b0];
+                wgt = fabs(Aa) + fabs(Bb) + fabs(Cc);
+                if (wgt > bestw) { bestw = wgt; A = Aa; B = Bb; C = Cc; }
+            }
+        (void)j;
+        disc = B * B - 4.0 * A * C;
+        if (disc < 0.0) disc = 0.0;        /* (nearly) equal: the two solutions coincide */
+        if (fabs(A) > 1e-12 * (fabs(B) + fabs(C))) {
+            double qq = -0.5 * (B + (B >= 0 ? sqrt(disc) : -sqrt(disc)));
+            t1 = qq / A;
+            t2 = qq != 0.0 ? C / qq : t1;
+            for (k = 0; k < 12; k++) { u[k] = v1[k] + t1 * v2[k]; v2[k] = v1[k] + t2 * v2[k]; v1[k] = u[k]; }
+        } else {                           /* one root at t = infinity: v2 itself */
+            t1 = fabs(B) > 0.0 ? -C / B : 0.0;
+            for (k = 0; k < 12; k++) v1[k] = v1[k] + t1 * v2[k];
+        }
+    }
+    return dim;
 }
 
 /* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs` */
@@ -430,35 +466,26 @@ static void sort_by_seed(mg_serial_ik_all_result *res, const double *seed)
         }
 }
 
-/* build E (coefficients of x^0, x^1, x^2, rows scaled) from S for the shift phi */
-static void shifted(work_t *W, double phi)
+/* scale each of the 6 eliminated equations to unit largest coefficient (det N changes by a constant) */
+static void scale_rows(work_t *W)
 {
-    double c = cos(phi), s = sin(phi);
-    int r, k;
+    int r, k, t;
     for (r = 0; r < 6; r++) {
         double big = 0.0;
-        for (k = 0; k < 9; k++) {
-            int i = 9 * r + k;
-            double s0 = W->S[0][i], sc = c * W->S[1][i] + s * W->S[2][i], ss = -s * W->S[1][i] + c * W->S[2][i];
-            W->E[0][i] = s0 + sc;
-            W->E[1][i] = 2.0 * ss;
-            W->E[2][i] = s0 - sc;
-            if (fabs(W->E[0][i]) > big) big = fabs(W->E[0][i]);
-            if (fabs(W->E[1][i]) > big) big = fabs(W->E[1][i]);
-            if (fabs(W->E[2][i]) > big) big = fabs(W->E[2][i]);
-        }
+        for (t = 0; t < 3; t++)
+            for (k = 0; k < 9; k++) if (fabs(W->S[t][9 * r + k]) > big) big = fabs(W->S[t][9 * r + k]);
         if (big > 0.0)
-            for (k = 0; k < 9; k++) { W->E[0][9 * r + k] /= big; W->E[1][9 * r + k] /= big; W->E[2][9 * r + k] /= big; }
+            for (t = 0; t < 3; t++)
+                for (k = 0; k < 9; k++) W->S[t][9 * r + k] /= big;
     }
 }
 
 int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
                            double *work, mg_serial_ik_all_result *result)
 {
-    static const double SHIFTS[4] = {0.2913, -1.1742, 2.0368, 0.8391};
     work_t *W = (work_t *)work;
     double w[9], tol;
-    int jn[6], sg[6], D, kk, mm, drop, i, r, c, attempt, n, nroots = 0;
+    int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0;
     if (!result) return MG_E_ARGUMENT;
     memset(result, 0, sizeof *result);
     result->status = MG_E_ARGUMENT;
@@ -495,67 +522,72 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
                 W->S[t][9 * r + c] = s;
             }
         }
-    n = 4 * ((D + 4) / 4);     /* >= D + 1, a multiple of 4: no sample at +-i */
-    for (attempt = 0; attempt < 4; attempt++) {
+    scale_rows(W);
+    /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
+     * z = 1 (m: x^m, hidden angle 0) and z = -1 (drop: x at infinity, angle pi); R = P / ((z-1)^m (z+1)^drop)
+     * has degree D, its roots on the unit circle are the real solutions. Samples at real angles: real LU. */
+    n = D + 1 + ((D + 1) % 2);
+    {
         cx d[MAXSAMP];
-        double big = 0.0, lead, t0 = tan(-0.5 * SHIFTS[attempt]), tinf = 1.0 / tan(0.5 * SHIFTS[attempt]);
-        int j;
-        result->shift = SHIFTS[attempt];
-        shifted(W, SHIFTS[attempt]);
-        for (j = 0; j < n / 2; j++) {
-            double ang = MG_PI_ * (2 * j + 1) / n;
-            cx x = cx_make(cos(ang), sin(ang)), sp = cx_make(1.0, 0.0), one_x2 = cx_add(cx_make(1.0, 0.0), cx_mul(x, x));
-            for (i = 0; i < kk; i++) sp = cx_mul(sp, one_x2);
-            /* the spurious roots at hidden angle 0 and pi, moved by the shift to x = t0 and x = tinf */
-            for (i = 0; i < mm; i++) sp = cx_mul(sp, cx_sub(x, cx_make(t0, 0.0)));
-            for (i = 0; i < drop; i++) sp = cx_mul(sp, cx_sub(x, cx_make(tinf, 0.0)));
-            d[j] = cx_div(det_at(W, x), sp);
-            d[n - 1 - j] = cx_make(d[j].re, -d[j].im);
+        double big = 0.0, hada = 0.0;
+        int j, lo, hi;
+        for (j = 0; j < n; j++) {
+            double th = 2.0 * MG_PI_ * (j + 0.5) / n, c = cos(th), s = sin(th), det, ratio;
+            cx z = cx_make(c, s), f = cx_make(1.0, 0.0), zm1 = cx_make(c - 1.0, s), zp1 = cx_make(c + 1.0, s);
+            build_n(W, c, s, W->M);
+            det = det_real(W->M, &ratio);
+            for (i = 0; i < 12 - kk; i++) f = cx_mul(f, z);
+            for (i = 0; i < mm; i++) f = cx_div(f, zm1);
+            for (i = 0; i < drop; i++) f = cx_div(f, zp1);
+            d[j] = cx_scale(f, det);
+            if (ratio > hada) hada = ratio;
         }
-        for (j = 0; j <= D; j++) W->coef[j] = 0.0;
-        for (j = 0; j < n / 2; j++) {   /* a_m = (2/n) sum_{k < n/2} Re(d_k conj(x_k)^m) (conjugate symmetry) */
-            double ang = MG_PI_ * (2 * j + 1) / n;
-            cx om = cx_make(cos(ang), -sin(ang)), zp = cx_make(1.0, 0.0);
-            int m;
-            for (m = 0; m <= D; m++) {
-                W->coef[m] += d[j].re * zp.re - d[j].im * zp.im;
-                zp = cx_mul(zp, om);
+        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_j R(z_j) z_j^(-l) */
+            cx acc = cx_make(0.0, 0.0);
+            int k;
+            for (k = 0; k < n; k++) {
+                double ang = -2.0 * MG_PI_ * (double)j * (k + 0.5) / n;
+                acc = cx_add(acc, cx_mul(d[k], cx_make(cos(ang), sin(ang))));
+            }
+            W->coef[j] = cx_scale(acc, 1.0 / n);
+            if (cx_abs(W->coef[j]) > big) big = cx_abs(W->coef[j]);
+        }
+        /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
+         * largest stays at rounding level on every sample */
+        if (!(hada > 1e-11)) {
+            result->flags |= MG_IK_ALL_DEGENERATE;
+        } else {
+            lo = 0;
+            hi = D;
+            while (hi > 0 && cx_abs(W->coef[hi]) <= 1e-14 * big) hi--;
+            while (lo < hi && cx_abs(W->coef[lo]) <= 1e-14 * big) lo++;
+            if (hi > lo) {
+                aberth(hi - lo, W->coef + lo, W->roots);
+                nroots = hi - lo;
             }
         }
-        for (j = 0; j <= D; j++) {
-            W->coef[j] *= 2.0 / n;
-            if (fabs(W->coef[j]) > big) big = fabs(W->coef[j]);
-        }
-        lead = fabs(W->coef[D]);
-        if (!(big > 1e-200)) { result->flags |= MG_IK_ALL_DEGENERATE; break; }
-        if (lead > 1e-9 * big) break;
-        result->flags |= MG_IK_ALL_SHIFTED;
-    }
-    if (!(result->flags & MG_IK_ALL_DEGENERATE) && fabs(W->coef[D]) > 0.0) {
-        aberth(D, W->coef, W->roots);
-        nroots = D;
     }
     result->count = 0;
     for (i = 0; i < nroots; i++) {
         cx z = W->roots[i];
-        double x, v[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
-        int singular = 0, k, t;
-        if (!cx_finite(z) || fabs(z.im) > 1e-3 * (1.0 + z.re * z.re + z.im * z.im)) continue;
-        x = z.re;
+        double v[12], v2[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
+        int k, t, nv, vi, cluster;
+        if (!cx_finite(z) || fabs(cx_abs(z) - 1.0) > 2e-3) continue;
         result->real_roots++;
         /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
          * ~eps^(1/k)): its solutions may merge in the back-substitution; say so */
+        cluster = 0;
         for (k = 0; k < nroots; k++)
-            if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 3e-3 * (1.0 + cx_abs(z))) result->flags |= MG_IK_ALL_REPEATED;
-        for (r = 0; r < 12; r++)
-            for (c = 0; c < 12; c++) {
-                cx e = m_entry(W, r, c, cx_make(x, 0.0), cx_make(x * x, 0.0));
-                W->M[12 * r + c] = e.re;
-            }
-        null_vector(W->M, v);
-        th[2] = wrap(2.0 * atan(x) + result->shift);
-        th[3] = half_angle(v, 3);
-        th[4] = half_angle(v, 1);
+            if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 2e-3) cluster = 1;
+        th[2] = atan2(z.im, z.re);
+        build_n(W, cos(th[2]), sin(th[2]), W->M);
+        nv = null_vectors(W->M, v, v2, cluster ? 1e-3 : 1e-7);
+        if (nv == 2) result->flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
+        for (vi = 0; vi < nv; vi++) {
+        const double *u = vi == 0 ? v : v2;
+        int singular = 0;
+        th[3] = half_angle(u, 3);
+        th[4] = half_angle(u, 1);
         {
             double s4 = sin(th[3]), c4 = cos(th[3]), s5 = sin(th[4]), c5 = cos(th[4]);
             X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
@@ -585,6 +617,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
             add_solution(robot, result, q, pe, oe);
         } else {
             result->flags |= MG_IK_ALL_DROPPED;
+        }
         }
     }
     if (result->flags & MG_IK_ALL_DEGENERATE) {

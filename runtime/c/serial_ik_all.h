@@ -3,13 +3,15 @@
  * derive/serial_ik6r.py writes, per model, `<model>_ik6r_coefficients` (the 14 Raghavan-Roth equations
  * (P0 + Pc cos + Ps sin) X1 = Q X2 of the split it chose, as functions of the pose) and `<model>_ik6r_last_joint`.
  * This solver: Householder QR of Q (X2 eliminated: the 6 rows of its left null space, Manocha-Canny), half-angle
- * tangents and the x4 multiple -> the 12x12 matrix polynomial M(x) = A x^2 + B x + C in the hidden joint's half-angle
- * tangent (of the angle minus a shift phi, a Moebius change of variable that keeps the hidden joint at pi finite);
- * det M at points on the unit circle (complex LU; conjugate symmetry halves the work), its coefficients by an
- * inverse DFT, the spurious factor (1 + x^2)^k x^m the derivation identified divided out; the univariate's roots by
- * Ehrlich-Aberth; per real root the null vector of M(x) -> the two other hidden-side joints, Q's QR -> two more, the
- * last one from the pose; Newton polish on the full FK (generated fk_pose_jacobian); de-duplication, limits flag,
- * sort by distance to a seed.
+ * tangents of the two other hidden-side joints and the x4 multiple -> the 12 x 12 matrix N(theta) = S0 + Sc cos
+ * theta + Ss sin theta of the hidden joint's angle; det N at n >= D + 1 equispaced real angles (real LU), times
+ * z^(12-k) with z = e^(i theta) and divided by the spurious factors the derivation identified exactly ((z - 1)^m for
+ * x^m, (z + 1)^drop for roots at x = infinity; (1 + x^2)^k is the trigonometric degree 12 - k), an inverse DFT
+ * (orthogonal, well conditioned) gives the degree-D polynomial R(z) whose roots on the unit circle are the real
+ * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth; per real root the null vector
+ * of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one structure) -> the
+ * two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the full FK (generated
+ * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed.
  *
  * Embeddable C99: the caller owns the workspace (MG_SERIAL_IK_ALL_WORK_DOUBLES doubles), no malloc, no mutable
  * statics, libm only. Outputs are always finite. Units: the model's length unit, radians.
@@ -27,9 +29,10 @@ enum {
 
 /* result->flags: hard poses reported plainly (several may be set) */
 enum {
-    MG_IK_ALL_REPEATED = 1,     /* two real roots (nearly) coincide: a double root, solutions may merge */
+    MG_IK_ALL_REPEATED = 1,     /* a multiple root: M is (nearly) singular of corank >= 2 at a real root, two or
+                                 * more solutions share the hidden angle; both of a pair are recovered, a higher
+                                 * multiplicity may lose some */
     MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration (Jacobian rank < 6) */
-    MG_IK_ALL_SHIFTED = 4,      /* a root near infinity (hidden joint near pi at shift 0): solved after a shift */
     MG_IK_ALL_DEGENERATE = 8,   /* det M vanishes for every x at this pose: a continuum of solutions; the
                                  * solutions returned are a sample (Newton from the seed and from the roots
                                  * of a perturbed problem), not the set */
@@ -64,7 +67,6 @@ typedef struct {
     int flags;                   /* MG_IK_ALL_* */
     int degree;                  /* degree of the univariate solved */
     int real_roots;              /* (near-)real roots tried */
-    double shift;                /* phi used, rad */
     mg_serial_ik_all_solution solutions[16];   /* sorted by distance to the seed (wrapped angles) */
 } mg_serial_ik_all_result;
 

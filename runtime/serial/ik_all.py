@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import native
 
-FLAGS = {1: "repeated_root", 2: "singular", 4: "shifted", 8: "degenerate", 16: "dropped_root"}
+FLAGS = {1: "repeated_root", 2: "singular", 8: "degenerate", 16: "dropped_root"}
 
 
 def _ptr(array: np.ndarray, ctype: str = "double[]"):

@@ -110,15 +110,20 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
         try:
             arm = ssik.Manipulator.from_transforms(np.array(C))
             fk_ok = np.allclose(np.asarray(arm.fk(qs[0])), Ts[0], atol=1e-9)
-            ts, same, found = [], 0, 0
+            ts, same, found, fk_ok_sol, nsol = [], 0, 0, 0, 0
             for q, T, r in zip(qs[sub], Ts[sub], results[sub]):
                 t0 = time.perf_counter()
                 sols = arm.solve(T, respect_limits=False)
                 ts.append(time.perf_counter() - t0)
                 sq = [s.q for s in sols]
+                nsol += len(sq)
+                for x in sq:       # does the returned q reach the pose under the model's own FK?
+                    F = np.asarray(m.fk_pose(np.asarray(x, dtype=float))).reshape(4, 4)
+                    fk_ok_sol += np.abs(F - T).max() < 1e-6
                 same += len({tuple(np.round(wrapped(x), 6)) for x in sq}) == r.count
                 found += all(contains(r.q, x, 1e-5) for x in sq)
             row["ssik"] = {**stats(ts), "fk_agrees": bool(fk_ok), "same_count": same / len(ts),
+                           "solutions_reaching_pose": fk_ok_sol / max(nsol, 1), "mean_solutions": nsol / len(ts),
                            "ssik_solutions_among_ours": found / len(ts),
                            "ratio_to_ours_median": float(np.median(ts) / np.median(t_all)),
                            "solver": str(arm.solver_name) if hasattr(arm, "solver_name") else ""}
@@ -135,18 +140,21 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
                 origin = F[:3, 3].copy()
                 F = F @ C[i + 1]
             P.append((F[:3, 3] - origin).tolist())
-            R6 = F[:3, :3]
+            Ts0 = np.asarray(m.fk_pose(np.zeros(6))).reshape(4, 4)
             robot = ik_geo.Robot.gen_six_dof(H, P)
-            ts, found = [], 0
+            ts, found, nsol = [], 0, 0
+            R0, _ = robot.forward_kinematics([0.0] * 6)
+            K = Ts0[:3, :3].T @ np.asarray(R0)       # ik-geo's flange orientation at zero vs the model's
             for q, T, r in zip(qs[sub], Ts[sub], results[sub]):
-                R = T[:3, :3] @ R6.T
+                R = T[:3, :3] @ K
                 t0 = time.perf_counter()
                 sols = robot.get_ik(R.tolist(), T[:3, 3].tolist())
                 ts.append(time.perf_counter() - t0)
                 exact = [np.asarray(s[0]) for s in sols if s[1]] if sols and isinstance(sols[0], tuple) else \
                     [np.asarray(s) for s in sols]
                 found += contains(exact, q, 1e-5)
-            row["ik_geo"] = {**stats(ts), "generating_found": found / len(ts),
+                nsol += len(sols)
+            row["ik_geo"] = {**stats(ts), "generating_found": found / len(ts), "mean_solutions": nsol / len(ts),
                              "ratio_to_ours_median": float(np.median(ts) / np.median(t_all))}
         except Exception as e:     # noqa: BLE001
             row["ik_geo"] = {"error": f"{type(e).__name__}: {e}"[:200]}
@@ -159,9 +167,10 @@ def main(argv=None):
     ap.add_argument("--peer-poses", type=int, default=100)
     ap.add_argument("--no-peer", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--arms", nargs="*", default=ARMS, help="model names or files (default: the five above)")
     args = ap.parse_args(argv)
     peers = {} if args.no_peer else {"ssik": import_peer("ssik"), "ik_geo": import_peer("ik_geo")}
-    rows = [bench_arm(a, args.poses, args.peer_poses, peers) for a in ARMS]
+    rows = [bench_arm(a, args.poses, args.peer_poses, peers) for a in args.arms]
     if args.json:
         print(json.dumps(rows, indent=1))
         return 0

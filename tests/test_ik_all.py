@@ -17,8 +17,10 @@ from runtime.serial.ik_all import AllSolver
 from conftest import ROOT, run_cli
 
 TOZ = "toz2017_offset_wrist"
-ARMS = [TOZ, "puma560", "ur5", "kr5", str(ROOT / "tests/models/general6r_standard.toml"),
-        str(ROOT / "tests/models/general6r_modified.toml"), str(ROOT / "tests/models/symmetric6r.toml")]
+# the test-only arms are derived on first use (minutes for a general chain): marked slow
+ARMS = [TOZ, "puma560", "ur5", "kr5"] + [
+    pytest.param(str(ROOT / f"tests/models/{n}.toml"), marks=pytest.mark.slow, id=n)
+    for n in ("general6r_standard", "general6r_modified", "symmetric6r")]
 N_POSES = 1000
 FK_TOL = 1e-10
 
@@ -39,7 +41,7 @@ def fk_residuals(m, q, T):
     return dp, ang
 
 
-@pytest.fixture(scope="module", params=ARMS, ids=lambda p: Path(p).stem)
+@pytest.fixture(scope="module", params=ARMS, ids=lambda p: Path(str(p)).stem)
 def arm(request):
     m = runtime.load(request.param)
     return m, AllSolver(m)
@@ -146,7 +148,8 @@ def test_exact_degree_special(name, degree):
     assert info["degree"] == degree and info["splits"]
 
 
-@pytest.mark.parametrize("name", ["ur5", "tests/models/general6r_standard.toml", TOZ])
+@pytest.mark.parametrize("name", ["ur5", TOZ, pytest.param("tests/models/general6r_standard.toml",
+                                                               marks=pytest.mark.slow)])
 def test_theta_pi(name):
     """The hidden joint at exactly pi (z = e^(i theta) = -1: no half-angle at infinity in this formulation), and on the
     Toz arm also a non-hidden joint at pi. On the Toz arm the hidden joint (2) at pi is a structural multiple root

@@ -6,6 +6,7 @@
 
 #include "linalg.h"
 #include "mg_complex.h"
+#include "roots.h"
 #include "serial_ik.h"
 
 #define MG_PI_ 3.14159265358979323846
@@ -24,7 +25,7 @@ typedef struct {
     double S[3][6 * 9];        /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 */
     cx coef[MAXDEG + 1];
     double cand[MAXDEG][6];
-    cx roots[MAXDEG];
+    cx roots[MAXDEG];          /* (re, im) pairs for roots.h */
     double M[144];
 } work_t;
 
@@ -156,71 +157,6 @@ static double det_real(double *N, double *ratio)
     }
     *ratio = pmax > 0.0 ? pmin / pmax : 0.0;
     return det;
-}
-
-/* p(z) / p'(z) for the complex polynomial a[0..D] (ascending), through the reversed polynomial when |z| > 1 */
-static cx newton_ratio(int D, const cx *a, cx z)
-{
-    int k;
-    if (cx_abs(z) <= 1.0) {
-        cx p = a[D], dp = cx_make(0.0, 0.0);
-        for (k = D - 1; k >= 0; k--) { dp = cx_add(cx_mul(dp, z), p); p = cx_add(cx_mul(p, z), a[k]); }
-        return cx_div(p, dp);
-    } else {
-        cx y = cx_div(cx_make(1.0, 0.0), z), r = a[0], dr = cx_make(0.0, 0.0), t;
-        for (k = 1; k <= D; k++) { dr = cx_add(cx_mul(dr, y), r); r = cx_add(cx_mul(r, y), a[k]); }
-        if (r.re == 0.0 && r.im == 0.0) return cx_make(0.0, 0.0);
-        /* p/p' = z / (D - y r'(y)/r(y)) */
-        t = cx_sub(cx_make((double)D, 0.0), cx_mul(y, cx_div(dr, r)));
-        return cx_div(z, t);
-    }
-}
-
-/* Ehrlich-Aberth simultaneous iteration on a[0..D], a[D] != 0; a root stops moving once its correction is
- * below 1e-13 of its size (the Newton polish on the FK equations does the rest) */
-static void aberth(int D, const cx *a, cx *z)
-{
-    int k, j, it, done[MAXDEG], hull[MAXDEG + 1], nh = 0, placed = 0;
-    double la[MAXDEG + 1];
-    /* starting points from the Newton polygon of log|a_k| (Bini 1996): one circle per edge of the upper hull */
-    for (k = 0; k <= D; k++) la[k] = cx_abs(a[k]) > 0.0 ? log(cx_abs(a[k])) : -1e30;
-    for (k = 0; k <= D; k++) {
-        if (la[k] < -1e29) continue;
-        while (nh >= 2) {
-            int i0 = hull[nh - 2], i1 = hull[nh - 1];
-            if ((la[i1] - la[i0]) * (k - i0) <= (la[k] - la[i0]) * (i1 - i0)) nh--; else break;
-        }
-        hull[nh++] = k;
-    }
-    for (j = 0; j + 1 < nh; j++) {
-        int m = hull[j + 1] - hull[j], t;
-        double u = exp((la[hull[j]] - la[hull[j + 1]]) / m);
-        if (!(u > 1e-12 && u < 1e12)) u = 1.0;
-        for (t = 0; t < m && placed < D; t++, placed++) {
-            double ang = 2.0 * MG_PI_ * t / m + 2.0 * MG_PI_ * j / D + 0.7;
-            z[placed] = cx_make(u * cos(ang), u * sin(ang));
-        }
-    }
-    for (; placed < D; placed++) {
-        double ang = 2.0 * MG_PI_ * placed / D + 0.4;
-        z[placed] = cx_make(cos(ang), sin(ang));
-    }
-    for (k = 0; k < D; k++) done[k] = 0;
-    for (it = 0; it < 100; it++) {
-        int moving = 0;
-        for (k = 0; k < D; k++) {
-            cx N, S = cx_make(0.0, 0.0), w;
-            if (done[k]) continue;
-            N = newton_ratio(D, a, z[k]);
-            for (j = 0; j < D; j++)
-                if (j != k) S = cx_add(S, cx_div(cx_make(1.0, 0.0), cx_sub(z[k], z[j])));
-            w = cx_div(N, cx_sub(cx_make(1.0, 0.0), cx_mul(N, S)));
-            if (!cx_finite(w)) { done[k] = 1; continue; }
-            z[k] = cx_sub(z[k], w);
-            if (cx_abs(w) > 1e-11 * (1e-3 + cx_abs(z[k]))) moving = 1; else done[k] = 1;
-        }
-        if (!moving) break;
-    }
 }
 
 /* Null vectors of the real 12 x 12 M by Gaussian elimination with complete pivoting. Returns 1 with the
@@ -561,9 +497,13 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
             hi = D;
             while (hi > 0 && cx_abs(W->coef[hi]) <= 1e-14 * big) hi--;
             while (lo < hi && cx_abs(W->coef[lo]) <= 1e-14 * big) lo++;
-            if (hi > lo) {
-                aberth(hi - lo, W->coef + lo, W->roots);
-                nroots = hi - lo;
+            if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
+                mg_roots_report rep;
+                double *zr = (double *)W->roots;
+                int st = mg_roots_poly_complex(hi - lo, (const double *)(W->coef + lo), zr, 200, 1e-13,
+                                               NULL, &rep);
+                if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
+                else result->flags |= MG_IK_ALL_DROPPED;
             }
         }
     }

@@ -8,7 +8,7 @@
  * z^(12-k) with z = e^(i theta) and divided by the spurious factors the derivation identified exactly ((z - 1)^m for
  * x^m, (z + 1)^drop for roots at x = infinity; (1 + x^2)^k is the trigonometric degree 12 - k), an inverse DFT
  * (orthogonal, well conditioned) gives the degree-D polynomial R(z) whose roots on the unit circle are the real
- * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth; per real root the null vector
+ * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth (roots.h); per real root the null vector
  * of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one structure) -> the
  * two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the full FK (generated
  * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed.

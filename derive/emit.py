@@ -160,6 +160,31 @@ def _used_temps(temps, reduced):
     return kept[::-1]
 
 
+def _dependency_order(defs):
+    """Definitions (symbol, expression) reordered so that each follows those it uses; stable otherwise."""
+    index = {s: k for k, (s, _) in enumerate(defs)}
+    deps = [sorted(index[x] for x in e.free_symbols if x in index) for _, e in defs]
+    done, active, order = [False] * len(defs), [False] * len(defs), []
+    for root in range(len(defs)):
+        stack = [(root, 0)]
+        while stack:
+            k, pos = stack.pop()
+            if done[k]:
+                continue
+            active[k] = True
+            if pos < len(deps[k]):
+                stack.append((k, pos + 1))
+                j = deps[k][pos]
+                if active[j] and not done[j]:
+                    raise ValueError(f"circular definitions through {defs[j][0]}")
+                if not done[j]:
+                    stack.append((j, 0))
+            else:
+                done[k] = True
+                order.append(k)
+    return [defs[k] for k in order]
+
+
 def _kernel(spec: Spec, fn: Function) -> Kernel:
     names = {}
     for inp in fn.inputs:
@@ -168,8 +193,12 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
             for j in range(c):
                 names[inp.symbols[i, j]] = (inp.name, i * c + j, i, j)
     flat = [list(o.expr) for o in fn.outputs]   # sympy Matrix iterates row-major
-    allexprs = [e for out in flat for e in out]
+    nsteps = len(fn.steps)
+    allexprs = [e for _, e in fn.steps] + [e for out in flat for e in out]
     temps, reduced = sp.cse(allexprs, symbols=sp.numbered_symbols("t"), order="canonical")
+    if nsteps:
+        temps = _dependency_order(temps + [(s, e) for (s, _), e in zip(fn.steps, reduced[:nsteps])])
+        reduced = reduced[nsteps:]
     temps = _used_temps(temps, reduced)
     results, k = [], 0
     for out in flat:

@@ -39,7 +39,7 @@ f_i n_i + lambda_i b_i at P_i; finger i feels the opposite at its tip.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mpmath
 import sympy as sp
@@ -331,13 +331,173 @@ def derive(model: Model) -> Spec:
                   Output("tangents", frame_vecs(sysm.b), "2x2 tangents b_i"))),
     ]
     meta = _metadata(sysm, fingers, obj0, obj_adjust, sim_meta, f_d, damping, gamma, mass, inertia)
+    pfns, params = parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim_meta, meta)
+    meta["parameters"] = params
+    notes = _parameter_notes(params, len(q))
     return Spec(model=model.name, kind="pinching", source=model.display, source_hash=model.digest(),
-                title=root.str("title"), units=units, functions=tuple(fns), metadata=meta)
+                title=root.str("title"), units=units, functions=tuple(fns + pfns), metadata=meta, notes=notes)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Forward dynamics with the model parameters as a symbolic input p (for optimal control, sweeps, and the runtime's
+# implicit integrator).  State x = (q, s, u); joint torques tau (finger joints only, base to tip, finger 1 first).
+
+
+def _param_table(fingers, mass, inertia, f_d, damping, gamma, sim, meta):
+    """[(symbol name, default, unit, doc)] in the order of the input p."""
+    rows = []
+    for i, f in enumerate(fingers, 1):
+        for k, (l, m) in enumerate(zip(f.lengths, f.masses), 1):
+            rows.append((f"l{i}{k}", float(l), "m", f"length of link {k} of finger {i}"))
+            rows.append((f"m{i}{k}", float(m), "kg", f"mass of link {k} of finger {i}"))
+    for i, f in enumerate(fingers, 1):
+        rows.append((f"r0_{i}", float(f.link_radius), "m", f"link radius of finger {i} (link inertia m(l^2/12 + r0^2/4))"))
+        rows.append((f"r_{i}", float(f.tip_radius), "m", f"tip radius of finger {i}"))
+        rows.append((f"base{i}_x", float(f.base[0]), "m", f"x of finger {i}'s base"))
+        rows.append((f"base{i}_y", float(f.base[1]), "m", f"y of finger {i}'s base"))
+    rows.append(("mass", float(mass), "kg", "object mass"))
+    rows.append(("inertia", float(inertia), "kg m^2", "object moment of inertia about its mass centre"))
+    rows.append(("f_d", float(f_d), "N", "blind grasping: desired squeezing force (33)"))
+    for i in (1, 2):
+        rows.append((f"c_{i}", float(damping[i - 1]), "N m s", f"blind grasping: joint damping of finger {i}"))
+    for i in (1, 2):
+        rows.append((f"gamma_{i}", float(gamma[i - 1]), "s^2/kg", f"blind grasping: gain gamma_{i} of the tip-angle term (34)"))
+    for i in (1, 2):
+        rows.append((f"p{i}_ref", float(meta["p_table"][i - 1]), "rad",
+                     f"blind grasping: reference tip angle p_{i}(0) (set from the consistent initial state)"))
+    rows.append(("alpha", float(sim["adaptive_alpha"]), "1/s", "Baumgarte velocity gain (0: none)"))
+    rows.append(("beta", float(sim["adaptive_beta"]), "1/s", "Baumgarte position gain (0: none)"))
+    rows.append(("k_T", float(sim["tangency_gain"]), "1/s", "tangency gain in the s-update, T' = -k_T T (0: none)"))
+    for i in (1, 2):
+        rows.append((f"Rbar{i}_0", float(meta["rbar_table"][i - 1]), "m",
+                     f"integrated rolling constraint Rbar_{i} at t = 0 (set from the consistent initial state)"))
+    return rows
+
+
+def _parameter_notes(params, nq) -> tuple[str, ...]:
+    nx = 2 * nq + 2
+    lines = [
+        "Forward dynamics with parameters (forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop,",
+        f"closed_loop_jacobian): state x[{nx}] = (q[{nq}], s[2], u[{nq}]), x' = (u, s', u'); joint torques tau on the",
+        "finger joints (base to tip, finger 1 first); multipliers (f1, f2, lambda1, lambda2) as in the other functions.",
+        "    M(q) u' + A(q, s)^T lam = F(q, u) + (tau, 0, 0, 0)",
+        "    A(q, s) u' = -bias - 2 alpha A u - beta^2 (Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0)",
+        "    s' = s_rate with the tangency term k_T T_i / (1 + iota_i r_i kappa_i)",
+        "alpha = beta = k_T = 0 gives the plain index-1 equations (no stabilisation).  The KKT system is solved in",
+        "straight-line code (LDL^T of M on its block pattern, then the 4x4 Schur complement A M^-1 A^T), never by a",
+        "symbolic inverse; 'pivots' are D of M then D of the Schur complement (a zero or negative pivot: singular).",
+        f"Parameter vector p[{len(params)}] (default = the model file's value):",
+    ]
+    for k, row in enumerate(params):
+        lines.append(f"  p[{k}] {row['name']} = {row['default']:.17g} [{row['unit']}]: {row['doc']}")
+    return tuple(lines)
+
+
+def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, meta):
+    """forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop, closed_loop_jacobian (see the notes)."""
+    table = _param_table(fingers, mass, inertia, f_d, damping, gamma, sim, meta)
+    P = {name: sp.Symbol(f"P_{name}") for name, *_ in table}
+    sym_fingers = []
+    for i, f in enumerate(fingers, 1):
+        n = len(f.lengths)
+        sym_fingers.append(replace(
+            f, base=sp.Matrix([P[f"base{i}_x"], P[f"base{i}_y"]]),
+            lengths=[P[f"l{i}{k}"] for k in range(1, n + 1)], masses=[P[f"m{i}{k}"] for k in range(1, n + 1)],
+            link_radius=P[f"r0_{i}"], tip_radius=P[f"r_{i}"]))
+    sysm = System(sym_fingers, P["mass"], P["inertia"])
+    q, u, s = sysm.q, sysm.u, sysm.s
+    nq, nj = len(q), len(q) - 3
+    x = q.col_join(s).col_join(u)
+    nx = len(x)
+    alpha, beta, kT = P["alpha"], P["beta"], P["k_T"]
+    A = sysm.rows()
+    sdot = sysm.s_rate(kT)
+    M = _simplify_matrix(lagrange.mass_matrix(sysm.kinetic, u))
+    F = lagrange.forcing((u.T * M * u)[0] / 2, q, u)
+    bias = lagrange.bias(A, q, u, slow=list(zip(s, sdot)))
+    phi4 = sp.Matrix(sysm.Q + [sysm.Rbar[i] - P[f"Rbar{i + 1}_0"] for i in range(2)])
+    rhs_con = -bias - 2 * alpha * (A * u) - beta ** 2 * phi4
+    # blind grasping (33)-(34) with symbolic gains
+    k = P["f_d"] / (P["r_1"] + P["r_2"])
+    d12 = sysm.tip[0] - sysm.tip[1]
+    ctl, pot = [], k * (d12.T * d12)[0] / 2
+    for i in range(2):
+        r, g, c, pref = P[f"r_{i + 1}"], P[f"gamma_{i + 1}"], P[f"c_{i + 1}"], P[f"p{i + 1}_ref"]
+        ui = sp.Matrix(u[sum(sysm.n[:i]):sum(sysm.n[:i + 1])])
+        ctl += list(-c * ui + (-1) ** (i + 1) * k * sysm.jac[i].T * d12 - r * (r * (sysm.p[i] - pref) / g)
+                    * sp.ones(sysm.n[i], 1))
+        pot += r ** 2 * (sysm.p[i] - pref) ** 2 / (2 * g)
+    ctl = sp.Matrix(ctl)
+    tau = sp.Matrix(sp.symbols(f"tau0:{nj}"))
+    pvec = sp.Matrix([P[name] for name, *_ in table])
+    xdot_s = sp.Matrix([sp.Symbol(f"xd_{v}") for v in x])
+    lam_s = sp.Matrix(sp.symbols("lam_f1 lam_f2 lam_l1 lam_l2"))
+    gen = lambda t: t.col_join(sp.zeros(3, 1))
+    phi6 = sp.Matrix(sysm.Q + [sysm.Rbar[i] - P[f"Rbar{i + 1}_0"] for i in range(2)] + sysm.T)
+
+    I_x = Input("x", x, f"state (q[{nq}], s[2], u[{nq}]): joint angles, object x, y, theta, arclengths, velocities",
+                "rad | m | rad/s | m/s")
+    I_tau = Input("tau", tau, f"joint torques of the {nj} finger joints (finger 1 base to tip, then finger 2)", "N m")
+    I_p = Input("p", pvec, f"model parameters, {len(table)} (layout and defaults in the header notes and the "
+                "manifest's metadata.parameters)")
+    O_lam = lambda lam: Output("multipliers", sp.Matrix(lam), "f1, f2 (normal forces, > 0 while in contact), "
+                               "lambda1, lambda2 (tangential forces)", "N")
+
+    def solved(torque):
+        prog = lagrange.Program()
+        fac = lagrange.KKTFactor(prog, M, A)
+        ud, lam = fac.solve(list(F + gen(torque)), list(rhs_con))
+        return prog, fac, sp.Matrix(u.col_join(sdot).col_join(sp.Matrix(ud))), lam
+
+    prog, _, xdot, lam = solved(tau)
+    fns = [Function("forward_dynamics", "x' and the contact multipliers for joint torques tau (one KKT solve)",
+                    (I_x, I_tau, I_p), (Output("xdot", xdot, f"x' = (u, s', u'), {nx} entries"), O_lam(lam)),
+                    steps=tuple(prog.steps))]
+    ud_s = sp.Matrix(xdot_s[nq + 2:])
+    resid = (sp.Matrix(xdot_s[:nq]) - u).col_join(sp.Matrix(xdot_s[nq:nq + 2]) - sdot) \
+        .col_join(M * ud_s + A.T * lam_s - F - gen(tau)).col_join(A * ud_s - rhs_con)
+    fns.append(Function(
+        "kkt_residual", "implicit form for collocation: q' - u, s' - s_rate, M u' + A^T lam - F - tau, "
+        "A u' + bias + 2 alpha A u + beta^2 phi (zero on solutions)",
+        (I_x, Input("xdot", xdot_s, "x' = (q', s', u')"), Input("multipliers", lam_s, "f1, f2, lambda1, lambda2", "N"),
+         I_tau, I_p), (Output("residual", resid, f"{nx + 4} entries: {nq} + 2 kinematic, {nq} dynamic, 4 constraint"),)))
+    fns.append(Function("blind_grasp_torque", "the blind-grasping controller (33)-(34) as joint torques",
+                        (I_x, I_p), (Output("tau", ctl, f"{nj} joint torques", "N m"),)))
+    prog, fac, xdot, lam = solved(ctl)
+    energy = sp.Matrix([(u.T * M * u)[0] / 2, pot])
+    fns.append(Function(
+        "closed_loop", "forward dynamics under the blind-grasping controller, with the constraint residuals",
+        (I_x, I_p), (Output("xdot", xdot, f"x', {nx} entries"), O_lam(lam),
+                     Output("phi", phi6, "Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2", "m"),
+                     Output("energy", energy, "kinetic energy, controller potential", "J"),
+                     Output("pivots", sp.Matrix(fac.pivots), f"{nq + 4} LDL^T pivots (> 0 when regular)")),
+        steps=tuple(prog.steps)))
+    # exact Jacobian d x'/d x: K d(u', lam)/dx = -d r/dx with r the dynamic and constraint rows at the solution
+    ud_sol, lam_sol = sp.Matrix(xdot[nq + 2:]), lam
+    r = (M * ud_s + A.T * lam_s - F - gen(ctl)).col_join(A * ud_s - rhs_con)
+    G = r.jacobian(list(x)).xreplace({**dict(zip(ud_s, ud_sol)), **dict(zip(lam_s, lam_sol))})
+    rows = [[0] * (nq + 2) + [1 if j == i else 0 for j in range(nq)] for i in range(nq)]
+    rows += sdot.jacobian(list(x)).tolist()
+    cols = [fac.solve([-G[i, c] for i in range(nq)], [-G[nq + a, c] for a in range(4)])[0] for c in range(nx)]
+    rows += [[cols[c][i] for c in range(nx)] for i in range(nq)]
+    fns.append(Function(
+        "closed_loop_jacobian", "closed_loop's x' with its exact Jacobian d x'/d x (for implicit integrators)",
+        (I_x, I_p), (Output("xdot", xdot, f"x', {nx} entries"), O_lam(lam),
+                     Output("jacobian", sp.Matrix(rows), f"{nx}x{nx}, row-major: d x'_i / d x_j"),
+                     Output("phi", phi6, "Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2", "m"),
+                     Output("energy", energy, "kinetic energy, controller potential", "J"),
+                     Output("pivots", sp.Matrix(fac.pivots), f"{nq + 4} LDL^T pivots")),
+        steps=tuple(prog.steps)))
+    params = [{"name": n, "default": d, "unit": un, "doc": doc} for n, d, un, doc in table]
+    return fns, params
 
 
 def _metadata(sysm, fingers, obj0, obj_adjust, sim, f_d, damping, gamma, mass, inertia) -> dict:
     q0 = [float(v) for f in fingers for v in f.q0] + [float(v) for v in obj0]
     adjust = [a for f in fingers for a in f.adjust] + list(obj_adjust) + [f.contour.adjust for f in fingers]
+    at0 = {**dict(zip(sysm.q, q0)), **{sysm.s[i]: float(f.contour.s0) for i, f in enumerate(fingers)}}
+    p_table = [float(sum(q0[sum(sysm.n[:i]):sum(sysm.n[:i + 1])])) for i in range(2)]
+    rbar_table = [float(sysm.Rbar[i].xreplace(at0).evalf(30)) for i in range(2)]
     outline = []
     for i, f in enumerate(fingers):
         lo, hi = f.contour.span
@@ -356,4 +516,6 @@ def _metadata(sysm, fingers, obj0, obj_adjust, sim, f_d, damping, gamma, mass, i
         "simulation": sim,
         "constraints": ["Q1", "Q2", "Rbar1", "Rbar2", "T1", "T2"],
         "multipliers": ["f1", "f2", "lambda1", "lambda2"],
+        "state": [str(v) for v in sysm.q] + ["s1", "s2"] + [f"d{v}" for v in sysm.q],
+        "p_table": p_table, "rbar_table": rbar_table,
     }

@@ -76,16 +76,31 @@ class Function:
     doc: str
     inputs: tuple[Input, ...]
     outputs: tuple[Output, ...]
+    # Straight-line intermediate values (symbol, expression), in order: each expression may use the inputs and
+    # the earlier steps, the outputs may use every step.  The emitter computes them once, in an order that
+    # respects these dependencies, and never substitutes them back (for algorithms such as a structured linear
+    # solve whose expanded form would be huge).
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "inputs", tuple(self.inputs))
         object.__setattr__(self, "outputs", tuple(self.outputs))
+        object.__setattr__(self, "steps", tuple((s, sp.sympify(e)) for s, e in self.steps))
         known = set()
         for i in self.inputs:
             overlap = known & set(i.symbols)
             if overlap:
                 raise ValueError(f"{self.name}: symbols {sorted(map(str, overlap))} in two inputs")
             known |= set(i.symbols)
+        for s, e in self.steps:
+            if not isinstance(s, sp.Symbol) or s in known:
+                raise ValueError(f"{self.name}: step {s} is not a new symbol")
+            missing = e.free_symbols - known
+            if missing:
+                raise ValueError(f"{self.name}: step {s} uses {sorted(map(str, missing))}, not inputs or earlier steps")
+            if not re.fullmatch(r"w\d+", str(s)):
+                raise ValueError(f"{self.name}: step names are w<N>, got {s}")
+            known.add(s)
         for o in self.outputs:
             free = set().union(*(e.free_symbols for e in o.expr)) if o.size else set()
             missing = free - known

@@ -52,6 +52,8 @@ def test_c_and_casadi_match_sympy(setup):
     rng = np.random.default_rng(12345)
     q_ref = np.array(spec.metadata["q0"])
     for fn in spec.functions:
+        if fn.steps:   # straight-line solves: checked against a NumPy KKT solve in test_pinching_forward.py
+            continue
         cas = m.casadi(fn.name)
         for _ in range(3):
             vals = _random_inputs(fn, rng, q_ref)

@@ -15,6 +15,49 @@
  *     returns the first nonzero status (0 if none).
  * Units: length [m], mass [kg], time [s], angle [rad], force [N].
  * Needs only <math.h> (link with -lm); C99.
+ *
+ * Forward dynamics with parameters (forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop,
+ * closed_loop_jacobian): state x[18] = (q[8], s[2], u[8]), x' = (u, s', u'); joint torques tau on the
+ * finger joints (base to tip, finger 1 first); multipliers (f1, f2, lambda1, lambda2) as in the other functions.
+ *     M(q) u' + A(q, s)^T lam = F(q, u) + (tau, 0, 0, 0)
+ *     A(q, s) u' = -bias - 2 alpha A u - beta^2 (Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0)
+ *     s' = s_rate with the tangency term k_T T_i / (1 + iota_i r_i kappa_i)
+ * alpha = beta = k_T = 0 gives the plain index-1 equations (no stabilisation).  The KKT system is solved in
+ * straight-line code (LDL^T of M on its block pattern, then the 4x4 Schur complement A M^-1 A^T), never by a
+ * symbolic inverse; 'pivots' are D of M then D of the Schur complement (a zero or negative pivot: singular).
+ * Parameter vector p[32] (default = the model file's value):
+ *   p[0] l11 = 0.065000000000000002 [m]: length of link 1 of finger 1
+ *   p[1] m11 = 0.044999999999999998 [kg]: mass of link 1 of finger 1
+ *   p[2] l12 = 0.039 [m]: length of link 2 of finger 1
+ *   p[3] m12 = 0.025000000000000001 [kg]: mass of link 2 of finger 1
+ *   p[4] l13 = 0.025999999999999999 [m]: length of link 3 of finger 1
+ *   p[5] m13 = 0.014999999999999999 [kg]: mass of link 3 of finger 1
+ *   p[6] l21 = 0.065000000000000002 [m]: length of link 1 of finger 2
+ *   p[7] m21 = 0.044999999999999998 [kg]: mass of link 1 of finger 2
+ *   p[8] l22 = 0.065000000000000002 [m]: length of link 2 of finger 2
+ *   p[9] m22 = 0.040000000000000001 [kg]: mass of link 2 of finger 2
+ *   p[10] r0_1 = 0.0050000000000000001 [m]: link radius of finger 1 (link inertia m(l^2/12 + r0^2/4))
+ *   p[11] r_1 = 0.01 [m]: tip radius of finger 1
+ *   p[12] base1_x = 0 [m]: x of finger 1's base
+ *   p[13] base1_y = 0 [m]: y of finger 1's base
+ *   p[14] r0_2 = 0.0050000000000000001 [m]: link radius of finger 2 (link inertia m(l^2/12 + r0^2/4))
+ *   p[15] r_2 = 0.01 [m]: tip radius of finger 2
+ *   p[16] base2_x = 0.063 [m]: x of finger 2's base
+ *   p[17] base2_y = 0 [m]: y of finger 2's base
+ *   p[18] mass = 0.040000000000000001 [kg]: object mass
+ *   p[19] inertia = 9.1866666666666662e-06 [kg m^2]: object moment of inertia about its mass centre
+ *   p[20] f_d = 1 [N]: blind grasping: desired squeezing force (33)
+ *   p[21] c_1 = 0.0060000000000000001 [N m s]: blind grasping: joint damping of finger 1
+ *   p[22] c_2 = 0.0060000000000000001 [N m s]: blind grasping: joint damping of finger 2
+ *   p[23] gamma_1 = 0.001 [s^2/kg]: blind grasping: gain gamma_1 of the tip-angle term (34)
+ *   p[24] gamma_2 = 0.001 [s^2/kg]: blind grasping: gain gamma_2 of the tip-angle term (34)
+ *   p[25] p1_ref = 3.0915017040575563 [rad]: blind grasping: reference tip angle p_1(0) (set from the consistent initial state)
+ *   p[26] p2_ref = -2.5879742148571916 [rad]: blind grasping: reference tip angle p_2(0) (set from the consistent initial state)
+ *   p[27] alpha = 20 [1/s]: Baumgarte velocity gain (0: none)
+ *   p[28] beta = 20 [1/s]: Baumgarte position gain (0: none)
+ *   p[29] k_T = 200 [1/s]: tangency gain in the s-update, T' = -k_T T (0: none)
+ *   p[30] Rbar1_0 = -0.02153595624083849 [m]: integrated rolling constraint Rbar_1 at t = 0 (set from the consistent initial state)
+ *   p[31] Rbar2_0 = -0.02485410475038306 [m]: integrated rolling constraint Rbar_2 at t = 0 (set from the consistent initial state)
  */
 #ifndef MECHGEN_DISC_PINCHING_H
 #define MECHGEN_DISC_PINCHING_H
@@ -152,6 +195,77 @@ int disc_pinching_dynamics_terms_batch(long mg_n, const double *q, const double 
  */
 int disc_pinching_geometry(const double *q, const double *arc, double *joints, double *contacts, double *normals, double *tangents);
 int disc_pinching_geometry_batch(long mg_n, const double *q, const double *arc, double *joints, double *contacts, double *normals, double *tangents);
+/* disc_pinching_forward_dynamics: x' and the contact multipliers for joint torques tau (one KKT
+ * solve)
+ *   (x[18],tau[5],p[32])->(xdot[18],multipliers[4])
+ *   in  x[18]: state (q[8], s[2], u[8]): joint angles, object x, y, theta, arclengths,
+ *       velocities [rad | m | rad/s | m/s]
+ *   in  tau[5]: joint torques of the 5 finger joints (finger 1 base to tip, then finger 2) [N m]
+ *   in  p[32]: model parameters, 32 (layout and defaults in the header notes and the manifest's
+ *       metadata.parameters)
+ *   out xdot[18]: x' = (u, s', u'), 18 entries
+ *   out multipliers[4]: f1, f2 (normal forces, > 0 while in contact), lambda1, lambda2
+ *       (tangential forces) [N]
+ */
+int disc_pinching_forward_dynamics(const double *x, const double *tau, const double *p, double *xdot, double *multipliers);
+int disc_pinching_forward_dynamics_batch(long mg_n, const double *x, const double *tau, const double *p, double *xdot, double *multipliers);
+/* disc_pinching_kkt_residual: implicit form for collocation: q' - u, s' - s_rate, M u' + A^T lam -
+ * F - tau, A u' + bias + 2 alpha A u + beta^2 phi (zero on solutions)
+ *   (x[18],xdot[18],multipliers[4],tau[5],p[32])->(residual[22])
+ *   in  x[18]: state (q[8], s[2], u[8]): joint angles, object x, y, theta, arclengths,
+ *       velocities [rad | m | rad/s | m/s]
+ *   in  xdot[18]: x' = (q', s', u')
+ *   in  multipliers[4]: f1, f2, lambda1, lambda2 [N]
+ *   in  tau[5]: joint torques of the 5 finger joints (finger 1 base to tip, then finger 2) [N m]
+ *   in  p[32]: model parameters, 32 (layout and defaults in the header notes and the manifest's
+ *       metadata.parameters)
+ *   out residual[22]: 22 entries: 8 + 2 kinematic, 8 dynamic, 4 constraint
+ */
+int disc_pinching_kkt_residual(const double *x, const double *xdot, const double *multipliers, const double *tau, const double *p, double *residual);
+int disc_pinching_kkt_residual_batch(long mg_n, const double *x, const double *xdot, const double *multipliers, const double *tau, const double *p, double *residual);
+/* disc_pinching_blind_grasp_torque: the blind-grasping controller (33)-(34) as joint torques
+ *   (x[18],p[32])->(tau[5])
+ *   in  x[18]: state (q[8], s[2], u[8]): joint angles, object x, y, theta, arclengths,
+ *       velocities [rad | m | rad/s | m/s]
+ *   in  p[32]: model parameters, 32 (layout and defaults in the header notes and the manifest's
+ *       metadata.parameters)
+ *   out tau[5]: 5 joint torques [N m]
+ */
+int disc_pinching_blind_grasp_torque(const double *x, const double *p, double *tau);
+int disc_pinching_blind_grasp_torque_batch(long mg_n, const double *x, const double *p, double *tau);
+/* disc_pinching_closed_loop: forward dynamics under the blind-grasping controller, with the
+ * constraint residuals
+ *   (x[18],p[32])->(xdot[18],multipliers[4],phi[6],energy[2],pivots[12])
+ *   in  x[18]: state (q[8], s[2], u[8]): joint angles, object x, y, theta, arclengths,
+ *       velocities [rad | m | rad/s | m/s]
+ *   in  p[32]: model parameters, 32 (layout and defaults in the header notes and the manifest's
+ *       metadata.parameters)
+ *   out xdot[18]: x', 18 entries
+ *   out multipliers[4]: f1, f2 (normal forces, > 0 while in contact), lambda1, lambda2
+ *       (tangential forces) [N]
+ *   out phi[6]: Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2 [m]
+ *   out energy[2]: kinetic energy, controller potential [J]
+ *   out pivots[12]: 12 LDL^T pivots (> 0 when regular)
+ */
+int disc_pinching_closed_loop(const double *x, const double *p, double *xdot, double *multipliers, double *phi, double *energy, double *pivots);
+int disc_pinching_closed_loop_batch(long mg_n, const double *x, const double *p, double *xdot, double *multipliers, double *phi, double *energy, double *pivots);
+/* disc_pinching_closed_loop_jacobian: closed_loop's x' with its exact Jacobian d x'/d x (for
+ * implicit integrators)
+ *   (x[18],p[32])->(xdot[18],multipliers[4],jacobian[18x18],phi[6],energy[2],pivots[12])
+ *   in  x[18]: state (q[8], s[2], u[8]): joint angles, object x, y, theta, arclengths,
+ *       velocities [rad | m | rad/s | m/s]
+ *   in  p[32]: model parameters, 32 (layout and defaults in the header notes and the manifest's
+ *       metadata.parameters)
+ *   out xdot[18]: x', 18 entries
+ *   out multipliers[4]: f1, f2 (normal forces, > 0 while in contact), lambda1, lambda2
+ *       (tangential forces) [N]
+ *   out jacobian[324] (18x18): 18x18, row-major: d x'_i / d x_j
+ *   out phi[6]: Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2 [m]
+ *   out energy[2]: kinetic energy, controller potential [J]
+ *   out pivots[12]: 12 LDL^T pivots
+ */
+int disc_pinching_closed_loop_jacobian(const double *x, const double *p, double *xdot, double *multipliers, double *jacobian, double *phi, double *energy, double *pivots);
+int disc_pinching_closed_loop_jacobian_batch(long mg_n, const double *x, const double *p, double *xdot, double *multipliers, double *jacobian, double *phi, double *energy, double *pivots);
 /* cdef-end */
 
 #ifdef __cplusplus

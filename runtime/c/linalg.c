@@ -64,3 +64,57 @@ int mg_cholesky_solve(int n, double *A, double *b)
     }
     return 0;
 }
+
+int mg_lu_factor(int n, double *A, int *perm)
+{
+    double scale = 0.0;
+    int i, j, k;
+    if (!A || !perm || n < 1) return 1;
+    for (i = 0; i < n * n; ++i)
+        if (fabs(A[i]) > scale) scale = fabs(A[i]);
+    if (!(scale > 0.0) || !isfinite(scale)) return 1;
+    for (k = 0; k < n; ++k) {
+        int p = k;
+        for (i = k + 1; i < n; ++i)
+            if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
+        if (!(fabs(A[p * n + k]) > 1e-14 * scale)) return 1;
+        perm[k] = p;
+        if (p != k)
+            for (j = 0; j < n; ++j) {
+                const double t = A[k * n + j];
+                A[k * n + j] = A[p * n + j];
+                A[p * n + j] = t;
+            }
+        for (i = k + 1; i < n; ++i) {
+            const double f = A[i * n + k] / A[k * n + k];
+            A[i * n + k] = f;
+            if (f == 0.0) continue;
+            for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+        }
+    }
+    return 0;
+}
+
+void mg_lu_apply(int n, const double *LU, const int *perm, double *b)
+{
+    int i, j;
+    if (!LU || !perm || !b) return;
+    for (i = 0; i < n; ++i) {
+        const int p = perm[i];
+        if (p != i) {
+            const double t = b[i];
+            b[i] = b[p];
+            b[p] = t;
+        }
+    }
+    for (i = 1; i < n; ++i) {
+        double s = b[i];
+        for (j = 0; j < i; ++j) s -= LU[i * n + j] * b[j];
+        b[i] = s;
+    }
+    for (i = n - 1; i >= 0; --i) {
+        double s = b[i];
+        for (j = i + 1; j < n; ++j) s -= LU[i * n + j] * b[j];
+        b[i] = s / LU[i * n + i];
+    }
+}

@@ -265,3 +265,201 @@ int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, doubl
     rep->status = st;
     return st;
 }
+
+/* ---- RODAS4 with the generated Jacobian ---- */
+
+/* RODAS4 in the formulation with transformed stages k_i (Hairer & Wanner 1996, IV.7, coefficients of rodas.f):
+ *   (I/(h g) - J) k_i = f(z + sum_j a_ij k_j) + sum_j (c_ij / h) k_j,   z_new = z + sum_i m_i k_i,
+ * error estimate k_6 (stiffly accurate: m = (a_6j, 1) and z_new = stage 6 + k_6). */
+static const double RG = 0.25;
+static const double RA[6][5] = {
+    {0, 0, 0, 0, 0},
+    {1.544, 0, 0, 0, 0},
+    {0.9466785280815826, 0.2557011698983284, 0, 0, 0},
+    {3.314825187068521, 2.896124015972201, 0.9986419139977817, 0, 0},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0}};
+static const double RC[6][5] = {
+    {0, 0, 0, 0, 0},
+    {-5.6688, 0, 0, 0, 0},
+    {-2.430093356833875, -0.2063599157091915, 0, 0, 0},
+    {-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0, 0},
+    {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0},
+    {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}};
+static const double RM[6] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0, 1.0};
+
+#define MAXW (MAXQ + 2)
+
+static int closed_valid(const mg_pinching_closed_model *m)
+{
+    return m && m->nq >= 5 && m->nq <= MAXQ && m->closed_loop && m->closed_loop_jacobian && m->p;
+}
+
+/* A generated call's status in mg_status terms: non-finite output with a vanishing pivot is a singular KKT. */
+static int closed_status(int code, const double *pivots, int npiv, const double *lam)
+{
+    double big = 0.0, small = INFINITY;
+    for (int i = 0; i < npiv; ++i) {
+        if (!(pivots[i] == pivots[i])) return MG_E_SINGULAR;
+        big = fmax(big, fabs(pivots[i]));
+    }
+    /* the M pivots and the Schur pivots have different units: compare each group with its own largest */
+    for (int g = 0; g < 2; ++g) {
+        const int lo = g ? npiv - 4 : 0, hi = g ? npiv : npiv - 4;
+        double gb = 0.0;
+        for (int i = lo; i < hi; ++i) gb = fmax(gb, fabs(pivots[i]));
+        for (int i = lo; i < hi; ++i) small = fmin(small, pivots[i] / (gb > 0.0 ? gb : 1.0));
+    }
+    if (!(small > 1e-13) || !(big > 0.0)) return MG_E_SINGULAR;
+    if (code) return MG_E_EVALUATION;
+    if (lam && (!(lam[0] > 0.0) || !(lam[1] > 0.0))) return MG_E_CONTACT_LOST;
+    return MG_OK;
+}
+
+/* Step matrix for (I c - J) x = r with c = 1/(h g), reduced to w = (s, u) by q' = u: E is nw x nw. */
+static void reduced_matrix(int nq, const double *J, double c, double *E)
+{
+    const int nx = 2 * nq + 2, nw = nq + 2;
+    for (int a = 0; a < nw; ++a)
+        for (int b = 0; b < nw; ++b) {
+            const int i = nq + a, j = nq + b;
+            double v = (a == b ? c : 0.0) - J[i * nx + j];
+            if (b >= 2) v -= J[i * nx + (b - 2)] / c;
+            E[a * nw + b] = v;
+        }
+}
+
+static void reduced_solve(int nq, const double *J, double c, const double *LU, const int *perm, const double *r,
+                          double *x)
+{
+    const int nx = 2 * nq + 2, nw = nq + 2;
+    double w[MAXW];
+    for (int a = 0; a < nw; ++a) {
+        const int i = nq + a;
+        double v = r[i];
+        for (int k = 0; k < nq; ++k) v += J[i * nx + k] * r[k] / c;
+        w[a] = v;
+    }
+    mg_lu_apply(nw, LU, perm, w);
+    for (int a = 0; a < nw; ++a) x[nq + a] = w[a];
+    for (int k = 0; k < nq; ++k) x[k] = (r[k] + w[2 + k]) / c;
+}
+
+int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end,
+                      const mg_pinching_rodas_options *opt, double *samples, int capacity,
+                      mg_pinching_report *report)
+{
+    mg_pinching_report local;
+    mg_pinching_report *rep = report ? report : &local;
+    tracker tr;
+    if (!closed_valid(m) || !z || !opt || !(t_end >= 0.0) || !isfinite(t_end) || !(opt->rtol > 0.0) ||
+        !(opt->atol > 0.0) || !(opt->ctol > 0.0) || !(opt->h0 > 0.0) || !(opt->hmax > 0.0) ||
+        !(opt->sample_dt > 0.0) || opt->max_steps < 1 || (samples && capacity < 0))
+        return MG_E_ARGUMENT;
+    memset(rep, 0, sizeof *rep);
+    tr.e_prev = 0.0;
+    tr.samples = samples;
+    tr.capacity = samples ? capacity : 0;
+    tr.width = mg_pinching_sample_width(m->nq);
+    const int nq = m->nq, nx = 2 * nq + 2, nw = nq + 2, npiv = nq + 4;
+    double J[MAXZ * MAXZ], Jn[MAXZ * MAXZ], E[MAXW * MAXW], f0[MAXZ], fn[MAXZ], K[6][MAXZ], y[MAXZ], r[MAXZ];
+    double lam[4], lamn[4], phi[6], phin[6], en[2], piv[MAXQ + 4], obs[3];
+    int perm[MAXW];
+    int st = closed_status(m->closed_loop_jacobian(z, m->p, f0, lam, J, phi, en, piv), piv, npiv, lam);
+    rep->evaluations = 1;
+    if (st != MG_OK && st != MG_E_CONTACT_LOST) { rep->status = st; return st; }
+    obs[0] = en[0];
+    obs[1] = en[1];
+    obs[2] = 0.0;
+    for (int i = 0; i < 6; ++i) obs[2] = fmax(obs[2], fabs(phi[i]));
+    mg_pinching_model view;  /* record() reads only nq from the model */
+    memset(&view, 0, sizeof view);
+    view.nq = nq;
+    record(&view, &tr, rep, 0.0, z, lam, obs, 1);
+    if (st == MG_E_CONTACT_LOST) { rep->status = st; return st; }
+    double t = 0.0, h = fmin(opt->h0, opt->hmax), next_sample = opt->sample_dt;
+    long attempts = 0;
+    while (st == MG_OK && t < t_end) {
+        if (attempts++ >= opt->max_steps) { st = MG_E_NOT_CONVERGED; break; }
+        if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
+        const double dt = (t + h >= t_end || t + 1.01 * h >= t_end) ? t_end - t : h;
+        const double c = 1.0 / (dt * RG);
+        reduced_matrix(nq, J, c, E);
+        int fail = mg_lu_factor(nw, E, perm) ? MG_E_SINGULAR : MG_OK;
+        for (int s = 0; s < 6 && fail == MG_OK; ++s) {
+            const double *F = f0;
+            if (s > 0) {
+                for (int i = 0; i < nx; ++i) {
+                    double v = z[i];
+                    for (int j = 0; j < s; ++j) v += RA[s][j] * K[j][i];
+                    y[i] = v;
+                }
+                double lt[4], pt[6], et[2], pv[MAXQ + 4];
+                int code = m->closed_loop(y, m->p, fn, lt, pt, et, pv);
+                rep->evaluations++;
+                int cs = closed_status(code, pv, npiv, NULL);
+                if (cs != MG_OK) { fail = cs; break; }
+                F = fn;
+            }
+            for (int i = 0; i < nx; ++i) {
+                double v = F[i];
+                for (int j = 0; j < s; ++j) v += RC[s][j] / dt * K[j][i];
+                r[i] = v;
+            }
+            reduced_solve(nq, J, c, E, perm, r, K[s]);
+        }
+        double err = INFINITY;
+        int snew = fail;
+        if (fail == MG_OK) {
+            err = 0.0;
+            for (int i = 0; i < nx; ++i) {
+                double v = z[i];
+                for (int s = 0; s < 6; ++s) v += RM[s] * K[s][i];
+                y[i] = v;
+            }
+            for (int i = 0; i < nx; ++i) {
+                const double sc = opt->atol + opt->rtol * fmax(fabs(z[i]), fabs(y[i]));
+                err = fmax(err, fabs(K[5][i]) / sc);
+            }
+            if (!isfinite(err)) err = INFINITY;
+            if (isfinite(err)) {
+                snew = closed_status(m->closed_loop_jacobian(y, m->p, fn, lamn, Jn, phin, en, piv), piv, npiv, lamn);
+                rep->evaluations++;
+                if (snew == MG_OK || snew == MG_E_CONTACT_LOST) {
+                    double viol = 0.0;
+                    for (int i = 0; i < 6; ++i) viol = fmax(viol, fabs(phin[i]));
+                    err = fmax(err, viol / opt->ctol);
+                    obs[0] = en[0];
+                    obs[1] = en[1];
+                    obs[2] = viol;
+                } else {
+                    err = INFINITY;
+                }
+            }
+        }
+        if (err <= 1.0) {
+            t += dt;
+            memcpy(z, y, sizeof(double) * (size_t)nx);
+            memcpy(f0, fn, sizeof(double) * (size_t)nx);
+            memcpy(J, Jn, sizeof(double) * (size_t)(nx * nx));
+            memcpy(lam, lamn, sizeof lam);
+            rep->steps++;
+            const int sample = t >= next_sample - 1e-12 * opt->sample_dt || t >= t_end;
+            while (next_sample <= t + 1e-12 * opt->sample_dt) next_sample += opt->sample_dt;
+            record(&view, &tr, rep, t, z, lam, obs, sample);
+            if (snew == MG_E_CONTACT_LOST) st = MG_E_CONTACT_LOST;
+            const double fac = err > 0.0 ? 0.9 * pow(err, -0.25) : 5.0;
+            h = fmin(opt->hmax, dt * fmin(5.0, fmax(0.2, fac)));
+        } else {
+            rep->rejected++;
+            h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.25)) : 0.25);
+            if (fail != MG_OK && h < 1e-14 * t_end) { st = fail; break; }
+            if (!isfinite(err) && snew != MG_OK && snew != MG_E_CONTACT_LOST && h < 1e-14 * t_end) {
+                st = snew;
+                break;
+            }
+        }
+    }
+    rep->status = st;
+    return st;
+}

@@ -78,6 +78,45 @@ int mg_pinching_rk4(const mg_pinching_model *m, double *z, double t_end, double 
 int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, double rtol, double atol, double h0,
                    double sample_dt, double *samples, int capacity, mg_pinching_report *report);
 
+/* ---- Linearly implicit integration with the generated exact Jacobian (closed_loop, closed_loop_jacobian) ----
+ *
+ * The model's generated functions (derive/pinching.py, parametrised_functions) with the parameter vector p:
+ *   closed_loop(x, p) -> xdot, multipliers[4], phi[6], energy[2] (kinetic, potential), pivots[nq + 4]
+ *   closed_loop_jacobian(x, p) -> xdot, multipliers, jacobian[nx*nx] (d x'/d x), phi, energy, pivots
+ * with x = z = (q, s, u), nx = 2 nq + 2.  The Baumgarte and tangency gains (alpha, beta, k_T) and p_i(0), Rbar_i(0)
+ * are entries of p (see the model header's notes); mg_pinching_init gives p_i(0), Rbar_i(0). */
+typedef int (*mg_pinching_closed_fn)(const double *x, const double *p, double *xdot, double *multipliers,
+                                     double *phi, double *energy, double *pivots);
+typedef int (*mg_pinching_closed_jac_fn)(const double *x, const double *p, double *xdot, double *multipliers,
+                                         double *jacobian, double *phi, double *energy, double *pivots);
+
+typedef struct {
+    int nq;                                    /* 5 <= nq <= MG_PINCHING_MAX_Q */
+    mg_pinching_closed_fn closed_loop;         /* not NULL */
+    mg_pinching_closed_jac_fn closed_loop_jacobian;  /* not NULL */
+    const double *p;                           /* parameter vector of the two functions, not NULL */
+} mg_pinching_closed_model;
+
+typedef struct {
+    double rtol, atol;   /* state error per component: atol + rtol max(|z|, |z_new|); rtol > 0, atol > 0 */
+    double ctol;         /* constraint error: a step is accepted only while max|phi| at its end <= ctol (> 0) */
+    double h0;           /* first step, s (> 0) */
+    double hmax;         /* largest step, s (> 0) */
+    double sample_dt;    /* a sample row after the first accepted step at or after each multiple (> 0) */
+    long max_steps;      /* bound on accepted + rejected steps (>= 1); beyond it MG_E_NOT_CONVERGED */
+} mg_pinching_rodas_options;
+
+/* RODAS4 (Hairer & Wanner, Solving ODEs II, IV.7: 6 stages, order 4 with an embedded order-3 estimate,
+ * L-stable and stiffly accurate) with the exact generated Jacobian, one LU per step.  The linear systems
+ * (I/(h gamma) - J) k = r are reduced from nx to nq + 2 unknowns using q' = u (the first nq rows of J are
+ * [0 0 I]).  A step is accepted when both the state error and max|phi| / ctol at its end are <= 1.  Statuses as
+ * the other integrators: MG_E_CONTACT_LOST (z = first accepted state with f_i <= 0), MG_E_SINGULAR (a KKT pivot
+ * <= 1e-13 of the largest, or the step matrix singular at every step size), MG_E_EVALUATION, MG_E_STEP_TOO_SMALL,
+ * MG_E_NOT_CONVERGED (max_steps), MG_E_ARGUMENT.  m, z, opt must not be NULL; samples may be NULL (capacity
+ * then ignored); report may be NULL.  Samples as mg_pinching_rk4's. */
+int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end,
+                      const mg_pinching_rodas_options *opt, double *samples, int capacity,
+                      mg_pinching_report *report);
 /* cdef-end */
 
 #endif

@@ -18,6 +18,10 @@ FUNCTIONS = {  # struct field (= generated function) -> cffi type
 }
 
 
+# RODAS4 defaults: state tolerances and the constraint tolerance (m) a step must meet at its end
+RODAS_RTOL, RODAS_ATOL, RODAS_CTOL = 1e-7, 1e-9, 1e-10
+
+
 class PinchError(RuntimeError):
     """The C runtime stopped a run (contact lost, singular KKT matrix, ...); ``result`` holds what was done."""
 
@@ -86,21 +90,10 @@ def model_struct(m, alpha: float, beta: float):
     return s
 
 
-def simulate(model, duration: float | None = None, method: str = "rk4", step: float | None = None,
-             rtol: float | None = None, atol: float | None = None, sample_dt: float = 0.01,
-             q0=None, s0=None, alpha: float | None = None, beta: float | None = None,
-             raise_on_failure: bool = True) -> Result:
-    """Consistent initialisation, then RK4 (``method="rk4"``) or Dormand-Prince 5(4) (``"dopri"``)."""
-    m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
+def _initialise(m, st, q0=None, s0=None):
+    """mg_pinching_init from the model's (or the given) initial values; fills st.p0, st.rbar0."""
     lib, ffi = native.lib(), native.ffi
     meta = m.metadata
-    sim = meta["simulation"]
-    duration = sim["duration"] if duration is None else duration
-    if not (np.isfinite(duration) and duration >= 0):
-        raise ValueError(f"duration must be a finite number >= 0, got {duration}")
-    key = "" if method == "rk4" else "adaptive_"
-    st = model_struct(m, sim[key + "alpha"] if alpha is None else alpha, sim[key + "beta"] if beta is None else beta)
-    nq = st.nq
     q = ffi.new("double[]", list(meta["q0"] if q0 is None else q0))
     s = ffi.new("double[]", list(meta["s0"] if s0 is None else s0))
     free = ffi.new("int[]", [int(a) for a in meta["adjust"]])
@@ -111,6 +104,56 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     if code:
         raise PinchError(f"{m.name}: initialisation failed: {ffi.string(lib.mg_status_text(code)).decode()}"
                          f" (residuals Q1, Q2, T1, T2 = {list(res4)})")
+    return q, s, before, res4
+
+
+def parameters(m, p0=None, rbar0=None, **overrides) -> np.ndarray:
+    """The parameter vector p of forward_dynamics & co.: the manifest's defaults, p_i(0) and Rbar_i(0) from
+    ``p0``/``rbar0`` when given, and any parameter by name (``parameters(m, f_d=2.0)``)."""
+    table = m.metadata["parameters"]
+    names = [row["name"] for row in table]
+    p = np.array([row["default"] for row in table], float)
+    values = dict(overrides)
+    for i in range(2):
+        if p0 is not None:
+            values.setdefault(f"p{i + 1}_ref", p0[i])
+        if rbar0 is not None:
+            values.setdefault(f"Rbar{i + 1}_0", rbar0[i])
+    for k, v in values.items():
+        if k not in names:
+            raise KeyError(f"{m.name} has no parameter {k!r} (known: {', '.join(names)})")
+        p[names.index(k)] = float(v)
+    return p
+
+
+def initial_state(model, q0=None, s0=None, **overrides) -> tuple[np.ndarray, np.ndarray]:
+    """(x0, p): the consistent initial state (Newton on the contact conditions, at rest) and the parameter vector
+    whose p_i(0), Rbar_i(0) belong to it: what forward_dynamics / closed_loop need to start a run or an OCP."""
+    m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
+    sim = m.metadata["simulation"]
+    st = model_struct(m, sim["adaptive_alpha"], sim["adaptive_beta"])
+    q, s, _, _ = _initialise(m, st, q0, s0)
+    x0 = np.array(list(q) + list(s) + [0.0] * st.nq)
+    return x0, parameters(m, list(st.p0), list(st.rbar0), **overrides)
+
+
+def simulate(model, duration: float | None = None, method: str = "rk4", step: float | None = None,
+             rtol: float | None = None, atol: float | None = None, sample_dt: float = 0.01,
+             q0=None, s0=None, alpha: float | None = None, beta: float | None = None,
+             raise_on_failure: bool = True, ctol: float | None = None, params: dict | None = None) -> Result:
+    """Consistent initialisation, then RK4 (``method="rk4"``), Dormand-Prince 5(4) (``"dopri"``) or RODAS4 with
+    the generated Jacobian (``"rodas"``; ``params`` overrides entries of p by name, e.g. the gains)."""
+    m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
+    lib, ffi = native.lib(), native.ffi
+    meta = m.metadata
+    sim = meta["simulation"]
+    duration = sim["duration"] if duration is None else duration
+    if not (np.isfinite(duration) and duration >= 0):
+        raise ValueError(f"duration must be a finite number >= 0, got {duration}")
+    key = "" if method == "rk4" else "adaptive_"
+    st = model_struct(m, sim[key + "alpha"] if alpha is None else alpha, sim[key + "beta"] if beta is None else beta)
+    nq = st.nq
+    q, s, before, res4 = _initialise(m, st, q0, s0)
     z = ffi.new("double[]", list(q) + list(s) + [0.0] * nq)
     width = lib.mg_pinching_sample_width(nq)
     rep = ffi.new("mg_pinching_report *")
@@ -129,8 +172,25 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         code = lib.mg_pinching_dopri(st, z, duration, sim["rtol"] if rtol is None else rtol,
                                   sim["atol"] if atol is None else atol, 1e-4, sample_dt, buf, cap, rep)
         secs = time.perf_counter() - t0
+    elif method == "rodas":
+        cap = int(np.ceil(duration / sample_dt)) + 3
+        buf = ffi.new("double[]", cap * width)
+        pv = ffi.new("double[]", list(parameters(m, list(st.p0), list(st.rbar0), **(params or {}))))
+        cm = ffi.new("mg_pinching_closed_model *")
+        cm.nq = nq
+        cm.closed_loop = ffi.cast("mg_pinching_closed_fn", m.fnptr("closed_loop"))
+        cm.closed_loop_jacobian = ffi.cast("mg_pinching_closed_jac_fn", m.fnptr("closed_loop_jacobian"))
+        cm.p = pv
+        opt = ffi.new("mg_pinching_rodas_options *")
+        opt.rtol = RODAS_RTOL if rtol is None else rtol
+        opt.atol = RODAS_ATOL if atol is None else atol
+        opt.ctol = RODAS_CTOL if ctol is None else ctol
+        opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-4, 0.5, sample_dt, 1_000_000
+        t0 = time.perf_counter()
+        code = lib.mg_pinching_rodas(cm, z, duration, opt, buf, cap, rep)
+        secs = time.perf_counter() - t0
     else:
-        raise ValueError(f"method must be 'rk4' or 'dopri', got {method!r}")
+        raise ValueError(f"method must be 'rk4', 'dopri' or 'rodas', got {method!r}")
     rows = np.frombuffer(ffi.buffer(buf), float).reshape(cap, width)[:rep.nsamples].copy()
     nz = 2 * nq + 2
     result = Result(

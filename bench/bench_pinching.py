@@ -1,14 +1,14 @@
-"""Wall time of 5 s of simulated blind grasping (yoshida2010_pinching), from the same consistent initial state:
+"""Work-precision of 5 s of simulated blind grasping, every route in one process (ratios are what count here):
 
-  - the runtime C (runtime/c/pinching_sim.c) over the generated C: fixed-step RK4 at 1 kHz, and adaptive
-    Dormand-Prince 5(4) (model tolerances rtol 1e-8, atol 1e-11);
-  - the generated CasADi functions in a CasADi CVODES integrator (runtime/pinching/cvodes.py), integrator call
-    alone and with building the integrator (expression graph, Jacobians) included; and in CasADi's fixed-step
-    ``rk`` integrator (RK4 at 1 kHz, the C RK4's scheme: like for like);
-  - SciPy solve_ivp (RK45, same tolerances) on SymPy-lambdified NumPy functions (runtime/pinching/reference_sympy.py).
+  - the runtime C over the generated C: fixed-step RK4, adaptive Dormand-Prince 5(4), and RODAS4, linearly
+    implicit with the generated exact Jacobian (closed_loop_jacobian);
+  - the generated CasADi functions in CasADi's CVODES (integrator call) at several tolerances, and CasADi's
+    fixed-step ``rk`` (RK4 at 1 kHz);
+  - SciPy solve_ivp (RK45) on SymPy-lambdified NumPy functions (the route without code generation).
 
-Each C and CasADi timing is the best of several runs; ratios are to the C RK4 run.  Also prints how far each
-route's final state is from the C adaptive one.  Usage: bench_pinching.py [--json FILE] [--no-scipy]
+Error: max |z(5 s) - z_ref| over the state, z_ref from Dormand-Prince at rtol 1e-12.  Models: the paper's
+(full sweep), the disc and a contour the runtime was not tuned on (tests/models/spiral_pinching.toml; quick
+sweep).  Writes out/pinching_work_precision.png.  Usage: bench_pinching.py [--json FILE] [--no-scipy] [--quick]
 """
 from __future__ import annotations
 
@@ -24,67 +24,47 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import runtime  # noqa: E402
-from runtime.pinching.sim import simulate  # noqa: E402
-from runtime.pinching import cvodes as pinch_casadi  # noqa: E402
+from runtime.pinching import work_precision as wp  # noqa: E402
 
-MODEL, DURATION = "yoshida2010_pinching", 5.0
+MODELS = [("yoshida2010_pinching", False), ("disc_pinching", True),
+          (str(ROOT / "tests" / "models" / "spiral_pinching.toml"), True)]
 
 
-def best(fn, repeat):
-    results = [fn() for _ in range(repeat)]
-    return min(results, key=lambda r: r[0])
+def scipy_point(name, zref, duration=5.0):
+    from scipy.integrate import solve_ivp
+    from runtime.pinching import reference_sympy
+    f = reference_sympy.Lambdified(ROOT / "models" / f"{name}.toml")
+    q, s, p0, rb = reference_sympy.initialise(f)
+    sim = f.meta["simulation"]
+    ode = reference_sympy.rhs(f, p0, rb, sim["adaptive_alpha"], sim["adaptive_beta"])
+    t0, c0 = time.perf_counter(), time.thread_time()
+    sol = solve_ivp(ode, (0, duration), np.concatenate([q, s, np.zeros(len(q))]), method="RK45",
+                    rtol=sim["rtol"], atol=sim["atol"])
+    return {"settings": {"rtol": sim["rtol"]}, "seconds": time.perf_counter() - t0, "cpu_seconds": time.thread_time() - c0,
+            "error": float(np.max(np.abs(sol.y[:, -1] - zref))), "violation": float("nan"), "steps": len(sol.t) - 1,
+            "evaluations": int(sol.nfev), "status": sol.message}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", type=Path)
-    ap.add_argument("--no-scipy", action="store_true", help="skip the (slow, ~15 s) SciPy baseline")
+    ap.add_argument("--no-scipy", action="store_true", help="skip the (slow, ~5-15 s) SciPy point")
+    ap.add_argument("--quick", action="store_true", help="one tolerance per route, the paper's model only")
+    ap.add_argument("--out", type=Path, default=ROOT / "out")
     args = ap.parse_args(argv)
-    m = runtime.load(MODEL)
-    rows = {}
-
-    def c_run(method):
-        r = simulate(m, DURATION, method=method)
-        return r.seconds, r.z[-1], f"{r.steps} steps, {r.evaluations} evaluations"
-
-    rows["C RK4 1 kHz"] = best(lambda: c_run("rk4"), 7)
-    rows["C Dormand-Prince 5(4)"] = best(lambda: c_run("dopri"), 7)
-
-    def cas_run(method):
-        t0 = time.perf_counter()
-        r = pinch_casadi.simulate(m, DURATION, method=method)
-        total = time.perf_counter() - t0
-        return r.seconds, r.z[-1], f"{total:.3f} s with integrator construction"
-
-    cas = best(lambda: cas_run("cvodes"), 3)
-    rows["CasADi CVODES (integrator call)"] = cas
-    rows["CasADi CVODES (incl. construction)"] = (float(cas[2].split()[0]), cas[1], "")
-    rows["CasADi rk, RK4 1 kHz (integrator call)"] = best(lambda: cas_run("rk4"), 2)
-    if not args.no_scipy:
-        from scipy.integrate import solve_ivp
-        from runtime.pinching import reference_sympy as pinch_sympy
-        t0 = time.perf_counter()
-        f = pinch_sympy.Lambdified(ROOT / "models" / f"{MODEL}.toml")
-        setup = time.perf_counter() - t0
-        q, s, p0, rb = pinch_sympy.initialise(f)
-        sim = f.meta["simulation"]
-        ode = pinch_sympy.rhs(f, p0, rb, sim["adaptive_alpha"], sim["adaptive_beta"])
-        t0 = time.perf_counter()
-        sol = solve_ivp(ode, (0, DURATION), np.concatenate([q, s, np.zeros(len(q))]), method="RK45",
-                        rtol=sim["rtol"], atol=sim["atol"])
-        rows["SciPy solve_ivp RK45 on lambdified SymPy"] = (time.perf_counter() - t0, sol.y[:, -1],
-                                                            f"{sol.nfev} evaluations; lambdify {setup:.1f} s")
-    base = rows["C RK4 1 kHz"][0]
-    ref = rows["C Dormand-Prince 5(4)"][1]
-    print(f"5 s of simulated pinching ({MODEL}); ratios to C RK4")
-    print(f"{'route':44s} {'wall [ms]':>10s} {'ratio':>8s} {'|z - z_C,dopri|':>16s}  notes")
-    out = {}
-    for name, (secs, z, note) in rows.items():
-        dev = float(np.max(np.abs(z - ref)))
-        print(f"{name:44s} {secs * 1e3:10.2f} {secs / base:8.1f} {dev:16.2e}  {note}")
-        out[name] = {"seconds": secs, "ratio_to_c_rk4": secs / base, "max_state_difference": dev, "note": note}
+    results = []
+    for name, quick in (MODELS[:1] if args.quick else MODELS):
+        res = wp.study(name, quick=quick or args.quick)
+        if name == "yoshida2010_pinching" and not args.no_scipy:
+            from runtime.pinching.sim import simulate
+            zref = simulate(name, 5.0, method="dopri", rtol=1e-12, atol=1e-14).z[-1]
+            res["points"]["SciPy RK45 (lambdified SymPy)"] = [scipy_point(name, zref)]
+        results.append(res)
+        print("\n".join(wp.summary_lines(res)), flush=True)
+    path = wp.plot(results, args.out / "pinching_work_precision.png")
+    print(f"wrote {path}")
     if args.json:
-        args.json.write_text(json.dumps(out, indent=2))
+        args.json.write_text(json.dumps(results, indent=2, default=float))
     return 0
 
 

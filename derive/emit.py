@@ -37,8 +37,13 @@ class _CPrinter(C99CodePrinter):
     """C99 with exact-constant round trips, small integer powers as products, inputs as array elements."""
 
     def __init__(self, names: dict[sp.Symbol, str]):
-        super().__init__({"precision": 17, "strict": False})
+        super().__init__({"precision": 17, "strict": False, "math_macros": {}})   # M_PI, M_SQRT2 are not C99
         self._names = names
+
+    def _print_NumberSymbol(self, expr):
+        return repr(float(expr))   # pi, E, ...: the nearest double, written to round-trip
+
+    _print_Pi = _print_Exp1 = _print_NumberSymbol
 
     def _print_Symbol(self, expr):
         return self._names.get(expr, super()._print_Symbol(expr))

@@ -32,6 +32,24 @@ class ModelError(Exception):
         super().__init__(f"{where}: {what}expected {expected}{tail}")
 
 
+def _strip_comment(line: str) -> str:
+    """The line without its TOML comment (a # outside quoted strings)."""
+    quote, i = None, 0
+    while i < len(line):
+        ch = line[i]
+        if quote:
+            if ch == "\\" and quote == '"':
+                i += 1            # skip the escaped character
+            elif ch == quote:
+                quote = None
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            return line[:i]
+        i += 1
+    return line
+
+
 def _locate(text: str, key: str) -> int | None:
     """Best-effort line number of a dotted key (``a.b[2].c``) in TOML text.
 
@@ -39,7 +57,7 @@ def _locate(text: str, key: str) -> int | None:
     for a missing key it returns the line of the table it belongs in.
     """
     segs = re.findall(r"([A-Za-z_][\w-]*)(?:\[(\d+)\])?", key)
-    lines = text.splitlines()
+    lines = [_strip_comment(line) for line in text.splitlines()]   # a key named in a comment is not the key
     start, found = 0, None
     for depth, (name, index) in enumerate(segs):
         last = depth == len(segs) - 1

@@ -99,9 +99,43 @@ def _arclength_check(t: Table, X: sp.Expr, Y: sp.Expr, span: tuple[float, float]
             s = mpmath.mpf(span[0]) + (mpmath.mpf(span[1]) - span[0]) * k / 40
             v = f(s)
             if not (abs(v - 1) < 1e-12):
-                raise t.error("X", "a curve parametrised by arclength, |c'(s)| = 1 "
-                              f"(|c'({float(s):.4g})| = {float(mpmath.sqrt(abs(v))):.6g})",
+                dev = float(mpmath.sqrt(abs(v)) - 1)
+                raise t.error("X", "a curve parametrised by arclength, |c'(s)| = 1 to 1e-12 "
+                              f"(|c'({float(s):.6g})| - 1 = {dev:.3e})",
                               f"X = {t.raw('X')!r}, Y = {t.raw('Y')!r}")
+
+
+SMOOTH_ORDER = 3   # the dynamics use c' and c'' (curvature); the exact Jacobian also the third derivative
+
+
+def _smooth_on_span(t: Table, key: str, e: sp.Expr, span: tuple[float, float]) -> sp.Expr:
+    """``e`` with every abs(a) replaced by a or -a where a keeps one sign on ``span`` (checked at 401 points), so
+    that its first SMOOTH_ORDER derivatives exist there; otherwise a located error (a contour must be smooth on
+    the range the contact can use)."""
+    samples = [mpmath.mpf(span[0]) + (mpmath.mpf(span[1]) - span[0]) * k / 400 for k in range(401)]
+
+    def signed(arg):
+        f = sp.lambdify(S, arg, "mpmath")
+        with mpmath.workdps(30):
+            vals = [mpmath.mpmathify(f(s)) for s in samples]
+        real = [mpmath.re(v) if mpmath.im(v) == 0 else mpmath.mpf(0) for v in vals]
+        if all(v > 0 for v in real):
+            return arg
+        if all(v < 0 for v in real):
+            return -arg
+        k = next(i for i, v in enumerate(real) if not v * real[0] > 0)
+        raise t.error(key, f"a contour smooth on span {list(span)}: abs({arg}) has a kink near s = "
+                      f"{float(samples[k]):.4g} (its argument changes sign or vanishes there)", t.raw(key))
+
+    e = e.replace(sp.Abs, signed)
+    d = e
+    for order in range(1, SMOOTH_ORDER + 1):
+        d = sp.diff(d, S)
+        bad = d.atoms(sp.Derivative, sp.Subs, sp.sign, sp.Heaviside, sp.DiracDelta, sp.Abs, sp.Piecewise)
+        if bad:
+            raise t.error(key, f"a contour with {SMOOTH_ORDER} derivatives in s (derivative {order} contains "
+                          f"{sorted(map(str, bad))[0]})", t.raw(key))
+    return e
 
 
 def read_contour(t: Table) -> Contour:
@@ -116,6 +150,7 @@ def read_contour(t: Table) -> Contour:
     s0 = t.expr("s0", {})
     if not span[0] <= float(s0) <= span[1]:
         raise t.error("s0", f"a value inside span {list(span)}", float(s0))
+    X, Y = _smooth_on_span(t, "X", X, span), _smooth_on_span(t, "Y", Y, span)
     _arclength_check(t, X, Y, span)
     return Contour(X, Y, inward, s0, span, t.bool("adjust", True))
 

@@ -79,3 +79,45 @@ def test_cli_bad_model_file(root, tmp_path):
     p = _variant(root, tmp_path, 'Y = "s"', 'Y = "3*s"')
     res = run_cli("pinch", p, check=2)
     assert "arclength" in res.stderr and "Traceback" not in res.stderr
+
+
+def _contour_error(root, tmp_path, old, new):
+    p = _variant(root, tmp_path, old, new)
+    with pytest.raises(ModelError) as err:
+        [pinching.read_finger(f) for f in load_model(p).root.tables("fingers")]
+    return p, str(err.value)
+
+
+def _line_of(path, start):
+    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if line.startswith(start))
+
+
+def test_contour_errors_name_the_keys_own_line(root, tmp_path):
+    """Not the [fingers.contour] header, whose comment mentions 'X = ...' too."""
+    p, msg = _contour_error(root, tmp_path, 'Y = "asinh(2*50*s)/(2*50)"', 'Y = "2*s"')
+    assert f"bad.toml:{_line_of(p, 'X = ')}:" in msg, msg
+    p, msg = _contour_error(root, tmp_path, 'X = "0.015"', 'X = "0.015 + t"')
+    lines = [i + 1 for i, line in enumerate(p.read_text().splitlines()) if line.startswith("X = ")]
+    assert f"bad.toml:{lines[1]}:" in msg, msg
+
+
+def test_unit_speed_message_shows_the_deviation(root, tmp_path):
+    _, msg = _contour_error(root, tmp_path, 'X = "0.015"\nY = "s"', 'X = "0.015"\nY = "s*(1 + 1e-9)"')
+    assert "|c'(-0.02)| - 1 = 1.000e-09" in msg, msg
+
+
+def test_abs_with_a_kink_on_the_span_is_a_located_error(root, tmp_path):
+    p, msg = _contour_error(root, tmp_path, 'X = "0.015"\nY = "s"', 'X = "0.015 + abs(s)^3/1e6"\nY = "s"')
+    assert "kink near s = 0" in msg and "fingers[1].contour.X" in msg, msg
+    lines = [i + 1 for i, line in enumerate(p.read_text().splitlines()) if line.startswith("X = ")]
+    assert f"bad.toml:{lines[1]}:" in msg, msg
+
+
+def test_abs_smooth_on_the_span_works(root, tmp_path):
+    """abs(s + 0.05) never vanishes on span [-0.02, 0.02]: it is s + 0.05 there, and the contour is accepted."""
+    import sympy as sp
+    p = _variant(root, tmp_path, 'X = "0.015"\nY = "s"', 'X = "abs(-0.015)"\nY = "abs(s + 0.05) - 0.05"')
+    fingers = [pinching.read_finger(f) for f in load_model(p).root.tables("fingers")]
+    c = fingers[1].contour
+    assert not c.X.has(sp.Abs) and not c.Y.has(sp.Abs)
+    assert sp.simplify(c.Y - pinching.S) == 0 and c.X == sp.Rational(3, 200)

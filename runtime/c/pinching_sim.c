@@ -17,6 +17,67 @@ static int valid(const mg_pinching_model *m)
            m->constraint_residual && m->contact_jacobian;
 }
 
+/* y <- pinv(S) y for the symmetric positive semi-definite 4x4 S (overwritten): cyclic Jacobi eigenvalues, then
+ * eigenvalues below 1e-12 of the largest are dropped.  So a condition that no adjusted coordinate moves (a zero
+ * row of G) or two dependent ones do not make the Newton step singular: the step is the minimum-norm
+ * least-squares one (zero if S is zero).  Returns 1 only if S is not finite. */
+static int pseudo_solve4(double *S, double *y)
+{
+    double V[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}, w[4], big = 0.0;
+    for (int sweep = 0; sweep < 50; ++sweep) {
+        double off = 0.0, diag = 0.0;
+        for (int i = 0; i < 4; ++i) {
+            diag += S[i * 4 + i] * S[i * 4 + i];
+            for (int j = i + 1; j < 4; ++j) off += S[i * 4 + j] * S[i * 4 + j];
+        }
+        if (!(off <= 1e-32 * diag)) {
+            for (int p = 0; p < 3; ++p)
+                for (int q = p + 1; q < 4; ++q) {
+                    const double apq = S[p * 4 + q];
+                    if (apq == 0.0) continue;
+                    const double theta = (S[q * 4 + q] - S[p * 4 + p]) / (2.0 * apq);
+                    const double tt = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                    const double cs = 1.0 / sqrt(tt * tt + 1.0), sn = tt * cs;
+                    for (int k = 0; k < 4; ++k) {   /* S <- Jᵀ S J on columns, then rows; V <- V J */
+                        const double skp = S[k * 4 + p], skq = S[k * 4 + q];
+                        S[k * 4 + p] = cs * skp - sn * skq;
+                        S[k * 4 + q] = sn * skp + cs * skq;
+                    }
+                    for (int k = 0; k < 4; ++k) {
+                        const double spk = S[p * 4 + k], sqk = S[q * 4 + k];
+                        S[p * 4 + k] = cs * spk - sn * sqk;
+                        S[q * 4 + k] = sn * spk + cs * sqk;
+                    }
+                    for (int k = 0; k < 4; ++k) {
+                        const double vkp = V[k * 4 + p], vkq = V[k * 4 + q];
+                        V[k * 4 + p] = cs * vkp - sn * vkq;
+                        V[k * 4 + q] = sn * vkp + cs * vkq;
+                    }
+                }
+        } else {
+            break;
+        }
+    }
+    for (int i = 0; i < 4; ++i) big = fmax(big, fabs(S[i * 4 + i]));
+    if (!isfinite(big)) return 1;
+    if (!(big > 0.0)) {      /* no adjusted coordinate moves any condition: no step */
+        for (int k = 0; k < 4; ++k) y[k] = 0.0;
+        return 0;
+    }
+    for (int i = 0; i < 4; ++i) {                     /* w = Vᵀ y / lambda (dropped: 0) */
+        double acc = 0.0;
+        for (int k = 0; k < 4; ++k) acc += V[k * 4 + i] * y[k];
+        const double lam = S[i * 4 + i];
+        w[i] = lam > 1e-12 * big ? acc / lam : 0.0;
+    }
+    for (int k = 0; k < 4; ++k) {
+        double acc = 0.0;
+        for (int i = 0; i < 4; ++i) acc += V[k * 4 + i] * w[i];
+        y[k] = acc;
+    }
+    return 0;
+}
+
 int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
                   double *residual)
 {
@@ -40,7 +101,7 @@ int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free
                     if (free_mask[k]) acc += G[i * nz + k] * G[j * nz + k];
                 ggt[i * 4 + j] = acc;
             }
-        if (mg_lu_solve(4, ggt, y)) return MG_E_SINGULAR;
+        if (pseudo_solve4(ggt, y)) return MG_E_SINGULAR;
         for (int k = 0; k < nz; ++k) {
             if (!free_mask[k]) continue;
             double d = 0.0;
@@ -299,6 +360,7 @@ static int closed_valid(const mg_pinching_closed_model *m)
 static int closed_status(int code, const double *pivots, int npiv, const double *lam)
 {
     double big = 0.0, small = INFINITY;
+    if (code == MG_E_INPUT) return MG_E_EVALUATION;   /* outputs (pivots) not written */
     for (int i = 0; i < npiv; ++i) {
         if (!(pivots[i] == pivots[i])) return MG_E_SINGULAR;
         big = fmax(big, fabs(pivots[i]));

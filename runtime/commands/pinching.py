@@ -2,7 +2,7 @@
 
 Consistent initialisation from the model's initial state, then the constrained dynamics (KKT solve with
 Baumgarte stabilisation) integrated by the runtime C (RK4 at the model's step, or adaptive Dormand-Prince
-5(4)), or by CasADi's CVODES over the generated CasADi functions (``--method casadi``).  Prints the final
+5(4), or RODAS4 with the generated exact Jacobian: ``--method rodas``), or by CasADi's CVODES over the generated CasADi functions (``--method casadi``).  Prints the final
 state, the multipliers, the largest constraint violation, whether the closed-loop energy ever rose, the
 equilibrium identities and the wall time; writes the analogue of the paper's Fig. 6 and time histories.
 """
@@ -22,9 +22,10 @@ def add_parser(sub):
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a pinching model (name in models/ or a .toml path)")
     p.add_argument("--duration", type=float, default=None, help="simulated time in s (default: the model's, 5)")
-    p.add_argument("--method", choices=["rk4", "dopri", "casadi"], default="rk4",
+    p.add_argument("--method", choices=["rk4", "dopri", "rodas", "casadi"], default="rk4",
                    help="rk4: fixed step (model's step, 1 ms); dopri: adaptive Dormand-Prince 5(4); "
-                        "casadi: CVODES over the generated CasADi functions (default rk4)")
+                        "rodas: RODAS4, linearly implicit with the generated exact Jacobian (the fastest at "
+                        "1e-8 accuracy); casadi: CVODES over the generated CasADi functions (default rk4)")
     p.add_argument("--out", default="out", help="folder for the figures (default out/)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -25,6 +25,7 @@ class CasadiResult:
     seconds: float              # wall time of the integrator call
     initial_q: np.ndarray
     initial_s: np.ndarray
+    cpu_seconds: float = 0.0    # CPU time of this thread during the integrator call
 
 
 def _ode(m, p0, rbar0, alpha, beta):
@@ -40,19 +41,19 @@ def _ode(m, p0, rbar0, alpha, beta):
     return z, ca.vertcat(u, sdot, x[:nq]), x[nq:]
 
 
-def initial_state(m, tol=1e-14, iters=50):
+def initial_state(m, tol=1e-14, iters=50, q0=None, s0=None):
     """Minimum-norm Newton on (Q1, Q2, T1, T2) over the free entries of (q, s), with CasADi's functions."""
     meta = m.metadata
     nq = len(meta["coordinates"])
     res_f, jac_f = m.casadi("constraint_residual"), m.casadi("contact_jacobian")
-    z = np.array(meta["q0"] + meta["s0"], float)
+    z = np.array(list(meta["q0"] if q0 is None else q0) + list(meta["s0"] if s0 is None else s0), float)
     free = np.array(meta["adjust"], bool)
     for _ in range(iters):
         g = np.array(res_f(z[:nq], z[nq:], np.zeros(2))).ravel()[[0, 1, 4, 5]]
         if np.max(np.abs(g)) < tol:
             break
         G = np.array(jac_f(z[:nq], z[nq:]))[:, free]
-        z[free] -= G.T @ np.linalg.solve(G @ G.T, g)
+        z[free] -= np.linalg.lstsq(G, g, rcond=1e-12)[0]   # minimum-norm least squares: any adjust set
     else:
         raise RuntimeError(f"{m.name}: CasADi initialisation did not converge (residual {np.max(np.abs(g)):.3g})")
     q, s = z[:nq], z[nq:]
@@ -84,12 +85,12 @@ def simulate(model, duration: float | None = None, sample_dt: float = 0.01, rtol
     else:
         raise ValueError(f"method must be 'cvodes' or 'rk4', got {method!r}")
     z0 = np.concatenate([q, s, np.zeros(nq)])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     out = integ(x0=z0)
-    secs = time.perf_counter() - t0
+    secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     zs = np.vstack([z0, np.array(out["xf"]).T])
     lam_f = ca.Function("lam", [z], [lam]).map(len(grid))
     lams = np.array(lam_f(zs.T)).T
     res_f = m.casadi("constraint_residual").map(len(grid))
     phi = np.array(res_f(zs[:, :nq].T, zs[:, nq:nq + 2].T, np.tile(rbar0, (len(grid), 1)).T)).T
-    return CasadiResult(grid, zs, lams, np.max(np.abs(phi), axis=1), secs, q, s)
+    return CasadiResult(grid, zs, lams, np.max(np.abs(phi), axis=1), secs, q, s, cpu)

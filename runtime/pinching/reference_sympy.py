@@ -48,7 +48,7 @@ def initialise(f: Lambdified, q0=None, s0=None, tol=1e-14, iters=30):
         if np.max(np.abs(g)) < tol:
             break
         G = f.contact_jacobian(z[:nq], z[nq:])[:, free]
-        z[free] -= G.T @ np.linalg.solve(G @ G.T, g)
+        z[free] -= np.linalg.lstsq(G, g, rcond=1e-12)[0]   # minimum-norm least squares: any adjust set
     q, s = z[:nq], z[nq:]
     n1 = meta["finger_dofs"][0]
     p0 = np.array([q[:n1].sum(), q[n1:nq - 3].sum()])

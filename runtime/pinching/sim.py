@@ -19,7 +19,7 @@ FUNCTIONS = {  # struct field (= generated function) -> cffi type
 
 
 # RODAS4 defaults: state tolerances and the constraint tolerance (m) a step must meet at its end
-RODAS_RTOL, RODAS_ATOL, RODAS_CTOL = 1e-7, 1e-9, 1e-10
+RODAS_RTOL, RODAS_ATOL, RODAS_CTOL = 1e-5, 1e-7, 1e-9
 
 
 class PinchError(RuntimeError):
@@ -49,6 +49,7 @@ class Result:
     rejected: int
     evaluations: int
     seconds: float                # wall time of the integration call alone
+    cpu_seconds: float = 0.0      # CPU time of this thread during that call (insensitive to other load)
     init_residual_before: list = field(default_factory=list)
     init_residual_after: list = field(default_factory=list)
     initial_q: np.ndarray = None
@@ -102,8 +103,14 @@ def _initialise(m, st, q0=None, s0=None):
     res4 = ffi.new("double[4]")
     code = lib.mg_pinching_init(st, q, s, free, 1e-14, 50, res4)
     if code:
+        qa, sa = np.array(list(q)), np.array(list(s))
+        G = m.contact_jacobian(qa, sa)[:, np.array(meta["adjust"], bool)]
+        names = ["Q1", "Q2", "T1", "T2"]
+        stuck = [names[i] for i in range(4) if abs(res4[i]) > 1e-14 and not np.any(np.abs(G[i]) > 1e-12)]
+        hint = (f"; no coordinate flagged in `adjust` moves {', '.join(stuck)}: adjust one it depends on or start "
+                "from values that satisfy it") if stuck else ""
         raise PinchError(f"{m.name}: initialisation failed: {ffi.string(lib.mg_status_text(code)).decode()}"
-                         f" (residuals Q1, Q2, T1, T2 = {list(res4)})")
+                         f" (residuals Q1, Q2, T1, T2 = {[float(f'{v:.3g}') for v in res4]} m){hint}")
     return q, s, before, res4
 
 
@@ -162,16 +169,16 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         every = max(1, int(round(sample_dt / h)))
         cap = int(np.ceil(duration / h / every)) + 3
         buf = ffi.new("double[]", cap * width)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_rk4(st, z, duration, h, every, buf, cap, rep)
-        secs = time.perf_counter() - t0
+        secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     elif method == "dopri":
         cap = int(np.ceil(duration / sample_dt)) + 3
         buf = ffi.new("double[]", cap * width)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_dopri(st, z, duration, sim["rtol"] if rtol is None else rtol,
                                   sim["atol"] if atol is None else atol, 1e-4, sample_dt, buf, cap, rep)
-        secs = time.perf_counter() - t0
+        secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     elif method == "rodas":
         cap = int(np.ceil(duration / sample_dt)) + 3
         buf = ffi.new("double[]", cap * width)
@@ -186,9 +193,9 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         opt.atol = RODAS_ATOL if atol is None else atol
         opt.ctol = RODAS_CTOL if ctol is None else ctol
         opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-4, 0.5, sample_dt, 1_000_000
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_rodas(cm, z, duration, opt, buf, cap, rep)
-        secs = time.perf_counter() - t0
+        secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     else:
         raise ValueError(f"method must be 'rk4', 'dopri' or 'rodas', got {method!r}")
     rows = np.frombuffer(ffi.buffer(buf), float).reshape(cap, width)[:rep.nsamples].copy()
@@ -198,7 +205,7 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         t=rows[:, 0], z=rows[:, 1:1 + nz], multipliers=rows[:, 1 + nz:5 + nz], kinetic=rows[:, 5 + nz],
         potential=rows[:, 6 + nz], violation=rows[:, 7 + nz], max_violation=rep.max_violation,
         max_energy_rise=rep.max_energy_rise, energy0=rep.energy0, steps=rep.steps, rejected=rep.rejected,
-        evaluations=rep.evaluations, seconds=secs, init_residual_before=before, init_residual_after=list(res4),
+        evaluations=rep.evaluations, seconds=secs, cpu_seconds=cpu, init_residual_before=before, init_residual_after=list(res4),
         initial_q=np.array(list(q)), initial_s=np.array(list(s)), p0=list(st.p0), rbar0=list(st.rbar0))
     if code and raise_on_failure:
         raise PinchError(f"{m.name}: run stopped at t = {rep.t:.6g} s: {result.status_text}", result)

@@ -1,0 +1,168 @@
+"""Work-precision study: error of the state at the end of a run against a tight reference, against wall time,
+for every integration route of the pinching runtime (C RK4, C Dormand-Prince 5(4), C RODAS4 with the generated
+Jacobian, CasADi CVODES over the generated CasADi functions, CasADi's RK4).
+
+    res = study("yoshida2010_pinching")      # dict: reference, points per route, goals
+    plot(res, "out/yoshida2010_pinching_work_precision.png")
+
+Timings are the integrator call alone (the C call, or CasADi's integrator call), best of ``repeat`` runs, all in
+this process, so ratios between routes are meaningful on a loaded machine; the absolute numbers are not.
+The error is max |z(T) - z_ref(T)| over the state (q, s, u); the reference is Dormand-Prince at rtol 1e-12,
+atol 1e-14, checked against a run at 1e-13 (its own error estimate is reported).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..loader import load
+from . import cvodes
+from .sim import simulate
+
+GOAL_ERROR, GOAL_VIOLATION, GOAL_RATIO = 1e-8, 1e-9, 20.0
+
+ROUTES = {   # route -> list of settings (full sweep); the quick sweep keeps the marked ones
+    "C RK4": [dict(step=h) for h in (2e-3, 1e-3, 5e-4, 2.5e-4)],
+    "C Dormand-Prince 5(4)": [dict(rtol=r, atol=r * 1e-3) for r in (1e-6, 1e-8, 1e-10)],
+    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 3e-5, 1e-5, 1e-6, 1e-7, 1e-8)],
+    "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-8, 1e-10)],
+    "CasADi RK4": [dict()],
+}
+QUICK = {"C RK4": [dict(step=1e-3)], "C Dormand-Prince 5(4)": [dict(rtol=1e-8, atol=1e-11)],
+         "C RODAS4 (generated Jacobian)": [dict(rtol=1e-5, atol=1e-7)],
+         "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-10)]}
+DEFAULT_RODAS = dict(rtol=1e-5, atol=1e-7)
+
+
+def _best(fn, repeat):
+    """Best of ``repeat`` runs by wall time; the CPU time reported is the best CPU time of the same runs."""
+    runs = [fn() for _ in range(repeat)]
+    best = dict(min(runs, key=lambda r: r["seconds"]))
+    best["cpu_seconds"] = min(r["cpu_seconds"] for r in runs)
+    return best
+
+
+def _c_run(m, method, duration, **kw):
+    r = simulate(m, duration, method=method, raise_on_failure=False, **kw)
+    return {"seconds": r.seconds, "cpu_seconds": r.cpu_seconds, "z": r.z[-1], "violation": float(r.max_violation),
+            "steps": int(r.steps),
+            "evaluations": int(r.evaluations), "status": r.status_text}
+
+
+def _casadi_run(m, duration, method, **kw):
+    r = cvodes.simulate(m, duration, method=method, **kw)
+    return {"seconds": r.seconds, "cpu_seconds": r.cpu_seconds, "z": r.z[-1], "violation": float(np.max(r.violation)),
+            "steps": None,
+            "evaluations": None, "status": "ok"}
+
+
+def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 5, routes=None) -> dict:
+    m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
+    ref = simulate(m, duration, method="dopri", rtol=1e-12, atol=1e-14)
+    check = simulate(m, duration, method="dopri", rtol=1e-13, atol=1e-15)
+    zref = ref.z[-1]
+    table = QUICK if quick else ROUTES
+    points = {}
+    for route, settings in table.items():
+        if routes is not None and route not in routes:
+            continue
+        rows = []
+        for kw in settings:
+            if route == "C RK4":
+                r = _best(lambda: _c_run(m, "rk4", duration, **kw), repeat)
+            elif route == "C Dormand-Prince 5(4)":
+                r = _best(lambda: _c_run(m, "dopri", duration, **kw), repeat)
+            elif route.startswith("C RODAS4"):
+                r = _best(lambda: _c_run(m, "rodas", duration, **kw), repeat)
+            elif route == "CasADi CVODES":
+                r = _best(lambda: _casadi_run(m, duration, "cvodes", **kw), max(2, repeat // 2))
+            else:
+                r = _best(lambda: _casadi_run(m, duration, "rk4"), 1)
+            err = float(np.max(np.abs(r.pop("z") - zref)))
+            rows.append({"settings": kw, "error": err, **r})
+        points[route] = rows
+    out = {"model": m.name, "duration": duration,
+           "reference": {"method": "C Dormand-Prince 5(4), rtol 1e-12, atol 1e-14", "steps": int(ref.steps),
+                         "difference_to_rtol_1e-13": float(np.max(np.abs(check.z[-1] - zref)))},
+           "points": points}
+    out["goals"] = goals(out)
+    return out
+
+
+def goals(res: dict) -> dict:
+    """The issue's goals: RODAS4 at its default tolerances within GOAL_ERROR of the reference, constraint
+    violation <= GOAL_VIOLATION, and <= 1/GOAL_RATIO of CVODES' integrator-call time, both against CVODES at its
+    route default (rtol 1e-10) and against the fastest CVODES point that meets GOAL_ERROR (matched accuracy)."""
+    pts = res["points"]
+    ro = [p for p in pts.get("C RODAS4 (generated Jacobian)", []) if p["settings"] == DEFAULT_RODAS]
+    cv = pts.get("CasADi CVODES", [])
+    if not ro or not cv:
+        return {}
+    ro = ro[0]
+    cv_default = [p for p in cv if p["settings"]["rtol"] == 1e-10]
+    cv_matched = [p for p in cv if p["error"] <= GOAL_ERROR]
+    out = {"rodas_error": ro["error"], "rodas_max_violation": ro["violation"], "rodas_seconds": ro["seconds"],
+           "rodas_cpu_seconds": ro["cpu_seconds"], "rodas_steps": ro["steps"]}
+    if cv_default:
+        out["cvodes_rtol_1e-10_seconds"] = cv_default[0]["seconds"]
+        out["ratio_vs_cvodes_rtol_1e-10"] = cv_default[0]["seconds"] / ro["seconds"]
+        out["cpu_ratio_vs_cvodes_rtol_1e-10"] = cv_default[0]["cpu_seconds"] / ro["cpu_seconds"]
+    if cv_matched:
+        best = min(cv_matched, key=lambda p: p["seconds"])
+        out["cvodes_matched_seconds"] = best["seconds"]
+        out["cvodes_matched_rtol"] = best["settings"]["rtol"]
+        out["ratio_vs_cvodes_matched"] = best["seconds"] / ro["seconds"]
+        out["cpu_ratio_vs_cvodes_matched"] = best["cpu_seconds"] / ro["cpu_seconds"]
+    out["met"] = bool(ro["error"] <= GOAL_ERROR and ro["violation"] <= GOAL_VIOLATION and
+                      min(out.get("ratio_vs_cvodes_matched", 0.0), out.get("cpu_ratio_vs_cvodes_matched", 0.0))
+                      >= GOAL_RATIO)
+    return out
+
+
+def plot(results: list[dict] | dict, path) -> object:
+    from ..plots import plt, save
+    results = [results] if isinstance(results, dict) else results
+    fig, axes = plt.subplots(1, len(results), figsize=(6.2 * len(results), 5.2), squeeze=False)
+    styles = {"C RK4": "s-", "C Dormand-Prince 5(4)": "^-", "C RODAS4 (generated Jacobian)": "o-",
+              "CasADi CVODES": "D-", "CasADi RK4": "v"}
+    for ax, res in zip(axes[0], results):
+        for route, rows in res["points"].items():
+            xs = [max(r["seconds"], 1e-6) * 1e3 for r in rows]
+            ys = [max(r["error"], 1e-16) for r in rows]
+            ax.loglog(xs, ys, styles.get(route, "o-"), label=route, ms=5)
+        ax.axhline(GOAL_ERROR, color="k", ls=":", lw=1, label="goal: 1e-8")
+        g = res.get("goals", {})
+        if "cvodes_matched_seconds" in g:
+            ax.axvline(g["cvodes_matched_seconds"] * 1e3 / GOAL_RATIO, color="grey", ls="--", lw=1,
+                       label="1/20 of CVODES at matched accuracy")
+        ax.set_xlabel("wall time of the integrator call [ms]")
+        ax.set_ylabel(f"max |z({res['duration']:g} s) - z_ref|")
+        ax.set_title(f"{res['model']}: work-precision, {res['duration']:g} s of blind grasping")
+        ax.legend(loc="lower left")
+    fig.tight_layout()
+    return save(fig, path)
+
+
+def summary_lines(res: dict) -> list[str]:
+    lines = [f"{res['model']}: {res['duration']:g} s, reference {res['reference']['method']} "
+             f"({res['reference']['steps']} steps; vs rtol 1e-13: {res['reference']['difference_to_rtol_1e-13']:.1e})",
+             f"  {'route':32s} {'settings':26s} {'wall [ms]':>10s} {'CPU [ms]':>9s} {'error':>9s} {'max|phi|':>9s} "
+             f"{'steps':>6s}"]
+    for route, rows in res["points"].items():
+        for r in rows:
+            sets = ", ".join(f"{k} {v:g}" for k, v in r["settings"].items()) or "model step"
+            lines.append(f"  {route:32s} {sets:26s} {r['seconds'] * 1e3:10.2f} {r.get('cpu_seconds', float('nan')) * 1e3:9.2f} {r['error']:9.1e} "
+                         f"{r['violation']:9.1e} {'' if r['steps'] is None else r['steps']:>6}")
+    g = res.get("goals") or {}
+    if g:
+        lines.append(f"  RODAS4 (rtol 1e-5): error {g['rodas_error']:.1e} (goal 1e-8), max|phi| "
+                     f"{g['rodas_max_violation']:.1e} m (goal 1e-9), {g['rodas_seconds'] * 1e3:.2f} ms")
+        if "ratio_vs_cvodes_rtol_1e-10" in g:
+            lines.append(f"  CVODES rtol 1e-10: {g['cvodes_rtol_1e-10_seconds'] * 1e3:.1f} ms = "
+                         f"{g['ratio_vs_cvodes_rtol_1e-10']:.1f}x RODAS4 (CPU time: "
+                         f"{g['cpu_ratio_vs_cvodes_rtol_1e-10']:.1f}x)")
+        if "ratio_vs_cvodes_matched" in g:
+            lines.append(f"  CVODES at matched accuracy (rtol {g['cvodes_matched_rtol']:g}, error <= 1e-8): "
+                         f"{g['cvodes_matched_seconds'] * 1e3:.1f} ms = {g['ratio_vs_cvodes_matched']:.1f}x RODAS4 "
+                         f"(CPU time: {g['cpu_ratio_vs_cvodes_matched']:.1f}x; goal 20x): "
+                         f"{'met' if g['met'] else 'NOT met'}")
+    return lines

@@ -1,0 +1,128 @@
+"""RODAS4 with the generated exact Jacobian (mg_pinching_rodas): accuracy against a tight reference, constraint
+violation, convergence with the tolerance, the same status reports as the explicit integrators; the initial
+Newton with any adjust set."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from runtime import load, native
+from runtime.pinching.sim import PinchError, initial_state, simulate, model_struct, _initialise
+
+
+@pytest.fixture(scope="module", params=["yoshida2010_pinching", "disc_pinching"])
+def case(request):
+    m = load(request.param)
+    ref = simulate(m, 5.0, method="dopri", rtol=1e-12, atol=1e-14)
+    return m, ref
+
+
+def test_rodas_meets_the_accuracy_and_constraint_goals(case):
+    """5 s of blind grasping at the default tolerances: final state within 1e-8 of the reference, every accepted
+    step on the constraints to 1e-9 m, energy never rises, far fewer steps than the explicit route."""
+    m, ref = case
+    r = simulate(m, 5.0, method="rodas")
+    assert r.status == 0 and r.t[-1] == pytest.approx(5.0)
+    assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8
+    assert r.max_violation <= 1e-9
+    assert r.energy_monotone
+    assert r.steps < ref.steps / 10
+    assert np.allclose(r.multipliers[-1], ref.multipliers[-1], rtol=1e-7, atol=1e-9)
+
+
+def test_rodas_converges_with_the_tolerance(case):
+    m, ref = case
+    errs = [np.max(np.abs(simulate(m, 5.0, method="rodas", rtol=tol, atol=tol * 1e-2).z[-1] - ref.z[-1]))
+            for tol in (1e-4, 1e-7)]
+    assert errs[1] < errs[0] / 100 and errs[1] < 1e-10, errs
+
+
+def test_rodas_agrees_with_cvodes_at_other_gains(case):
+    """Stabilisation gains are parameters: stronger ones give the same trajectory (they act only off the
+    constraints)."""
+    m, ref = case
+    r = simulate(m, 5.0, method="rodas", params=dict(alpha=200.0, beta=200.0, k_T=1000.0))
+    assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8 and r.max_violation <= 1e-9
+
+
+def test_rodas_reports_contact_loss():
+    """Pull the fingers apart (f_d < 0): the run stops with MG_E_CONTACT_LOST at a finite state."""
+    r = simulate("yoshida2010_pinching", 1.0, method="rodas", params=dict(f_d=-1.0), raise_on_failure=False)
+    lib = native.lib()
+    assert r.status == lib.MG_E_CONTACT_LOST and r.t[-1] < 1.0
+    assert np.all(np.isfinite(r.z)) and min(r.multipliers[-1][:2]) <= 0
+    with pytest.raises(PinchError, match="contact lost"):
+        simulate("yoshida2010_pinching", 1.0, method="rodas", params=dict(f_d=-1.0))
+
+
+def test_rodas_reports_a_singular_kkt_matrix():
+    """A massless object makes M singular: MG_E_SINGULAR from the pivots, no NaN in the state."""
+    r = simulate("yoshida2010_pinching", 0.1, method="rodas", params=dict(mass=0.0), raise_on_failure=False)
+    assert r.status == native.lib().MG_E_SINGULAR and r.steps == 0
+    assert np.all(np.isfinite(r.z))
+
+
+def test_rodas_refuses_bad_options_and_states():
+    lib, ffi = native.lib(), native.ffi
+    m = load("yoshida2010_pinching")
+    x0, p = initial_state(m)
+    pv = ffi.new("double[]", list(p))
+    cm = ffi.new("mg_pinching_closed_model *")
+    cm.nq = 8
+    cm.closed_loop = ffi.cast("mg_pinching_closed_fn", m.fnptr("closed_loop"))
+    cm.closed_loop_jacobian = ffi.cast("mg_pinching_closed_jac_fn", m.fnptr("closed_loop_jacobian"))
+    cm.p = pv
+    opt = ffi.new("mg_pinching_rodas_options *")
+    opt.rtol, opt.atol, opt.ctol, opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-5, 1e-7, 1e-9, 1e-4, 0.5, 0.1, 1000
+    z = ffi.new("double[]", list(x0))
+    assert lib.mg_pinching_rodas(cm, z, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_OK
+    for field, bad in [("rtol", 0.0), ("ctol", -1.0), ("h0", float("nan")), ("max_steps", 0)]:
+        old = getattr(opt, field)
+        setattr(opt, field, bad)
+        assert lib.mg_pinching_rodas(cm, z, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_E_ARGUMENT, field
+        setattr(opt, field, old)
+    assert lib.mg_pinching_rodas(cm, ffi.NULL, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_E_ARGUMENT
+    cm.p = ffi.NULL
+    assert lib.mg_pinching_rodas(cm, z, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_E_ARGUMENT
+    cm.p = pv
+    bad = ffi.new("double[]", list(x0[:10]) + [float("nan")] + [0.0] * 7)
+    assert lib.mg_pinching_rodas(cm, bad, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_E_EVALUATION
+    opt.max_steps = 3
+    assert lib.mg_pinching_rodas(cm, z, 1.0, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_E_NOT_CONVERGED
+
+
+def test_any_solvable_adjust_set_is_accepted():
+    """Only q21, q22 adjustable, from a state where finger 1's conditions hold: the minimum-norm Newton solves
+    the two conditions those joints move and leaves the others (their rows are zero) alone."""
+    m = load("yoshida2010_pinching")
+    x0, _ = initial_state(m)
+    q0 = x0[:8].copy()
+    q0[3] += 1e-3
+    q0[4] -= 2e-3
+    saved = list(m.metadata["adjust"])
+    try:
+        m.metadata["adjust"] = [False] * 3 + [True, True] + [False] * 5
+        st = model_struct(m, 20.0, 20.0)
+        q, s, before, after = _initialise(m, st, q0, x0[8:10])
+        assert max(map(abs, before)) > 1e-6 and max(map(abs, after)) < 1e-14
+        assert np.allclose(list(q)[:3], q0[:3], rtol=0, atol=0) and np.allclose(list(q), x0[:8], atol=1e-12)
+        # the independent routes' initialisers accept it too
+        from runtime.pinching import cvodes
+        qc, sc, _, _ = cvodes.initial_state(m, q0=q0, s0=x0[8:10])
+        assert np.allclose(qc, x0[:8], atol=1e-12) and np.all(qc[:3] == q0[:3])
+        # with no coordinate that moves a violated condition: a clear error naming it
+        m.metadata["adjust"] = [False] * 10
+        st = model_struct(m, 20.0, 20.0)
+        with pytest.raises(PinchError, match="no coordinate flagged in `adjust` moves Q2, T2"):
+            _initialise(m, st, q0, x0[8:10])
+    finally:
+        m.metadata["adjust"] = saved
+
+
+@pytest.mark.slow
+def test_rodas_on_an_unseen_contour(root):
+    """A logarithmic-spiral side (tests/models/spiral_pinching.toml, derived on demand): same goals."""
+    m = load(root / "tests" / "models" / "spiral_pinching.toml")
+    ref = simulate(m, 5.0, method="dopri", rtol=1e-12, atol=1e-14)
+    r = simulate(m, 5.0, method="rodas")
+    assert r.status == 0 and np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8 and r.max_violation <= 1e-9

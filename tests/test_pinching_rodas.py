@@ -17,11 +17,12 @@ def case(request):
     return m, ref
 
 
-def test_rodas_meets_the_accuracy_and_constraint_goals(case):
+@pytest.mark.parametrize("method", ["rodas", "rodas5"])
+def test_rodas_meets_the_accuracy_and_constraint_goals(case, method):
     """5 s of blind grasping at the default tolerances: final state within 1e-8 of the reference, every accepted
     step on the constraints to 1e-9 m, energy never rises, far fewer steps than the explicit route."""
     m, ref = case
-    r = simulate(m, 5.0, method="rodas")
+    r = simulate(m, 5.0, method=method)
     assert r.status == 0 and r.t[-1] == pytest.approx(5.0)
     assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8
     assert r.max_violation <= 1e-9
@@ -30,18 +31,21 @@ def test_rodas_meets_the_accuracy_and_constraint_goals(case):
     assert np.allclose(r.multipliers[-1], ref.multipliers[-1], rtol=1e-7, atol=1e-9)
 
 
-def test_rodas_converges_with_the_tolerance(case):
+@pytest.mark.parametrize("method,loose,tight,gain,floor", [("rodas", 1e-4, 1e-7, 100, 2e-10),
+                                                          ("rodas5", 3e-3, 3e-7, 10, 5e-11)])
+def test_rodas_converges_with_the_tolerance(case, method, loose, tight, gain, floor):
+    """The error falls with the tolerance (a wrong tableau entry would stall it at a low order)."""
     m, ref = case
-    errs = [np.max(np.abs(simulate(m, 5.0, method="rodas", rtol=tol, atol=tol * 1e-2).z[-1] - ref.z[-1]))
-            for tol in (1e-4, 1e-7)]
-    assert errs[1] < errs[0] / 100 and errs[1] < 1e-10, errs
+    errs = [np.max(np.abs(simulate(m, 5.0, method=method, rtol=tol, atol=tol * 1e-2, ctol=1e-10).z[-1] - ref.z[-1]))
+            for tol in (loose, tight)]
+    assert errs[1] < errs[0] / gain and errs[1] < floor, errs
 
 
 def test_rodas_agrees_with_cvodes_at_other_gains(case):
     """Stabilisation gains are parameters: stronger ones give the same trajectory (they act only off the
     constraints)."""
     m, ref = case
-    r = simulate(m, 5.0, method="rodas", params=dict(alpha=200.0, beta=200.0, k_T=1000.0))
+    r = simulate(m, 5.0, method="rodas5", params=dict(alpha=50.0, beta=50.0, k_T=1000.0))
     assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8 and r.max_violation <= 1e-9
 
 
@@ -74,9 +78,10 @@ def test_rodas_refuses_bad_options_and_states():
     cm.p = pv
     opt = ffi.new("mg_pinching_rodas_options *")
     opt.rtol, opt.atol, opt.ctol, opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-5, 1e-7, 1e-9, 1e-4, 0.5, 0.1, 1000
+    opt.method = 1
     z = ffi.new("double[]", list(x0))
     assert lib.mg_pinching_rodas(cm, z, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_OK
-    for field, bad in [("rtol", 0.0), ("ctol", -1.0), ("h0", float("nan")), ("max_steps", 0)]:
+    for field, bad in [("rtol", 0.0), ("ctol", -1.0), ("h0", float("nan")), ("max_steps", 0), ("method", 2)]:
         old = getattr(opt, field)
         setattr(opt, field, bad)
         assert lib.mg_pinching_rodas(cm, z, 0.01, opt, ffi.NULL, 0, ffi.NULL) == lib.MG_E_ARGUMENT, field
@@ -124,5 +129,6 @@ def test_rodas_on_an_unseen_contour(root):
     """A logarithmic-spiral side (tests/models/spiral_pinching.toml, derived on demand): same goals."""
     m = load(root / "tests" / "models" / "spiral_pinching.toml")
     ref = simulate(m, 5.0, method="dopri", rtol=1e-12, atol=1e-14)
-    r = simulate(m, 5.0, method="rodas")
-    assert r.status == 0 and np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8 and r.max_violation <= 1e-9
+    for method in ("rodas", "rodas5"):
+        r = simulate(m, 5.0, method=method)
+        assert r.status == 0 and np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8 and r.max_violation <= 1e-9

@@ -329,25 +329,60 @@ int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, doubl
 
 /* ---- RODAS4 with the generated Jacobian ---- */
 
-/* RODAS4 in the formulation with transformed stages k_i (Hairer & Wanner 1996, IV.7, coefficients of rodas.f):
+/* Rosenbrock methods in the formulation with transformed stages k_i (Hairer & Wanner 1996, IV.7):
  *   (I/(h g) - J) k_i = f(z + sum_j a_ij k_j) + sum_j (c_ij / h) k_j,   z_new = z + sum_i m_i k_i,
- * error estimate k_6 (stiffly accurate: m = (a_6j, 1) and z_new = stage 6 + k_6). */
-static const double RG = 0.25;
-static const double RA[6][5] = {
-    {0, 0, 0, 0, 0},
-    {1.544, 0, 0, 0, 0},
-    {0.9466785280815826, 0.2557011698983284, 0, 0, 0},
-    {3.314825187068521, 2.896124015972201, 0.9986419139977817, 0, 0},
-    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0},
-    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0}};
-static const double RC[6][5] = {
-    {0, 0, 0, 0, 0},
-    {-5.6688, 0, 0, 0, 0},
-    {-2.430093356833875, -0.2063599157091915, 0, 0, 0},
-    {-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0, 0},
-    {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0},
-    {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}};
-static const double RM[6] = {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0, 1.0};
+ * all stiffly accurate: the last stages are z + ... + k_(s-1) and z_new = stage s + k_s, so k_s is the error
+ * estimate (the difference to the embedded solution).  Autonomous system: the stage times are not needed. */
+#define MAXS 8
+typedef struct {
+    int s;          /* stages */
+    double order;   /* order of the error estimate + 1 (step-size exponent) */
+    double g;       /* gamma */
+    double a[MAXS][MAXS - 1], c[MAXS][MAXS - 1], m[MAXS];
+} rosenbrock_tableau;
+
+/* RODAS4: Hairer & Wanner (1996), coefficients of rodas.f; order 4(3), L-stable. */
+static const rosenbrock_tableau RODAS4 = {
+    6, 4.0, 0.25,
+    {{0},
+     {1.544},
+     {0.9466785280815826, 0.2557011698983284},
+     {3.314825187068521, 2.896124015972201, 0.9986419139977817},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0}},
+    {{0},
+     {-5.6688},
+     {-2.430093356833875, -0.2063599157091915},
+     {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
+     {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
+     {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0, 1.0, 0, 0}};
+
+/* RODAS5P: Steinebach (2023), BIT Numer. Math. 63:27; order 5(4), L-stable, 8 stages. */
+static const rosenbrock_tableau RODAS5P = {
+    8, 5.0, 0.21193756319429014,
+    {{0},
+     {3.0},
+     {2.849394379747939, 0.45842242204463923},
+     {-6.954028509809101, 2.489845061869568, -10.358996098473584},
+     {2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641},
+     {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946},
+     {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946,
+      1.0},
+     {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946,
+      1.0, 1.0}},
+    {{0},
+     {-14.155112264123755},
+     {-17.97296035885952, -2.859693295451294},
+     {147.12150275711716, -1.41221402718213, 71.68940251302358},
+     {165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306},
+     {24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471},
+     {30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783, -19.097331116725623,
+      -28.087943162872662},
+     {37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047, -40.06618937091002,
+      -54.66780262877968, -9.48861652309627}},
+    {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946,
+     1.0, 1.0, 1.0}};
 
 #define MAXW (MAXQ + 2)
 
@@ -416,7 +451,8 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     tracker tr;
     if (!closed_valid(m) || !z || !opt || !(t_end >= 0.0) || !isfinite(t_end) || !(opt->rtol > 0.0) ||
         !(opt->atol > 0.0) || !(opt->ctol > 0.0) || !(opt->h0 > 0.0) || !(opt->hmax > 0.0) ||
-        !(opt->sample_dt > 0.0) || opt->max_steps < 1 || (samples && capacity < 0))
+        !(opt->sample_dt > 0.0) || opt->max_steps < 1 || (samples && capacity < 0) ||
+        (opt->method != 0 && opt->method != 1))
         return MG_E_ARGUMENT;
     memset(rep, 0, sizeof *rep);
     tr.e_prev = 0.0;
@@ -424,8 +460,10 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     tr.capacity = samples ? capacity : 0;
     tr.width = mg_pinching_sample_width(m->nq);
     const int nq = m->nq, nx = 2 * nq + 2, nw = nq + 2, npiv = nq + 4;
-    double J[MAXZ * MAXZ], Jn[MAXZ * MAXZ], E[MAXW * MAXW], f0[MAXZ], fn[MAXZ], K[6][MAXZ], y[MAXZ], r[MAXZ];
-    double lam[4], lamn[4], phi[6], phin[6], en[2], piv[MAXQ + 4], obs[3];
+    const rosenbrock_tableau *tab = opt->method == 1 ? &RODAS5P : &RODAS4;
+    const int ns = tab->s;
+    double J[MAXZ * MAXZ], Jn[MAXZ * MAXZ], E[MAXW * MAXW], f0[MAXZ], fn[MAXZ], K[MAXS][MAXZ], y[MAXZ], r[MAXZ];
+    double lam[4], lamn[4], phi[6], phin[6], en[2], piv[MAXQ + 4], obs[3], obs_new[3] = {0.0, 0.0, 0.0};
     int perm[MAXW];
     int st = closed_status(m->closed_loop_jacobian(z, m->p, f0, lam, J, phi, en, piv), piv, npiv, lam);
     rep->evaluations = 1;
@@ -441,19 +479,21 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     if (st == MG_E_CONTACT_LOST) { rep->status = st; return st; }
     double t = 0.0, h = fmin(opt->h0, opt->hmax), next_sample = opt->sample_dt;
     long attempts = 0;
+    double h_acc = 0.0, err_acc = 1.0;   /* last accepted step and its error (predictive control) */
+    int last_rejected = 0;
     while (st == MG_OK && t < t_end) {
         if (attempts++ >= opt->max_steps) { st = MG_E_NOT_CONVERGED; break; }
         if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
         const double dt = (t + h >= t_end || t + 1.01 * h >= t_end) ? t_end - t : h;
-        const double c = 1.0 / (dt * RG);
+        const double c = 1.0 / (dt * tab->g);
         reduced_matrix(nq, J, c, E);
         int fail = mg_lu_factor(nw, E, perm) ? MG_E_SINGULAR : MG_OK;
-        for (int s = 0; s < 6 && fail == MG_OK; ++s) {
+        for (int s = 0; s < ns && fail == MG_OK; ++s) {
             const double *F = f0;
             if (s > 0) {
                 for (int i = 0; i < nx; ++i) {
                     double v = z[i];
-                    for (int j = 0; j < s; ++j) v += RA[s][j] * K[j][i];
+                    for (int j = 0; j < s; ++j) v += tab->a[s][j] * K[j][i];
                     y[i] = v;
                 }
                 double lt[4], pt[6], et[2], pv[MAXQ + 4];
@@ -465,7 +505,7 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
             }
             for (int i = 0; i < nx; ++i) {
                 double v = F[i];
-                for (int j = 0; j < s; ++j) v += RC[s][j] / dt * K[j][i];
+                for (int j = 0; j < s; ++j) v += tab->c[s][j] / dt * K[j][i];
                 r[i] = v;
             }
             reduced_solve(nq, J, c, E, perm, r, K[s]);
@@ -476,24 +516,26 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
             err = 0.0;
             for (int i = 0; i < nx; ++i) {
                 double v = z[i];
-                for (int s = 0; s < 6; ++s) v += RM[s] * K[s][i];
+                for (int s = 0; s < ns; ++s) v += tab->m[s] * K[s][i];
                 y[i] = v;
             }
             for (int i = 0; i < nx; ++i) {
                 const double sc = opt->atol + opt->rtol * fmax(fabs(z[i]), fabs(y[i]));
-                err = fmax(err, fabs(K[5][i]) / sc);
+                err = fmax(err, fabs(K[ns - 1][i]) / sc);
             }
             if (!isfinite(err)) err = INFINITY;
-            if (isfinite(err)) {
+            if (err <= 1.0) {      /* the state error passes: evaluate (and check the constraints) at the end */
                 snew = closed_status(m->closed_loop_jacobian(y, m->p, fn, lamn, Jn, phin, en, piv), piv, npiv, lamn);
                 rep->evaluations++;
                 if (snew == MG_OK || snew == MG_E_CONTACT_LOST) {
                     double viol = 0.0;
                     for (int i = 0; i < 6; ++i) viol = fmax(viol, fabs(phin[i]));
-                    err = fmax(err, viol / opt->ctol);
-                    obs[0] = en[0];
-                    obs[1] = en[1];
-                    obs[2] = viol;
+                    /* constraint error: only a violation that grows past ctol rejects the step (one that
+                     * the stabilisation is already shrinking cannot be cured by a shorter step) */
+                    if (viol > obs[2]) err = fmax(err, viol / opt->ctol);
+                    obs_new[0] = en[0];
+                    obs_new[1] = en[1];
+                    obs_new[2] = viol;
                 } else {
                     err = INFINITY;
                 }
@@ -505,16 +547,31 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
             memcpy(f0, fn, sizeof(double) * (size_t)nx);
             memcpy(J, Jn, sizeof(double) * (size_t)(nx * nx));
             memcpy(lam, lamn, sizeof lam);
+            memcpy(obs, obs_new, sizeof obs);
             rep->steps++;
             const int sample = t >= next_sample - 1e-12 * opt->sample_dt || t >= t_end;
             while (next_sample <= t + 1e-12 * opt->sample_dt) next_sample += opt->sample_dt;
             record(&view, &tr, rep, t, z, lam, obs, sample);
             if (snew == MG_E_CONTACT_LOST) st = MG_E_CONTACT_LOST;
-            const double fac = err > 0.0 ? 0.9 * pow(err, -0.25) : 5.0;
-            h = fmin(opt->hmax, dt * fmin(5.0, fmax(0.2, fac)));
+            /* step-size control of Hairer & Wanner's rodas: the standard factor, or Gustafsson's predictive one
+             * (from the last two accepted steps) if it is smaller; no growth right after a rejection */
+            const double k = tab->order;
+            double fac = err > 0.0 ? 0.9 * pow(err, -1.0 / k) : 6.0;
+            if (h_acc > 0.0 && err > 0.0) {
+                const double gus = 0.9 * (dt / h_acc) * pow(err_acc / (err * err), 1.0 / k);
+                fac = fmin(fac, gus);
+            }
+            fac = fmin(6.0, fmax(0.2, fac));
+            if (last_rejected) fac = fmin(fac, 1.0);
+            h_acc = dt;
+            err_acc = fmax(1e-2, err);
+            last_rejected = 0;
+            h = fmin(opt->hmax, dt * fac);
         } else {
             rep->rejected++;
-            h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.25)) : 0.25);
+            h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -1.0 / tab->order)) : 0.25);
+            if (rep->steps == 0 && isfinite(err)) h = fmin(h, 0.1 * dt);   /* first step: start well below */
+            last_rejected = 1;
             if (fail != MG_OK && h < 1e-14 * t_end) { st = fail; break; }
             if (!isfinite(err) && snew != MG_OK && snew != MG_E_CONTACT_LOST && h < 1e-14 * t_end) {
                 st = snew;

@@ -99,17 +99,19 @@ typedef struct {
 
 typedef struct {
     double rtol, atol;   /* state error per component: atol + rtol max(|z|, |z_new|); rtol > 0, atol > 0 */
-    double ctol;         /* constraint error: a step is accepted only while max|phi| at its end <= ctol (> 0) */
+    double ctol;         /* constraint error: a step whose max|phi| grows past ctol (> 0) is rejected */
     double h0;           /* first step, s (> 0) */
     double hmax;         /* largest step, s (> 0) */
     double sample_dt;    /* a sample row after the first accepted step at or after each multiple (> 0) */
     long max_steps;      /* bound on accepted + rejected steps (>= 1); beyond it MG_E_NOT_CONVERGED */
+    int method;          /* 0: RODAS4 (6 stages, order 4(3)); 1: RODAS5P (Steinebach 2023; 8 stages, order 5(4)) */
 } mg_pinching_rodas_options;
 
 /* RODAS4 (Hairer & Wanner, Solving ODEs II, IV.7: 6 stages, order 4 with an embedded order-3 estimate,
- * L-stable and stiffly accurate) with the exact generated Jacobian, one LU per step.  The linear systems
+ * L-stable and stiffly accurate) or RODAS5P (opt->method = 1) with the exact generated Jacobian, one LU per step.  The linear systems
  * (I/(h gamma) - J) k = r are reduced from nx to nq + 2 unknowns using q' = u (the first nq rows of J are
- * [0 0 I]).  A step is accepted when both the state error and max|phi| / ctol at its end are <= 1.  Statuses as
+ * [0 0 I]).  A step is accepted when the state error is <= 1 and max|phi| at its end is <= ctol or smaller than
+ * at its start (the stabilisation, alpha, beta, k_T in p, pulls phi back; strong gains are harmless here).  Statuses as
  * the other integrators: MG_E_CONTACT_LOST (z = first accepted state with f_i <= 0), MG_E_SINGULAR (a KKT pivot
  * <= 1e-13 of the largest, or the step matrix singular at every step size), MG_E_EVALUATION, MG_E_STEP_TOO_SMALL,
  * MG_E_NOT_CONVERGED (max_steps), MG_E_ARGUMENT.  m, z, opt must not be NULL; samples may be NULL (capacity

@@ -22,10 +22,14 @@ def add_parser(sub):
                        description=__doc__)
     p.add_argument("model", metavar="MODEL", help="a pinching model (name in models/ or a .toml path)")
     p.add_argument("--duration", type=float, default=None, help="simulated time in s (default: the model's, 5)")
-    p.add_argument("--method", choices=["rk4", "dopri", "rodas", "casadi"], default="rk4",
+    p.add_argument("--method", choices=["rk4", "dopri", "rodas", "rodas5", "casadi"], default="rk4",
                    help="rk4: fixed step (model's step, 1 ms); dopri: adaptive Dormand-Prince 5(4); "
-                        "rodas: RODAS4, linearly implicit with the generated exact Jacobian (the fastest at "
-                        "1e-8 accuracy); casadi: CVODES over the generated CasADi functions (default rk4)")
+                        "rodas / rodas5: RODAS4 / RODAS5P, linearly implicit with the generated exact Jacobian "
+                        "(rodas5 is the fastest at 1e-8 accuracy); casadi: CVODES over the generated CasADi "
+                        "functions (default rk4)")
+    p.add_argument("--work-precision", action="store_true",
+                   help="instead of one run: error at the end against a 1e-12 reference vs wall time for every "
+                        "route (rk4, dopri, rodas, CVODES at several tolerances); plot <out>/<model>_work_precision.png")
     p.add_argument("--out", default="out", help="folder for the figures (default out/)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -82,6 +86,18 @@ def run(args) -> int:
     if not (math.isfinite(duration) and 0 < duration <= 3600):
         raise UsageError(f"--duration must be a number of seconds in (0, 3600], got {args.duration}")
     code = 0
+    if args.work_precision:
+        from ..pinching import work_precision as wp
+        res = wp.study(m, duration, quick=True, repeat=3)
+        if not args.no_plots:
+            res["plot"] = str(wp.plot(res, Path(args.out) / f"{m.name}_work_precision.png"))
+        if args.json:
+            emit_json(res)
+        else:
+            print("\n".join(wp.summary_lines(res)))
+            if "plot" in res:
+                print(f"  wrote {res['plot']}")
+        return 0 if res["goals"].get("met") else 1
     if args.method == "casadi":
         from ..pinching.cvodes import simulate as simulate_casadi
         res = _CasadiAdapter(m, simulate_casadi(m, duration))

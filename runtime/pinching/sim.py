@@ -18,8 +18,11 @@ FUNCTIONS = {  # struct field (= generated function) -> cffi type
 }
 
 
-# RODAS4 defaults: state tolerances and the constraint tolerance (m) a step must meet at its end
-RODAS_RTOL, RODAS_ATOL, RODAS_CTOL = 1e-5, 1e-7, 1e-9
+# Defaults of the linearly implicit methods (bench/bench_pinching.py: within 1e-8 of the reference at 5 s):
+# state tolerances of RODAS4 and RODAS5P, and the constraint tolerance (m) a growing violation must stay under
+RODAS_RTOL, RODAS_ATOL = 1e-5, 1e-7
+RODAS5_RTOL, RODAS5_ATOL = 3e-4, 3e-6
+RODAS_CTOL = 8e-10
 
 
 class PinchError(RuntimeError):
@@ -179,25 +182,30 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         code = lib.mg_pinching_dopri(st, z, duration, sim["rtol"] if rtol is None else rtol,
                                   sim["atol"] if atol is None else atol, 1e-4, sample_dt, buf, cap, rep)
         secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
-    elif method == "rodas":
+    elif method in ("rodas", "rodas5"):
         cap = int(np.ceil(duration / sample_dt)) + 3
         buf = ffi.new("double[]", cap * width)
-        pv = ffi.new("double[]", list(parameters(m, list(st.p0), list(st.rbar0), **(params or {}))))
+        # strong stabilisation (the model's fixed-step gains): harmless for an L-stable method, and it keeps
+        # the constraint drift of long steps small
+        gains = dict(alpha=sim["alpha"], beta=sim["beta"], k_T=sim["tangency_gain"])
+        pv = ffi.new("double[]", list(parameters(m, list(st.p0), list(st.rbar0), **{**gains, **(params or {})})))
         cm = ffi.new("mg_pinching_closed_model *")
         cm.nq = nq
         cm.closed_loop = ffi.cast("mg_pinching_closed_fn", m.fnptr("closed_loop"))
         cm.closed_loop_jacobian = ffi.cast("mg_pinching_closed_jac_fn", m.fnptr("closed_loop_jacobian"))
         cm.p = pv
         opt = ffi.new("mg_pinching_rodas_options *")
-        opt.rtol = RODAS_RTOL if rtol is None else rtol
-        opt.atol = RODAS_ATOL if atol is None else atol
+        d_rtol, d_atol = (RODAS5_RTOL, RODAS5_ATOL) if method == "rodas5" else (RODAS_RTOL, RODAS_ATOL)
+        opt.rtol = d_rtol if rtol is None else rtol
+        opt.atol = d_atol if atol is None else atol
         opt.ctol = RODAS_CTOL if ctol is None else ctol
         opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-4, 0.5, sample_dt, 1_000_000
+        opt.method = 1 if method == "rodas5" else 0
         t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_rodas(cm, z, duration, opt, buf, cap, rep)
         secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     else:
-        raise ValueError(f"method must be 'rk4', 'dopri' or 'rodas', got {method!r}")
+        raise ValueError(f"method must be 'rk4', 'dopri', 'rodas' or 'rodas5', got {method!r}")
     rows = np.frombuffer(ffi.buffer(buf), float).reshape(cap, width)[:rep.nsamples].copy()
     nz = 2 * nq + 2
     result = Result(

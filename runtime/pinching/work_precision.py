@@ -1,6 +1,6 @@
 """Work-precision study: error of the state at the end of a run against a tight reference, against wall time,
-for every integration route of the pinching runtime (C RK4, C Dormand-Prince 5(4), C RODAS4 with the generated
-Jacobian, CasADi CVODES over the generated CasADi functions, CasADi's RK4).
+for every integration route of the pinching runtime (C RK4, C Dormand-Prince 5(4), C RODAS4 and RODAS5P with
+the generated Jacobian, CasADi CVODES over the generated CasADi functions, CasADi's RK4).
 
     res = study("yoshida2010_pinching")      # dict: reference, points per route, goals
     plot(res, "out/yoshida2010_pinching_work_precision.png")
@@ -23,14 +23,17 @@ GOAL_ERROR, GOAL_VIOLATION, GOAL_RATIO = 1e-8, 1e-9, 20.0
 ROUTES = {   # route -> list of settings (full sweep); the quick sweep keeps the marked ones
     "C RK4": [dict(step=h) for h in (2e-3, 1e-3, 5e-4, 2.5e-4)],
     "C Dormand-Prince 5(4)": [dict(rtol=r, atol=r * 1e-3) for r in (1e-6, 1e-8, 1e-10)],
-    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 3e-5, 1e-5, 1e-6, 1e-7, 1e-8)],
+    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 1e-5, 1e-6, 1e-7)],
+    "C RODAS5P (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (3e-3, 3e-4, 3e-5, 3e-6, 3e-7)],
     "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-8, 1e-10)],
     "CasADi RK4": [dict()],
 }
 QUICK = {"C RK4": [dict(step=1e-3)], "C Dormand-Prince 5(4)": [dict(rtol=1e-8, atol=1e-11)],
          "C RODAS4 (generated Jacobian)": [dict(rtol=1e-5, atol=1e-7)],
+         "C RODAS5P (generated Jacobian)": [dict(rtol=3e-4, atol=3e-6)],
          "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-10)]}
-DEFAULT_RODAS = dict(rtol=1e-5, atol=1e-7)
+HEADLINE = "C RODAS5P (generated Jacobian)"
+DEFAULT_RODAS = dict(rtol=3e-4, atol=3e-6)   # = runtime.pinching.sim RODAS5_RTOL, RODAS5_ATOL
 
 
 def _best(fn, repeat):
@@ -73,6 +76,8 @@ def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 5, ro
                 r = _best(lambda: _c_run(m, "dopri", duration, **kw), repeat)
             elif route.startswith("C RODAS4"):
                 r = _best(lambda: _c_run(m, "rodas", duration, **kw), repeat)
+            elif route.startswith("C RODAS5P"):
+                r = _best(lambda: _c_run(m, "rodas5", duration, **kw), repeat)
             elif route == "CasADi CVODES":
                 r = _best(lambda: _casadi_run(m, duration, "cvodes", **kw), max(2, repeat // 2))
             else:
@@ -89,11 +94,11 @@ def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 5, ro
 
 
 def goals(res: dict) -> dict:
-    """The issue's goals: RODAS4 at its default tolerances within GOAL_ERROR of the reference, constraint
+    """The issue's goals: RODAS5P at its default tolerances within GOAL_ERROR of the reference, constraint
     violation <= GOAL_VIOLATION, and <= 1/GOAL_RATIO of CVODES' integrator-call time, both against CVODES at its
     route default (rtol 1e-10) and against the fastest CVODES point that meets GOAL_ERROR (matched accuracy)."""
     pts = res["points"]
-    ro = [p for p in pts.get("C RODAS4 (generated Jacobian)", []) if p["settings"] == DEFAULT_RODAS]
+    ro = [p for p in pts.get(HEADLINE, []) if p["settings"] == DEFAULT_RODAS]
     cv = pts.get("CasADi CVODES", [])
     if not ro or not cv:
         return {}
@@ -123,6 +128,7 @@ def plot(results: list[dict] | dict, path) -> object:
     results = [results] if isinstance(results, dict) else results
     fig, axes = plt.subplots(1, len(results), figsize=(6.2 * len(results), 5.2), squeeze=False)
     styles = {"C RK4": "s-", "C Dormand-Prince 5(4)": "^-", "C RODAS4 (generated Jacobian)": "o-",
+              "C RODAS5P (generated Jacobian)": "*-",
               "CasADi CVODES": "D-", "CasADi RK4": "v"}
     for ax, res in zip(axes[0], results):
         for route, rows in res["points"].items():
@@ -154,15 +160,15 @@ def summary_lines(res: dict) -> list[str]:
                          f"{r['violation']:9.1e} {'' if r['steps'] is None else r['steps']:>6}")
     g = res.get("goals") or {}
     if g:
-        lines.append(f"  RODAS4 (rtol 1e-5): error {g['rodas_error']:.1e} (goal 1e-8), max|phi| "
+        lines.append(f"  RODAS5P (rtol 3e-4): error {g['rodas_error']:.1e} (goal 1e-8), max|phi| "
                      f"{g['rodas_max_violation']:.1e} m (goal 1e-9), {g['rodas_seconds'] * 1e3:.2f} ms")
         if "ratio_vs_cvodes_rtol_1e-10" in g:
             lines.append(f"  CVODES rtol 1e-10: {g['cvodes_rtol_1e-10_seconds'] * 1e3:.1f} ms = "
-                         f"{g['ratio_vs_cvodes_rtol_1e-10']:.1f}x RODAS4 (CPU time: "
+                         f"{g['ratio_vs_cvodes_rtol_1e-10']:.1f}x RODAS5P (CPU time: "
                          f"{g['cpu_ratio_vs_cvodes_rtol_1e-10']:.1f}x)")
         if "ratio_vs_cvodes_matched" in g:
             lines.append(f"  CVODES at matched accuracy (rtol {g['cvodes_matched_rtol']:g}, error <= 1e-8): "
-                         f"{g['cvodes_matched_seconds'] * 1e3:.1f} ms = {g['ratio_vs_cvodes_matched']:.1f}x RODAS4 "
+                         f"{g['cvodes_matched_seconds'] * 1e3:.1f} ms = {g['ratio_vs_cvodes_matched']:.1f}x RODAS5P "
                          f"(CPU time: {g['cpu_ratio_vs_cvodes_matched']:.1f}x; goal 20x): "
                          f"{'met' if g['met'] else 'NOT met'}")
     return lines

@@ -523,6 +523,13 @@ def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, met
                      Output("energy", energy, "kinetic energy, controller potential", "J"),
                      Output("pivots", sp.Matrix(fac.pivots), f"{nq + 4} LDL^T pivots")),
         steps=tuple(prog.steps)))
+    qs = q.col_join(s)
+    fns.append(Function(
+        "constraint_projection", "what a projection onto the constraint manifold needs: the six position "
+        "residuals, their Jacobian in (q, s) and the velocity constraint matrix (A u = 0)",
+        (I_x, I_p), (Output("phi", phi6, "Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2", "m"),
+                     Output("G", phi6.jacobian(list(qs)), f"6x{nq + 2}: d phi / d(q, s)"),
+                     Output("A", A, f"4x{nq}: rows Q1, Q2 (normal contact), rolling 1, rolling 2"))))
     params = [{"name": n, "default": d, "unit": un, "doc": doc} for n, d, un, doc in table]
     return fns, params
 

@@ -132,3 +132,19 @@ def test_rodas_on_an_unseen_contour(root):
     for method in ("rodas", "rodas5"):
         r = simulate(m, 5.0, method=method)
         assert r.status == 0 and np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8 and r.max_violation <= 1e-9
+
+
+def test_cli_method_rodas5(tmp_path):
+    import json
+    from conftest import run_cli
+    res = run_cli("pinching", "yoshida2010_pinching", "--method", "rodas5", "--duration", "2", "--json",
+                  "--no-plots", check=0)
+    out = json.loads(res.stdout)
+    assert out["method"] == "rodas5" and out["status"] == "ok" and out["max_constraint_violation"] <= 1e-9
+    assert 0 < out["steps"] < 200
+
+
+def test_rodas_projection_holds_the_constraints_to_rounding():
+    r = simulate("yoshida2010_pinching", 2.0, method="rodas5", project=True)
+    assert r.status == 0 and r.max_violation < 1e-13
+    assert simulate("yoshida2010_pinching", 2.0, method="rodas5").max_violation > 1e-12   # without: ctol-bound

@@ -3512,3 +3512,214 @@ int disc_pinching_closed_loop_jacobian_batch(long mg_n, const double *x, const d
     }
     return mg_status;
 }
+
+/* (x[18],p[32])->(phi[6],G[6x10],A[4x8]); total ops: 250 */
+int disc_pinching_constraint_projection(const double *x, const double *p, double *phi, double *G, double *A)
+{
+    int mg_i;
+    for (mg_i = 0; mg_i < 18; ++mg_i) if (!isfinite(x[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 32; ++mg_i) if (!isfinite(p[mg_i])) return MECHGEN_EINPUT;
+    const double t0 = 50.0*x[8];
+    const double t1 = sin(t0);
+    const double t2 = (t1*t1);
+    const double t3 = cos(t0);
+    const double t4 = (1.0/1000.0) - (1.0/50.0)*t3;
+    const double t5 = cos(x[7]);
+    const double t6 = t1*t5;
+    const double t7 = sin(x[7]);
+    const double t8 = t3*t7;
+    const double t9 = t6 + t8;
+    const double t10 = -t9;
+    const double t11 = x[0] + x[1];
+    const double t12 = x[2] + t11;
+    const double t13 = p[4]*sin(t12);
+    const double t14 = p[2]*sin(t11) + t13;
+    const double t15 = p[0]*sin(x[0]) + t14;
+    const double t16 = p[13] + t15 - x[6];
+    const double t17 = t1*t7;
+    const double t18 = t17 - t3*t5;
+    const double t19 = -t18;
+    const double t20 = p[4]*cos(t12);
+    const double t21 = p[2]*cos(t11) + t20;
+    const double t22 = p[0]*cos(x[0]) + t21;
+    const double t23 = -p[12] + t22 + x[5];
+    const double t24 = -t23;
+    const double t25 = x[3] + x[4];
+    const double t26 = p[8]*cos(t25);
+    const double t27 = p[6]*cos(x[3]) + t26;
+    const double t28 = p[16] + t27 - x[5];
+    const double t29 = sin(t25);
+    const double t30 = p[8]*t29;
+    const double t31 = p[6]*sin(x[3]) + t30;
+    const double t32 = -p[17] + t31 + x[6];
+    const double t33 = -t32;
+    const double t34 = -x[7];
+    const double t35 = t4*t7 - (1.0/50.0)*t6;
+    const double t36 = t16 + t35;
+    const double t37 = ((1.0/50.0))*t17 + t4*t5;
+    const double t38 = -t23 - t37;
+    const double t39 = t19*t36 + t38*t9;
+    const double t40 = ((3.0/200.0))*t5;
+    const double t41 = x[9]*t7;
+    const double t42 = t28 - t40 - t41;
+    const double t43 = x[9]*t5 - (3.0/200.0)*t7;
+    const double t44 = -t32 - t43;
+    const double t45 = t42*t7 + t44*t5;
+    const double t46 = t10*t22 + t15*t19;
+    const double t47 = t10*t21 + t14*t19;
+    const double t48 = t10*t20 + t13*t19;
+    const double t49 = t10*t24 + t16*t18;
+    const double t50 = 50.0*t17 - 50.0*t3*t5;
+    const double t51 = -50.0*t6 - 50.0*t8;
+    const double t52 = -t31;
+    const double t53 = -t27;
+    const double t54 = -t5*t52 + t53*t7;
+    const double t55 = p[8]*t29*t5 - t26*t7;
+    const double t56 = -t7;
+    const double t57 = t28*t7 + t33*t5;
+    const double t58 = -p[11];
+    const double t59 = t15*t9 + t19*t22;
+    const double t60 = t14*t9 + t19*t21;
+    const double t61 = t13*t9 + t19*t20;
+    const double t62 = t19*t37 + t35*t9;
+    const double t63 = t10*t36 + t19*t38 + t62;
+    const double t64 = (t3*t3);
+    const double t65 = 50.0/(t2 + t64);
+    const double t66 = t10*t9 + t18*t19 + t36*t51 - t38*t50;
+    const double t67 = t5*t53 + t52*t7;
+    const double t68 = -p[15];
+    const double t69 = t26*t5 + t30*t7;
+    const double t70 = -t5;
+    const double t71 = -t43*t7 + t5*(t40 + t41);
+    const double t72 = t42*t5 - t44*t7 + t71;
+    const double t73 = (t5*t5) + (t7*t7);
+    const double t74 = p[11]*t10;
+    const double t75 = -p[11]*t19;
+    const double t76 = -p[15]*t7;
+    const double t77 = -p[15]*t5;
+    if (phi) {
+        phi[0] = p[11] + t10*t16 + t19*t24 + ((1.0/50.0))*t2 - t3*t4;
+        phi[1] = p[15] - t28*t5 + t33*t7 + (3.0/200.0);
+        phi[2] = -p[30] + p[11]*(-t12 - t34 + atan2(t1, t3)) + x[8] + t39;
+        phi[3] = -p[31] - p[15]*(-t25 - t34) + x[9] + t45;
+        phi[4] = t39;
+        phi[5] = t45;
+    }
+    if (G) {
+        G[0] = t46;
+        G[1] = t47;
+        G[2] = t48;
+        G[3] = 0.0;
+        G[4] = 0.0;
+        G[5] = t18;
+        G[6] = t9;
+        G[7] = t49;
+        G[8] = t1*t3 + 50.0*t1*t4 + t16*t50 + t24*t51;
+        G[9] = 0.0;
+        G[10] = 0.0;
+        G[11] = 0.0;
+        G[12] = 0.0;
+        G[13] = t54;
+        G[14] = t55;
+        G[15] = t5;
+        G[16] = t56;
+        G[17] = t57;
+        G[18] = 0.0;
+        G[19] = 0.0;
+        G[20] = t58 + t59;
+        G[21] = t58 + t60;
+        G[22] = t58 + t61;
+        G[23] = 0.0;
+        G[24] = 0.0;
+        G[25] = t10;
+        G[26] = t18;
+        G[27] = p[11] + t63;
+        G[28] = p[11]*(t2*t65 + t64*t65) + t66 + 1.0;
+        G[29] = 0.0;
+        G[30] = 0.0;
+        G[31] = 0.0;
+        G[32] = 0.0;
+        G[33] = p[15] + t67;
+        G[34] = -t68 - t69;
+        G[35] = t56;
+        G[36] = t70;
+        G[37] = t68 + t72;
+        G[38] = 0.0;
+        G[39] = 1.0 - t73;
+        G[40] = t59;
+        G[41] = t60;
+        G[42] = t61;
+        G[43] = 0.0;
+        G[44] = 0.0;
+        G[45] = t10;
+        G[46] = t18;
+        G[47] = t63;
+        G[48] = t66;
+        G[49] = 0.0;
+        G[50] = 0.0;
+        G[51] = 0.0;
+        G[52] = 0.0;
+        G[53] = t67;
+        G[54] = -t69;
+        G[55] = t56;
+        G[56] = t70;
+        G[57] = t72;
+        G[58] = 0.0;
+        G[59] = -t73;
+    }
+    if (A) {
+        A[0] = t46;
+        A[1] = t47;
+        A[2] = t48;
+        A[3] = 0.0;
+        A[4] = 0.0;
+        A[5] = t18;
+        A[6] = t9;
+        A[7] = t49;
+        A[8] = 0.0;
+        A[9] = 0.0;
+        A[10] = 0.0;
+        A[11] = t54;
+        A[12] = t55;
+        A[13] = t5;
+        A[14] = t56;
+        A[15] = t57;
+        A[16] = t19*(t22 + t75) + t9*(t15 + t74);
+        A[17] = t19*(t21 + t75) + t9*(t14 + t74);
+        A[18] = t19*(t20 + t75) + t9*(t13 + t74);
+        A[19] = 0.0;
+        A[20] = 0.0;
+        A[21] = t10;
+        A[22] = t18;
+        A[23] = t62;
+        A[24] = 0.0;
+        A[25] = 0.0;
+        A[26] = 0.0;
+        A[27] = t5*(-t27 - t77) + t7*(-t31 - t76);
+        A[28] = t5*(-t26 - t77) + t7*(-t30 - t76);
+        A[29] = t56;
+        A[30] = t70;
+        A[31] = t71;
+    }
+    if (phi) {
+        for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(phi[mg_i])) return MECHGEN_EOUTPUT;
+    }
+    if (G) {
+        for (mg_i = 0; mg_i < 60; ++mg_i) if (!isfinite(G[mg_i])) return MECHGEN_EOUTPUT;
+    }
+    if (A) {
+        for (mg_i = 0; mg_i < 32; ++mg_i) if (!isfinite(A[mg_i])) return MECHGEN_EOUTPUT;
+    }
+    return 0;
+}
+
+int disc_pinching_constraint_projection_batch(long mg_n, const double *x, const double *p, double *phi, double *G, double *A)
+{
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = disc_pinching_constraint_projection(x + mg_i * 18, p + mg_i * 32, phi ? phi + mg_i * 6 : 0, G ? G + mg_i * 60 : 0, A ? A + mg_i * 32 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
+    }
+    return mg_status;
+}

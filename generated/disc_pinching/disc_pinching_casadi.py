@@ -2920,6 +2920,161 @@ def closed_loop_jacobian():
                        ["x", "p"], ["xdot", "multipliers", "jacobian", "phi", "energy", "pivots"])
 
 
+def constraint_projection():
+    """what a projection onto the constraint manifold needs: the six position residuals, their Jacobian in (q, s) and the velocity constraint matrix (A u = 0) (x[18],p[32])->(phi[6],G[6x10],A[4x8])"""
+    x = ca.SX.sym("x", 18, 1)
+    p = ca.SX.sym("p", 32, 1)
+    t0 = 50*x[8]
+    t1 = ca.sin(t0)
+    t2 = t1**2
+    t3 = ca.cos(t0)
+    t4 = (1/1000) - (1/50)*t3
+    t5 = ca.cos(x[7])
+    t6 = t1*t5
+    t7 = ca.sin(x[7])
+    t8 = t3*t7
+    t9 = t6 + t8
+    t10 = -t9
+    t11 = x[0] + x[1]
+    t12 = x[2] + t11
+    t13 = p[4]*ca.sin(t12)
+    t14 = p[2]*ca.sin(t11) + t13
+    t15 = p[0]*ca.sin(x[0]) + t14
+    t16 = p[13] + t15 - x[6]
+    t17 = t1*t7
+    t18 = t17 - t3*t5
+    t19 = -t18
+    t20 = p[4]*ca.cos(t12)
+    t21 = p[2]*ca.cos(t11) + t20
+    t22 = p[0]*ca.cos(x[0]) + t21
+    t23 = -p[12] + t22 + x[5]
+    t24 = -t23
+    t25 = x[3] + x[4]
+    t26 = p[8]*ca.cos(t25)
+    t27 = p[6]*ca.cos(x[3]) + t26
+    t28 = p[16] + t27 - x[5]
+    t29 = ca.sin(t25)
+    t30 = p[8]*t29
+    t31 = p[6]*ca.sin(x[3]) + t30
+    t32 = -p[17] + t31 + x[6]
+    t33 = -t32
+    t34 = -x[7]
+    t35 = t4*t7 - (1/50)*t6
+    t36 = t16 + t35
+    t37 = ((1/50))*t17 + t4*t5
+    t38 = -t23 - t37
+    t39 = t19*t36 + t38*t9
+    t40 = ((3/200))*t5
+    t41 = x[9]*t7
+    t42 = t28 - t40 - t41
+    t43 = x[9]*t5 - (3/200)*t7
+    t44 = -t32 - t43
+    t45 = t42*t7 + t44*t5
+    t46 = t10*t22 + t15*t19
+    t47 = t10*t21 + t14*t19
+    t48 = t10*t20 + t13*t19
+    t49 = t10*t24 + t16*t18
+    t50 = 50*t17 - 50*t3*t5
+    t51 = -50*t6 - 50*t8
+    t52 = -t31
+    t53 = -t27
+    t54 = -t5*t52 + t53*t7
+    t55 = p[8]*t29*t5 - t26*t7
+    t56 = -t7
+    t57 = t28*t7 + t33*t5
+    t58 = -p[11]
+    t59 = t15*t9 + t19*t22
+    t60 = t14*t9 + t19*t21
+    t61 = t13*t9 + t19*t20
+    t62 = t19*t37 + t35*t9
+    t63 = t10*t36 + t19*t38 + t62
+    t64 = t3**2
+    t65 = 50/(t2 + t64)
+    t66 = t10*t9 + t18*t19 + t36*t51 - t38*t50
+    t67 = t5*t53 + t52*t7
+    t68 = -p[15]
+    t69 = t26*t5 + t30*t7
+    t70 = -t5
+    t71 = -t43*t7 + t5*(t40 + t41)
+    t72 = t42*t5 - t44*t7 + t71
+    t73 = t5**2 + t7**2
+    t74 = p[11]*t10
+    t75 = -p[11]*t19
+    t76 = -p[15]*t7
+    t77 = -p[15]*t5
+    out_phi = ca.SX.zeros(6, 1)
+    out_phi[0, 0] = p[11] + t10*t16 + t19*t24 + ((1/50))*t2 - t3*t4
+    out_phi[1, 0] = p[15] - t28*t5 + t33*t7 + (3/200)
+    out_phi[2, 0] = -p[30] + p[11]*(-t12 - t34 + ca.atan2(t1, t3)) + x[8] + t39
+    out_phi[3, 0] = -p[31] - p[15]*(-t25 - t34) + x[9] + t45
+    out_phi[4, 0] = t39
+    out_phi[5, 0] = t45
+    out_G = ca.SX.zeros(6, 10)
+    out_G[0, 0] = t46
+    out_G[0, 1] = t47
+    out_G[0, 2] = t48
+    out_G[0, 5] = t18
+    out_G[0, 6] = t9
+    out_G[0, 7] = t49
+    out_G[0, 8] = t1*t3 + 50*t1*t4 + t16*t50 + t24*t51
+    out_G[1, 3] = t54
+    out_G[1, 4] = t55
+    out_G[1, 5] = t5
+    out_G[1, 6] = t56
+    out_G[1, 7] = t57
+    out_G[2, 0] = t58 + t59
+    out_G[2, 1] = t58 + t60
+    out_G[2, 2] = t58 + t61
+    out_G[2, 5] = t10
+    out_G[2, 6] = t18
+    out_G[2, 7] = p[11] + t63
+    out_G[2, 8] = p[11]*(t2*t65 + t64*t65) + t66 + 1
+    out_G[3, 3] = p[15] + t67
+    out_G[3, 4] = -t68 - t69
+    out_G[3, 5] = t56
+    out_G[3, 6] = t70
+    out_G[3, 7] = t68 + t72
+    out_G[3, 9] = 1 - t73
+    out_G[4, 0] = t59
+    out_G[4, 1] = t60
+    out_G[4, 2] = t61
+    out_G[4, 5] = t10
+    out_G[4, 6] = t18
+    out_G[4, 7] = t63
+    out_G[4, 8] = t66
+    out_G[5, 3] = t67
+    out_G[5, 4] = -t69
+    out_G[5, 5] = t56
+    out_G[5, 6] = t70
+    out_G[5, 7] = t72
+    out_G[5, 9] = -t73
+    out_A = ca.SX.zeros(4, 8)
+    out_A[0, 0] = t46
+    out_A[0, 1] = t47
+    out_A[0, 2] = t48
+    out_A[0, 5] = t18
+    out_A[0, 6] = t9
+    out_A[0, 7] = t49
+    out_A[1, 3] = t54
+    out_A[1, 4] = t55
+    out_A[1, 5] = t5
+    out_A[1, 6] = t56
+    out_A[1, 7] = t57
+    out_A[2, 0] = t19*(t22 + t75) + t9*(t15 + t74)
+    out_A[2, 1] = t19*(t21 + t75) + t9*(t14 + t74)
+    out_A[2, 2] = t19*(t20 + t75) + t9*(t13 + t74)
+    out_A[2, 5] = t10
+    out_A[2, 6] = t18
+    out_A[2, 7] = t62
+    out_A[3, 3] = t5*(-t27 - t77) + t7*(-t31 - t76)
+    out_A[3, 4] = t5*(-t26 - t77) + t7*(-t30 - t76)
+    out_A[3, 5] = t56
+    out_A[3, 6] = t70
+    out_A[3, 7] = t71
+    return ca.Function("disc_pinching_constraint_projection", [x, p], [out_phi, out_G, out_A],
+                       ["x", "p"], ["phi", "G", "A"])
+
+
 def functions():
     """Every function of the model, by spec name."""
     return {
@@ -2939,4 +3094,5 @@ def functions():
         "blind_grasp_torque": blind_grasp_torque(),
         "closed_loop": closed_loop(),
         "closed_loop_jacobian": closed_loop_jacobian(),
+        "constraint_projection": constraint_projection(),
     }

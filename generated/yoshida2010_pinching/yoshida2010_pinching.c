@@ -3600,3 +3600,222 @@ int yoshida2010_pinching_closed_loop_jacobian_batch(long mg_n, const double *x, 
     }
     return mg_status;
 }
+
+/* (x[18],p[32])->(phi[6],G[6x10],A[4x8]); total ops: 276 */
+int yoshida2010_pinching_constraint_projection(const double *x, const double *p, double *phi, double *G, double *A)
+{
+    int mg_i;
+    for (mg_i = 0; mg_i < 18; ++mg_i) if (!isfinite(x[mg_i])) return MECHGEN_EINPUT;
+    for (mg_i = 0; mg_i < 32; ++mg_i) if (!isfinite(p[mg_i])) return MECHGEN_EINPUT;
+    const double t0 = 100.0*x[8];
+    const double t1 = asinh(t0);
+    const double t2 = (x[8]*x[8]);
+    const double t3 = 10000.0*t2;
+    const double t4 = t3 + 1.0;
+    const double t5 = sqrt(t4);
+    const double t6 = (1.0/(t5));
+    const double t7 = t1*t6;
+    const double t8 = ((1.0/100.0))*t5 + (-3.0/100.0);
+    const double t9 = x[0] + x[1];
+    const double t10 = x[2] + t9;
+    const double t11 = p[4]*sin(t10);
+    const double t12 = p[2]*sin(t9) + t11;
+    const double t13 = p[0]*sin(x[0]) + t12;
+    const double t14 = p[13] + t13 - x[6];
+    const double t15 = sin(x[7]);
+    const double t16 = t15*t6;
+    const double t17 = cos(x[7]);
+    const double t18 = t17*t6;
+    const double t19 = t0*t18 + t16;
+    const double t20 = -t19;
+    const double t21 = p[4]*cos(t10);
+    const double t22 = p[2]*cos(t9) + t21;
+    const double t23 = p[0]*cos(x[0]) + t22;
+    const double t24 = -p[12] + t23 + x[5];
+    const double t25 = -t24;
+    const double t26 = t0*t16 - t17*t6;
+    const double t27 = -t26;
+    const double t28 = x[3] + x[4];
+    const double t29 = p[8]*cos(t28);
+    const double t30 = p[6]*cos(x[3]) + t29;
+    const double t31 = p[16] + t30 - x[5];
+    const double t32 = sin(t28);
+    const double t33 = p[8]*t32;
+    const double t34 = p[6]*sin(x[3]) + t33;
+    const double t35 = -p[17] + t34 + x[6];
+    const double t36 = -t35;
+    const double t37 = -x[7];
+    const double t38 = ((1.0/100.0))*t1;
+    const double t39 = t15*t8 - t17*t38;
+    const double t40 = t14 + t39;
+    const double t41 = t15*t38 + t17*t8;
+    const double t42 = -t24 - t41;
+    const double t43 = t19*t42 + t27*t40;
+    const double t44 = ((3.0/200.0))*t17;
+    const double t45 = x[9]*t15;
+    const double t46 = t31 - t44 - t45;
+    const double t47 = x[9]*t17 - (3.0/200.0)*t15;
+    const double t48 = -t35 - t47;
+    const double t49 = t15*t46 + t17*t48;
+    const double t50 = t13*t27 + t20*t23;
+    const double t51 = t12*t27 + t20*t22;
+    const double t52 = t11*t27 + t20*t21;
+    const double t53 = t14*t26 + t20*t25;
+    const double t54 = pow(t4, (-3.0/2.0));
+    const double t55 = 10000.0*x[8]*t54;
+    const double t56 = 1000000.0*t2;
+    const double t57 = t54*t56;
+    const double t58 = t15*t55 + t17*t57 - 100.0*t18;
+    const double t59 = 1000000.0*t15*t2*t54 - 100.0*t16 - t17*t55;
+    const double t60 = -t34;
+    const double t61 = -t30;
+    const double t62 = t15*t61 - t17*t60;
+    const double t63 = p[8]*t17*t32 - t15*t29;
+    const double t64 = -t15;
+    const double t65 = t15*t31 + t17*t36;
+    const double t66 = -p[11];
+    const double t67 = t13*t19 + t23*t27;
+    const double t68 = t12*t19 + t22*t27;
+    const double t69 = t11*t19 + t21*t27;
+    const double t70 = t19*t39 + t27*t41;
+    const double t71 = t20*t40 + t27*t42 + t70;
+    const double t72 = (1.0/(t4));
+    const double t73 = (1.0/(t3*t72 + t72));
+    const double t74 = t19*t20 + t26*t27 + t40*t59 - t42*t58;
+    const double t75 = t15*t60 + t17*t61;
+    const double t76 = -p[15];
+    const double t77 = t15*t33 + t17*t29;
+    const double t78 = -t17;
+    const double t79 = -t15*t47 + t17*(t44 + t45);
+    const double t80 = -t15*t48 + t17*t46 + t79;
+    const double t81 = (t15*t15) + (t17*t17);
+    const double t82 = -p[11]*t27;
+    const double t83 = p[11]*t20;
+    const double t84 = -p[15]*t15;
+    const double t85 = -p[15]*t17;
+    if (phi) {
+        phi[0] = p[11] + x[8]*t7 + t14*t20 + t25*t27 - t6*t8;
+        phi[1] = p[15] + t15*t36 - t17*t31 + (3.0/200.0);
+        phi[2] = -p[30] + p[11]*(-t10 - t37 + atan2(t0*t6, t6)) + x[8] + t43;
+        phi[3] = -p[31] - p[15]*(-t28 - t37) + x[9] + t49;
+        phi[4] = t43;
+        phi[5] = t49;
+    }
+    if (G) {
+        G[0] = t50;
+        G[1] = t51;
+        G[2] = t52;
+        G[3] = 0.0;
+        G[4] = 0.0;
+        G[5] = t26;
+        G[6] = t19;
+        G[7] = t53;
+        G[8] = -t1*t3*t54 + t14*t58 + t25*t59 + t55*t8 + t7;
+        G[9] = 0.0;
+        G[10] = 0.0;
+        G[11] = 0.0;
+        G[12] = 0.0;
+        G[13] = t62;
+        G[14] = t63;
+        G[15] = t17;
+        G[16] = t64;
+        G[17] = t65;
+        G[18] = 0.0;
+        G[19] = 0.0;
+        G[20] = t66 + t67;
+        G[21] = t66 + t68;
+        G[22] = t66 + t69;
+        G[23] = 0.0;
+        G[24] = 0.0;
+        G[25] = t20;
+        G[26] = t26;
+        G[27] = p[11] + t71;
+        G[28] = p[11]*(t6*t73*(-t57 + 100.0*t6) + t56*t73/(t4*t4)) + t74 + 1.0;
+        G[29] = 0.0;
+        G[30] = 0.0;
+        G[31] = 0.0;
+        G[32] = 0.0;
+        G[33] = p[15] + t75;
+        G[34] = -t76 - t77;
+        G[35] = t64;
+        G[36] = t78;
+        G[37] = t76 + t80;
+        G[38] = 0.0;
+        G[39] = 1.0 - t81;
+        G[40] = t67;
+        G[41] = t68;
+        G[42] = t69;
+        G[43] = 0.0;
+        G[44] = 0.0;
+        G[45] = t20;
+        G[46] = t26;
+        G[47] = t71;
+        G[48] = t74;
+        G[49] = 0.0;
+        G[50] = 0.0;
+        G[51] = 0.0;
+        G[52] = 0.0;
+        G[53] = t75;
+        G[54] = -t77;
+        G[55] = t64;
+        G[56] = t78;
+        G[57] = t80;
+        G[58] = 0.0;
+        G[59] = -t81;
+    }
+    if (A) {
+        A[0] = t50;
+        A[1] = t51;
+        A[2] = t52;
+        A[3] = 0.0;
+        A[4] = 0.0;
+        A[5] = t26;
+        A[6] = t19;
+        A[7] = t53;
+        A[8] = 0.0;
+        A[9] = 0.0;
+        A[10] = 0.0;
+        A[11] = t62;
+        A[12] = t63;
+        A[13] = t17;
+        A[14] = t64;
+        A[15] = t65;
+        A[16] = t19*(t13 + t83) + t27*(t23 + t82);
+        A[17] = t19*(t12 + t83) + t27*(t22 + t82);
+        A[18] = t19*(t11 + t83) + t27*(t21 + t82);
+        A[19] = 0.0;
+        A[20] = 0.0;
+        A[21] = t20;
+        A[22] = t26;
+        A[23] = t70;
+        A[24] = 0.0;
+        A[25] = 0.0;
+        A[26] = 0.0;
+        A[27] = t15*(-t34 - t84) + t17*(-t30 - t85);
+        A[28] = t15*(-t33 - t84) + t17*(-t29 - t85);
+        A[29] = t64;
+        A[30] = t78;
+        A[31] = t79;
+    }
+    if (phi) {
+        for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(phi[mg_i])) return MECHGEN_EOUTPUT;
+    }
+    if (G) {
+        for (mg_i = 0; mg_i < 60; ++mg_i) if (!isfinite(G[mg_i])) return MECHGEN_EOUTPUT;
+    }
+    if (A) {
+        for (mg_i = 0; mg_i < 32; ++mg_i) if (!isfinite(A[mg_i])) return MECHGEN_EOUTPUT;
+    }
+    return 0;
+}
+
+int yoshida2010_pinching_constraint_projection_batch(long mg_n, const double *x, const double *p, double *phi, double *G, double *A)
+{
+    long mg_i;
+    int mg_status = 0;
+    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
+        const int mg_s = yoshida2010_pinching_constraint_projection(x + mg_i * 18, p + mg_i * 32, phi ? phi + mg_i * 6 : 0, G ? G + mg_i * 60 : 0, A ? A + mg_i * 32 : 0);
+        if (mg_s && !mg_status) mg_status = mg_s;
+    }
+    return mg_status;
+}

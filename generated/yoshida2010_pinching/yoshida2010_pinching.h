@@ -269,6 +269,20 @@ int yoshida2010_pinching_closed_loop_batch(long mg_n, const double *x, const dou
  */
 int yoshida2010_pinching_closed_loop_jacobian(const double *x, const double *p, double *xdot, double *multipliers, double *jacobian, double *phi, double *energy, double *pivots);
 int yoshida2010_pinching_closed_loop_jacobian_batch(long mg_n, const double *x, const double *p, double *xdot, double *multipliers, double *jacobian, double *phi, double *energy, double *pivots);
+/* yoshida2010_pinching_constraint_projection: what a projection onto the constraint manifold
+ * needs: the six position residuals, their Jacobian in (q, s) and the velocity constraint matrix
+ * (A u = 0)
+ *   (x[18],p[32])->(phi[6],G[6x10],A[4x8])
+ *   in  x[18]: state (q[8], s[2], u[8]): joint angles, object x, y, theta, arclengths,
+ *       velocities [rad | m | rad/s | m/s]
+ *   in  p[32]: model parameters, 32 (layout and defaults in the header notes and the manifest's
+ *       metadata.parameters)
+ *   out phi[6]: Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2 [m]
+ *   out G[60] (6x10): 6x10: d phi / d(q, s)
+ *   out A[32] (4x8): 4x8: rows Q1, Q2 (normal contact), rolling 1, rolling 2
+ */
+int yoshida2010_pinching_constraint_projection(const double *x, const double *p, double *phi, double *G, double *A);
+int yoshida2010_pinching_constraint_projection_batch(long mg_n, const double *x, const double *p, double *phi, double *G, double *A);
 /* cdef-end */
 
 #ifdef __cplusplus

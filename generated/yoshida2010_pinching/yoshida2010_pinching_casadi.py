@@ -2987,6 +2987,169 @@ def closed_loop_jacobian():
                        ["x", "p"], ["xdot", "multipliers", "jacobian", "phi", "energy", "pivots"])
 
 
+def constraint_projection():
+    """what a projection onto the constraint manifold needs: the six position residuals, their Jacobian in (q, s) and the velocity constraint matrix (A u = 0) (x[18],p[32])->(phi[6],G[6x10],A[4x8])"""
+    x = ca.SX.sym("x", 18, 1)
+    p = ca.SX.sym("p", 32, 1)
+    t0 = 100*x[8]
+    t1 = ca.asinh(t0)
+    t2 = x[8]**2
+    t3 = 10000*t2
+    t4 = t3 + 1
+    t5 = ca.sqrt(t4)
+    t6 = t5**(-1)
+    t7 = t1*t6
+    t8 = ((1/100))*t5 + (-3/100)
+    t9 = x[0] + x[1]
+    t10 = x[2] + t9
+    t11 = p[4]*ca.sin(t10)
+    t12 = p[2]*ca.sin(t9) + t11
+    t13 = p[0]*ca.sin(x[0]) + t12
+    t14 = p[13] + t13 - x[6]
+    t15 = ca.sin(x[7])
+    t16 = t15*t6
+    t17 = ca.cos(x[7])
+    t18 = t17*t6
+    t19 = t0*t18 + t16
+    t20 = -t19
+    t21 = p[4]*ca.cos(t10)
+    t22 = p[2]*ca.cos(t9) + t21
+    t23 = p[0]*ca.cos(x[0]) + t22
+    t24 = -p[12] + t23 + x[5]
+    t25 = -t24
+    t26 = t0*t16 - t17*t6
+    t27 = -t26
+    t28 = x[3] + x[4]
+    t29 = p[8]*ca.cos(t28)
+    t30 = p[6]*ca.cos(x[3]) + t29
+    t31 = p[16] + t30 - x[5]
+    t32 = ca.sin(t28)
+    t33 = p[8]*t32
+    t34 = p[6]*ca.sin(x[3]) + t33
+    t35 = -p[17] + t34 + x[6]
+    t36 = -t35
+    t37 = -x[7]
+    t38 = ((1/100))*t1
+    t39 = t15*t8 - t17*t38
+    t40 = t14 + t39
+    t41 = t15*t38 + t17*t8
+    t42 = -t24 - t41
+    t43 = t19*t42 + t27*t40
+    t44 = ((3/200))*t17
+    t45 = x[9]*t15
+    t46 = t31 - t44 - t45
+    t47 = x[9]*t17 - (3/200)*t15
+    t48 = -t35 - t47
+    t49 = t15*t46 + t17*t48
+    t50 = t13*t27 + t20*t23
+    t51 = t12*t27 + t20*t22
+    t52 = t11*t27 + t20*t21
+    t53 = t14*t26 + t20*t25
+    t54 = t4**((-3/2))
+    t55 = 10000*x[8]*t54
+    t56 = 1000000*t2
+    t57 = t54*t56
+    t58 = t15*t55 + t17*t57 - 100*t18
+    t59 = 1000000*t15*t2*t54 - 100*t16 - t17*t55
+    t60 = -t34
+    t61 = -t30
+    t62 = t15*t61 - t17*t60
+    t63 = p[8]*t17*t32 - t15*t29
+    t64 = -t15
+    t65 = t15*t31 + t17*t36
+    t66 = -p[11]
+    t67 = t13*t19 + t23*t27
+    t68 = t12*t19 + t22*t27
+    t69 = t11*t19 + t21*t27
+    t70 = t19*t39 + t27*t41
+    t71 = t20*t40 + t27*t42 + t70
+    t72 = t4**(-1)
+    t73 = (t3*t72 + t72)**(-1)
+    t74 = t19*t20 + t26*t27 + t40*t59 - t42*t58
+    t75 = t15*t60 + t17*t61
+    t76 = -p[15]
+    t77 = t15*t33 + t17*t29
+    t78 = -t17
+    t79 = -t15*t47 + t17*(t44 + t45)
+    t80 = -t15*t48 + t17*t46 + t79
+    t81 = t15**2 + t17**2
+    t82 = -p[11]*t27
+    t83 = p[11]*t20
+    t84 = -p[15]*t15
+    t85 = -p[15]*t17
+    out_phi = ca.SX.zeros(6, 1)
+    out_phi[0, 0] = p[11] + x[8]*t7 + t14*t20 + t25*t27 - t6*t8
+    out_phi[1, 0] = p[15] + t15*t36 - t17*t31 + (3/200)
+    out_phi[2, 0] = -p[30] + p[11]*(-t10 - t37 + ca.atan2(t0*t6, t6)) + x[8] + t43
+    out_phi[3, 0] = -p[31] - p[15]*(-t28 - t37) + x[9] + t49
+    out_phi[4, 0] = t43
+    out_phi[5, 0] = t49
+    out_G = ca.SX.zeros(6, 10)
+    out_G[0, 0] = t50
+    out_G[0, 1] = t51
+    out_G[0, 2] = t52
+    out_G[0, 5] = t26
+    out_G[0, 6] = t19
+    out_G[0, 7] = t53
+    out_G[0, 8] = -t1*t3*t54 + t14*t58 + t25*t59 + t55*t8 + t7
+    out_G[1, 3] = t62
+    out_G[1, 4] = t63
+    out_G[1, 5] = t17
+    out_G[1, 6] = t64
+    out_G[1, 7] = t65
+    out_G[2, 0] = t66 + t67
+    out_G[2, 1] = t66 + t68
+    out_G[2, 2] = t66 + t69
+    out_G[2, 5] = t20
+    out_G[2, 6] = t26
+    out_G[2, 7] = p[11] + t71
+    out_G[2, 8] = p[11]*(t6*t73*(-t57 + 100*t6) + t56*t73/t4**2) + t74 + 1
+    out_G[3, 3] = p[15] + t75
+    out_G[3, 4] = -t76 - t77
+    out_G[3, 5] = t64
+    out_G[3, 6] = t78
+    out_G[3, 7] = t76 + t80
+    out_G[3, 9] = 1 - t81
+    out_G[4, 0] = t67
+    out_G[4, 1] = t68
+    out_G[4, 2] = t69
+    out_G[4, 5] = t20
+    out_G[4, 6] = t26
+    out_G[4, 7] = t71
+    out_G[4, 8] = t74
+    out_G[5, 3] = t75
+    out_G[5, 4] = -t77
+    out_G[5, 5] = t64
+    out_G[5, 6] = t78
+    out_G[5, 7] = t80
+    out_G[5, 9] = -t81
+    out_A = ca.SX.zeros(4, 8)
+    out_A[0, 0] = t50
+    out_A[0, 1] = t51
+    out_A[0, 2] = t52
+    out_A[0, 5] = t26
+    out_A[0, 6] = t19
+    out_A[0, 7] = t53
+    out_A[1, 3] = t62
+    out_A[1, 4] = t63
+    out_A[1, 5] = t17
+    out_A[1, 6] = t64
+    out_A[1, 7] = t65
+    out_A[2, 0] = t19*(t13 + t83) + t27*(t23 + t82)
+    out_A[2, 1] = t19*(t12 + t83) + t27*(t22 + t82)
+    out_A[2, 2] = t19*(t11 + t83) + t27*(t21 + t82)
+    out_A[2, 5] = t20
+    out_A[2, 6] = t26
+    out_A[2, 7] = t70
+    out_A[3, 3] = t15*(-t34 - t84) + t17*(-t30 - t85)
+    out_A[3, 4] = t15*(-t33 - t84) + t17*(-t29 - t85)
+    out_A[3, 5] = t64
+    out_A[3, 6] = t78
+    out_A[3, 7] = t79
+    return ca.Function("yoshida2010_pinching_constraint_projection", [x, p], [out_phi, out_G, out_A],
+                       ["x", "p"], ["phi", "G", "A"])
+
+
 def functions():
     """Every function of the model, by spec name."""
     return {
@@ -3006,4 +3169,5 @@ def functions():
         "blind_grasp_torque": blind_grasp_torque(),
         "closed_loop": closed_loop(),
         "closed_loop_jacobian": closed_loop_jacobian(),
+        "constraint_projection": constraint_projection(),
     }

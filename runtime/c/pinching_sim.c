@@ -442,6 +442,54 @@ static void reduced_solve(int nq, const double *J, double c, const double *LU, c
     for (int k = 0; k < nq; ++k) x[k] = (r[k] + w[2 + k]) / c;
 }
 
+/* Coordinate projection of z onto the constraint manifold: (q, s) by minimum-norm Newton on the six position
+ * residuals (G Gᵀ by Cholesky), then u by the minimum-norm correction onto A u = 0.  Returns an mg_status code. */
+static int project_state(const mg_pinching_closed_model *m, double *z)
+{
+    const int nq = m->nq, nw = nq + 2;
+    double phi[6], G[6 * MAXW], A[4 * MAXQ], S[36], y[6];
+    for (int it = 0; it < 3; ++it) {
+        if (m->projection(z, m->p, phi, G, A)) return MG_E_EVALUATION;
+        double worst = 0.0;
+        for (int i = 0; i < 6; ++i) worst = fmax(worst, fabs(phi[i]));
+        if (worst < 1e-15) break;
+        for (int i = 0; i < 6; ++i) {
+            y[i] = phi[i];
+            for (int j = 0; j < 6; ++j) {
+                double acc = 0.0;
+                for (int k = 0; k < nw; ++k) acc += G[i * nw + k] * G[j * nw + k];
+                S[i * 6 + j] = acc;
+            }
+        }
+        if (mg_cholesky_solve(6, S, y)) return MG_E_SINGULAR;
+        for (int k = 0; k < nw; ++k) {
+            double d = 0.0;
+            for (int i = 0; i < 6; ++i) d += G[i * nw + k] * y[i];
+            z[k] -= d;
+        }
+    }
+    if (m->projection(z, m->p, phi, G, A)) return MG_E_EVALUATION;
+    const double *u = z + nw;
+    double r[4], AAt[16];
+    for (int i = 0; i < 4; ++i) {
+        double acc = 0.0;
+        for (int k = 0; k < nq; ++k) acc += A[i * nq + k] * u[k];
+        r[i] = acc;
+        for (int j = 0; j < 4; ++j) {
+            double s = 0.0;
+            for (int k = 0; k < nq; ++k) s += A[i * nq + k] * A[j * nq + k];
+            AAt[i * 4 + j] = s;
+        }
+    }
+    if (mg_cholesky_solve(4, AAt, r)) return MG_E_SINGULAR;
+    for (int k = 0; k < nq; ++k) {
+        double d = 0.0;
+        for (int i = 0; i < 4; ++i) d += A[i * nq + k] * r[i];
+        z[nw + k] -= d;
+    }
+    return MG_OK;
+}
+
 int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end,
                       const mg_pinching_rodas_options *opt, double *samples, int capacity,
                       mg_pinching_report *report)
@@ -452,7 +500,8 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     if (!closed_valid(m) || !z || !opt || !(t_end >= 0.0) || !isfinite(t_end) || !(opt->rtol > 0.0) ||
         !(opt->atol > 0.0) || !(opt->ctol > 0.0) || !(opt->h0 > 0.0) || !(opt->hmax > 0.0) ||
         !(opt->sample_dt > 0.0) || opt->max_steps < 1 || (samples && capacity < 0) ||
-        (opt->method != 0 && opt->method != 1))
+        (opt->method != 0 && opt->method != 1) || (opt->project != 0 && opt->project != 1) ||
+        (opt->project && !m->projection))
         return MG_E_ARGUMENT;
     memset(rep, 0, sizeof *rep);
     tr.e_prev = 0.0;
@@ -524,6 +573,10 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
                 err = fmax(err, fabs(K[ns - 1][i]) / sc);
             }
             if (!isfinite(err)) err = INFINITY;
+            if (err <= 1.0 && opt->project) {   /* onto the constraints before evaluating there */
+                const int ps = project_state(m, y);
+                if (ps != MG_OK) { err = INFINITY; snew = ps; }
+            }
             if (err <= 1.0) {      /* the state error passes: evaluate (and check the constraints) at the end */
                 snew = closed_status(m->closed_loop_jacobian(y, m->p, fn, lamn, Jn, phin, en, piv), piv, npiv, lamn);
                 rep->evaluations++;

@@ -90,11 +90,15 @@ typedef int (*mg_pinching_closed_fn)(const double *x, const double *p, double *x
 typedef int (*mg_pinching_closed_jac_fn)(const double *x, const double *p, double *xdot, double *multipliers,
                                          double *jacobian, double *phi, double *energy, double *pivots);
 
+/* constraint_projection(x, p) -> phi[6], G[6*(nq+2)] = d phi / d(q, s), A[4*nq] (A u = 0) */
+typedef int (*mg_pinching_projection_fn)(const double *x, const double *p, double *phi, double *G, double *A);
+
 typedef struct {
     int nq;                                    /* 5 <= nq <= MG_PINCHING_MAX_Q */
     mg_pinching_closed_fn closed_loop;         /* not NULL */
     mg_pinching_closed_jac_fn closed_loop_jacobian;  /* not NULL */
-    const double *p;                           /* parameter vector of the two functions, not NULL */
+    mg_pinching_projection_fn projection;      /* may be NULL: no projection (then opt->project must be 0) */
+    const double *p;                           /* parameter vector of the functions, not NULL */
 } mg_pinching_closed_model;
 
 typedef struct {
@@ -105,6 +109,8 @@ typedef struct {
     double sample_dt;    /* a sample row after the first accepted step at or after each multiple (> 0) */
     long max_steps;      /* bound on accepted + rejected steps (>= 1); beyond it MG_E_NOT_CONVERGED */
     int method;          /* 0: RODAS4 (6 stages, order 4(3)); 1: RODAS5P (Steinebach 2023; 8 stages, order 5(4)) */
+    int project;         /* 1: after each accepted step, project (q, s) onto phi = 0 (minimum-norm Newton, <= 3
+                            iterations) and u onto A u = 0; needs m->projection.  0: no projection */
 } mg_pinching_rodas_options;
 
 /* RODAS4 (Hairer & Wanner, Solving ODEs II, IV.7: 6 stages, order 4 with an embedded order-3 estimate,

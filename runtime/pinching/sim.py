@@ -150,9 +150,12 @@ def initial_state(model, q0=None, s0=None, **overrides) -> tuple[np.ndarray, np.
 def simulate(model, duration: float | None = None, method: str = "rk4", step: float | None = None,
              rtol: float | None = None, atol: float | None = None, sample_dt: float = 0.01,
              q0=None, s0=None, alpha: float | None = None, beta: float | None = None,
-             raise_on_failure: bool = True, ctol: float | None = None, params: dict | None = None) -> Result:
+             raise_on_failure: bool = True, ctol: float | None = None, params: dict | None = None,
+             project: bool | None = None) -> Result:
     """Consistent initialisation, then RK4 (``method="rk4"``), Dormand-Prince 5(4) (``"dopri"``) or RODAS4 with
-    the generated Jacobian (``"rodas"``; ``params`` overrides entries of p by name, e.g. the gains)."""
+    the generated Jacobian (``"rodas"``, RODAS5P ``"rodas5"``; ``params`` overrides entries of p by name, e.g. the
+    gains; ``project=True`` projects each accepted step onto the constraints: violation ~1e-16, but measured
+    less accurate at 5 s with RODAS5P, so off by default)."""
     m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
     lib, ffi = native.lib(), native.ffi
     meta = m.metadata
@@ -194,7 +197,14 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         cm.closed_loop = ffi.cast("mg_pinching_closed_fn", m.fnptr("closed_loop"))
         cm.closed_loop_jacobian = ffi.cast("mg_pinching_closed_jac_fn", m.fnptr("closed_loop_jacobian"))
         cm.p = pv
+        names = {f["name"] for f in m.manifest["functions"]}
+        can_project = "constraint_projection" in names
+        if can_project:
+            cm.projection = ffi.cast("mg_pinching_projection_fn", m.fnptr("constraint_projection"))
         opt = ffi.new("mg_pinching_rodas_options *")
+        if project and not can_project:
+            raise ValueError(f"{m.name} has no constraint_projection function (regenerate it)")
+        opt.project = int(bool(project))
         d_rtol, d_atol = (RODAS5_RTOL, RODAS5_ATOL) if method == "rodas5" else (RODAS_RTOL, RODAS_ATOL)
         opt.rtol = d_rtol if rtol is None else rtol
         opt.atol = d_atol if atol is None else atol

@@ -25,6 +25,7 @@ ROUTES = {   # route -> list of settings (full sweep); the quick sweep keeps the
     "C Dormand-Prince 5(4)": [dict(rtol=r, atol=r * 1e-3) for r in (1e-6, 1e-8, 1e-10)],
     "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 1e-5, 1e-6, 1e-7)],
     "C RODAS5P (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (3e-3, 3e-4, 3e-5, 3e-6, 3e-7)],
+    # (atol = rtol / 100 everywhere: the defaults of runtime.pinching.sim)
     "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-8, 1e-10)],
     "CasADi RK4": [dict()],
 }
@@ -98,12 +99,12 @@ def goals(res: dict) -> dict:
     violation <= GOAL_VIOLATION, and <= 1/GOAL_RATIO of CVODES' integrator-call time, both against CVODES at its
     route default (rtol 1e-10) and against the fastest CVODES point that meets GOAL_ERROR (matched accuracy)."""
     pts = res["points"]
-    ro = [p for p in pts.get(HEADLINE, []) if p["settings"] == DEFAULT_RODAS]
+    ro = [p for p in pts.get(HEADLINE, []) if np.isclose(p["settings"]["rtol"], DEFAULT_RODAS["rtol"], rtol=1e-9)]
     cv = pts.get("CasADi CVODES", [])
     if not ro or not cv:
         return {}
     ro = ro[0]
-    cv_default = [p for p in cv if p["settings"]["rtol"] == 1e-10]
+    cv_default = [p for p in cv if np.isclose(p["settings"]["rtol"], 1e-10, rtol=1e-9)]
     cv_matched = [p for p in cv if p["error"] <= GOAL_ERROR]
     out = {"rodas_error": ro["error"], "rodas_max_violation": ro["violation"], "rodas_seconds": ro["seconds"],
            "rodas_cpu_seconds": ro["cpu_seconds"], "rodas_steps": ro["steps"]}
@@ -112,7 +113,7 @@ def goals(res: dict) -> dict:
         out["ratio_vs_cvodes_rtol_1e-10"] = cv_default[0]["seconds"] / ro["seconds"]
         out["cpu_ratio_vs_cvodes_rtol_1e-10"] = cv_default[0]["cpu_seconds"] / ro["cpu_seconds"]
     if cv_matched:
-        best = min(cv_matched, key=lambda p: p["seconds"])
+        best = max(cv_matched, key=lambda p: p["settings"]["rtol"])   # the loosest tolerance that meets the goal
         out["cvodes_matched_seconds"] = best["seconds"]
         out["cvodes_matched_rtol"] = best["settings"]["rtol"]
         out["ratio_vs_cvodes_matched"] = best["seconds"] / ro["seconds"]

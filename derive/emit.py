@@ -122,13 +122,19 @@ class _CPrinter(C99CodePrinter):
     so nothing is promoted to double."""
 
     def __init__(self, names: dict[sp.Symbol, str], precision: str = "double"):
+        # math_macros off: M_PI, M_SQRT2 are not C99
         if precision == "float":
             from sympy.codegen.ast import float32, real
-            super().__init__({"precision": 9, "strict": False, "type_aliases": {real: float32}})
+            super().__init__({"precision": 9, "strict": False, "type_aliases": {real: float32}, "math_macros": {}})
         else:
-            super().__init__({"precision": 17, "strict": False})
+            super().__init__({"precision": 17, "strict": False, "math_macros": {}})
         self._names = names
         self._f = "f" if precision == "float" else ""
+
+    def _print_NumberSymbol(self, expr):
+        return repr(float(expr)) + self._f   # pi, E, ...: the nearest double, written to round-trip
+
+    _print_Pi = _print_Exp1 = _print_NumberSymbol
 
     def _print_Symbol(self, expr):
         return self._names.get(expr, super()._print_Symbol(expr))
@@ -252,6 +258,31 @@ def _used_temps(temps, reduced):
     return kept[::-1]
 
 
+def _dependency_order(defs):
+    """Definitions (symbol, expression) reordered so that each follows those it uses; stable otherwise."""
+    index = {s: k for k, (s, _) in enumerate(defs)}
+    deps = [sorted(index[x] for x in e.free_symbols if x in index) for _, e in defs]
+    done, active, order = [False] * len(defs), [False] * len(defs), []
+    for root in range(len(defs)):
+        stack = [(root, 0)]
+        while stack:
+            k, pos = stack.pop()
+            if done[k]:
+                continue
+            active[k] = True
+            if pos < len(deps[k]):
+                stack.append((k, pos + 1))
+                j = deps[k][pos]
+                if active[j] and not done[j]:
+                    raise ValueError(f"circular definitions through {defs[j][0]}")
+                if not done[j]:
+                    stack.append((j, 0))
+            else:
+                done[k] = True
+                order.append(k)
+    return [defs[k] for k in order]
+
+
 def _kernel(spec: Spec, fn: Function) -> Kernel:
     names = {}
     for inp in fn.inputs:
@@ -260,8 +291,12 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
             for j in range(c):
                 names[inp.symbols[i, j]] = (inp.name, i * c + j, i, j)
     flat = [list(o.expr) for o in fn.outputs]   # sympy Matrix iterates row-major
-    allexprs = [e for out in flat for e in out]
+    nsteps = len(fn.steps)
+    allexprs = [e for _, e in fn.steps] + [e for out in flat for e in out]
     temps, reduced = sp.cse(allexprs, symbols=sp.numbered_symbols("t"), order="canonical")
+    if nsteps:
+        temps = _dependency_order(temps + [(s, e) for (s, _), e in zip(fn.steps, reduced[:nsteps])])
+        reduced = reduced[nsteps:]
     temps = _used_temps(temps, reduced)
     results, k = [], 0
     for out in flat:

@@ -18,6 +18,67 @@ static int valid(const mg_pinching_model *m)
            m->beta >= 0.0 && m->beta < HUGE_VAL;
 }
 
+/* y <- pinv(S) y for the symmetric positive semi-definite 4x4 S (overwritten): cyclic Jacobi eigenvalues, then
+ * eigenvalues below 1e-12 of the largest are dropped.  So a condition that no adjusted coordinate moves (a zero
+ * row of G) or two dependent ones do not make the Newton step singular: the step is the minimum-norm
+ * least-squares one (zero if S is zero).  Returns 1 only if S is not finite. */
+static int pseudo_solve4(double *S, double *y)
+{
+    double V[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}, w[4], big = 0.0;
+    for (int sweep = 0; sweep < 50; ++sweep) {
+        double off = 0.0, diag = 0.0;
+        for (int i = 0; i < 4; ++i) {
+            diag += S[i * 4 + i] * S[i * 4 + i];
+            for (int j = i + 1; j < 4; ++j) off += S[i * 4 + j] * S[i * 4 + j];
+        }
+        if (!(off <= 1e-32 * diag)) {
+            for (int p = 0; p < 3; ++p)
+                for (int q = p + 1; q < 4; ++q) {
+                    const double apq = S[p * 4 + q];
+                    if (apq == 0.0) continue;
+                    const double theta = (S[q * 4 + q] - S[p * 4 + p]) / (2.0 * apq);
+                    const double tt = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                    const double cs = 1.0 / sqrt(tt * tt + 1.0), sn = tt * cs;
+                    for (int k = 0; k < 4; ++k) {   /* S <- Jᵀ S J on columns, then rows; V <- V J */
+                        const double skp = S[k * 4 + p], skq = S[k * 4 + q];
+                        S[k * 4 + p] = cs * skp - sn * skq;
+                        S[k * 4 + q] = sn * skp + cs * skq;
+                    }
+                    for (int k = 0; k < 4; ++k) {
+                        const double spk = S[p * 4 + k], sqk = S[q * 4 + k];
+                        S[p * 4 + k] = cs * spk - sn * sqk;
+                        S[q * 4 + k] = sn * spk + cs * sqk;
+                    }
+                    for (int k = 0; k < 4; ++k) {
+                        const double vkp = V[k * 4 + p], vkq = V[k * 4 + q];
+                        V[k * 4 + p] = cs * vkp - sn * vkq;
+                        V[k * 4 + q] = sn * vkp + cs * vkq;
+                    }
+                }
+        } else {
+            break;
+        }
+    }
+    for (int i = 0; i < 4; ++i) big = fmax(big, fabs(S[i * 4 + i]));
+    if (!isfinite(big)) return 1;
+    if (!(big > 0.0)) {      /* no adjusted coordinate moves any condition: no step */
+        for (int k = 0; k < 4; ++k) y[k] = 0.0;
+        return 0;
+    }
+    for (int i = 0; i < 4; ++i) {                     /* w = Vᵀ y / lambda (dropped: 0) */
+        double acc = 0.0;
+        for (int k = 0; k < 4; ++k) acc += V[k * 4 + i] * y[k];
+        const double lam = S[i * 4 + i];
+        w[i] = lam > 1e-12 * big ? acc / lam : 0.0;
+    }
+    for (int k = 0; k < 4; ++k) {
+        double acc = 0.0;
+        for (int i = 0; i < 4; ++i) acc += V[k * 4 + i] * w[i];
+        y[k] = acc;
+    }
+    return 0;
+}
+
 int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free_mask, double tol, int max_iter,
                   double *residual)
 {
@@ -43,7 +104,7 @@ int mg_pinching_init(mg_pinching_model *m, double *q, double *s, const int *free
                     if (free_mask[k]) acc += G[i * nz + k] * G[j * nz + k];
                 ggt[i * 4 + j] = acc;
             }
-        if (mg_lu_solve(4, ggt, y)) return MG_E_SINGULAR;
+        if (pseudo_solve4(ggt, y)) return MG_E_SINGULAR;
         for (int k = 0; k < nz; ++k) {
             if (!free_mask[k]) continue;
             double d = 0.0;
@@ -266,6 +327,315 @@ int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, doubl
             h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.25);
             int failed = s2 != MG_OK ? s2 : stage(MG_OK, s7);
             if (failed != MG_OK && h < 1e-14 * t_end) { st = failed; break; }
+        }
+    }
+    rep->status = st;
+    return st;
+}
+
+/* ---- RODAS4 with the generated Jacobian ---- */
+
+/* Rosenbrock methods in the formulation with transformed stages k_i (Hairer & Wanner 1996, IV.7):
+ *   (I/(h g) - J) k_i = f(z + sum_j a_ij k_j) + sum_j (c_ij / h) k_j,   z_new = z + sum_i m_i k_i,
+ * all stiffly accurate: the last stages are z + ... + k_(s-1) and z_new = stage s + k_s, so k_s is the error
+ * estimate (the difference to the embedded solution).  Autonomous system: the stage times are not needed. */
+#define MAXS 8
+typedef struct {
+    int s;          /* stages */
+    double order;   /* order of the error estimate + 1 (step-size exponent) */
+    double g;       /* gamma */
+    double a[MAXS][MAXS - 1], c[MAXS][MAXS - 1], m[MAXS];
+} rosenbrock_tableau;
+
+/* RODAS4: Hairer & Wanner (1996), coefficients of rodas.f; order 4(3), L-stable. */
+static const rosenbrock_tableau RODAS4 = {
+    6, 4.0, 0.25,
+    {{0},
+     {1.544},
+     {0.9466785280815826, 0.2557011698983284},
+     {3.314825187068521, 2.896124015972201, 0.9986419139977817},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950},
+     {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0}},
+    {{0},
+     {-5.6688},
+     {-2.430093356833875, -0.2063599157091915},
+     {-0.1073529058151375, -9.594562251023355, -20.47028614809616},
+     {7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160},
+     {8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054}},
+    {1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0, 1.0, 0, 0}};
+
+/* RODAS5P: Steinebach (2023), BIT Numer. Math. 63:27; order 5(4), L-stable, 8 stages. */
+static const rosenbrock_tableau RODAS5P = {
+    8, 5.0, 0.21193756319429014,
+    {{0},
+     {3.0},
+     {2.849394379747939, 0.45842242204463923},
+     {-6.954028509809101, 2.489845061869568, -10.358996098473584},
+     {2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641},
+     {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946},
+     {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946,
+      1.0},
+     {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946,
+      1.0, 1.0}},
+    {{0},
+     {-14.155112264123755},
+     {-17.97296035885952, -2.859693295451294},
+     {147.12150275711716, -1.41221402718213, 71.68940251302358},
+     {165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306},
+     {24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471},
+     {30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783, -19.097331116725623,
+      -28.087943162872662},
+     {37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047, -40.06618937091002,
+      -54.66780262877968, -9.48861652309627}},
+    {-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256, 0.030198172008377946,
+     1.0, 1.0, 1.0}};
+
+#define MAXW (MAXQ + 2)
+
+static int closed_valid(const mg_pinching_closed_model *m)
+{
+    return m && m->nq >= 5 && m->nq <= MAXQ && m->closed_loop && m->closed_loop_jacobian && m->p;
+}
+
+/* A generated call's status in mg_status terms: non-finite output with a vanishing pivot is a singular KKT. */
+static int closed_status(int code, const double *pivots, int npiv, const double *lam)
+{
+    double big = 0.0, small = INFINITY;
+    if (code == MG_E_INPUT) return MG_E_EVALUATION;   /* outputs (pivots) not written */
+    for (int i = 0; i < npiv; ++i) {
+        if (!(pivots[i] == pivots[i])) return MG_E_SINGULAR;
+        big = fmax(big, fabs(pivots[i]));
+    }
+    /* the M pivots and the Schur pivots have different units: compare each group with its own largest */
+    for (int g = 0; g < 2; ++g) {
+        const int lo = g ? npiv - 4 : 0, hi = g ? npiv : npiv - 4;
+        double gb = 0.0;
+        for (int i = lo; i < hi; ++i) gb = fmax(gb, fabs(pivots[i]));
+        for (int i = lo; i < hi; ++i) small = fmin(small, pivots[i] / (gb > 0.0 ? gb : 1.0));
+    }
+    if (!(small > 1e-13) || !(big > 0.0)) return MG_E_SINGULAR;
+    if (code) return MG_E_EVALUATION;
+    if (lam && (!(lam[0] > 0.0) || !(lam[1] > 0.0))) return MG_E_CONTACT_LOST;
+    return MG_OK;
+}
+
+/* Step matrix for (I c - J) x = r with c = 1/(h g), reduced to w = (s, u) by q' = u: E is nw x nw. */
+static void reduced_matrix(int nq, const double *J, double c, double *E)
+{
+    const int nx = 2 * nq + 2, nw = nq + 2;
+    for (int a = 0; a < nw; ++a)
+        for (int b = 0; b < nw; ++b) {
+            const int i = nq + a, j = nq + b;
+            double v = (a == b ? c : 0.0) - J[i * nx + j];
+            if (b >= 2) v -= J[i * nx + (b - 2)] / c;
+            E[a * nw + b] = v;
+        }
+}
+
+static void reduced_solve(int nq, const double *J, double c, const double *LU, const int *perm, const double *r,
+                          double *x)
+{
+    const int nx = 2 * nq + 2, nw = nq + 2;
+    double w[MAXW];
+    for (int a = 0; a < nw; ++a) {
+        const int i = nq + a;
+        double v = r[i];
+        for (int k = 0; k < nq; ++k) v += J[i * nx + k] * r[k] / c;
+        w[a] = v;
+    }
+    mg_lu_apply(nw, LU, perm, w);
+    for (int a = 0; a < nw; ++a) x[nq + a] = w[a];
+    for (int k = 0; k < nq; ++k) x[k] = (r[k] + w[2 + k]) / c;
+}
+
+/* Coordinate projection of z onto the constraint manifold: (q, s) by minimum-norm Newton on the six position
+ * residuals (G Gᵀ by Cholesky), then u by the minimum-norm correction onto A u = 0.  Returns an mg_status code. */
+static int project_state(const mg_pinching_closed_model *m, double *z)
+{
+    const int nq = m->nq, nw = nq + 2;
+    double phi[6], G[6 * MAXW], A[4 * MAXQ], S[36], y[6];
+    for (int it = 0; it < 3; ++it) {
+        if (m->projection(z, m->p, phi, G, A)) return MG_E_EVALUATION;
+        double worst = 0.0;
+        for (int i = 0; i < 6; ++i) worst = fmax(worst, fabs(phi[i]));
+        if (worst < 1e-15) break;
+        for (int i = 0; i < 6; ++i) {
+            y[i] = phi[i];
+            for (int j = 0; j < 6; ++j) {
+                double acc = 0.0;
+                for (int k = 0; k < nw; ++k) acc += G[i * nw + k] * G[j * nw + k];
+                S[i * 6 + j] = acc;
+            }
+        }
+        if (mg_cholesky_solve(6, S, y)) return MG_E_SINGULAR;
+        for (int k = 0; k < nw; ++k) {
+            double d = 0.0;
+            for (int i = 0; i < 6; ++i) d += G[i * nw + k] * y[i];
+            z[k] -= d;
+        }
+    }
+    if (m->projection(z, m->p, phi, G, A)) return MG_E_EVALUATION;
+    const double *u = z + nw;
+    double r[4], AAt[16];
+    for (int i = 0; i < 4; ++i) {
+        double acc = 0.0;
+        for (int k = 0; k < nq; ++k) acc += A[i * nq + k] * u[k];
+        r[i] = acc;
+        for (int j = 0; j < 4; ++j) {
+            double s = 0.0;
+            for (int k = 0; k < nq; ++k) s += A[i * nq + k] * A[j * nq + k];
+            AAt[i * 4 + j] = s;
+        }
+    }
+    if (mg_cholesky_solve(4, AAt, r)) return MG_E_SINGULAR;
+    for (int k = 0; k < nq; ++k) {
+        double d = 0.0;
+        for (int i = 0; i < 4; ++i) d += A[i * nq + k] * r[i];
+        z[nw + k] -= d;
+    }
+    return MG_OK;
+}
+
+int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end,
+                      const mg_pinching_rodas_options *opt, double *samples, int capacity,
+                      mg_pinching_report *report)
+{
+    mg_pinching_report local;
+    mg_pinching_report *rep = report ? report : &local;
+    tracker tr;
+    if (!closed_valid(m) || !z || !opt || !(t_end >= 0.0) || !isfinite(t_end) || !(opt->rtol > 0.0) ||
+        !(opt->atol > 0.0) || !(opt->ctol > 0.0) || !(opt->h0 > 0.0) || !(opt->hmax > 0.0) ||
+        !(opt->sample_dt > 0.0) || opt->max_steps < 1 || (samples && capacity < 0) ||
+        (opt->method != 0 && opt->method != 1) || (opt->project != 0 && opt->project != 1) ||
+        (opt->project && !m->projection))
+        return MG_E_ARGUMENT;
+    memset(rep, 0, sizeof *rep);
+    tr.e_prev = 0.0;
+    tr.samples = samples;
+    tr.capacity = samples ? capacity : 0;
+    tr.width = mg_pinching_sample_width(m->nq);
+    const int nq = m->nq, nx = 2 * nq + 2, nw = nq + 2, npiv = nq + 4;
+    const rosenbrock_tableau *tab = opt->method == 1 ? &RODAS5P : &RODAS4;
+    const int ns = tab->s;
+    double J[MAXZ * MAXZ], Jn[MAXZ * MAXZ], E[MAXW * MAXW], f0[MAXZ], fn[MAXZ], K[MAXS][MAXZ], y[MAXZ], r[MAXZ];
+    double lam[4], lamn[4], phi[6], phin[6], en[2], piv[MAXQ + 4], obs[3], obs_new[3] = {0.0, 0.0, 0.0};
+    int perm[MAXW];
+    int st = closed_status(m->closed_loop_jacobian(z, m->p, f0, lam, J, phi, en, piv), piv, npiv, lam);
+    rep->evaluations = 1;
+    if (st != MG_OK && st != MG_E_CONTACT_LOST) { rep->status = st; return st; }
+    obs[0] = en[0];
+    obs[1] = en[1];
+    obs[2] = 0.0;
+    for (int i = 0; i < 6; ++i) obs[2] = fmax(obs[2], fabs(phi[i]));
+    mg_pinching_model view;  /* record() reads only nq from the model */
+    memset(&view, 0, sizeof view);
+    view.nq = nq;
+    record(&view, &tr, rep, 0.0, z, lam, obs, 1);
+    if (st == MG_E_CONTACT_LOST) { rep->status = st; return st; }
+    double t = 0.0, h = fmin(opt->h0, opt->hmax), next_sample = opt->sample_dt;
+    long attempts = 0;
+    double h_acc = 0.0, err_acc = 1.0;   /* last accepted step and its error (predictive control) */
+    int last_rejected = 0;
+    while (st == MG_OK && t < t_end) {
+        if (attempts++ >= opt->max_steps) { st = MG_E_NOT_CONVERGED; break; }
+        if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
+        const double dt = (t + h >= t_end || t + 1.01 * h >= t_end) ? t_end - t : h;
+        const double c = 1.0 / (dt * tab->g);
+        reduced_matrix(nq, J, c, E);
+        int fail = mg_lu_factor(nw, E, perm) ? MG_E_SINGULAR : MG_OK;
+        for (int s = 0; s < ns && fail == MG_OK; ++s) {
+            const double *F = f0;
+            if (s > 0) {
+                for (int i = 0; i < nx; ++i) {
+                    double v = z[i];
+                    for (int j = 0; j < s; ++j) v += tab->a[s][j] * K[j][i];
+                    y[i] = v;
+                }
+                double lt[4], pt[6], et[2], pv[MAXQ + 4];
+                int code = m->closed_loop(y, m->p, fn, lt, pt, et, pv);
+                rep->evaluations++;
+                int cs = closed_status(code, pv, npiv, NULL);
+                if (cs != MG_OK) { fail = cs; break; }
+                F = fn;
+            }
+            for (int i = 0; i < nx; ++i) {
+                double v = F[i];
+                for (int j = 0; j < s; ++j) v += tab->c[s][j] / dt * K[j][i];
+                r[i] = v;
+            }
+            reduced_solve(nq, J, c, E, perm, r, K[s]);
+        }
+        double err = INFINITY;
+        int snew = fail;
+        if (fail == MG_OK) {
+            err = 0.0;
+            for (int i = 0; i < nx; ++i) {
+                double v = z[i];
+                for (int s = 0; s < ns; ++s) v += tab->m[s] * K[s][i];
+                y[i] = v;
+            }
+            for (int i = 0; i < nx; ++i) {
+                const double sc = opt->atol + opt->rtol * fmax(fabs(z[i]), fabs(y[i]));
+                err = fmax(err, fabs(K[ns - 1][i]) / sc);
+            }
+            if (!isfinite(err)) err = INFINITY;
+            if (err <= 1.0 && opt->project) {   /* onto the constraints before evaluating there */
+                const int ps = project_state(m, y);
+                if (ps != MG_OK) { err = INFINITY; snew = ps; }
+            }
+            if (err <= 1.0) {      /* the state error passes: evaluate (and check the constraints) at the end */
+                snew = closed_status(m->closed_loop_jacobian(y, m->p, fn, lamn, Jn, phin, en, piv), piv, npiv, lamn);
+                rep->evaluations++;
+                if (snew == MG_OK || snew == MG_E_CONTACT_LOST) {
+                    double viol = 0.0;
+                    for (int i = 0; i < 6; ++i) viol = fmax(viol, fabs(phin[i]));
+                    /* constraint error: only a violation that grows past ctol rejects the step (one that
+                     * the stabilisation is already shrinking cannot be cured by a shorter step) */
+                    if (viol > obs[2]) err = fmax(err, viol / opt->ctol);
+                    obs_new[0] = en[0];
+                    obs_new[1] = en[1];
+                    obs_new[2] = viol;
+                } else {
+                    err = INFINITY;
+                }
+            }
+        }
+        if (err <= 1.0) {
+            t += dt;
+            memcpy(z, y, sizeof(double) * (size_t)nx);
+            memcpy(f0, fn, sizeof(double) * (size_t)nx);
+            memcpy(J, Jn, sizeof(double) * (size_t)(nx * nx));
+            memcpy(lam, lamn, sizeof lam);
+            memcpy(obs, obs_new, sizeof obs);
+            rep->steps++;
+            const int sample = t >= next_sample - 1e-12 * opt->sample_dt || t >= t_end;
+            while (next_sample <= t + 1e-12 * opt->sample_dt) next_sample += opt->sample_dt;
+            record(&view, &tr, rep, t, z, lam, obs, sample);
+            if (snew == MG_E_CONTACT_LOST) st = MG_E_CONTACT_LOST;
+            /* step-size control of Hairer & Wanner's rodas: the standard factor, or Gustafsson's predictive one
+             * (from the last two accepted steps) if it is smaller; no growth right after a rejection */
+            const double k = tab->order;
+            double fac = err > 0.0 ? 0.9 * pow(err, -1.0 / k) : 6.0;
+            if (h_acc > 0.0 && err > 0.0) {
+                const double gus = 0.9 * (dt / h_acc) * pow(err_acc / (err * err), 1.0 / k);
+                fac = fmin(fac, gus);
+            }
+            fac = fmin(6.0, fmax(0.2, fac));
+            if (last_rejected) fac = fmin(fac, 1.0);
+            h_acc = dt;
+            err_acc = fmax(1e-2, err);
+            last_rejected = 0;
+            h = fmin(opt->hmax, dt * fac);
+        } else {
+            rep->rejected++;
+            h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -1.0 / tab->order)) : 0.25);
+            if (rep->steps == 0 && isfinite(err)) h = fmin(h, 0.1 * dt);   /* first step: start well below */
+            last_rejected = 1;
+            if (fail != MG_OK && h < 1e-14 * t_end) { st = fail; break; }
+            if (!isfinite(err) && snew != MG_OK && snew != MG_E_CONTACT_LOST && h < 1e-14 * t_end) {
+                st = snew;
+                break;
+            }
         }
     }
     rep->status = st;

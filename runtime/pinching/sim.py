@@ -18,6 +18,13 @@ FUNCTIONS = {  # struct field (= generated function) -> cffi type
 }
 
 
+# Defaults of the linearly implicit methods (bench/bench_pinching.py: within 1e-8 of the reference at 5 s):
+# state tolerances of RODAS4 and RODAS5P, and the constraint tolerance (m) a growing violation must stay under
+RODAS_RTOL, RODAS_ATOL = 1e-5, 1e-7
+RODAS5_RTOL, RODAS5_ATOL = 3e-4, 3e-6
+RODAS_CTOL = 8e-10
+
+
 class PinchError(RuntimeError):
     """The C runtime stopped a run (contact lost, singular KKT matrix, ...); ``result`` holds what was done."""
 
@@ -45,6 +52,7 @@ class Result:
     rejected: int
     evaluations: int
     seconds: float                # wall time of the integration call alone
+    cpu_seconds: float = 0.0      # CPU time of this thread during that call (insensitive to other load)
     init_residual_before: list = field(default_factory=list)
     init_residual_after: list = field(default_factory=list)
     initial_q: np.ndarray = None
@@ -86,11 +94,68 @@ def model_struct(m, alpha: float, beta: float):
     return s
 
 
+def _initialise(m, st, q0=None, s0=None):
+    """mg_pinching_init from the model's (or the given) initial values; fills st.p0, st.rbar0."""
+    lib, ffi = native.lib(), native.ffi
+    meta = m.metadata
+    q = ffi.new("double[]", list(meta["q0"] if q0 is None else q0))
+    s = ffi.new("double[]", list(meta["s0"] if s0 is None else s0))
+    free = ffi.new("int[]", [int(a) for a in meta["adjust"]])
+    before = m.constraint_residual(np.frombuffer(ffi.buffer(q), float), np.frombuffer(ffi.buffer(s), float),
+                                   np.zeros(2))[[0, 1, 4, 5]].tolist()
+    res4 = ffi.new("double[4]")
+    code = lib.mg_pinching_init(st, q, s, free, 1e-14, 50, res4)
+    if code:
+        qa, sa = np.array(list(q)), np.array(list(s))
+        G = m.contact_jacobian(qa, sa)[:, np.array(meta["adjust"], bool)]
+        names = ["Q1", "Q2", "T1", "T2"]
+        stuck = [names[i] for i in range(4) if abs(res4[i]) > 1e-14 and not np.any(np.abs(G[i]) > 1e-12)]
+        hint = (f"; no coordinate flagged in `adjust` moves {', '.join(stuck)}: adjust one it depends on or start "
+                "from values that satisfy it") if stuck else ""
+        raise PinchError(f"{m.name}: initialisation failed: {ffi.string(lib.mg_status_text(code)).decode()}"
+                         f" (residuals Q1, Q2, T1, T2 = {[float(f'{v:.3g}') for v in res4]} m){hint}")
+    return q, s, before, res4
+
+
+def parameters(m, p0=None, rbar0=None, **overrides) -> np.ndarray:
+    """The parameter vector p of forward_dynamics & co.: the manifest's defaults, p_i(0) and Rbar_i(0) from
+    ``p0``/``rbar0`` when given, and any parameter by name (``parameters(m, f_d=2.0)``)."""
+    table = m.metadata["parameters"]
+    names = [row["name"] for row in table]
+    p = np.array([row["default"] for row in table], float)
+    values = dict(overrides)
+    for i in range(2):
+        if p0 is not None:
+            values.setdefault(f"p{i + 1}_ref", p0[i])
+        if rbar0 is not None:
+            values.setdefault(f"Rbar{i + 1}_0", rbar0[i])
+    for k, v in values.items():
+        if k not in names:
+            raise KeyError(f"{m.name} has no parameter {k!r} (known: {', '.join(names)})")
+        p[names.index(k)] = float(v)
+    return p
+
+
+def initial_state(model, q0=None, s0=None, **overrides) -> tuple[np.ndarray, np.ndarray]:
+    """(x0, p): the consistent initial state (Newton on the contact conditions, at rest) and the parameter vector
+    whose p_i(0), Rbar_i(0) belong to it: what forward_dynamics / closed_loop need to start a run or an OCP."""
+    m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
+    sim = m.metadata["simulation"]
+    st = model_struct(m, sim["adaptive_alpha"], sim["adaptive_beta"])
+    q, s, _, _ = _initialise(m, st, q0, s0)
+    x0 = np.array(list(q) + list(s) + [0.0] * st.nq)
+    return x0, parameters(m, list(st.p0), list(st.rbar0), **overrides)
+
+
 def simulate(model, duration: float | None = None, method: str = "rk4", step: float | None = None,
              rtol: float | None = None, atol: float | None = None, sample_dt: float = 0.01,
              q0=None, s0=None, alpha: float | None = None, beta: float | None = None,
-             raise_on_failure: bool = True) -> Result:
-    """Consistent initialisation, then RK4 (``method="rk4"``) or Dormand-Prince 5(4) (``"dopri"``)."""
+             raise_on_failure: bool = True, ctol: float | None = None, params: dict | None = None,
+             project: bool | None = None) -> Result:
+    """Consistent initialisation, then RK4 (``method="rk4"``), Dormand-Prince 5(4) (``"dopri"``) or RODAS4 with
+    the generated Jacobian (``"rodas"``, RODAS5P ``"rodas5"``; ``params`` overrides entries of p by name, e.g. the
+    gains; ``project=True`` projects each accepted step onto the constraints: violation ~1e-16, but measured
+    less accurate at 5 s with RODAS5P, so off by default)."""
     m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
     lib, ffi = native.lib(), native.ffi
     meta = m.metadata
@@ -101,16 +166,7 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     key = "" if method == "rk4" else "adaptive_"
     st = model_struct(m, sim[key + "alpha"] if alpha is None else alpha, sim[key + "beta"] if beta is None else beta)
     nq = st.nq
-    q = ffi.new("double[]", list(meta["q0"] if q0 is None else q0))
-    s = ffi.new("double[]", list(meta["s0"] if s0 is None else s0))
-    free = ffi.new("int[]", [int(a) for a in meta["adjust"]])
-    before = m.constraint_residual(np.frombuffer(ffi.buffer(q), float), np.frombuffer(ffi.buffer(s), float),
-                                   np.zeros(2))[[0, 1, 4, 5]].tolist()
-    res4 = ffi.new("double[4]")
-    code = lib.mg_pinching_init(st, q, s, free, 1e-14, 50, res4)
-    if code:
-        raise PinchError(f"{m.name}: initialisation failed: {ffi.string(lib.mg_status_text(code)).decode()}"
-                         f" (residuals Q1, Q2, T1, T2 = {list(res4)})")
+    q, s, before, res4 = _initialise(m, st, q0, s0)
     z = ffi.new("double[]", list(q) + list(s) + [0.0] * nq)
     width = lib.mg_pinching_sample_width(nq)
     rep = ffi.new("mg_pinching_report *")
@@ -119,18 +175,47 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         every = max(1, int(round(sample_dt / h)))
         cap = int(np.ceil(duration / h / every)) + 3
         buf = ffi.new("double[]", cap * width)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_rk4(st, z, duration, h, every, buf, cap, rep)
-        secs = time.perf_counter() - t0
+        secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     elif method == "dopri":
         cap = int(np.ceil(duration / sample_dt)) + 3
         buf = ffi.new("double[]", cap * width)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_dopri(st, z, duration, sim["rtol"] if rtol is None else rtol,
                                   sim["atol"] if atol is None else atol, 1e-4, sample_dt, buf, cap, rep)
-        secs = time.perf_counter() - t0
+        secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    elif method in ("rodas", "rodas5"):
+        cap = int(np.ceil(duration / sample_dt)) + 3
+        buf = ffi.new("double[]", cap * width)
+        # strong stabilisation (the model's fixed-step gains): harmless for an L-stable method, and it keeps
+        # the constraint drift of long steps small
+        gains = dict(alpha=sim["alpha"], beta=sim["beta"], k_T=sim["tangency_gain"])
+        pv = ffi.new("double[]", list(parameters(m, list(st.p0), list(st.rbar0), **{**gains, **(params or {})})))
+        cm = ffi.new("mg_pinching_closed_model *")
+        cm.nq = nq
+        cm.closed_loop = ffi.cast("mg_pinching_closed_fn", m.fnptr("closed_loop"))
+        cm.closed_loop_jacobian = ffi.cast("mg_pinching_closed_jac_fn", m.fnptr("closed_loop_jacobian"))
+        cm.p = pv
+        names = {f["name"] for f in m.manifest["functions"]}
+        can_project = "constraint_projection" in names
+        if can_project:
+            cm.projection = ffi.cast("mg_pinching_projection_fn", m.fnptr("constraint_projection"))
+        opt = ffi.new("mg_pinching_rodas_options *")
+        if project and not can_project:
+            raise ValueError(f"{m.name} has no constraint_projection function (regenerate it)")
+        opt.project = int(bool(project))
+        d_rtol, d_atol = (RODAS5_RTOL, RODAS5_ATOL) if method == "rodas5" else (RODAS_RTOL, RODAS_ATOL)
+        opt.rtol = d_rtol if rtol is None else rtol
+        opt.atol = d_atol if atol is None else atol
+        opt.ctol = RODAS_CTOL if ctol is None else ctol
+        opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-4, 0.5, sample_dt, 1_000_000
+        opt.method = 1 if method == "rodas5" else 0
+        t0, c0 = time.perf_counter(), time.thread_time()
+        code = lib.mg_pinching_rodas(cm, z, duration, opt, buf, cap, rep)
+        secs, cpu = time.perf_counter() - t0, time.thread_time() - c0
     else:
-        raise ValueError(f"method must be 'rk4' or 'dopri', got {method!r}")
+        raise ValueError(f"method must be 'rk4', 'dopri', 'rodas' or 'rodas5', got {method!r}")
     rows = np.frombuffer(ffi.buffer(buf), float).reshape(cap, width)[:rep.nsamples].copy()
     nz = 2 * nq + 2
     result = Result(
@@ -138,7 +223,7 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         t=rows[:, 0], z=rows[:, 1:1 + nz], multipliers=rows[:, 1 + nz:5 + nz], kinetic=rows[:, 5 + nz],
         potential=rows[:, 6 + nz], violation=rows[:, 7 + nz], max_violation=rep.max_violation,
         max_energy_rise=rep.max_energy_rise, energy0=rep.energy0, steps=rep.steps, rejected=rep.rejected,
-        evaluations=rep.evaluations, seconds=secs, init_residual_before=before, init_residual_after=list(res4),
+        evaluations=rep.evaluations, seconds=secs, cpu_seconds=cpu, init_residual_before=before, init_residual_after=list(res4),
         initial_q=np.array(list(q)), initial_s=np.array(list(s)), p0=list(st.p0), rbar0=list(st.rbar0))
     if code and raise_on_failure:
         raise PinchError(f"{m.name}: run stopped at t = {rep.t:.6g} s: {result.status_text}", result)

@@ -77,3 +77,11 @@ FUZZ_SECONDS ?= 60
 .PHONY: fuzz
 fuzz: | $(STAMP)
 	MECHGEN_FUZZ_SECONDS=$(FUZZ_SECONDS) $(VPY) -m pytest -q tests/test_c_hostile.py -k fuzz
+
+# a model's self-contained C package for a controller (runtime/export.py):
+#   make export MODEL=toz2017_offset_wrist DEST=out/toz_c [PRECISION=float]
+PRECISION ?= double
+.PHONY: export
+export: | $(STAMP)
+	@test -n "$(MODEL)" && test -n "$(DEST)" || { echo "usage: make export MODEL=<model> DEST=<dir> [PRECISION=double|float]"; exit 2; }
+	$(VENV)/bin/mechgen export $(MODEL) --out $(DEST) --precision $(PRECISION)

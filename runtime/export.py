@@ -1,0 +1,237 @@
+"""``mechgen export``: a self-contained C package of one model for a controller.
+
+The package holds the model's generated C, the runtime solvers its kind needs (and only those), a header of the
+robot's constants as C, a CMake project (installable library, package config), a plain Makefile, a pkg-config
+file, an example controller and a README. No Python is needed to build or run it; the headers carry no cffi
+markers and every one is wrapped in ``extern "C"``.
+
+Single precision (``precision="float"``) re-emits the model's C with float arrays, f-suffixed constants and the
+float functions (derive/emit.py, ``render_c``), and builds the serial IK on ``mg_real = float``
+(runtime/c/mg_real.h); the committed double files in generated/ are not touched.
+"""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNTIME_C = ROOT / "runtime" / "c"
+TEMPLATE_DIR = ROOT / "runtime" / "export_files"
+
+# The runtime files each kind's solvers need (closure over their #includes), in link order.
+RUNTIME_FILES = {
+    "serial": ["mg_status", "mg_real", "rng", "serial_ik"],
+    "vgt": ["mg_status", "linalg", "vgt_track"],
+    "pinching": ["mg_status", "linalg", "pinching_sim"],
+}
+FLOAT_KINDS = {"serial"}   # the vgt and pinching solvers are double only
+_CDEF = re.compile(r"^[ \t]*/\* cdef-(begin|end) \*/[ \t]*\n", re.M)
+
+
+class ExportError(ValueError):
+    """The export cannot be made (unknown kind, precision not available for the kind, unusable folder)."""
+
+
+def strip_cdef(text: str) -> str:
+    """A header without the cffi markers (they only mean something to runtime/native.py)."""
+    return _CDEF.sub("", text)
+
+
+def _c_number(x: float, precision: str) -> str:
+    if precision == "float":
+        import struct
+        f = struct.unpack("f", struct.pack("f", x))[0]   # the float nearest x, printed so it round-trips
+        s = f"{f:.9g}"
+        return (s if any(c in s for c in ".en") else s + ".0") + "f"
+    s = repr(float(x))
+    return s if any(c in s for c in ".en") else s + ".0"
+
+
+def _init(values, precision: str) -> str:
+    return "{" + ", ".join(_c_number(v, precision) for v in values) + "}"
+
+
+def robot_header(manifest: dict, precision: str) -> str:
+    """``<model>_robot.h``: the robot's constants as C macros (exact: every double printed to round-trip)."""
+    m, meta = manifest["model"], manifest["metadata"]
+    P = m.upper()
+    real = "float" if precision == "float" else "double"
+    lines = [f"/* Constants of the {manifest['kind']} model `{m}` as C ({real}), from its manifest.",
+             " * Lengths in the model's units: " + ", ".join(f"{k} [{v}]" for k, v in manifest["units"].items())
+             + ".", " * Embeddable C99, no state. */",
+             f"#ifndef {P}_ROBOT_H", f"#define {P}_ROBOT_H", ""]
+    if manifest["kind"] == "serial":
+        n = meta["n_joints"]
+        lower = [lim[0] for lim in meta["limits"]]
+        upper = [lim[1] for lim in meta["limits"]]
+        revolute = [1 if t == "revolute" else 0 for t in meta["joint_types"]]
+        lines += [f"#define {P}_NQ {n}   /* joints */",
+                  f"#define {P}_LOWER_INIT {_init(lower, precision)}   /* joint limits: rad, prismatic in length */",
+                  f"#define {P}_UPPER_INIT {_init(upper, precision)}",
+                  f"#define {P}_REVOLUTE_INIT {{{', '.join(map(str, revolute))}}}   /* 1 revolute, 0 prismatic */",
+                  f"#define {P}_HOME_INIT {_init(meta['home'], precision)}   /* home configuration */"]
+        for j in range(n):
+            lines += [f"#define {P}_LOWER_{j} {_c_number(lower[j], precision)}",
+                      f"#define {P}_UPPER_{j} {_c_number(upper[j], precision)}",
+                      f"#define {P}_REVOLUTE_{j} {revolute[j]}"]
+    lines += ["", "/* Sizes of every generated function's arrays (numbers of scalars). */"]
+    for fn in manifest["functions"]:
+        for a in fn["inputs"] + fn["outputs"]:
+            lines.append(f"#define {P}_{fn['name'].upper()}_{a['name'].upper()}_SIZE {a['size']}")
+    if manifest["kind"] == "serial":
+        lines += ["", '#include "serial_ik.h"', "", "#ifdef __cplusplus", 'extern "C" {', "#endif", "",
+                  f"/* Fill *robot with the model's kernels and limits (robot not NULL; returns MG_E_ARGUMENT if it"
+                  f" is,", f" * or if {P}_NQ exceeds MG_SERIAL_IK_MAX_JOINTS; else MG_OK). The limit arrays are"
+                  f" static const data. */", f"int {m}_robot_init(mg_serial_ik_robot *robot);", "",
+                  "#ifdef __cplusplus", "}", "#endif"]
+    lines += ["", f"#endif /* {P}_ROBOT_H */", ""]
+    return "\n".join(lines)
+
+
+def robot_source(manifest: dict) -> str:
+    m = manifest["model"]
+    P = m.upper()
+    return f"""/* The robot description of `{m}` for the serial IK; see {m}_robot.h. */
+#include "{m}_robot.h"
+
+#include "{m}.h"
+
+static const mg_real lower[{P}_NQ] = {P}_LOWER_INIT;
+static const mg_real upper[{P}_NQ] = {P}_UPPER_INIT;
+static const int revolute[{P}_NQ] = {P}_REVOLUTE_INIT;
+
+int {m}_robot_init(mg_serial_ik_robot *robot)
+{{
+    if (!robot || {P}_NQ > MG_SERIAL_IK_MAX_JOINTS) return MG_E_ARGUMENT;
+    robot->n = {P}_NQ;
+    robot->fk_pose = {m}_fk_pose;
+    robot->fk_position = {m}_fk_position;
+    robot->jacobian = {m}_jacobian_geometric;
+    robot->fk_pose_jacobian = {m}_fk_pose_jacobian;
+    robot->lower = lower;
+    robot->upper = upper;
+    robot->revolute = revolute;
+    robot->n_seeds = 0;
+    robot->seed_q = 0;
+    robot->seed_pose = 0;
+    return MG_OK;
+}}
+"""
+
+
+def _template(name: str, **subs) -> str:
+    text = (TEMPLATE_DIR / name).read_text()
+    for k, v in subs.items():
+        text = text.replace("@" + k + "@", v)
+    return text
+
+
+def _stack_usage(files: dict[str, str], cc: str | None, flags: list[str]) -> list[tuple[str, int, str]] | None:
+    """(function, bytes, qualifier) of every function, from the compiler's -fstack-usage; None without gcc."""
+    if not cc:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Path(tmp)
+        for n, text in files.items():
+            (d / n).write_text(text)
+        rows = []
+        for c in sorted(p for p in d.glob("*.c") if p.name != "example.c"):
+            res = subprocess.run([cc, "-std=c99", *flags, "-fstack-usage", "-c", c.name, "-o", c.stem + ".o"],
+                                 cwd=d, capture_output=True, text=True)
+            if res.returncode:
+                return None
+            su = d / (c.stem + ".su")
+            for line in su.read_text().splitlines():
+                loc, size, kind = line.rsplit("\t", 2)
+                rows.append((loc.rsplit(":", 1)[-1], int(size), kind))
+        return rows
+
+
+def _stack_table(rows, files) -> str:
+    if rows is None:
+        return "(no gcc was found when this package was exported: build with `-fstack-usage` to measure.)\n"
+    public = set(re.findall(r"\b((?:mg|[a-z0-9_]+)_[a-z0-9_]+)\s*\(", "\n".join(
+        t for n, t in files.items() if n.endswith(".h"))))
+    out = ["| function | frame (bytes) | |", "|---|---:|---|"]
+    for name, size, kind in sorted(rows, key=lambda r: (-r[1], r[0])):
+        out.append(f"| `{name}`{'' if name in public else ' (internal)'} | {size} | {kind} |")
+    total = sum(r[1] for r in rows)
+    out.append(f"\nNo function is recursive, so the sum of all frames, {total} bytes, bounds the stack of any "
+               "call into the package (the deepest real chain is far shorter: an entry point, its solver "
+               "loop and one generated kernel).")
+    return "\n".join(out) + "\n"
+
+
+def export(model: str, out: Path, precision: str = "double") -> dict:
+    """Write the package of ``model`` into ``out`` (created; files already there are overwritten). Returns a
+    summary: model, kind, precision, files."""
+    from .loader import load, resolve
+
+    if precision not in ("double", "float"):
+        raise ExportError(f"--precision: expected double or float, got {precision!r}")
+    m = load(model)
+    manifest, name, kind = m.manifest, m.name, m.manifest["kind"]
+    if kind not in RUNTIME_FILES:
+        raise ExportError(f"{name}: kind {kind!r} has no export")
+    if precision == "float" and kind not in FLOAT_KINDS:
+        raise ExportError(f"{name}: single precision is available for serial models only (the {kind} solvers "
+                          "are double)")
+    files: dict[str, str] = {}
+    if precision == "double":
+        for ext in ("c", "h"):
+            files[f"{name}.{ext}"] = (Path(m.directory) / f"{name}.{ext}").read_text()
+    else:
+        try:
+            from derive import emit
+            from derive.__main__ import derive_file
+        except ImportError as e:   # the runtime installs without SymPy; float generation needs derive
+            raise ExportError(f"--precision float re-emits the model's C and needs the derive package ({e.name})")
+        files.update(emit.render_c(derive_file(resolve(model)), "float"))
+    files[f"{name}.h"] = strip_cdef(files[f"{name}.h"])
+    for stem in RUNTIME_FILES[kind]:
+        for ext in ("h", "c"):
+            p = RUNTIME_C / f"{stem}.{ext}"
+            if p.exists():
+                text = strip_cdef(p.read_text())
+                if precision == "float" and p.name == "mg_real.h":
+                    text = text.replace("#define MG_REAL_H\n", "#define MG_REAL_H\n\n/* this package is single "
+                                        "precision */\n#ifndef MG_REAL_FLOAT\n#define MG_REAL_FLOAT 1\n#endif\n", 1)
+                files[p.name] = text
+    files[f"{name}_robot.h"] = robot_header(manifest, precision)
+    if kind == "serial":
+        files[f"{name}_robot.c"] = robot_source(manifest)
+        files["example.c"] = _template("example_serial.c", MODEL=name, PMODEL=name.upper())
+    lib_sources = sorted(n for n in files if n.endswith(".c") and n != "example.c")
+    headers = sorted(n for n in files if n.endswith(".h"))
+    subs = dict(MODEL=name, PMODEL=name.upper(), SOURCES=" ".join(lib_sources), HEADERS=" ".join(headers),
+                PRECISION=precision, TITLE=manifest.get("title", name))
+    files["CMakeLists.txt"] = _template("CMakeLists.txt", **subs)
+    files["Makefile"] = _template("Makefile", **subs)
+    files[f"{name}.pc.in"] = _template("package.pc.in", **subs)
+    files[f"{name}Config.cmake.in"] = _template("Config.cmake.in", **subs)
+    cc = shutil.which("gcc")
+    stack = {opt: _stack_usage({k: v for k, v in files.items() if k.endswith((".c", ".h"))}, cc, [opt])
+             for opt in ("-O2", "-Os")}
+    subs.update(STACK_O2=_stack_table(stack["-O2"], files), STACK_OS=_stack_table(stack["-Os"], files))
+    files["README.md"] = _template(f"README_{kind}.md", **subs) if (TEMPLATE_DIR / f"README_{kind}.md").exists() \
+        else _template("README_serial.md", **subs)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for n, text in sorted(files.items()):
+        (out / n).write_text(text)
+    return {"model": name, "kind": kind, "precision": precision, "out": str(out), "files": sorted(files)}
+
+
+def main_summary(summary: dict) -> str:
+    return (f"{summary['model']}: {summary['precision']} {summary['kind']} package in {summary['out']} "
+            f"({len(summary['files'])} files): build with `cmake -S {summary['out']} -B build && cmake --build "
+            f"build` or `make -C {summary['out']}`")
+
+
+if __name__ == "__main__":   # pragma: no cover
+    import sys
+    print(json.dumps(export(sys.argv[1], Path(sys.argv[2]), sys.argv[3] if len(sys.argv) > 3 else "double")))

@@ -19,6 +19,7 @@
 #include "linalg.h"
 #include "mg_status.h"
 #include "pinching_sim.h"
+#include "roots.h"
 #include "serial_alo_study.h"
 #include "serial_ik.h"
 #include "vgt_offload.h"
@@ -690,6 +691,54 @@ static void pinching_bad_arguments(void)
     EXPECT(mg_pinching_sample_width(INT_MAX) <= 0);
 }
 
+/* ---- roots ----------------------------------------------------------------------------------------------- */
+
+static int logderiv_nan(void *ctx, double re, double im, double *g_re, double *g_im)
+{
+    (void)ctx;
+    (void)re;
+    (void)im;
+    *g_re = NAN;
+    *g_im = NAN;
+    return 0;
+}
+
+static void roots_hostile(void)
+{
+    double c[6] = {1, 0, 0, 0, 1, 0}, roots[2 * 8];
+    int mask[8];
+    mg_roots_report rep;
+    size_t i;
+    int s;
+    EXPECT(mg_roots_poly(4, NULL, roots, 50, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly(4, c, NULL, 50, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly(-1, c, roots, 50, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly(0, c, roots, 50, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly(4, c, roots, -1, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly(4, c, roots, 50, NAN, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly(4, c, roots, 50, -1.0, mask, &rep) == MG_E_ARGUMENT);
+    s = mg_roots_poly(4, c, roots, INT_MAX, 1e-14, NULL, NULL);   /* converges long before: bounded anyway */
+    EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_ARGUMENT);
+    c[2] = NAN;
+    EXPECT(mg_roots_poly(4, c, roots, 50, 1e-14, mask, &rep) == MG_E_INPUT);
+    for (i = 0; i < N_HOSTILE; ++i) {
+        fill(c, 6, hostile_values[i]);
+        s = mg_roots_poly(4, c, roots, 100, 1e-14, mask, &rep);
+        EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_ARGUMENT || s == MG_E_INPUT);
+        s = mg_roots_poly_complex(2, c, roots, 100, 1e-14, mask, &rep);
+        EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_ARGUMENT || s == MG_E_INPUT);
+    }
+    EXPECT(mg_roots_start_circle(-1, 0, 0, 1, roots) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_start_circle(4, 0, 0, 1, NULL) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_start_circle(4, 0, 0, -1, roots) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_start_circle(4, NAN, 0, 1, roots) == MG_E_INPUT);
+    EXPECT(mg_roots_start_circle(4, 0, 0, 1, roots) == MG_OK && all_finite(roots, 8));
+    EXPECT(mg_roots_aberth(4, NULL, NULL, roots, 50, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_aberth(4, logderiv_nan, NULL, NULL, 50, 1e-14, mask, &rep) == MG_E_ARGUMENT);
+    s = mg_roots_aberth(4, logderiv_nan, NULL, roots, 50, 1e-14, mask, &rep);
+    EXPECT(s != MG_OK && all_finite(roots, 8));
+}
+
 /* ---- generated code --------------------------------------------------------------------------------------- */
 
 /* Every VGT kernel: when it returns 0 its outputs are finite (any input magnitude). */
@@ -769,6 +818,7 @@ static const test_case cases[] = {
     {"vgt_track_hostile", vgt_track_hostile, 0},
     {"vgt_forward_hostile", vgt_forward_hostile, 0},
     {"vgt_offload_hostile", vgt_offload_hostile, 0},
+    {"roots_hostile", roots_hostile, 0},
     {"pinching_rk4_t_end_inf", pinching_rk4_t_end_inf, 1},
     {"pinching_dopri_sample_dt_tiny", pinching_dopri_sample_dt_tiny, 1},
     {"pinching_bad_arguments", pinching_bad_arguments, 1},

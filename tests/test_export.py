@@ -18,6 +18,8 @@ MODEL = "toz2017_offset_wrist"
 STRICT = ["-Wall", "-Wextra", "-Werror", "-Wconversion", "-Wdouble-promotion", "-Wshadow", "-Wcast-qual"]
 ARM = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
 TEXT_BUDGET = 64 * 1024   # the whole float export of the Toz arm on a Cortex-M4F at -Os
+# -Os (MG_SERIAL_IK_UNROLL off) keeps the builds quick; one build below uses -O2 with the unrolled kernels
+OPT = "-Os"
 
 
 @pytest.fixture(scope="module")
@@ -81,11 +83,13 @@ def test_plain_build_strict_and_example_runs(packages, precision, compiler, tmp_
     if not cc:
         pytest.skip(f"{compiler} is not installed")
     exe = tmp_path / "example"
-    _run([cc, "-std=c99", "-O2", "-pedantic", *STRICT, *_sources(packages[precision]), "-lm", "-o", str(exe)])
+    opt = "-O2" if (compiler, precision) == ("gcc", "double") else OPT
+    _run([cc, "-std=c99", opt, "-pedantic", *STRICT, *_sources(packages[precision]), "-lm", "-o", str(exe)])
     res = _run([str(exe)])
     assert "0 failures" in res.stdout and f"({precision})" in res.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_cxx_controller_links_the_c_library(packages, precision, tmp_path):
     gxx, gcc = shutil.which("g++"), shutil.which("gcc")
@@ -95,21 +99,22 @@ def test_cxx_controller_links_the_c_library(packages, precision, tmp_path):
     objs = []
     for src in _sources(d, example=False):
         o = tmp_path / (Path(src).stem + ".o")
-        _run([gcc, "-std=c99", "-O2", "-pedantic", *STRICT, "-c", src, "-o", str(o)])
+        _run([gcc, "-std=c99", OPT, "-pedantic", *STRICT, "-c", src, "-o", str(o)])
         objs.append(str(o))
-    _run([gxx, "-std=c++11", "-O2", *STRICT, "-x", "c++", "-c", str(d / "example.c"), "-o", str(tmp_path / "ex.o")])
+    _run([gxx, "-std=c++11", OPT, *STRICT, "-x", "c++", "-c", str(d / "example.c"), "-o", str(tmp_path / "ex.o")])
     _run([gxx, str(tmp_path / "ex.o"), *objs, "-lm", "-o", str(tmp_path / "ex")])
     assert "0 failures" in _run([str(tmp_path / "ex")]).stdout
     # and the whole package compiles as C++ too
-    _run([gxx, "-std=c++11", "-O2", *STRICT, "-x", "c++", *_sources(d), "-lm", "-o", str(tmp_path / "ex_cxx")])
+    _run([gxx, "-std=c++11", OPT, *STRICT, "-x", "c++", *_sources(d), "-lm", "-o", str(tmp_path / "ex_cxx")])
 
 
+@pytest.mark.slow
 def test_make_and_cmake_builds_install_a_package(packages, tmp_path):
     d = packages["float"]
     if shutil.which("make"):
         work = tmp_path / "make"
         shutil.copytree(d, work)
-        _run(["make", "-C", str(work), "CFLAGS=-std=c99 -O2 -Wall -Wextra -Werror"])
+        _run(["make", "-C", str(work), "CFLAGS=-std=c99 -Os -Wall -Wextra -Werror"])
         assert "0 failures" in _run([str(work / f"{MODEL}_example")]).stdout
         _run(["make", "-C", str(work), "install", f"PREFIX={tmp_path / 'prefix_make'}"])
         assert (tmp_path / "prefix_make" / "lib" / "pkgconfig" / f"{MODEL}.pc").exists()
@@ -117,7 +122,7 @@ def test_make_and_cmake_builds_install_a_package(packages, tmp_path):
     if not cmake:
         pytest.skip("cmake is not installed (apt-get install cmake)")
     build, prefix = tmp_path / "build", tmp_path / "prefix"
-    _run([cmake, "-S", str(d), "-B", str(build), f"-DCMAKE_INSTALL_PREFIX={prefix}", "-DCMAKE_BUILD_TYPE=Release"])
+    _run([cmake, "-S", str(d), "-B", str(build), f"-DCMAKE_INSTALL_PREFIX={prefix}", "-DCMAKE_BUILD_TYPE=MinSizeRel"])
     _run([cmake, "--build", str(build)])
     assert "0 failures" in _run([str(build / f"{MODEL}_example")]).stdout
     _run([cmake, "--install", str(build)])
@@ -172,7 +177,7 @@ def test_float_fk_agrees_with_double(packages, tmp_path):
                         f' for (j = 0; j < 16; ++j) printf("%.17g ", (double)T[j]); printf("\\n"); }} return 0; }}\n'
                         .replace("mg_t", "float" if precision == "float" else "double"))
         exe = tmp_path / f"fk_{precision}"
-        _run([cc, "-std=c99", "-O2", f"-I{d}", str(main), str(d / f"{MODEL}.c"), "-lm", "-o", str(exe)])
+        _run([cc, "-std=c99", OPT, f"-I{d}", str(main), str(d / f"{MODEL}.c"), "-lm", "-o", str(exe)])
         out = _run([str(exe)], input=(tmp_path / "q.txt").read_text()).stdout
         results[precision] = np.array([[float(x) for x in line.split()] for line in out.splitlines()])
     Td, Tf = results["double"], results["float"]

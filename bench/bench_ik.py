@@ -43,7 +43,8 @@ def build_driver(model, tmp: Path) -> Path:
     src = ROOT / "runtime" / "c"
     subprocess.run(["cc", *FLAGS, f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position",
                     f"-DJACOBIAN={name}_jacobian_geometric", f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian", f"-I{src}", str(ROOT / "bench/c/ik_timing.c"),
-                    str(src / "serial_ik.c"), str(src / "alo.c"), str(model.directory / f"{name}.c"), "-o", str(exe),
+                    str(src / "serial_ik.c"), str(src / "alo.c"), str(src / "rng.c"), str(model.directory / f"{name}.c"),
+                    "-o", str(exe),
                     "-lm"], check=True)
     return exe
 

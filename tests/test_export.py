@@ -167,7 +167,7 @@ def test_float_fk_agrees_with_double(packages, tmp_path):
     cc = shutil.which("gcc") or shutil.which("cc")
     rng = np.random.default_rng(3)
     qs = rng.uniform(-np.pi, np.pi, size=(200, 6))
-    (tmp_path / "q.txt").write_text("\n".join(" ".join(repr(x) for x in q) for q in qs) + "\n")
+    (tmp_path / "q.txt").write_text("\n".join(" ".join(repr(float(x)) for x in q) for q in qs) + "\n")
     results = {}
     for precision, d in packages.items():
         main = tmp_path / f"fk_{precision}.c"

@@ -293,7 +293,8 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
         "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{root / 'runtime/c'}",
         f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position", f"-DJACOBIAN={name}_jacobian_geometric",
         f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian"]
-    c_files = [str(root / "runtime/c" / f) for f in ("serial_ik.c", "serial_alo_study.c", "alo.c")] + [str(src)]
+    c_files = [str(root / "runtime/c" / f)
+               for f in ("serial_ik.c", "serial_alo_study.c", "alo.c", "rng.c", "mg_status.c")] + [str(src)]
     probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")],
                            input="int main(void){return 0;}", capture_output=True, text=True)
     if probe.returncode != 0:

@@ -1,0 +1,586 @@
+/* Every IK solution of a 6R arm: see serial_ik_all.h for the method. */
+#include "serial_ik_all.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "linalg.h"
+#include "mg_complex.h"
+#include "roots.h"
+#include "serial_ik.h"
+
+#define MG_PI_ 3.14159265358979323846
+#define NP 27            /* columns of P: [P0 | Pc | Ps], 9 each */
+#define MAXDEG 24
+#define MAXSAMP 28
+#define LAYOUT 15
+
+typedef struct {
+    double P[14 * NP];
+    double Q[14 * 8];
+    double layout[LAYOUT + 1];
+    double R[8 * 8];           /* Q = H [R; 0] */
+    double Hq[14 * 8];         /* Householder vectors (column j in rows j..13) */
+    double beta[8];
+    double S[3][6 * 9];        /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 */
+    cx coef[MAXDEG + 1];
+    double cand[MAXDEG][6];
+    cx roots[MAXDEG];          /* (re, im) pairs for roots.h */
+    double M[144];
+} work_t;
+
+typedef char work_fits[(sizeof(work_t) <= sizeof(double) * MG_SERIAL_IK_ALL_WORK_DOUBLES) ? 1 : -1];
+
+/* X1 monomial k times (1 + x4^2)(1 + x5^2) as coefficients of x4^i x5^j (index 3 i + j), from derive */
+static const signed char HALF[9][9] = {
+    {0, 0, 0, 0, 4, 0, 0, 0, 0},     /* s4 s5 */
+    {0, 0, 0, 2, 0, -2, 0, 0, 0},    /* s4 c5 */
+    {0, 2, 0, 0, 0, 0, 0, -2, 0},    /* c4 s5 */
+    {1, 0, -1, 0, 0, 0, -1, 0, 1},   /* c4 c5 */
+    {0, 0, 0, 2, 0, 2, 0, 0, 0},     /* s4 */
+    {1, 0, 1, 0, 0, 0, -1, 0, -1},   /* c4 */
+    {0, 2, 0, 0, 0, 0, 0, 2, 0},     /* s5 */
+    {1, 0, -1, 0, 0, 0, 1, 0, -1},   /* c5 */
+    {1, 0, 1, 0, 0, 0, 1, 0, 1},     /* 1 */
+};
+
+static double wrap(double a)
+{
+    if (!isfinite(a)) return 0.0;
+    a = fmod(a, 2.0 * MG_PI_);
+    if (a > MG_PI_) a -= 2.0 * MG_PI_;
+    if (a <= -MG_PI_) a += 2.0 * MG_PI_;
+    return a;
+}
+
+/* ZYZ Euler (cos, sin) pairs and the position: the inputs of ik6r_coefficients */
+static void pose_parameters(const double *T, double *w)
+{
+    double R[9] = {T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]};
+    double h = hypot(R[2], R[5]), ca = 1.0, sa = 0.0, v[9], x[9], sb, cb, cg, sg, n;
+    int i, j;
+    if (h > 0.0) { ca = R[2] / h; sa = R[5] / h; }
+    for (j = 0; j < 3; j++) {           /* v = Rz(a)^T R */
+        v[j] = ca * R[j] + sa * R[3 + j];
+        v[3 + j] = -sa * R[j] + ca * R[3 + j];
+        v[6 + j] = R[6 + j];
+    }
+    sb = v[2]; cb = v[8]; n = hypot(sb, cb);
+    if (n > 0.0) { sb /= n; cb /= n; } else { sb = 0.0; cb = 1.0; }
+    for (j = 0; j < 3; j++) {           /* x = Ry(b)^T v */
+        x[j] = cb * v[j] - sb * v[6 + j];
+        x[3 + j] = v[3 + j];
+        x[6 + j] = sb * v[j] + cb * v[6 + j];
+    }
+    cg = x[0]; sg = x[3]; n = hypot(cg, sg);
+    if (n > 0.0) { cg /= n; sg /= n; } else { cg = 1.0; sg = 0.0; }
+    for (i = 0; i < 3; i++) w[i] = T[4 * i + 3];
+    w[3] = ca; w[4] = sa; w[5] = cb; w[6] = sb; w[7] = cg; w[8] = sg;
+}
+
+/* Householder QR of Q (14 x 8) applied to P's 27 columns. */
+static void householder(work_t *W)
+{
+    int j, i, c;
+    for (j = 0; j < 8; j++) {
+        double norm = 0.0, alpha, vtv = 0.0;
+        for (i = j; i < 14; i++) norm += W->Q[8 * i + j] * W->Q[8 * i + j];
+        norm = sqrt(norm);
+        alpha = W->Q[8 * j + j] > 0 ? -norm : norm;
+        for (i = 0; i < 14; i++) W->Hq[8 * i + j] = i < j ? 0.0 : W->Q[8 * i + j];
+        W->Hq[8 * j + j] -= alpha;
+        for (i = j; i < 14; i++) vtv += W->Hq[8 * i + j] * W->Hq[8 * i + j];
+        W->beta[j] = vtv > 0.0 ? 2.0 / vtv : 0.0;
+        for (c = j; c < 8; c++) {
+            double s = 0.0;
+            for (i = j; i < 14; i++) s += W->Hq[8 * i + j] * W->Q[8 * i + c];
+            s *= W->beta[j];
+            for (i = j; i < 14; i++) W->Q[8 * i + c] -= s * W->Hq[8 * i + j];
+        }
+        for (c = 0; c < NP; c++) {
+            double s = 0.0;
+            for (i = j; i < 14; i++) s += W->Hq[8 * i + j] * W->P[NP * i + c];
+            s *= W->beta[j];
+            for (i = j; i < 14; i++) W->P[NP * i + c] -= s * W->Hq[8 * i + j];
+        }
+    }
+    for (i = 0; i < 8; i++)
+        for (c = 0; c < 8; c++) W->R[8 * i + c] = c < i ? 0.0 : W->Q[8 * i + c];
+}
+
+static cx cx_div(cx a, cx b)
+{
+    double d = b.re * b.re + b.im * b.im;
+    if (!(d > 0.0)) return cx_make(0.0, 0.0);
+    return cx_make((a.re * b.re + a.im * b.im) / d, (a.im * b.re - a.re * b.im) / d);
+}
+
+/* N(theta) = S0 + Sc cos + Ss sin in the 12 x 12 layout: rows 0-5 over x4^i x5^j (i <= 2), rows 6-11 the same
+ * equations times x4 (columns shifted by 3) */
+static void build_n(const work_t *W, double c, double s, double *N)
+{
+    int r, k;
+    memset(N, 0, 144 * sizeof(double));
+    for (r = 0; r < 6; r++)
+        for (k = 0; k < 9; k++) {
+            int i = 9 * r + k;
+            double v = W->S[0][i] + c * W->S[1][i] + s * W->S[2][i];
+            N[12 * r + k] = v;
+            N[12 * (r + 6) + k + 3] = v;
+        }
+}
+
+/* det of the real 12 x 12 N (partial pivoting; N is overwritten); *ratio: smallest pivot / largest */
+static double det_real(double *N, double *ratio)
+{
+    double det = 1.0, pmin = HUGE_VAL, pmax = 0.0;
+    int r, c, k;
+    for (k = 0; k < 12; k++) {
+        int p = k;
+        double best = fabs(N[12 * k + k]), inv;
+        for (r = k + 1; r < 12; r++)
+            if (fabs(N[12 * r + k]) > best) { best = fabs(N[12 * r + k]); p = r; }
+        if (best < pmin) pmin = best;
+        if (best > pmax) pmax = best;
+        if (!(best > 0.0)) { *ratio = 0.0; return 0.0; }
+        if (p != k) {
+            for (c = k; c < 12; c++) { double t = N[12 * k + c]; N[12 * k + c] = N[12 * p + c]; N[12 * p + c] = t; }
+            det = -det;
+        }
+        det *= N[12 * k + k];
+        inv = 1.0 / N[12 * k + k];
+        for (r = k + 1; r < 12; r++) {
+            double f = N[12 * r + k] * inv;
+            if (f == 0.0) continue;
+            for (c = k + 1; c < 12; c++) N[12 * r + c] -= f * N[12 * k + c];
+        }
+    }
+    *ratio = pmax > 0.0 ? pmin / pmax : 0.0;
+    return det;
+}
+
+/* Null vectors of the real 12 x 12 M by Gaussian elimination with complete pivoting. Returns 1 with the
+ * monomial vector in v1, or 2 when the null space is two-dimensional (two solutions share the hidden angle: a
+ * double root): then the two monomial vectors v1 + t v2 (rank-one structure x4^i x5^j: u_a u_c = u_b^2 along x4 or
+ * x5, a quadratic in t) are returned in v1 and v2. */
+static int null_vectors(double *M, double *v1, double *v2, double dim2)
+{
+    int pr[12], pc[12], k, r, c, dim = 1, rank;
+    double piv0 = 0.0;
+    for (k = 0; k < 12; k++) { pr[k] = k; pc[k] = k; }
+    for (k = 0; k < 11; k++) {
+        int br = k, bc = k;
+        double best = -1.0;
+        for (r = k; r < 12; r++)
+            for (c = k; c < 12; c++)
+                if (fabs(M[12 * pr[r] + pc[c]]) > best) { best = fabs(M[12 * pr[r] + pc[c]]); br = r; bc = c; }
+        { int t = pr[k]; pr[k] = pr[br]; pr[br] = t; }
+        { int t = pc[k]; pc[k] = pc[bc]; pc[bc] = t; }
+        if (k == 0) piv0 = best;
+        if (k == 10 && best < dim2 * piv0) { dim = 2; break; }
+        if (!(best > 0.0)) break;
+        for (r = k + 1; r < 12; r++) {
+            double f = M[12 * pr[r] + pc[k]] / M[12 * pr[k] + pc[k]];
+            for (c = k; c < 12; c++) M[12 * pr[r] + pc[c]] -= f * M[12 * pr[k] + pc[c]];
+        }
+    }
+    rank = 12 - dim;
+    for (c = 0; c < dim; c++) {
+        double *v = c == 0 ? v1 : v2;
+        memset(v, 0, 12 * sizeof(double));
+        v[pc[rank + c]] = 1.0;
+        for (k = rank - 1; k >= 0; k--) {
+            double s = 0.0, piv = M[12 * pr[k] + pc[k]];
+            for (r = k + 1; r < 12; r++) s += M[12 * pr[k] + pc[r]] * v[pc[r]];
+            v[pc[k]] = piv != 0.0 ? -s / piv : 0.0;
+        }
+    }
+    if (dim == 2) {
+        double bestw = -1.0, A = 0.0, B = 0.0, C = 0.0, n1 = 0.0, n2 = 0.0, disc, t1, t2, u[12];
+        int i, j, d;
+        for (k = 0; k < 12; k++) { n1 += v1[k] * v1[k]; n2 += v2[k] * v2[k]; }
+        n1 = sqrt(n1); n2 = sqrt(n2);
+        for (k = 0; k < 12; k++) { v1[k] /= n1; v2[k] /= n2; }
+        for (d = 0; d < 2; d++)              /* along x4 (step 3, i <= 1) or x5 (step 1, j == 0) */
+            for (i = 0; i < 12; i++) {
+                int st = d == 0 ? 3 : 1, a0 = i, b0 = i + st, c0 = i + 2 * st;
+                double Aa, Bb, Cc, wgt;
+                if (d == 0 && i / 3 > 1) continue;
+                if (d == 1 && i % 3 != 0) continue;
+                Aa = v2[a0] * v2[c0] - v2[b0] * v2[b0];
+                Bb = v1[a0] * v2[c0] + v2[a0] * v1[c0] - 2.0 * v1[b0] * v2[b0];
+                Cc = v1[a0] * v1[c0] - v1[b0] * v1[b0];
+                wgt = fabs(Aa) + fabs(Bb) + fabs(Cc);
+                if (wgt > bestw) { bestw = wgt; A = Aa; B = Bb; C = Cc; }
+            }
+        (void)j;
+        disc = B * B - 4.0 * A * C;
+        if (disc < 0.0) disc = 0.0;        /* (nearly) equal: the two solutions coincide */
+        if (fabs(A) > 1e-12 * (fabs(B) + fabs(C))) {
+            double qq = -0.5 * (B + (B >= 0 ? sqrt(disc) : -sqrt(disc)));
+            t1 = qq / A;
+            t2 = qq != 0.0 ? C / qq : t1;
+            for (k = 0; k < 12; k++) { u[k] = v1[k] + t1 * v2[k]; v2[k] = v1[k] + t2 * v2[k]; v1[k] = u[k]; }
+        } else {                           /* one root at t = infinity: v2 itself */
+            t1 = fabs(B) > 0.0 ? -C / B : 0.0;
+            for (k = 0; k < 12; k++) v1[k] = v1[k] + t1 * v2[k];
+        }
+    }
+    return dim;
+}
+
+/* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs` */
+static double half_angle(const double *v, int di)
+{
+    int i, j, best_i = 0;
+    double best = -1.0;
+    for (i = 0; i < 12; i++) {
+        int a = i / 3, b = i % 3;
+        if ((di == 3 && a >= 3) || (di == 1 && b >= 2)) continue;
+        j = i + di;
+        if (fabs(v[i]) + fabs(v[j]) > best) { best = fabs(v[i]) + fabs(v[j]); best_i = i; }
+    }
+    {
+        double den = v[best_i], num = v[best_i + di];
+        if (den < 0) { den = -den; num = -num; }
+        return wrap(2.0 * atan2(num, den));
+    }
+}
+
+/* position and orientation residuals; e[6] the Newton right-hand side */
+static void residual(const double *Tt, const double *T, double *e, double *pe, double *oe)
+{
+    double Rd[9], w[3];
+    int i, j, k;
+    for (i = 0; i < 3; i++) e[i] = Tt[4 * i + 3] - T[4 * i + 3];
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) {
+            double s = 0.0;
+            for (k = 0; k < 3; k++) s += Tt[4 * i + k] * T[4 * j + k];
+            Rd[3 * i + j] = s;
+        }
+    mg_rotation_vector(Rd, w);
+    for (i = 0; i < 3; i++) e[3 + i] = w[i];
+    *pe = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    *oe = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+}
+
+/* Newton on the full pose; returns 1 if the residuals reach tol; *singular set if J is rank deficient */
+static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double *q, double tol, double *pe,
+                  double *oe, int *singular)
+{
+    double T[16], J[36], A[36], e[6], bestq[6], bestr = HUGE_VAL;
+    int it, i, k;
+    *pe = *oe = HUGE_VAL;
+    for (it = 0; it < 12; it++) {
+        if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+        residual(Tt, T, e, pe, oe);
+        if (*pe + *oe < bestr) { bestr = *pe + *oe; memcpy(bestq, q, sizeof bestq); }
+        if (*pe <= 0.1 * tol && *oe <= 0.1 * tol) break;
+        memcpy(A, J, sizeof A);
+        if (mg_lu_solve(6, A, e) != 0) {
+            /* damped least squares: (J^T J + lambda I) dq = J^T e */
+            double N[36], g[6], tr = 0.0, r[6];
+            *singular = 1;
+            residual(Tt, T, r, pe, oe);
+            for (i = 0; i < 6; i++)
+                for (k = 0; k < 6; k++) {
+                    double s = 0.0;
+                    int m;
+                    for (m = 0; m < 6; m++) s += J[6 * m + i] * J[6 * m + k];
+                    N[6 * i + k] = s;
+                }
+            for (i = 0; i < 6; i++) tr += N[7 * i];
+            for (i = 0; i < 6; i++) {
+                double s = 0.0;
+                for (k = 0; k < 6; k++) s += J[6 * k + i] * r[k];
+                g[i] = s;
+                N[7 * i] += 1e-12 * tr + 1e-300;
+            }
+            if (mg_cholesky_solve(6, N, g) != 0) return 0;
+            memcpy(e, g, sizeof g);
+        }
+        for (i = 0; i < 6; i++) {
+            if (!isfinite(e[i])) return 0;
+            if (e[i] > 0.5) e[i] = 0.5;       /* steps of at most ~30 degrees per joint */
+            if (e[i] < -0.5) e[i] = -0.5;
+            q[i] += e[i];
+        }
+    }
+    if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+    residual(Tt, T, e, pe, oe);
+    if (!(*pe + *oe <= bestr)) {
+        memcpy(q, bestq, sizeof bestq);
+        if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+        residual(Tt, T, e, pe, oe);
+    }
+    {   /* rank test of J at the solution: smallest pivot of a partially pivoted LU relative to the largest entry */
+        double B[36], b[6] = {0, 0, 0, 0, 0, 0};
+        memcpy(B, J, sizeof B);
+        if (mg_lu_solve(6, B, b) != 0) *singular = 1;
+    }
+    return *pe <= tol && *oe <= tol;
+}
+
+static int rigid(const double *T)
+{
+    int i, j, k;
+    for (i = 0; i < 16; i++)
+        if (!isfinite(T[i])) return 0;
+    if (T[12] != 0.0 || T[13] != 0.0 || T[14] != 0.0 || T[15] != 1.0) return 0;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) {
+            double s = 0.0;
+            for (k = 0; k < 3; k++) s += T[4 * k + i] * T[4 * k + j];
+            if (fabs(s - (i == j)) > 1e-6) return 0;
+        }
+    return 1;
+}
+
+static void add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_result *res, const double *q,
+                         double pe, double oe)
+{
+    int i, s;
+    double w[6];
+    for (i = 0; i < 6; i++) w[i] = wrap(q[i]);
+    for (s = 0; s < res->count; s++) {
+        double d = 0.0;
+        for (i = 0; i < 6; i++) { double t = fabs(wrap(w[i] - res->solutions[s].q[i])); if (t > d) d = t; }
+        if (d < 1e-7) {        /* the same solution: keep the smaller residual */
+            if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error) {
+                memcpy(res->solutions[s].q, w, sizeof w);
+                res->solutions[s].position_error = pe;
+                res->solutions[s].orientation_error = oe;
+            }
+            return;
+        }
+    }
+    if (res->count >= MG_SERIAL_IK_ALL_MAX) return;
+    {
+        mg_serial_ik_all_solution *o = &res->solutions[res->count++];
+        int ok = 1;
+        for (i = 0; i < 6; i++) {
+            double v = w[i];
+            if (robot->lower && robot->upper) {
+                int k;
+                double best = v;
+                int in = 0;
+                for (k = -2; k <= 2; k++) {
+                    double c = v + 2.0 * MG_PI_ * k;
+                    if (c >= robot->lower[i] && c <= robot->upper[i] && (!in || fabs(c) < fabs(best))) { best = c; in = 1; }
+                }
+                if (!in) ok = 0;
+                v = best;
+            }
+            o->q[i] = v;
+        }
+        o->position_error = pe;
+        o->orientation_error = oe;
+        o->within_limits = ok;
+    }
+}
+
+static void sort_by_seed(mg_serial_ik_all_result *res, const double *seed)
+{
+    int a, b, i;
+    for (a = 1; a < res->count; a++)
+        for (b = a; b > 0; b--) {
+            double d0 = 0.0, d1 = 0.0;
+            for (i = 0; i < 6; i++) {
+                double s = seed ? seed[i] : 0.0, t0 = wrap(res->solutions[b - 1].q[i] - s),
+                       t1 = wrap(res->solutions[b].q[i] - s);
+                d0 += t0 * t0;
+                d1 += t1 * t1;
+            }
+            if (d1 < d0) {
+                mg_serial_ik_all_solution t = res->solutions[b];
+                res->solutions[b] = res->solutions[b - 1];
+                res->solutions[b - 1] = t;
+            } else {
+                break;
+            }
+        }
+}
+
+/* scale each of the 6 eliminated equations to unit largest coefficient (det N changes by a constant) */
+static void scale_rows(work_t *W)
+{
+    int r, k, t;
+    for (r = 0; r < 6; r++) {
+        double big = 0.0;
+        for (t = 0; t < 3; t++)
+            for (k = 0; k < 9; k++) if (fabs(W->S[t][9 * r + k]) > big) big = fabs(W->S[t][9 * r + k]);
+        if (big > 0.0)
+            for (t = 0; t < 3; t++)
+                for (k = 0; k < 9; k++) W->S[t][9 * r + k] /= big;
+    }
+}
+
+int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
+                           double *work, mg_serial_ik_all_result *result)
+{
+    work_t *W = (work_t *)work;
+    double w[9], tol;
+    int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0;
+    if (!result) return MG_E_ARGUMENT;
+    memset(result, 0, sizeof *result);
+    result->status = MG_E_ARGUMENT;
+    if (!robot || !T || !work || !robot->coefficients || !robot->last_joint || !robot->fk_pose_jacobian ||
+        (!robot->lower) != (!robot->upper) || !rigid(T))
+        return MG_E_ARGUMENT;
+    if (q_seed)
+        for (i = 0; i < 6; i++)
+            if (!isfinite(q_seed[i])) return MG_E_ARGUMENT;
+    tol = robot->tol > 0.0 && isfinite(robot->tol) ? robot->tol : 1e-10;
+    pose_parameters(T, w);
+    result->status = MG_E_EVALUATION;
+    if (robot->coefficients(w, W->P, W->Q, W->layout) != 0) return MG_E_EVALUATION;
+    for (i = 0; i < 6; i++) {
+        jn[i] = (int)W->layout[i];
+        sg[i] = W->layout[6 + i] < 0 ? -1 : 1;
+        if (jn[i] < 0 || jn[i] > 5) return MG_E_EVALUATION;
+    }
+    D = (int)W->layout[12];
+    kk = (int)W->layout[13];
+    mm = (int)W->layout[14];
+    if (D < 1 || D > MAXDEG || D + 2 * kk + mm > MAXDEG) return MG_E_EVALUATION;
+    drop = MAXDEG - D - 2 * kk - mm;   /* spurious roots at x = infinity (hidden angle pi) */
+    result->degree = D;
+    householder(W);
+    /* S_t = rows 8..13 of H^T P_t times the half-angle map */
+    for (r = 0; r < 6; r++)
+        for (c = 0; c < 9; c++) {
+            int t;
+            for (t = 0; t < 3; t++) {
+                double s = 0.0;
+                int k;
+                for (k = 0; k < 9; k++) s += W->P[NP * (8 + r) + 9 * t + k] * HALF[k][c];
+                W->S[t][9 * r + c] = s;
+            }
+        }
+    scale_rows(W);
+    /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
+     * z = 1 (m: x^m, hidden angle 0) and z = -1 (drop: x at infinity, angle pi); R = P / ((z-1)^m (z+1)^drop)
+     * has degree D, its roots on the unit circle are the real solutions. Samples at real angles: real LU. */
+    n = D + 1 + ((D + 1) % 2);
+    {
+        cx d[MAXSAMP];
+        double big = 0.0, hada = 0.0;
+        int j, lo, hi;
+        for (j = 0; j < n; j++) {
+            double th = 2.0 * MG_PI_ * (j + 0.5) / n, c = cos(th), s = sin(th), det, ratio;
+            cx z = cx_make(c, s), f = cx_make(1.0, 0.0), zm1 = cx_make(c - 1.0, s), zp1 = cx_make(c + 1.0, s);
+            build_n(W, c, s, W->M);
+            det = det_real(W->M, &ratio);
+            for (i = 0; i < 12 - kk; i++) f = cx_mul(f, z);
+            for (i = 0; i < mm; i++) f = cx_div(f, zm1);
+            for (i = 0; i < drop; i++) f = cx_div(f, zp1);
+            d[j] = cx_scale(f, det);
+            if (ratio > hada) hada = ratio;
+        }
+        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_j R(z_j) z_j^(-l) */
+            cx acc = cx_make(0.0, 0.0);
+            int k;
+            for (k = 0; k < n; k++) {
+                double ang = -2.0 * MG_PI_ * (double)j * (k + 0.5) / n;
+                acc = cx_add(acc, cx_mul(d[k], cx_make(cos(ang), sin(ang))));
+            }
+            W->coef[j] = cx_scale(acc, 1.0 / n);
+            if (cx_abs(W->coef[j]) > big) big = cx_abs(W->coef[j]);
+        }
+        /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
+         * largest stays at rounding level on every sample */
+        if (!(hada > 1e-11)) {
+            result->flags |= MG_IK_ALL_DEGENERATE;
+        } else {
+            lo = 0;
+            hi = D;
+            while (hi > 0 && cx_abs(W->coef[hi]) <= 1e-14 * big) hi--;
+            while (lo < hi && cx_abs(W->coef[lo]) <= 1e-14 * big) lo++;
+            if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
+                mg_roots_report rep;
+                double *zr = (double *)W->roots;
+                int st = mg_roots_poly_complex(hi - lo, (const double *)(W->coef + lo), zr, 200, 1e-13,
+                                               NULL, &rep);
+                if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
+                else result->flags |= MG_IK_ALL_DROPPED;
+            }
+        }
+    }
+    result->count = 0;
+    for (i = 0; i < nroots; i++) {
+        cx z = W->roots[i];
+        double v[12], v2[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
+        int k, t, nv, vi, cluster;
+        if (!cx_finite(z) || fabs(cx_abs(z) - 1.0) > 2e-3) continue;
+        result->real_roots++;
+        /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
+         * ~eps^(1/k)): its solutions may merge in the back-substitution; say so */
+        cluster = 0;
+        for (k = 0; k < nroots; k++)
+            if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 2e-3) cluster = 1;
+        th[2] = atan2(z.im, z.re);
+        build_n(W, cos(th[2]), sin(th[2]), W->M);
+        nv = null_vectors(W->M, v, v2, cluster ? 1e-3 : 1e-7);
+        if (nv == 2) result->flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
+        for (vi = 0; vi < nv; vi++) {
+        const double *u = vi == 0 ? v : v2;
+        int singular = 0;
+        th[3] = half_angle(u, 3);
+        th[4] = half_angle(u, 1);
+        {
+            double s4 = sin(th[3]), c4 = cos(th[3]), s5 = sin(th[4]), c5 = cos(th[4]);
+            X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
+            X1[4] = s4; X1[5] = c4; X1[6] = s5; X1[7] = c5; X1[8] = 1.0;
+        }
+        c3 = cos(th[2]); s3 = sin(th[2]);
+        for (r = 0; r < 8; r++) {
+            double s = 0.0;
+            for (k = 0; k < 9; k++)
+                s += (W->P[NP * r + k] + c3 * W->P[NP * r + 9 + k] + s3 * W->P[NP * r + 18 + k]) * X1[k];
+            y[r] = s;
+        }
+        for (r = 7; r >= 0; r--) {    /* R X2 = y */
+            double s = y[r];
+            for (t = r + 1; t < 8; t++) s -= W->R[8 * r + t] * X2[t];
+            X2[r] = W->R[8 * r + r] != 0.0 ? s / W->R[8 * r + r] : 0.0;
+        }
+        th[0] = atan2(X2[4], X2[5]);
+        th[1] = atan2(X2[6], X2[7]);
+        for (k = 0; k < 6; k++) q[k] = 0.0;
+        for (k = 0; k < 5; k++) q[jn[k]] = sg[k] * th[k];
+        if (robot->last_joint(q, T, cs) != 0) continue;
+        q[jn[5]] = atan2(cs[1], cs[0]);
+        for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
+        if (polish(robot, T, q, tol, &pe, &oe, &singular)) {
+            if (singular) result->flags |= MG_IK_ALL_SINGULAR;
+            add_solution(robot, result, q, pe, oe);
+        } else if (fabs(cx_abs(z) - 1.0) < 1e-6) {    /* a root on the unit circle that did not polish */
+            result->flags |= MG_IK_ALL_DROPPED;
+        }
+        }
+    }
+    if (result->flags & MG_IK_ALL_DEGENERATE) {
+        /* a sample: Newton from the seed */
+        double q[6], pe, oe;
+        int singular = 0;
+        for (i = 0; i < 6; i++) q[i] = q_seed ? q_seed[i] : 0.0;
+        if (polish(robot, T, q, tol, &pe, &oe, &singular)) add_solution(robot, result, q, pe, oe);
+    }
+    sort_by_seed(result, q_seed);
+    result->status = MG_OK;
+    return MG_OK;
+}
+
+long mg_serial_ik_all_solve_batch(const mg_serial_ik_all_robot *robot, long count, const double *T,
+                                  const double *q_seeds, long seed_stride, double *work,
+                                  mg_serial_ik_all_result *results)
+{
+    long k, ok = 0;
+    if (!results || count < 0 || !T || (seed_stride != 0 && seed_stride != 6)) return 0;
+    for (k = 0; k < count; k++) {
+        const double *s = q_seeds ? q_seeds + k * seed_stride : 0;
+        if (mg_serial_ik_all_solve(robot, T + 16 * k, s, work, results + k) == MG_OK) ok++;
+    }
+    return ok;
+}

@@ -83,6 +83,25 @@ class _CasadiPrinter(PythonCodePrinter):
     def _print_Float(self, expr):
         return repr(float(expr))
 
+    def _print_Piecewise(self, expr):
+        # ca.if_else evaluates both branches and differentiates the chosen one (SX has no lazy branches)
+        *branches, (last, cond) = expr.args
+        if cond != sp.true:
+            raise ValueError("a Piecewise needs a final (value, True) branch")
+        out = self._print(last)
+        for value, cond in reversed(branches):
+            out = f"ca.if_else({self._print(cond)}, {self._print(value)}, {out})"
+        return out
+
+    def _print_And(self, expr):
+        out = self._print(expr.args[0])
+        for a in expr.args[1:]:
+            out = f"ca.logic_and({out}, {self._print(a)})"
+        return out
+
+    def _print_Relational(self, expr):
+        return f"({self._print(expr.lhs)} {expr.rel_op} {self._print(expr.rhs)})"
+
 
 def _casadi_call(ca_name):
     return lambda self, e: f"ca.{ca_name}({', '.join(self._print(a) for a in e.args)})"

@@ -22,6 +22,7 @@ import math
 
 import sympy as sp
 
+from . import serial_dynamics
 from .dh import LINKS
 from .model import Model, exact
 from .spec import Function, Input, Output, Spec
@@ -144,7 +145,11 @@ def derive(model: Model) -> Spec:
                  "rows 3-5 angular velocity, columns q1..qn.",
                  (q_in,), (J_out,)),
     ]
+    functions += serial_dynamics.pose_functions(q_in, pose, length)
+    dyn_functions, dyn_meta = serial_dynamics.derive(model, convention, joints, base, q)
+    functions += dyn_functions
     meta = {
+        **dyn_meta,
         "n_joints": n,
         "convention": convention,
         "joint_types": [j["type"] for j in joints],

@@ -26,19 +26,32 @@ def vee(S: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([S[2, 1], S[0, 2], S[1, 0]])
 
 
+def _guard(value, ok, fallback):
+    """``value`` where ``ok``, else a harmless constant.
+
+    CasADi's if_else evaluates and differentiates both branches and multiplies the unused one by zero, so a
+    branch that is not finite (0/0 at the identity, 1/(1 - c) away from pi) would turn the derivative into
+    NaN; every division and square root below reads its argument through a guard.
+    """
+    return sp.Piecewise((value, ok), (fallback, True))
+
+
 def log3(R: sp.Matrix) -> sp.Matrix:
     """The rotation vector of the 3x3 rotation R (a 3x1 SymPy matrix with Piecewise branches)."""
     c = (R[0, 0] + R[1, 1] + R[2, 2] - 1) / 2
     v = vee(R - R.T) / 2
     x = (v.T * v)[0]
-    s = sp.sqrt(x)
-    theta = sp.atan2(s, c)
-    factor = sp.Piecewise((1 + x / 6 + 3 * x**2 / 40, x < SMALL), (theta / s, True))
+    s = sp.sqrt(_guard(x, x >= SMALL, 1))
+    factor = sp.Piecewise((1 + x / 6 + 3 * x**2 / 40, x < SMALL), (sp.atan2(s, c) / s, True))
+    near = c < NEAR_PI_COS
+    theta = sp.atan2(sp.sqrt(_guard(x, near, 1)), c)
     B = (R + R.T) / 2 - c * sp.eye(3)
-    one_minus_c = 1 - c
+    one_minus_c = _guard(1 - c, near, 2)
 
     def axis_from(k: int) -> sp.Matrix:
-        ak = sp.sqrt(B[k, k] / one_minus_c)
+        # a_k^2 = B_kk / (1 - c) >= 1/3 for the largest diagonal entry; the others are guarded only
+        sq = B[k, k] / one_minus_c
+        ak = sp.sqrt(_guard(sq, sq > sp.Rational(1, 10), sp.Rational(1, 10)))
         a = sp.Matrix([B[k, j] / (one_minus_c * ak) if j != k else ak for j in range(3)])
         sign = sp.Piecewise((-1, (a.T * v)[0] < 0), (1, True))
         return sign * a

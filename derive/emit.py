@@ -99,6 +99,15 @@ class _CasadiPrinter(PythonCodePrinter):
             out = f"ca.logic_and({out}, {self._print(a)})"
         return out
 
+    def _print_Or(self, expr):
+        out = self._print(expr.args[0])
+        for a in expr.args[1:]:
+            out = f"ca.logic_or({out}, {self._print(a)})"
+        return out
+
+    def _print_Not(self, expr):
+        return f"ca.logic_not({self._print(expr.args[0])})"
+
     def _print_Relational(self, expr):
         return f"({self._print(expr.lhs)} {expr.rel_op} {self._print(expr.rhs)})"
 

@@ -237,20 +237,12 @@ def derive(model: Model, convention: str, joints: list[dict], base: sp.Matrix, q
 
 
 def pose_functions(q_in: Input, pose: sp.Matrix, length: str) -> list[Function]:
-    """``rotation_log3(R)`` and ``pose_error(q, T_goal)`` (position difference and log3 of R_goalᵀ R(q))."""
+    """``rotation_log3(R)``: a pose error is log3(R_goalᵀ R(q)) composed from it and ``fk_pose`` in CasADi
+    (a generated pose_error with the branches over the expanded R(q) costs minutes of CSE for nothing)."""
     R_sym = sp.Matrix(3, 3, sp.symbols("R0:9", real=True))
-    G_sym = sp.Matrix(4, 4, sp.symbols("G0:16", real=True))
-    R = pose[:3, :3]
-    err_R = so3.log3(G_sym[:3, :3].T * R)
-    err_p = pose[:3, 3] - G_sym[:3, 3]
     return [
         Function("rotation_log3", "Rotation vector w of a rotation matrix (exp([w]x) = R, |w| <= pi); "
                  "branches near the identity and near pi (derive/so3.py).",
                  (Input("R", R_sym, "3x3 rotation matrix, row-major"),),
                  (Output("w", so3.log3(R_sym), "rotation vector, axis times angle", "rad"),)),
-        Function("pose_error", "Pose error of the tool: position p(q) - p_goal and rotation log3(R_goalᵀ R(q)) "
-                 "(in the goal frame; its norm is the geodesic angle).",
-                 (q_in, Input("T_goal", G_sym, "goal pose, 4x4 homogeneous transform, row-major")),
-                 (Output("e_p", err_p, "position error in the base frame", length),
-                  Output("e_R", err_R, "rotation error vector in the goal frame", "rad"))),
     ]

@@ -240,17 +240,23 @@ def test_log3_inverts_the_exponential_on_every_branch():
     np.testing.assert_allclose(np.abs(half), [np.pi, 0, 0], atol=1e-15)
 
 
-def test_log3_derivative_is_finite_at_the_identity_and_the_pose_error_vanishes_at_the_pose():
+def test_log3_derivative_is_finite_at_the_identity_and_a_composed_pose_error_has_no_false_root():
     m = runtime.load("toz2017_offset_wrist")
+    log3 = m.casadi("rotation_log3")
     R = ca.SX.sym("R", 3, 3)
-    J = ca.Function("J", [R], [ca.jacobian(m.casadi("rotation_log3")(R), R)])
+    J = ca.Function("J", [R], [ca.jacobian(log3(R), R)])
     Jid = np.array(J(np.eye(3)))
     assert np.all(np.isfinite(Jid)) and np.abs(Jid).max() == pytest.approx(0.5)
+    # pose error log3(G^T R(q)) composed in CasADi from the generated fk_pose and rotation_log3
+    q_s, G_s = ca.SX.sym("q", 6), ca.SX.sym("G", 4, 4)
+    T_s = m.casadi("fk_pose")(q_s)
+    err = ca.Function("err", [q_s, G_s], [log3(G_s[:3, :3].T @ T_s[:3, :3])])
     q = np.array([0.2, -0.4, 0.7, 0.1, -1.2, 0.5])
     T = m.fk_pose(q)
-    e_p, e_R = m.pose_error(q, T)
-    assert np.abs(e_p).max() < 1e-12 and np.abs(e_R).max() < 1e-12
-    # a goal turned by pi about its z axis: the error is pi (the vee form vee(G^T R) would read 0 there)
+    assert np.abs(np.array(err(q, T))).max() < 1e-12
+    # a goal turned by pi about its z axis: the error is pi, where the vee form vee(G^T R) reads 0
     G = T.copy()
     G[:3, :3] = T[:3, :3] @ np.diag([-1.0, -1.0, 1.0])
-    assert np.linalg.norm(m.pose_error(q, G)[1]) == pytest.approx(np.pi, abs=1e-12)
+    assert np.linalg.norm(np.array(err(q, G))) == pytest.approx(np.pi, abs=1e-12)
+    S = G[:3, :3].T @ T[:3, :3]
+    assert np.abs([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]]).max() < 1e-12

@@ -583,7 +583,7 @@ int puma560_jacobian_geometric_batch(long mg_n, const double *q, double *J)
     return mg_status;
 }
 
-/* (R[3x3])->(w[3]); total ops: 125 */
+/* (R[3x3])->(w[3]); total ops: 312 */
 int puma560_rotation_log3(const double *R, double *w)
 {
     int mg_i;
@@ -600,101 +600,268 @@ int puma560_rotation_log3(const double *R, double *w)
     const double t9 = (t1*t1);
     const double t10 = t4 + t8 + t9;
     const double t11 = sqrt(t10);
-    const double t12 = ((1.0/2.0))*R[0];
-    const double t13 = ((1.0/2.0))*R[4];
-    const double t14 = ((1.0/2.0))*R[8];
-    const double t15 = t13 + t14;
-    const double t16 = t12 + t15;
-    const double t17 = atan2(t11, t16 + (-1.0/2.0));
-    const double t18 = ((t10 < (1.0/100000000.0)) ? (
+    const double t12 = t10 >= (1.0/100000000.0);
+    const double t13 = ((1.0/2.0))*R[0];
+    const double t14 = ((1.0/2.0))*R[4];
+    const double t15 = ((1.0/2.0))*R[8];
+    const double t16 = t14 + t15;
+    const double t17 = t13 + t16;
+    const double t18 = t17 + (-1.0/2.0);
+    const double t19 = ((t10 < (1.0/100000000.0)) ? (
    ((3.0/40.0))*(t10*t10) + ((1.0/6.0))*t4 + ((1.0/6.0))*t8 + ((1.0/6.0))*t9 + 1.0
 )
 : (
-   t17/t11
+   ((t12) ? (
+      (1.0/(t11))
+   )
+   : (
+      1.0
+   ))*atan2(((t12) ? (
+      t11
+   )
+   : (
+      1.0
+   )), t18)
 ));
-    const double t19 = t16 >= (-3.0/10.0);
-    const double t20 = -t14;
-    const double t21 = t12 - t13;
-    const double t22 = (1.0/((3.0/2.0) - t16));
-    const double t23 = sqrt(t22*(t20 + t21 + (1.0/2.0)));
-    const double t24 = t5 + t6;
-    const double t25 = t22/t23;
-    const double t26 = t24*t25;
-    const double t27 = ((1.0/2.0))*R[3] + t2;
-    const double t28 = t25*t27;
-    const double t29 = ((t1*t23 + t26*t3 + t28*t7 < 0.0) ? (
+    const double t20 = t17 >= (-3.0/10.0);
+    const double t21 = t17 < (-3.0/10.0);
+    const double t22 = atan2(((t21) ? (
+   t11
+)
+: (
+   1.0
+)), t18);
+    const double t23 = -t15;
+    const double t24 = t13 - t14;
+    const double t25 = t23 + t24 + (1.0/2.0);
+    const double t26 = (1.0/((3.0/2.0) - t17));
+    const double t27 = ((t21) ? (
+   t26
+)
+: (
+   (1.0/2.0)
+));
+    const double t28 = sqrt(t25*t27);
+    const double t29 = t25*t26;
+    const double t30 = ((1.0/4.0))*R[0];
+    const double t31 = ((1.0/4.0))*R[4];
+    const double t32 = ((1.0/4.0))*R[8];
+    const double t33 = ((t21) ? (
+   t29 > (1.0/10.0)
+)
+: (
+   -t30 + t31 + t32 < (3.0/20.0)
+));
+    const double t34 = sqrt(10.0);
+    const double t35 = ((1.0/10.0))*t34;
+    const double t36 = R[4] + R[8];
+    const double t37 = R[0] + t36;
+    const double t38 = t37 < (-3.0/5.0);
+    const double t39 = t38 || -R[0] + t36 < (3.0/5.0);
+    const double t40 = t37 >= (-3.0/5.0);
+    const double t41 = -R[8];
+    const double t42 = R[0] - R[4];
+    const double t43 = (1.0/(t37 - 3.0));
+    const double t44 = t40 || t43*(-t41 - t42 - 1.0) > (1.0/10.0);
+    const double t45 = sqrt(t29);
+    const double t46 = t26/t45;
+    const double t47 = t5 + t6;
+    const double t48 = t3*t47;
+    const double t49 = ((1.0/2.0))*R[3] + t2;
+    const double t50 = t49*t7;
+    const double t51 = -t32;
+    const double t52 = t30 - t31;
+    const double t53 = sqrt(t51 + t52 + (1.0/4.0));
+    const double t54 = ((1.0/2.0))/t53;
+    const double t55 = t1*t35;
+    const double t56 = t26*t34;
+    const double t57 = ((1.0/2.0))*t34;
+    const double t58 = ((((t21 && t39 && t44) ? (
+   t1*t45 + t46*t48 + t46*t50 < 0.0
+)
+: (
+   ((t39 && t44) ? (
+      t1*t53 + t48*t54 + t50*t54 < 0.0
+   )
+   : (
+      ((t21) ? (
+         t48*t56 + t50*t56 + t55 < 0.0
+      )
+      : (
+         t48*t57 + t50*t57 + t55 < 0.0
+      ))
+   ))
+))) ? (
    -1.0
 )
 : (
    1.0
 ));
-    const double t30 = -t12 + t15;
-    const double t31 = t14 + t21;
-    const double t32 = t12 + t13 + t20;
-    const double t33 = t30 <= t31 && t30 <= t32;
-    const double t34 = sqrt(t22*((1.0/2.0) - t31));
-    const double t35 = ((1.0/2.0))*R[7] + t0;
-    const double t36 = t22/t34;
-    const double t37 = t35*t36;
-    const double t38 = t27*t36;
-    const double t39 = ((t1*t38 + t3*t37 + t34*t7 < 0.0) ? (
+    const double t59 = -t13 + t16;
+    const double t60 = t15 + t24;
+    const double t61 = t13 + t14 + t23;
+    const double t62 = t59 <= t60 && t59 <= t61;
+    const double t63 = t27*t49;
+    const double t64 = R[8] + t42;
+    const double t65 = t38 || t64 < (3.0/5.0);
+    const double t66 = t40 || t43*(t64 - 1.0) > (1.0/10.0);
+    const double t67 = (1.0/2.0) - t60;
+    const double t68 = t26*t67;
+    const double t69 = sqrt(t68);
+    const double t70 = t26/t69;
+    const double t71 = ((1.0/2.0))*R[7] + t0;
+    const double t72 = t3*t71;
+    const double t73 = t1*t49;
+    const double t74 = t32 + t52;
+    const double t75 = sqrt((1.0/4.0) - t74);
+    const double t76 = ((1.0/2.0))/t75;
+    const double t77 = t35*t7;
+    const double t78 = ((((t21 && t65 && t66) ? (
+   t69*t7 + t70*t72 + t70*t73 < 0.0
+)
+: (
+   ((t65 && t66) ? (
+      t7*t75 + t72*t76 + t73*t76 < 0.0
+   )
+   : (
+      ((t21) ? (
+         t56*t72 + t56*t73 + t77 < 0.0
+      )
+      : (
+         t57*t72 + t57*t73 + t77 < 0.0
+      ))
+   ))
+))) ? (
    -1.0
 )
 : (
    1.0
 ));
-    const double t40 = t31 <= t32;
-    const double t41 = sqrt(t22*((1.0/2.0) - t32));
-    const double t42 = t22/t41;
-    const double t43 = t35*t42;
-    const double t44 = t24*t42;
-    const double t45 = ((t1*t44 + t3*t41 + t43*t7 < 0.0) ? (
+    const double t79 = sqrt(t27*t67);
+    const double t80 = ((t21) ? (
+   t68 > (1.0/10.0)
+)
+: (
+   t74 < (3.0/20.0)
+));
+    const double t81 = t78*((t80) ? (
+   (1.0/(t79))
+)
+: (
+   t34
+));
+    const double t82 = t60 <= t61;
+    const double t83 = t27*t47;
+    const double t84 = R[0] + R[4] + t41;
+    const double t85 = t38 || t84 < (3.0/5.0);
+    const double t86 = t40 || t43*(t84 - 1.0) > (1.0/10.0);
+    const double t87 = (1.0/2.0) - t61;
+    const double t88 = t26*t87;
+    const double t89 = sqrt(t88);
+    const double t90 = t26/t89;
+    const double t91 = t7*t71;
+    const double t92 = t1*t47;
+    const double t93 = t30 + t31 + t51;
+    const double t94 = sqrt((1.0/4.0) - t93);
+    const double t95 = ((1.0/2.0))/t94;
+    const double t96 = t3*t35;
+    const double t97 = ((((t21 && t85 && t86) ? (
+   t3*t89 + t90*t91 + t90*t92 < 0.0
+)
+: (
+   ((t85 && t86) ? (
+      t3*t94 + t91*t95 + t92*t95 < 0.0
+   )
+   : (
+      ((t21) ? (
+         t56*t91 + t56*t92 + t96 < 0.0
+      )
+      : (
+         t57*t91 + t57*t92 + t96 < 0.0
+      ))
+   ))
+))) ? (
    -1.0
 )
 : (
    1.0
 ));
+    const double t98 = sqrt(t27*t87);
+    const double t99 = ((t21) ? (
+   t88 > (1.0/10.0)
+)
+: (
+   t93 < (3.0/20.0)
+));
+    const double t100 = t97*((t99) ? (
+   (1.0/(t98))
+)
+: (
+   t34
+));
+    const double t101 = t58*((t33) ? (
+   (1.0/(t28))
+)
+: (
+   t34
+));
+    const double t102 = t27*t71;
     if (w) {
-        w[0] = ((t19) ? (
-   t1*t18
+        w[0] = ((t20) ? (
+   t1*t19
 )
 : (
-   t17*((t33) ? (
-      t23*t29
+   t22*((t62) ? (
+      t58*((t33) ? (
+         t28
+      )
+      : (
+         t35
+      ))
    )
-   : ((t40) ? (
-      t38*t39
+   : ((t82) ? (
+      t63*t81
    )
    : (
-      t44*t45
+      t100*t83
    )))
 ));
-        w[1] = ((t19) ? (
-   t18*t7
+        w[1] = ((t20) ? (
+   t19*t7
 )
 : (
-   t17*((t33) ? (
-      t28*t29
+   t22*((t62) ? (
+      t101*t63
    )
-   : ((t40) ? (
-      t34*t39
+   : ((t82) ? (
+      t78*((t80) ? (
+         t79
+      )
+      : (
+         t35
+      ))
    )
    : (
-      t43*t45
+      t100*t102
    )))
 ));
-        w[2] = ((t19) ? (
-   t18*t3
+        w[2] = ((t20) ? (
+   t19*t3
 )
 : (
-   t17*((t33) ? (
-      t26*t29
+   t22*((t62) ? (
+      t101*t83
    )
-   : ((t40) ? (
-      t37*t39
+   : ((t82) ? (
+      t102*t81
    )
    : (
-      t41*t45
+      t97*((t99) ? (
+         t98
+      )
+      : (
+         t35
+      ))
    )))
 ));
     }
@@ -710,211 +877,6 @@ int puma560_rotation_log3_batch(long mg_n, const double *R, double *w)
     int mg_status = 0;
     for (mg_i = 0; mg_i < mg_n; ++mg_i) {
         const int mg_s = puma560_rotation_log3(R + mg_i * 9, w ? w + mg_i * 3 : 0);
-        if (mg_s && !mg_status) mg_status = mg_s;
-    }
-    return mg_status;
-}
-
-/* (q[6],T_goal[4x4])->(e_p[3],e_R[3]); total ops: 339 */
-int puma560_pose_error(const double *q, const double *T_goal, double *e_p, double *e_R)
-{
-    int mg_i;
-    for (mg_i = 0; mg_i < 6; ++mg_i) if (!isfinite(q[mg_i])) return MECHGEN_EINPUT;
-    for (mg_i = 0; mg_i < 16; ++mg_i) if (!isfinite(T_goal[mg_i])) return MECHGEN_EINPUT;
-    const double t0 = sin(q[0]);
-    const double t1 = cos(q[0]);
-    const double t2 = cos(q[1]);
-    const double t3 = sin(q[1]);
-    const double t4 = sin(q[2]);
-    const double t5 = t3*t4;
-    const double t6 = t1*t5;
-    const double t7 = cos(q[2]);
-    const double t8 = ((2159.0/5000.0))*t3;
-    const double t9 = t7*t8;
-    const double t10 = t2*t4;
-    const double t11 = t1*t10;
-    const double t12 = t0*t5;
-    const double t13 = t0*t10;
-    const double t14 = t3*t7;
-    const double t15 = cos(q[5]);
-    const double t16 = sin(q[3]);
-    const double t17 = t10 + t14;
-    const double t18 = t16*t17;
-    const double t19 = sin(q[5]);
-    const double t20 = sin(q[4]);
-    const double t21 = t2*t7 - t5;
-    const double t22 = cos(q[4]);
-    const double t23 = cos(q[3]);
-    const double t24 = t17*t23;
-    const double t25 = t20*t21 + t22*t24;
-    const double t26 = -t15*t18 - t19*t25;
-    const double t27 = t1*t2*t7 - t6;
-    const double t28 = -t0*t23 - t16*t27;
-    const double t29 = -t1*t14 - t11;
-    const double t30 = -t0*t16 + t23*t27;
-    const double t31 = t20*t29 + t22*t30;
-    const double t32 = t15*t28 - t19*t31;
-    const double t33 = t0*t2*t7 - t12;
-    const double t34 = t1*t23 - t16*t33;
-    const double t35 = -t0*t14 - t13;
-    const double t36 = t1*t16 + t23*t33;
-    const double t37 = t20*t35 + t22*t36;
-    const double t38 = t15*t34 - t19*t37;
-    const double t39 = -t20*t30 + t22*t29;
-    const double t40 = ((1.0/2.0))*t39;
-    const double t41 = -t20*t36 + t22*t35;
-    const double t42 = ((1.0/2.0))*t41;
-    const double t43 = -t20*t24 + t21*t22;
-    const double t44 = ((1.0/2.0))*t43;
-    const double t45 = T_goal[1]*t40 + T_goal[5]*t42 + T_goal[9]*t44;
-    const double t46 = ((1.0/2.0))*T_goal[10]*t26 + ((1.0/2.0))*T_goal[2]*t32 + ((1.0/2.0))*T_goal[6]*t38 - t45;
-    const double t47 = t15*t25 - t18*t19;
-    const double t48 = ((1.0/2.0))*T_goal[10];
-    const double t49 = t47*t48;
-    const double t50 = t15*t31 + t19*t28;
-    const double t51 = ((1.0/2.0))*T_goal[2];
-    const double t52 = t50*t51;
-    const double t53 = t15*t37 + t19*t34;
-    const double t54 = ((1.0/2.0))*T_goal[6];
-    const double t55 = t53*t54;
-    const double t56 = T_goal[0]*t40 + T_goal[4]*t42 + T_goal[8]*t44;
-    const double t57 = -t49 - t52 - t55 + t56;
-    const double t58 = (t57*t57);
-    const double t59 = (t46*t46);
-    const double t60 = ((1.0/2.0))*t32;
-    const double t61 = ((1.0/2.0))*t38;
-    const double t62 = ((1.0/2.0))*t26;
-    const double t63 = T_goal[0]*t60 + T_goal[4]*t61 + T_goal[8]*t62;
-    const double t64 = ((1.0/2.0))*T_goal[1]*t50 + ((1.0/2.0))*T_goal[5]*t53 + ((1.0/2.0))*T_goal[9]*t47 - t63;
-    const double t65 = (t64*t64);
-    const double t66 = t58 + t59 + t65;
-    const double t67 = sqrt(t66);
-    const double t68 = T_goal[1]*t60;
-    const double t69 = t43*t48;
-    const double t70 = t39*t51;
-    const double t71 = T_goal[5]*t61;
-    const double t72 = t41*t54;
-    const double t73 = T_goal[9]*t62;
-    const double t74 = t68 + t69 + t70 + t71 + t72 + t73;
-    const double t75 = ((1.0/2.0))*t50;
-    const double t76 = T_goal[0]*t75;
-    const double t77 = ((1.0/2.0))*t53;
-    const double t78 = T_goal[4]*t77;
-    const double t79 = ((1.0/2.0))*t47;
-    const double t80 = T_goal[8]*t79;
-    const double t81 = t76 + t78 + t80;
-    const double t82 = t74 + t81;
-    const double t83 = atan2(t67, t82 + (-1.0/2.0));
-    const double t84 = ((t66 < (1.0/100000000.0)) ? (
-   ((1.0/6.0))*t58 + ((1.0/6.0))*t59 + ((1.0/6.0))*t65 + ((3.0/40.0))*(t66*t66) + 1.0
-)
-: (
-   t83/t67
-));
-    const double t85 = t82 >= (-3.0/10.0);
-    const double t86 = t74 - t76 - t78 - t80;
-    const double t87 = (1.0/((3.0/2.0) - t82));
-    const double t88 = sqrt(t87*((1.0/2.0) - t86));
-    const double t89 = t49 + t52 + t55 + t56;
-    const double t90 = t87/t88;
-    const double t91 = t89*t90;
-    const double t92 = T_goal[1]*t75 + T_goal[5]*t77 + T_goal[9]*t79 + t63;
-    const double t93 = t90*t92;
-    const double t94 = ((t46*t88 + t57*t93 + t64*t91 < 0.0) ? (
-   -1.0
-)
-: (
-   1.0
-));
-    const double t95 = -t68 + t69 + t70 - t71 + t72 - t73 + t81;
-    const double t96 = t68 - t69 - t70 + t71 - t72 + t73 + t81;
-    const double t97 = t86 <= t95 && t86 <= t96;
-    const double t98 = sqrt(t87*((1.0/2.0) - t95));
-    const double t99 = t26*t48 + t32*t51 + t38*t54 + t45;
-    const double t100 = t87/t98;
-    const double t101 = t100*t99;
-    const double t102 = t100*t92;
-    const double t103 = ((t101*t64 + t102*t46 + t57*t98 < 0.0) ? (
-   -1.0
-)
-: (
-   1.0
-));
-    const double t104 = t95 <= t96;
-    const double t105 = sqrt(t87*((1.0/2.0) - t96));
-    const double t106 = t87/t105;
-    const double t107 = t106*t99;
-    const double t108 = t106*t89;
-    const double t109 = ((t105*t64 + t107*t57 + t108*t46 < 0.0) ? (
-   -1.0
-)
-: (
-   1.0
-));
-    if (e_p) {
-        e_p[0] = -T_goal[3] + ((3001.0/20000.0))*t0 + ((203.0/10000.0))*t1*t2*t7 + ((2159.0/5000.0))*t1*t2 - t1*t9 - (2159.0/5000.0)*t11 - (203.0/10000.0)*t6;
-        e_p[1] = -T_goal[7] + ((203.0/10000.0))*t0*t2*t7 + ((2159.0/5000.0))*t0*t2 - t0*t9 - (3001.0/20000.0)*t1 - (203.0/10000.0)*t12 - (2159.0/5000.0)*t13;
-        e_p[2] = -T_goal[11] + ((203.0/10000.0))*t10 + ((203.0/10000.0))*t14 + ((2159.0/5000.0))*t2*t7 - t4*t8 + t8;
-    }
-    if (e_R) {
-        e_R[0] = ((t85) ? (
-   t46*t84
-)
-: (
-   t83*((t97) ? (
-      t88*t94
-   )
-   : ((t104) ? (
-      t102*t103
-   )
-   : (
-      t108*t109
-   )))
-));
-        e_R[1] = ((t85) ? (
-   t57*t84
-)
-: (
-   t83*((t97) ? (
-      t93*t94
-   )
-   : ((t104) ? (
-      t103*t98
-   )
-   : (
-      t107*t109
-   )))
-));
-        e_R[2] = ((t85) ? (
-   t64*t84
-)
-: (
-   t83*((t97) ? (
-      t91*t94
-   )
-   : ((t104) ? (
-      t101*t103
-   )
-   : (
-      t105*t109
-   )))
-));
-    }
-    if (e_p) {
-        for (mg_i = 0; mg_i < 3; ++mg_i) if (!isfinite(e_p[mg_i])) return MECHGEN_EOUTPUT;
-    }
-    if (e_R) {
-        for (mg_i = 0; mg_i < 3; ++mg_i) if (!isfinite(e_R[mg_i])) return MECHGEN_EOUTPUT;
-    }
-    return 0;
-}
-
-int puma560_pose_error_batch(long mg_n, const double *q, const double *T_goal, double *e_p, double *e_R)
-{
-    long mg_i;
-    int mg_status = 0;
-    for (mg_i = 0; mg_i < mg_n; ++mg_i) {
-        const int mg_s = puma560_pose_error(q + mg_i * 6, T_goal + mg_i * 16, e_p ? e_p + mg_i * 3 : 0, e_R ? e_R + mg_i * 3 : 0);
         if (mg_s && !mg_status) mg_status = mg_s;
     }
     return mg_status;

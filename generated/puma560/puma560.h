@@ -122,16 +122,6 @@ int puma560_jacobian_geometric_batch(long mg_n, const double *q, double *J);
  */
 int puma560_rotation_log3(const double *R, double *w);
 int puma560_rotation_log3_batch(long mg_n, const double *R, double *w);
-/* puma560_pose_error: Pose error of the tool: position p(q) - p_goal and rotation log3(R_goalᵀ
- * R(q)) (in the goal frame; its norm is the geodesic angle).
- *   (q[6],T_goal[4x4])->(e_p[3],e_R[3])
- *   in  q[6]: joint angles q1..q6 [rad]
- *   in  T_goal[16] (4x4): goal pose, 4x4 homogeneous transform, row-major
- *   out e_p[3]: position error in the base frame [m]
- *   out e_R[3]: rotation error vector in the goal frame [rad]
- */
-int puma560_pose_error(const double *q, const double *T_goal, double *e_p, double *e_R);
-int puma560_pose_error_batch(long mg_n, const double *q, const double *T_goal, double *e_p, double *e_R);
 /* puma560_inverse_dynamics: Inverse dynamics tau = M(q) q'' + c(q, q') + g(q) by symbolic RNEA.
  *   (q[6],qd[6],qdd[6],p[63])->(tau[6])
  *   in  q[6]: joint positions q1..q6 (rad, rad, rad, rad, rad, rad)

@@ -387,172 +387,103 @@ def rotation_log3():
     t9 = t1**2
     t10 = t4 + t8 + t9
     t11 = ca.sqrt(t10)
-    t12 = ((1/2))*R[0, 0]
-    t13 = ((1/2))*R[1, 1]
-    t14 = ((1/2))*R[2, 2]
-    t15 = t13 + t14
-    t16 = t12 + t15
-    t17 = ca.atan2(t11, t16 + (-1/2))
-    t18 = ca.if_else((t10 < (1/100000000)), ((3/40))*t10**2 + ((1/6))*t4 + ((1/6))*t8 + ((1/6))*t9 + 1, t17/t11)
-    t19 = (t16 >= (-3/10))
-    t20 = -t14
-    t21 = t12 - t13
-    t22 = ((3/2) - t16)**(-1)
-    t23 = ca.sqrt(t22*(t20 + t21 + (1/2)))
-    t24 = t5 + t6
-    t25 = t22/t23
-    t26 = t24*t25
-    t27 = ((1/2))*R[1, 0] + t2
-    t28 = t25*t27
-    t29 = ca.if_else((t1*t23 + t26*t3 + t28*t7 < 0), -1, 1)
-    t30 = -t12 + t15
-    t31 = t14 + t21
-    t32 = t12 + t13 + t20
-    t33 = ca.logic_and((t30 <= t31), (t30 <= t32))
-    t34 = ca.sqrt(t22*((1/2) - t31))
-    t35 = ((1/2))*R[2, 1] + t0
-    t36 = t22/t34
-    t37 = t35*t36
-    t38 = t27*t36
-    t39 = ca.if_else((t1*t38 + t3*t37 + t34*t7 < 0), -1, 1)
-    t40 = (t31 <= t32)
-    t41 = ca.sqrt(t22*((1/2) - t32))
-    t42 = t22/t41
-    t43 = t35*t42
-    t44 = t24*t42
-    t45 = ca.if_else((t1*t44 + t3*t41 + t43*t7 < 0), -1, 1)
+    t12 = (t10 >= (1/100000000))
+    t13 = ((1/2))*R[0, 0]
+    t14 = ((1/2))*R[1, 1]
+    t15 = ((1/2))*R[2, 2]
+    t16 = t14 + t15
+    t17 = t13 + t16
+    t18 = t17 + (-1/2)
+    t19 = ca.if_else((t10 < (1/100000000)), ((3/40))*t10**2 + ((1/6))*t4 + ((1/6))*t8 + ((1/6))*t9 + 1, ca.if_else(t12, t11**(-1), 1)*ca.atan2(ca.if_else(t12, t11, 1), t18))
+    t20 = (t17 >= (-3/10))
+    t21 = (t17 < (-3/10))
+    t22 = ca.atan2(ca.if_else(t21, t11, 1), t18)
+    t23 = -t15
+    t24 = t13 - t14
+    t25 = t23 + t24 + (1/2)
+    t26 = ((3/2) - t17)**(-1)
+    t27 = ca.if_else(t21, t26, (1/2))
+    t28 = ca.sqrt(t25*t27)
+    t29 = t25*t26
+    t30 = ((1/4))*R[0, 0]
+    t31 = ((1/4))*R[1, 1]
+    t32 = ((1/4))*R[2, 2]
+    t33 = ca.if_else(t21, (t29 > (1/10)), (-t30 + t31 + t32 < (3/20)))
+    t34 = ca.sqrt(10)
+    t35 = ((1/10))*t34
+    t36 = R[1, 1] + R[2, 2]
+    t37 = R[0, 0] + t36
+    t38 = (t37 < (-3/5))
+    t39 = ca.logic_or(t38, (-R[0, 0] + t36 < (3/5)))
+    t40 = (t37 >= (-3/5))
+    t41 = -R[2, 2]
+    t42 = R[0, 0] - R[1, 1]
+    t43 = (t37 - 3)**(-1)
+    t44 = ca.logic_or(t40, (t43*(-t41 - t42 - 1) > (1/10)))
+    t45 = ca.sqrt(t29)
+    t46 = t26/t45
+    t47 = t5 + t6
+    t48 = t3*t47
+    t49 = ((1/2))*R[1, 0] + t2
+    t50 = t49*t7
+    t51 = -t32
+    t52 = t30 - t31
+    t53 = ca.sqrt(t51 + t52 + (1/4))
+    t54 = ((1/2))/t53
+    t55 = t1*t35
+    t56 = t26*t34
+    t57 = ((1/2))*t34
+    t58 = ca.if_else(ca.if_else(ca.logic_and(ca.logic_and(t21, t39), t44), (t1*t45 + t46*t48 + t46*t50 < 0), ca.if_else(ca.logic_and(t39, t44), (t1*t53 + t48*t54 + t50*t54 < 0), ca.if_else(t21, (t48*t56 + t50*t56 + t55 < 0), (t48*t57 + t50*t57 + t55 < 0)))), -1, 1)
+    t59 = -t13 + t16
+    t60 = t15 + t24
+    t61 = t13 + t14 + t23
+    t62 = ca.logic_and((t59 <= t60), (t59 <= t61))
+    t63 = t27*t49
+    t64 = R[2, 2] + t42
+    t65 = ca.logic_or(t38, (t64 < (3/5)))
+    t66 = ca.logic_or(t40, (t43*(t64 - 1) > (1/10)))
+    t67 = (1/2) - t60
+    t68 = t26*t67
+    t69 = ca.sqrt(t68)
+    t70 = t26/t69
+    t71 = ((1/2))*R[2, 1] + t0
+    t72 = t3*t71
+    t73 = t1*t49
+    t74 = t32 + t52
+    t75 = ca.sqrt((1/4) - t74)
+    t76 = ((1/2))/t75
+    t77 = t35*t7
+    t78 = ca.if_else(ca.if_else(ca.logic_and(ca.logic_and(t21, t65), t66), (t69*t7 + t70*t72 + t70*t73 < 0), ca.if_else(ca.logic_and(t65, t66), (t7*t75 + t72*t76 + t73*t76 < 0), ca.if_else(t21, (t56*t72 + t56*t73 + t77 < 0), (t57*t72 + t57*t73 + t77 < 0)))), -1, 1)
+    t79 = ca.sqrt(t27*t67)
+    t80 = ca.if_else(t21, (t68 > (1/10)), (t74 < (3/20)))
+    t81 = t78*ca.if_else(t80, t79**(-1), t34)
+    t82 = (t60 <= t61)
+    t83 = t27*t47
+    t84 = R[0, 0] + R[1, 1] + t41
+    t85 = ca.logic_or(t38, (t84 < (3/5)))
+    t86 = ca.logic_or(t40, (t43*(t84 - 1) > (1/10)))
+    t87 = (1/2) - t61
+    t88 = t26*t87
+    t89 = ca.sqrt(t88)
+    t90 = t26/t89
+    t91 = t7*t71
+    t92 = t1*t47
+    t93 = t30 + t31 + t51
+    t94 = ca.sqrt((1/4) - t93)
+    t95 = ((1/2))/t94
+    t96 = t3*t35
+    t97 = ca.if_else(ca.if_else(ca.logic_and(ca.logic_and(t21, t85), t86), (t3*t89 + t90*t91 + t90*t92 < 0), ca.if_else(ca.logic_and(t85, t86), (t3*t94 + t91*t95 + t92*t95 < 0), ca.if_else(t21, (t56*t91 + t56*t92 + t96 < 0), (t57*t91 + t57*t92 + t96 < 0)))), -1, 1)
+    t98 = ca.sqrt(t27*t87)
+    t99 = ca.if_else(t21, (t88 > (1/10)), (t93 < (3/20)))
+    t100 = t97*ca.if_else(t99, t98**(-1), t34)
+    t101 = t58*ca.if_else(t33, t28**(-1), t34)
+    t102 = t27*t71
     out_w = ca.SX.zeros(3, 1)
-    out_w[0, 0] = ca.if_else(t19, t1*t18, t17*ca.if_else(t33, t23*t29, ca.if_else(t40, t38*t39, t44*t45)))
-    out_w[1, 0] = ca.if_else(t19, t18*t7, t17*ca.if_else(t33, t28*t29, ca.if_else(t40, t34*t39, t43*t45)))
-    out_w[2, 0] = ca.if_else(t19, t18*t3, t17*ca.if_else(t33, t26*t29, ca.if_else(t40, t37*t39, t41*t45)))
+    out_w[0, 0] = ca.if_else(t20, t1*t19, t22*ca.if_else(t62, t58*ca.if_else(t33, t28, t35), ca.if_else(t82, t63*t81, t100*t83)))
+    out_w[1, 0] = ca.if_else(t20, t19*t7, t22*ca.if_else(t62, t101*t63, ca.if_else(t82, t78*ca.if_else(t80, t79, t35), t100*t102)))
+    out_w[2, 0] = ca.if_else(t20, t19*t3, t22*ca.if_else(t62, t101*t83, ca.if_else(t82, t102*t81, t97*ca.if_else(t99, t98, t35))))
     return ca.Function("puma560_rotation_log3", [R], [out_w],
                        ["R"], ["w"])
-
-
-def pose_error():
-    """Pose error of the tool: position p(q) - p_goal and rotation log3(R_goalᵀ R(q)) (in the goal frame; its norm is the geodesic angle). (q[6],T_goal[4x4])->(e_p[3],e_R[3])"""
-    q = ca.SX.sym("q", 6, 1)
-    T_goal = ca.SX.sym("T_goal", 4, 4)
-    t0 = ca.sin(q[0])
-    t1 = ca.cos(q[0])
-    t2 = ca.cos(q[1])
-    t3 = ca.sin(q[1])
-    t4 = ca.sin(q[2])
-    t5 = t3*t4
-    t6 = t1*t5
-    t7 = ca.cos(q[2])
-    t8 = ((2159/5000))*t3
-    t9 = t7*t8
-    t10 = t2*t4
-    t11 = t1*t10
-    t12 = t0*t5
-    t13 = t0*t10
-    t14 = t3*t7
-    t15 = ca.cos(q[5])
-    t16 = ca.sin(q[3])
-    t17 = t10 + t14
-    t18 = t16*t17
-    t19 = ca.sin(q[5])
-    t20 = ca.sin(q[4])
-    t21 = t2*t7 - t5
-    t22 = ca.cos(q[4])
-    t23 = ca.cos(q[3])
-    t24 = t17*t23
-    t25 = t20*t21 + t22*t24
-    t26 = -t15*t18 - t19*t25
-    t27 = t1*t2*t7 - t6
-    t28 = -t0*t23 - t16*t27
-    t29 = -t1*t14 - t11
-    t30 = -t0*t16 + t23*t27
-    t31 = t20*t29 + t22*t30
-    t32 = t15*t28 - t19*t31
-    t33 = t0*t2*t7 - t12
-    t34 = t1*t23 - t16*t33
-    t35 = -t0*t14 - t13
-    t36 = t1*t16 + t23*t33
-    t37 = t20*t35 + t22*t36
-    t38 = t15*t34 - t19*t37
-    t39 = -t20*t30 + t22*t29
-    t40 = ((1/2))*t39
-    t41 = -t20*t36 + t22*t35
-    t42 = ((1/2))*t41
-    t43 = -t20*t24 + t21*t22
-    t44 = ((1/2))*t43
-    t45 = T_goal[0, 1]*t40 + T_goal[1, 1]*t42 + T_goal[2, 1]*t44
-    t46 = ((1/2))*T_goal[2, 2]*t26 + ((1/2))*T_goal[0, 2]*t32 + ((1/2))*T_goal[1, 2]*t38 - t45
-    t47 = t15*t25 - t18*t19
-    t48 = ((1/2))*T_goal[2, 2]
-    t49 = t47*t48
-    t50 = t15*t31 + t19*t28
-    t51 = ((1/2))*T_goal[0, 2]
-    t52 = t50*t51
-    t53 = t15*t37 + t19*t34
-    t54 = ((1/2))*T_goal[1, 2]
-    t55 = t53*t54
-    t56 = T_goal[0, 0]*t40 + T_goal[1, 0]*t42 + T_goal[2, 0]*t44
-    t57 = -t49 - t52 - t55 + t56
-    t58 = t57**2
-    t59 = t46**2
-    t60 = ((1/2))*t32
-    t61 = ((1/2))*t38
-    t62 = ((1/2))*t26
-    t63 = T_goal[0, 0]*t60 + T_goal[1, 0]*t61 + T_goal[2, 0]*t62
-    t64 = ((1/2))*T_goal[0, 1]*t50 + ((1/2))*T_goal[1, 1]*t53 + ((1/2))*T_goal[2, 1]*t47 - t63
-    t65 = t64**2
-    t66 = t58 + t59 + t65
-    t67 = ca.sqrt(t66)
-    t68 = T_goal[0, 1]*t60
-    t69 = t43*t48
-    t70 = t39*t51
-    t71 = T_goal[1, 1]*t61
-    t72 = t41*t54
-    t73 = T_goal[2, 1]*t62
-    t74 = t68 + t69 + t70 + t71 + t72 + t73
-    t75 = ((1/2))*t50
-    t76 = T_goal[0, 0]*t75
-    t77 = ((1/2))*t53
-    t78 = T_goal[1, 0]*t77
-    t79 = ((1/2))*t47
-    t80 = T_goal[2, 0]*t79
-    t81 = t76 + t78 + t80
-    t82 = t74 + t81
-    t83 = ca.atan2(t67, t82 + (-1/2))
-    t84 = ca.if_else((t66 < (1/100000000)), ((1/6))*t58 + ((1/6))*t59 + ((1/6))*t65 + ((3/40))*t66**2 + 1, t83/t67)
-    t85 = (t82 >= (-3/10))
-    t86 = t74 - t76 - t78 - t80
-    t87 = ((3/2) - t82)**(-1)
-    t88 = ca.sqrt(t87*((1/2) - t86))
-    t89 = t49 + t52 + t55 + t56
-    t90 = t87/t88
-    t91 = t89*t90
-    t92 = T_goal[0, 1]*t75 + T_goal[1, 1]*t77 + T_goal[2, 1]*t79 + t63
-    t93 = t90*t92
-    t94 = ca.if_else((t46*t88 + t57*t93 + t64*t91 < 0), -1, 1)
-    t95 = -t68 + t69 + t70 - t71 + t72 - t73 + t81
-    t96 = t68 - t69 - t70 + t71 - t72 + t73 + t81
-    t97 = ca.logic_and((t86 <= t95), (t86 <= t96))
-    t98 = ca.sqrt(t87*((1/2) - t95))
-    t99 = t26*t48 + t32*t51 + t38*t54 + t45
-    t100 = t87/t98
-    t101 = t100*t99
-    t102 = t100*t92
-    t103 = ca.if_else((t101*t64 + t102*t46 + t57*t98 < 0), -1, 1)
-    t104 = (t95 <= t96)
-    t105 = ca.sqrt(t87*((1/2) - t96))
-    t106 = t87/t105
-    t107 = t106*t99
-    t108 = t106*t89
-    t109 = ca.if_else((t105*t64 + t107*t57 + t108*t46 < 0), -1, 1)
-    out_e_p = ca.SX.zeros(3, 1)
-    out_e_p[0, 0] = -T_goal[0, 3] + ((3001/20000))*t0 + ((203/10000))*t1*t2*t7 + ((2159/5000))*t1*t2 - t1*t9 - (2159/5000)*t11 - (203/10000)*t6
-    out_e_p[1, 0] = -T_goal[1, 3] + ((203/10000))*t0*t2*t7 + ((2159/5000))*t0*t2 - t0*t9 - (3001/20000)*t1 - (203/10000)*t12 - (2159/5000)*t13
-    out_e_p[2, 0] = -T_goal[2, 3] + ((203/10000))*t10 + ((203/10000))*t14 + ((2159/5000))*t2*t7 - t4*t8 + t8
-    out_e_R = ca.SX.zeros(3, 1)
-    out_e_R[0, 0] = ca.if_else(t85, t46*t84, t83*ca.if_else(t97, t88*t94, ca.if_else(t104, t102*t103, t108*t109)))
-    out_e_R[1, 0] = ca.if_else(t85, t57*t84, t83*ca.if_else(t97, t93*t94, ca.if_else(t104, t103*t98, t107*t109)))
-    out_e_R[2, 0] = ca.if_else(t85, t64*t84, t83*ca.if_else(t97, t91*t94, ca.if_else(t104, t101*t103, t105*t109)))
-    return ca.Function("puma560_pose_error", [q, T_goal], [out_e_p, out_e_R],
-                       ["q", "T_goal"], ["e_p", "e_R"])
 
 
 def inverse_dynamics():
@@ -1761,7 +1692,6 @@ def functions():
         "fk_position": fk_position(),
         "jacobian_geometric": jacobian_geometric(),
         "rotation_log3": rotation_log3(),
-        "pose_error": pose_error(),
         "inverse_dynamics": inverse_dynamics(),
         "mass_matrix": mass_matrix(),
         "coriolis_centrifugal": coriolis_centrifugal(),

@@ -8,7 +8,10 @@
  * Torques are a piecewise polynomial on knots t_0 < ... < t_K: on [t_k, t_k+1] with s = (t - t_k)/(t_k+1 - t_k),
  *     tau(t) = tau_k (1 - s)(1 - 2 s) + 4 tau_mid_k s (1 - s) + tau_k+1 s (2 s - 1)     (Hermite-Simpson: quadratic)
  * or, with tau_mid NULL, tau_k (1 - s) + tau_k+1 s (trapezoidal: linear).  Each interval is integrated by
- * `substeps` classical RK4 steps.  Every function returns a status of mg_status.h.
+ * `substeps` classical RK4 steps.  With a reference (x_knots, x_mid: states [q, qd] at the knots and midpoints,
+ * interpolated like tau) and gains kp, kd, the torque is tau(t) + M(q) (kp (q_ref - q) + kd (qd_ref - qd)) (computed-torque feedback):
+ * the feedback a real arm would run around the planned motion; max_feedback[n] (nullable) receives
+ * per joint max |feedback torque| over every evaluation (kp, kd: per joint, 1/s^2 and 1/s).  Every function returns a status of mg_status.h.
  */
 #ifndef MG_SERIAL_DYNAMICS_SIM_H
 #define MG_SERIAL_DYNAMICS_SIM_H
@@ -33,6 +36,13 @@ int mg_serial_sim_acceleration(int n, mg_serial_dynamics_fn dynamics_terms, cons
 int mg_serial_sim_run(int n, mg_serial_dynamics_fn dynamics_terms, const double *p, int intervals,
                       const double *t_knots, const double *tau_knots, const double *tau_mid, int substeps,
                       const double *x0, double *x_out, int *rows_done);
+
+/* The same with feedback around a reference: x_knots[(intervals + 1) * 2n], x_mid[intervals * 2n] (NULL: the
+ * reference is linear between knots), kp[n], kd[n] (x_knots, kp, kd not NULL). */
+int mg_serial_sim_track(int n, mg_serial_dynamics_fn dynamics_terms, const double *p, int intervals,
+                        const double *t_knots, const double *tau_knots, const double *tau_mid,
+                        const double *x_knots, const double *x_mid, const double *kp, const double *kd,
+                        int substeps, const double *x0, double *x_out, int *rows_done, double *max_feedback);
 /* cdef-end */
 
 #endif

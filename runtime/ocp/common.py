@@ -21,11 +21,12 @@ def kkt_residuals(opti: ca.Opti, sol) -> dict:
     of g_i to the bound its sign points to; the primal violation max(lbg - g, g - ubg, 0), in the constraints'
     own units.
     """
-    grad_f = np.array(sol.value(ca.gradient(opti.f, opti.x))).ravel()
-    J = sol.value(ca.jacobian(opti.g, opti.x))
-    J = np.array(J.full() if hasattr(J, "full") else J).reshape(-1, grad_f.size)
+    f = ca.Function("kkt", [opti.x], [ca.gradient(opti.f, opti.x), ca.jacobian(opti.g, opti.x), opti.g])
+    gf, Jg, gv = f(sol.value(opti.x))
+    grad_f = np.array(gf).ravel()
+    J = Jg.sparse() if hasattr(Jg, "sparse") else np.array(Jg)
     lam = np.atleast_1d(np.array(sol.value(opti.lam_g), float).ravel())
-    g = np.atleast_1d(np.array(sol.value(opti.g), float).ravel())
+    g = np.array(gv).ravel()
     lb = np.atleast_1d(np.array(sol.value(opti.lbg), float).ravel())
     ub = np.atleast_1d(np.array(sol.value(opti.ubg), float).ravel())
     stat = np.abs(grad_f + J.T @ lam).max()

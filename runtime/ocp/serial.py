@@ -74,6 +74,10 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
     q_guess_targets, T_guess = _guess(m, study, Solver(m))
 
     ID, FK = functions or (m.casadi("inverse_dynamics"), m.casadi("fk_position"))
+    if functions is None:
+        # the parameters are numbers in this study: fold them into the SX graph (zeros and ones vanish)
+        qs, vs, as_ = (ca.SX.sym(x, n) for x in "qva")
+        ID = ca.Function("inverse_dynamics_p", [qs, vs, as_, ca.SX.sym("p", len(p))], [ID(qs, vs, as_, ca.DM(p))])
     ID_knots, ID_mid = ID.map(K + 1), ID.map(K)
 
     opti = ca.Opti()
@@ -136,7 +140,8 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
     opti.set_initial(Am, amg)
     if study["objective"] == "time":
         opti.set_initial(T, T_guess)
-    opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
+    opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                          "expand": functions is None},
                 {"tol": 1e-8, "constr_viol_tol": 1e-8, "max_iter": study["max_iter"], "mu_strategy": "adaptive",
                  **(ipopt or {})})
     t0 = time.perf_counter()
@@ -174,32 +179,45 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
                        "tool_position": m.fk_position(qv.T).tolist()},
         "initial_guess": {"durations": T_guess.tolist(), "q_targets": q_guess_targets.tolist()},
     }
-    result["resimulation"] = resimulate(m, study, t, qv, vv, tau, tau_mid, p)
+    result["resimulation"] = resimulate(m, study, t, qv, vv, tau, tau_mid, p, qmv, vmv)
     return result
 
 
-def resimulate(m, study, t, qv, vv, tau, tau_mid, p) -> dict:
-    """The OCP's torques through the C integrator, open loop from the OCP's first state."""
+def resimulate(m, study, t, qv, vv, tau, tau_mid, p, qmv=None, vmv=None) -> dict:
+    """The OCP's torques through the C integrator from the OCP's first state, with computed-torque feedback around the
+    OCP's motion (an arm under gravity is open-loop unstable: without it any plan drifts off exponentially).
+
+    The verdict needs the re-simulated tool on every target within ``tolerance``, at rest at the end, inside
+    the limits, and a feedback torque that stays a small share (``feedback_share``) of each torque limit: a plan
+    whose feedforward torques do not produce its motion needs large corrections and fails here.
+    """
     n = m.metadata["n_joints"]
     K = len(t) - 1
     sub = int(study["substeps"])
-    lib = native.lib()
-    ffi = native.ffi
+    lib, ffi = native.lib(), native.ffi
     x0 = np.ascontiguousarray(np.r_[qv[:, 0], vv[:, 0]])
+    omega = study["feedback_bandwidth"]
+    kp, kd = np.full(n, omega ** 2), np.full(n, 2 * omega)
+    x_knots = np.vstack([qv, vv]).T
+    x_mid = np.vstack([qmv, vmv]).T if qmv is not None else None
     rows = K * sub + 1
     out = np.zeros((rows, 2 * n))
+    fb = np.zeros(n)
     done = ffi.new("int *")
-    args = [np.ascontiguousarray(a, float) for a in (p, t, tau, tau_mid)]
-    status = lib.mg_serial_sim_run(n, ffi.cast("mg_serial_dynamics_fn", m.fnptr("dynamics_terms")),
-                                   ffi.from_buffer("double[]", args[0]), K, ffi.from_buffer("double[]", args[1]),
-                                   ffi.from_buffer("double[]", args[2]), ffi.from_buffer("double[]", args[3]),
-                                   sub, ffi.from_buffer("double[]", x0), ffi.from_buffer("double[]", out), done)
+    keep = [np.ascontiguousarray(a, float) for a in (p, t, tau, tau_mid, x_knots, kp, kd)]
+    buf = lambda a: ffi.from_buffer("double[]", a)
+    xm = np.ascontiguousarray(x_mid, float) if x_mid is not None else None
+    status = lib.mg_serial_sim_track(n, ffi.cast("mg_serial_dynamics_fn", m.fnptr("dynamics_terms")), buf(keep[0]),
+                                     K, buf(keep[1]), buf(keep[2]), buf(keep[3]), buf(keep[4]),
+                                     buf(xm) if xm is not None else ffi.NULL, buf(keep[5]), buf(keep[6]), sub,
+                                     buf(x0), buf(out), done, buf(fb))
     reached = out[:done[0]]
     ts = np.concatenate([np.linspace(t[k], t[k + 1], sub + 1)[:-1] for k in range(K)] + [[t[-1]]])[:done[0]]
     N = int(study["knots_used"])
     at_knots = reached[::sub]
     lim = np.asarray(m.metadata["limits"], float)
     vmax = np.asarray(study["velocity_limit"], float)
+    tmax = np.asarray(study["torque_limit"], float)
     tool = m.fk_position(reached[:, :n]) if len(reached) else np.zeros((0, 3))
     target_err = []
     for j, xyz in enumerate(study["targets_xyz"]):
@@ -207,32 +225,34 @@ def resimulate(m, study, t, qv, vv, tau, tau_mid, p) -> dict:
         target_err.append(float(np.linalg.norm(tool[row] - xyz)) if row < len(tool) else float("inf"))
     q_excess = float(np.max(np.maximum(reached[:, :n] - lim[:, 1], lim[:, 0] - reached[:, :n]).clip(0)))
     v_excess = float(np.max((np.abs(reached[:, n:]) - vmax).clip(0) / vmax))
-    dev = float(np.abs(at_knots - np.vstack([qv, vv]).T[:len(at_knots)]).max()) if len(at_knots) else float("inf")
+    dev = float(np.abs(at_knots - x_knots[:len(at_knots)]).max()) if len(at_knots) else float("inf")
     final = reached[-1] if len(reached) else x0
-    tol = study["tolerance"]
+    share = float(np.max(fb / tmax))
     final_speed = float(np.abs(final[n:]).max())
-    ok = (status == 0 and max(target_err) <= tol and q_excess <= 1e-3 and v_excess <= 0.01
-          and final_speed <= study["rest_tolerance"])
+    ok = (status == 0 and len(reached) == rows and max(target_err) <= study["tolerance"] and q_excess <= 1e-3
+          and v_excess <= 0.01 and final_speed <= study["rest_tolerance"] and share <= study["feedback_share"])
+    stride = max(1, sub // 4)
     return {
         "status": common.status_text(status),
         "success": bool(ok),
         "steps_per_interval": sub,
+        "feedback": {"kp": kp.tolist(), "kd": kd.tolist(), "max_torque": fb.tolist(), "max_share": share},
         "final_state": {"q": final[:n].tolist(), "qd": final[n:].tolist()},
         "final_speed": final_speed,
         "target_errors": target_err,
         "max_constraint_violation": max(max(target_err), q_excess),
         "max_velocity_excess": v_excess,
         "max_state_deviation": dev,
-        "t": ts[::max(1, sub // 4)].tolist(),
-        "q": reached[::max(1, sub // 4), :n].tolist(),
-        "tool_position": tool[::max(1, sub // 4)].tolist(),
+        "t": ts[::stride].tolist(),
+        "q": reached[::stride, :n].tolist(),
+        "tool_position": tool[::stride].tolist(),
     }
 
 
 def read_study(t, root, metadata: dict) -> dict:
     """Validate a ``via_points`` [[ocp]] table (keys in docs/ocp.md)."""
     t.check_keys(["name", "type", "targets", "objective", "duration", "torque_weight", "knots", "substeps",
-                  "tolerance", "rest_tolerance", "max_iter"])
+                  "tolerance", "rest_tolerance", "max_iter", "feedback_bandwidth", "feedback_share"])
     dyn = metadata.get("dynamics")
     if not dyn:
         raise t.error("type", "a model with a [dynamics] section for a via_points study", "no [dynamics]")
@@ -255,6 +275,8 @@ def read_study(t, root, metadata: dict) -> dict:
         "tolerance": t.float("tolerance", default=0.5, positive=True),
         "rest_tolerance": t.float("rest_tolerance", default=0.05, positive=True),
         "max_iter": t.int("max_iter", default=500, minimum=1),
+        "feedback_bandwidth": t.float("feedback_bandwidth", default=20.0, positive=True),
+        "feedback_share": t.float("feedback_share", default=0.05, positive=True),
         "velocity_limit": dyn["velocity_limit"], "torque_limit": dyn["torque_limit"],
     }
     if objective == "torque":

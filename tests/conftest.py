@@ -29,3 +29,7 @@ def run_json(*args, check=0):
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: longer than about 20 s (OCP studies, IPOPT)")

@@ -17,6 +17,8 @@ STUDIES = [
                                                    "--position", "21.1736,-57.2067,276.4353"]),
     ("Toz 2017 arm: LM full-pose IK of a pose off the targets", ["ik", "toz2017_offset_wrist", "--pose",
                                                                  "0,0,1,150,0,1,0,-60,-1,0,0,250,0,0,0,1"]),
+    ("Toz 2017 arm: minimum-time motion through P1..P5 (OCP, re-simulated)",
+     ["ocp", "toz2017_offset_wrist", "--out", "{out}"]),
     ("Xu 2001 truss: every inverse-kinematics solution of the paper's pose",
      ["vgt", "xu2001_triple_octahedron", "--out", "{out}"]),
     ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinching", "yoshida2010_pinching", "--duration", "5",

@@ -86,7 +86,7 @@ def main(argv=None):
     setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     r = serial.solve(m, study, args.knots, functions=fns, ipopt={"hessian_approximation": "limited-memory",
-                                                                 "max_iter": 3000})
+                                                                 "max_iter": 1000})
     rows.append(("lambdified NumPy + finite differences, L-BFGS", r, time.perf_counter() - t0))
     print(f"{MODEL} / {study['name']}: IPOPT on the via-point OCP "
           f"({r['kkt']['variables']} variables, {r['kkt']['constraints']} constraints)")

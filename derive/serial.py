@@ -22,6 +22,7 @@ import math
 
 import sympy as sp
 
+from . import serial_dynamics
 from .dh import LINKS
 from .model import Model, exact
 from .kinds import header
@@ -29,7 +30,7 @@ from .spec import Function, Input, Output, Spec
 
 JOINT_TYPES = ("revolute", "prismatic")
 MAX_JOINTS = 16            # MG_SERIAL_IK_MAX_JOINTS of runtime/c/serial_ik.h
-TABLES = ("parameters", "serial", "targets", "alo")
+TABLES = ("parameters", "serial", "targets", "alo", "dynamics", "ocp")
 UNITS = {"length": "m", "angle": "rad"}
 CONVERTS_DEGREES = True    # alpha, revolute theta offsets, limits and home
 TWO_PI = 2 * math.pi
@@ -174,7 +175,11 @@ def derive(model: Model) -> Spec:
                  "rows 3-5 angular velocity, columns q1..qn.",
                  (q_in,), (J_out,)),
     ]
+    functions += serial_dynamics.pose_functions(q_in, pose, length)
+    dyn_functions, dyn_meta = serial_dynamics.derive(model, convention, joints, base, q)
+    functions += dyn_functions
     meta = {
+        **dyn_meta,
         "n_joints": n,
         "convention": convention,
         "joint_types": [j["type"] for j in joints],

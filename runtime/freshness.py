@@ -108,7 +108,7 @@ def identify(path: Path) -> Identity | None:
 
 # Top-level tables that do not determine generated code: the sweep studies ([[sweeps]], runtime/sweep) are read
 # at run time, so declaring or editing one leaves the model's generated code current.
-NOT_DERIVED = ("sweeps",)
+NOT_DERIVED = ("sweeps", "ocp")   # study declarations, read at run time: not part of the generated code
 
 
 def content_hash(path: Path, data: dict, kind: str) -> str:

@@ -22,6 +22,8 @@ STUDIES = [
       "--plot", "{out}/toz2017_offset_wrist_ik_all.png"]),
     ("Toz 2017 arm: real-solution counts over 1000 random reachable poses",
      ["ik", "toz2017_offset_wrist", "--all", "--random", "1000", "--plot", "{out}/toz2017_offset_wrist_ik_counts.png"]),
+    ("Toz 2017 arm: minimum-time motion through P1..P5 (OCP, re-simulated)",
+     ["ocp", "toz2017_offset_wrist", "--out", "{out}"]),
     ("Xu 2001 truss: every inverse-kinematics solution of the paper's pose",
      ["vgt", "xu2001_triple_octahedron", "--out", "{out}"]),
     ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinching", "yoshida2010_pinching", "--duration", "5",

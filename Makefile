@@ -28,7 +28,8 @@ setup: $(STAMP)
 $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --disable-pip-version-check -r requirements.lock
-	$(VPY) -m pip install -q --disable-pip-version-check -r requirements-test.lock
+	$(VPY) -m pip install -q --disable-pip-version-check -r requirements-test.lock -c requirements.lock || \
+		echo "setup: the test-only peers (requirements-test.lock: Pinocchio) did not install; their tests skip"
 	$(VPY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
 	@touch $@
 

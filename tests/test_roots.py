@@ -71,6 +71,12 @@ def test_bad_arguments():
     assert lib.mg_roots_poly(3, _d(np.array([1, np.nan, 0, 1.0])), _d(r), 50, 1e-14, ffi.NULL, rep) == lib.MG_E_INPUT
     assert lib.mg_roots_poly(3, ffi.NULL, _d(r), 50, 1e-14, ffi.NULL, rep) == lib.MG_E_ARGUMENT
     assert lib.mg_roots_poly(3, _d(np.ones(4)), _d(r), 0, 1e-14, ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    # sizes and iteration counts are bounded (a call can never run unboundedly long)
+    big = np.ones(lib.MG_ROOTS_MAX_N + 2)
+    rbig = np.zeros(2 * (lib.MG_ROOTS_MAX_N + 1))
+    assert lib.mg_roots_poly(lib.MG_ROOTS_MAX_N + 1, _d(big), _d(rbig), 50, 1e-14, ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    assert lib.mg_roots_poly(3, _d(np.ones(4)), _d(r), lib.MG_ROOTS_MAX_ITER + 1, 1e-14, ffi.NULL, rep) == \
+        lib.MG_E_ARGUMENT
     assert lib.mg_roots_poly(3, _d(np.ones(4)), _d(r), 10, 0.0, ffi.NULL, rep) == lib.MG_E_ARGUMENT
     assert lib.mg_roots_start_circle(4, 0.0, 0.0, -1.0, _d(r)) == lib.MG_E_ARGUMENT
     assert lib.mg_roots_start_circle(4, 0.0, np.inf, 1.0, _d(r)) == lib.MG_E_INPUT

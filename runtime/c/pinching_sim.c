@@ -278,8 +278,10 @@ int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, doubl
     int st = eval_rhs(m, z, k[0], lam, obs);
     rep->evaluations = 1;
     if (st == MG_OK) record(m, &tr, rep, 0.0, z, lam, obs, 1);
+    long attempts = 0;
     while (st == MG_OK && t < t_end) {
         if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
+        if (++attempts > MG_PINCHING_MAX_STEPS) { st = MG_E_NOT_CONVERGED; break; }   /* a hard bound on the work */
         const double dt = fmin(h, t_end - t);
         int s2 = MG_OK;
         for (int i = 0; i < nz; ++i) y[i] = z[i] + dt * A21 * k[0][i];

@@ -78,7 +78,8 @@ int mg_pinching_rk4(const mg_pinching_model *m, double *z, double t_end, double 
                  double *samples, int capacity, mg_pinching_report *report);
 
 /* Adaptive Dormand-Prince 5(4) with error per component atol + rtol |z|; first step h0.  A sample row is
- * written after the first accepted step at or after each multiple of sample_dt. */
+ * written after the first accepted step at or after each multiple of sample_dt.  At most MG_PINCHING_MAX_STEPS steps
+ * (accepted or rejected), then MG_E_NOT_CONVERGED. */
 int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, double rtol, double atol, double h0,
                    double sample_dt, double *samples, int capacity, mg_pinching_report *report);
 

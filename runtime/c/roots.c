@@ -28,7 +28,8 @@ int mg_roots_aberth(int n, mg_logderiv_fn g, void *ctx, double *roots, int max_i
                     int *converged_mask, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
-    if (n < 1 || !g || !roots || max_iter < 1 || !(tol > 0.0) || !isfinite(tol)) {
+    if (n < 1 || n > MG_ROOTS_MAX_N || !g || !roots || max_iter < 1 || max_iter > MG_ROOTS_MAX_ITER ||
+        !(tol > 0.0) || !isfinite(tol)) {
         if (rep)
             *rep = r;
         return MG_E_ARGUMENT;
@@ -207,7 +208,8 @@ static int poly_solve(int deg, const double *c, int cplx, double *roots, int max
                       int *converged_mask, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
-    if (deg < 1 || !c || !roots || max_iter < 1 || !(tol > 0.0) || !isfinite(tol)) {
+    if (deg < 1 || deg > MG_ROOTS_MAX_N || !c || !roots || max_iter < 1 || max_iter > MG_ROOTS_MAX_ITER ||
+        !(tol > 0.0) || !isfinite(tol)) {
         if (rep)
             *rep = r;
         return MG_E_ARGUMENT;

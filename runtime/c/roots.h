@@ -22,6 +22,8 @@
 #include "mg_status.h"
 
 /* cdef-begin */
+/* Bounds of every entry point (beyond them: MG_E_ARGUMENT), so no call can run unboundedly long. */
+enum { MG_ROOTS_MAX_N = 4096, MG_ROOTS_MAX_ITER = 100000 };
 /* g(x) = f'(x)/f(x) at x = re + i im, written to *g_re, *g_im (neither NULL).  Return 0 when g was written,
  * 1 when f(x) == 0 exactly (x is a zero: the root stops there), anything else when f cannot be evaluated at
  * x (the root keeps its value for this sweep; counted in mg_roots_report.failures).  ctx: the caller's data,

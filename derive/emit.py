@@ -343,7 +343,9 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
 def _c_body(k: Kernel, precision: str = "double") -> dict:
     printer = _CPrinter({s: f"{arg}[{idx}]" for s, (arg, idx, _, _) in k.input_names.items()}, precision)
     return {
-        "temps": [(str(s), printer.doprint(e)) for s, e in k.temps],
+        # a CSE temporary that is a condition (of a Piecewise) is an int in C, not a floating-point value
+        "temps": [(str(s), printer.doprint(e), "int" if isinstance(e, sp.logic.boolalg.Boolean) else None)
+                  for s, e in k.temps],
         "outputs": [{"name": a.name, "size": a.size,
                      "values": [printer.doprint(e) for e in vals]} for a, vals in zip(k.outputs, k.results)],
     }

@@ -28,6 +28,10 @@ def run(args) -> int:
         raise UsageError(f"--knots: expected an integer in 2..400, got {args.knots}")
     try:
         result, m, study = run_study(args.model, args.study, args.knots)
+    except Exception as e:   # a study declaration the model file gets wrong: one located line, exit 2
+        if type(e).__name__ != "ModelError":
+            raise
+        raise UsageError(str(e)) from None
     except StudyFailed as e:
         result = {"study": args.study, "model": args.model, "status": "failed", "success": False, "error": str(e)}
         if args.json:

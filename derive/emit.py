@@ -340,11 +340,15 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
         output_bound=bound, input_names=names)
 
 
+# conditions (not Symbol, which SymPy also counts as a Boolean)
+_CONDITIONS = (sp.core.relational.Relational, sp.logic.boolalg.BooleanFunction, sp.logic.boolalg.BooleanAtom)
+
+
 def _c_body(k: Kernel, precision: str = "double") -> dict:
     printer = _CPrinter({s: f"{arg}[{idx}]" for s, (arg, idx, _, _) in k.input_names.items()}, precision)
     return {
         # a CSE temporary that is a condition (of a Piecewise) is an int in C, not a floating-point value
-        "temps": [(str(s), printer.doprint(e), "int" if isinstance(e, sp.logic.boolalg.Boolean) else None)
+        "temps": [(str(s), printer.doprint(e), "int" if isinstance(e, _CONDITIONS) else None)
                   for s, e in k.temps],
         "outputs": [{"name": a.name, "size": a.size,
                      "values": [printer.doprint(e) for e in vals]} for a, vals in zip(k.outputs, k.results)],

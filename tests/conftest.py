@@ -69,7 +69,3 @@ def spec_of(path: str | Path):
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
-
-
-def pytest_configure(config):
-    config.addinivalue_line("markers", "slow: longer than about 20 s (OCP studies, IPOPT)")

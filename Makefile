@@ -15,11 +15,15 @@ CC     ?= gcc
 CFLAGS ?= $(shell cat runtime/cflags.txt)
 SOFLAGS := -fPIC -shared
 MODELS := $(wildcard models/*.toml)
+# the test zoo's models with committed generated code (tests/generated/, the folder beside tests/models/); the
+# general 6R chains there take tens of minutes to derive and are left to `make test-long`
+ZOO    := $(addprefix tests/models/,ik_test_arm7.toml ik_test_planar2.toml ik_test_rrp.toml ik_test_snake16.toml \
+            rp_arm.toml spiral_pinching.toml vgt_generic_check.toml)
 RUNTIME_C := $(wildcard runtime/c/*.c)
 RUNTIME_H := $(wildcard runtime/c/*.h)
 STAMP  := $(VENV)/.installed
 NAMES   = $(notdir $(wildcard generated/*))
-PYTEST_ARGS ?= -n 2 --dist loadfile
+PYTEST_ARGS ?= -n 2 --dist loadgroup
 
 .PHONY: all setup models libs regen check-generated fresh demo test test-long bench clean
 all: build/libmechgen_runtime.so models
@@ -35,7 +39,7 @@ $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 
 # derive what is stale by content, then compile each model's generated C (a sub-make sees new folders)
 models: | $(STAMP)
-	@$(VPY) -m derive --stale $(MODELS)
+	@$(VPY) -m derive --stale $(MODELS) $(ZOO)
 	@$(MAKE) --no-print-directory libs
 
 define model_lib
@@ -51,14 +55,14 @@ build/libmechgen_runtime.so: $(RUNTIME_C) $(RUNTIME_H) runtime/cflags.txt
 	$(CC) $(CFLAGS) $(SOFLAGS) -o $@ $(RUNTIME_C) -lm
 
 regen: | $(STAMP)
-	$(VPY) -m derive $(MODELS)
+	$(VPY) -m derive $(MODELS) $(ZOO)
 
 check-generated: | $(STAMP)
-	$(VPY) -m derive --check $(MODELS)
+	$(VPY) -m derive --check $(MODELS) $(ZOO)
 
 # fast staleness check by content hash and per-file digests (check-generated is the full proof)
 fresh: | $(STAMP)
-	@$(VPY) -m derive --fresh $(MODELS)
+	@$(VPY) -m derive --fresh $(MODELS) $(ZOO)
 
 demo: all
 	$(VENV)/bin/mechgen demo --out out
@@ -68,7 +72,7 @@ test: fresh
 	@$(MAKE) --no-print-directory all
 	$(VPY) -m pytest -q $(PYTEST_ARGS)
 
-# the tests whose models take tens of minutes to derive (left out of make test)
+# the tests that need a derivation no other test needs (general 6R chains: tens of minutes; left out of make test)
 test-long: all
 	$(VPY) -m pytest -q -m long_derivation
 

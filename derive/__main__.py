@@ -1,7 +1,8 @@
 """``python -m derive``: derive and generate models.
 
     python -m derive                      # every models/*.toml into generated/<model>/
-    python -m derive models/x.toml        # one model
+    python -m derive models/x.toml        # one model (a file in any models/ folder goes to the generated/
+                                          # folder beside it: tests/models/x.toml -> tests/generated/x/)
     python -m derive --stale              # only the models whose content hash differs from generated/ (make)
     python -m derive --fresh              # fail unless generated/ is current by content hash (fast; make test)
     python -m derive --out DIR ...        # into DIR/<model>/ instead
@@ -19,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from runtime.freshness import current, identify
+from runtime.freshness import committed_root, current, identify
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -37,6 +38,11 @@ def generate(path: Path, out: Path) -> tuple[str, list[str], float]:
     spec = derive_file(path)
     written = emit.write(spec, out / spec.model)
     return spec.model, written, time.perf_counter() - t0
+
+
+def out_for(path: Path, out: Path | None) -> Path:
+    """``--out`` when given, else the model's committed generated/ folder (generated/ for any other file)."""
+    return out or committed_root(path) or ROOT / "generated"
 
 
 def is_current(path: Path, out: Path) -> bool:
@@ -63,12 +69,13 @@ def _diff(a: Path, b: Path) -> list[str]:
     return lines
 
 
-def _check(models: list[Path], out: Path) -> int:
+def _check(models: list[Path], out: Path | None) -> int:
     stale = []
     with tempfile.TemporaryDirectory() as tmp:
         for p in models:
             name, _, secs = generate(p, Path(tmp))
-            d = _diff(out / name, Path(tmp) / name) if (out / name).is_dir() else [f"missing: {out / name}"]
+            dest = out_for(p, out) / name
+            d = _diff(dest, Path(tmp) / name) if dest.is_dir() else [f"missing: {dest}"]
             print(f"[check] {name}: {'stale' if d else 'up to date'} ({secs:.1f} s)", flush=True)
             if d:
                 stale.append(name)
@@ -79,8 +86,8 @@ def _check(models: list[Path], out: Path) -> int:
     return 0
 
 
-def _fresh(models: list[Path], out: Path) -> int:
-    stale = [p for p in models if not is_current(p, out)]
+def _fresh(models: list[Path], out: Path | None) -> int:
+    stale = [p for p in models if not is_current(p, out_for(p, out))]
     for p in stale:
         print(f"stale: {p.relative_to(ROOT) if p.is_relative_to(ROOT) else p} (its content hash differs from "
               f"generated/, or a generated file was edited)")
@@ -95,7 +102,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("models", nargs="*", type=Path)
-    ap.add_argument("--out", type=Path, default=ROOT / "generated")
+    ap.add_argument("--out", type=Path, help="write into OUT/<model>/ (default: the generated/ folder beside the "
+                    "model's models/ folder)")
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--check", action="store_true", help="regenerate into a temporary folder and diff")
     mode.add_argument("--fresh", action="store_true", help="fail unless generated/ is current by content hash")
@@ -107,12 +115,12 @@ def main(argv=None) -> int:
             return _fresh(models, args.out)
         if args.check:
             return _check(models, args.out)
-        todo = [p for p in models if not (args.stale and is_current(p, args.out))]
+        todo = [p for p in models if not (args.stale and is_current(p, out_for(p, args.out)))]
         if args.stale and not todo:
             print(f"generated/ is current for all {len(models)} model(s): nothing to derive", flush=True)
         for i, p in enumerate(todo, 1):
             print(f"[{i}/{len(todo)}] deriving {p.name} ...", end=" ", flush=True)
-            name, written, secs = generate(p, args.out)
+            name, written, secs = generate(p, out_for(p, args.out))
             print(f"{name}: {len(written)} file(s) rewritten in {secs:.1f} s", flush=True)
         return 0
     except KeyboardInterrupt:

@@ -266,7 +266,21 @@ class System:
 
 
 def _simplify_matrix(m: sp.Matrix) -> sp.Matrix:
-    return m.applyfunc(lambda e: sp.trigsimp(sp.expand(e)) if e != 0 else e)
+    return m.applyfunc(_trigsimp_by_coefficient)
+
+
+def _trigsimp_by_coefficient(e: sp.Expr) -> sp.Expr:
+    """trigsimp of the expanded entry, one monomial of the parameters (masses, lengths) at a time: the
+    trigonometric sum multiplying each monomial is small, where trigsimp of the whole entry spends tens of
+    seconds factoring polynomials in all the parameters."""
+    if e == 0:
+        return e
+    groups: dict[sp.Expr, list[sp.Expr]] = {}
+    for term in sp.Add.make_args(sp.expand(e)):
+        factors = sp.Mul.make_args(term)
+        inner = [f for f in factors if f.is_Number or f.has(sp.sin, sp.cos)]
+        groups.setdefault(sp.Mul(*[f for f in factors if f not in inner]), []).append(sp.Mul(*inner))
+    return sp.Add(*[k * sp.trigsimp(sp.Add(*v)) for k, v in groups.items()])
 
 
 def derive(model: Model) -> Spec:

@@ -122,6 +122,8 @@ def read_chain(model: Model):
 def derive(model: Model) -> Spec:
     convention, joints, base, tool, home = read_chain(model)
     n = len(joints)
+    # everything the model file says is read and validated before any derivation starts
+    targets, alo, dynamics = _targets(model), _alo(model), serial_dynamics.read(model, n)
     link = LINKS[convention]
     q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
     length = model.units(UNITS)["length"]
@@ -176,7 +178,7 @@ def derive(model: Model) -> Spec:
                  (q_in,), (J_out,)),
     ]
     functions += serial_dynamics.pose_functions(q_in, pose, length)
-    dyn_functions, dyn_meta = serial_dynamics.derive(model, convention, joints, base, q)
+    dyn_functions, dyn_meta = serial_dynamics.derive(dynamics, convention, joints, base, q)
     functions += dyn_functions
     meta = {
         **dyn_meta,
@@ -185,8 +187,8 @@ def derive(model: Model) -> Spec:
         "joint_types": [j["type"] for j in joints],
         "limits": [j["limits"] for j in joints],
         "home": home,
-        "targets": _targets(model),
-        "alo": _alo(model),
+        "targets": targets,
+        "alo": alo,
     }
     if n == 6 and kinds == {"revolute"}:   # every IK solution: derive/serial_ik6r.py
         from .serial_ik6r import derive_functions

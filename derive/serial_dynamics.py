@@ -177,15 +177,25 @@ def p_default(links: list[dict]) -> list[float]:
     return out + list(links[0]["gravity"])
 
 
-def derive(model: Model, convention: str, joints: list[dict], base: sp.Matrix, q: sp.Matrix):
-    """Dynamics functions and manifest metadata of a serial model ([], {} without a [dynamics] section)."""
-    n = len(joints)
+def read(model: Model, n: int) -> tuple[list[dict], str] | None:
+    """The [dynamics] links and the model's length unit, validated (None without a [dynamics] section)."""
     links = read_links(model, n)
     if links is None:
-        return [], {}
+        return None
     length = model.root.table("units", default={}).str("length", default="m")
     if length not in LENGTH_IN_M:
         raise model.error("units.length", f"one of {sorted(LENGTH_IN_M)} for a model with [dynamics]", length)
+    return links, length
+
+
+def derive(dynamics: tuple[list[dict], str] | None, convention: str, joints: list[dict], base: sp.Matrix,
+           q: sp.Matrix):
+    """Dynamics functions and manifest metadata of a serial model ([], {} without a [dynamics] section);
+    ``dynamics`` is what ``read`` returned."""
+    n = len(joints)
+    if dynamics is None:
+        return [], {}
+    links, length = dynamics
     scale = LENGTH_IN_M[length]
     qd = sp.Matrix(sp.symbols(f"qd1:{n + 1}", real=True))
     qdd = sp.Matrix(sp.symbols(f"qdd1:{n + 1}", real=True))

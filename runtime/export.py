@@ -5,18 +5,22 @@ robot's constants as C, a CMake project (installable library, package config), a
 file, an example controller and a README. No Python is needed to build or run it; the headers carry no cffi
 markers and every one is wrapped in ``extern "C"``.
 
-Single precision (``precision="float"``) re-emits the model's C with float arrays, f-suffixed constants and the
-float functions (derive/emit.py, ``render_c``), and builds the serial IK on ``mg_real = float``
-(runtime/c/mg_real.h); the committed double files in generated/ are not touched.
+Single precision (``precision="float"``) takes the model's float pair from generated/ (``<model>_float.c/.h``:
+float arrays, f-suffixed constants, the float functions; emitted with the double pair by derive/emit.py, so an
+export needs no SymPy) and builds the serial IK on ``mg_real = float`` (runtime/c/mg_real.h).
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import re
 import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+
+from .build import BUILD
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNTIME_C = ROOT / "runtime" / "c"
@@ -130,25 +134,53 @@ def _template(name: str, **subs) -> str:
     return text
 
 
-def _stack_usage(files: dict[str, str], cc: str | None, flags: list[str]) -> list[tuple[str, int, str]] | None:
-    """(function, bytes, qualifier) of every function, from the compiler's -fstack-usage; None without gcc."""
+def _stack_usage(files: dict[str, str], cc: str | None, opts: tuple[str, ...]):
+    """{opt: [(function, bytes, qualifier), ...]} from the compiler's -fstack-usage (None for an opt whose build
+    failed; None for all without gcc). The compilations run side by side (the -O2 build of the unrolled IK takes
+    seconds); the answer is kept in build/export/, keyed by the compiler, the flags and every file's bytes."""
     if not cc:
-        return None
+        return {opt: None for opt in opts}
+    key = hashlib.sha256(json.dumps([cc, _compiler_version(cc), opts, sorted(files.items())]).encode()).hexdigest()
+    cached = BUILD / "export" / f"stack-{key[:32]}.json"
+    try:
+        return {opt: None if rows is None else [tuple(r) for r in rows]
+                for opt, rows in json.loads(cached.read_text()).items()}
+    except (OSError, ValueError, AttributeError, TypeError):
+        pass
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         for n, text in files.items():
             (d / n).write_text(text)
-        rows = []
-        for c in sorted(p for p in d.glob("*.c") if p.name != "example.c"):
-            res = subprocess.run([cc, "-std=c99", *flags, "-fstack-usage", "-c", c.name, "-o", c.stem + ".o"],
-                                 cwd=d, capture_output=True, text=True)
-            if res.returncode:
-                return None
-            su = d / (c.stem + ".su")
-            for line in su.read_text().splitlines():
-                loc, size, kind = line.rsplit("\t", 2)
-                rows.append((loc.rsplit(":", 1)[-1], int(size), kind))
-        return rows
+        sources = sorted(p.name for p in d.glob("*.c") if p.name != "example.c")
+        jobs = [(opt, c) for opt in opts for c in sources]
+        width = max(1, os.cpu_count() or 1)
+        done: dict[tuple[str, str], int] = {}
+        for k in range(0, len(jobs), width):
+            batch = [(job, subprocess.Popen([cc, "-std=c99", job[0], "-fstack-usage", "-c", job[1], "-o",
+                                             f"{job[0][1:]}_{job[1][:-2]}.o"], cwd=d, stdout=subprocess.DEVNULL,
+                                            stderr=subprocess.DEVNULL)) for job in jobs[k:k + width]]
+            done.update((job, proc.wait()) for job, proc in batch)
+        out = {}
+        for opt in opts:
+            if any(done[(opt, c)] for c in sources):
+                out[opt] = None
+                continue
+            rows = []
+            for c in sources:
+                for line in (d / f"{opt[1:]}_{c[:-2]}.su").read_text().splitlines():
+                    loc, size, kind = line.rsplit("\t", 2)
+                    rows.append((loc.rsplit(":", 1)[-1], int(size), kind))
+            out[opt] = rows
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    tmp_file = cached.with_suffix(f".tmp{os.getpid()}")
+    tmp_file.write_text(json.dumps(out))
+    tmp_file.replace(cached)
+    return out
+
+
+def _compiler_version(cc: str) -> str:
+    res = subprocess.run([cc, "--version"], capture_output=True, text=True)
+    return res.stdout.splitlines()[0] if res.returncode == 0 and res.stdout else ""
 
 
 def _stack_table(rows, files) -> str:
@@ -169,7 +201,7 @@ def _stack_table(rows, files) -> str:
 def export(model: str, out: Path, precision: str = "double") -> dict:
     """Write the package of ``model`` into ``out`` (created; files already there are overwritten). Returns a
     summary: model, kind, precision, files."""
-    from .loader import load, resolve
+    from .loader import load
 
     if precision not in ("double", "float"):
         raise ExportError(f"--precision: expected double or float, got {precision!r}")
@@ -181,16 +213,14 @@ def export(model: str, out: Path, precision: str = "double") -> dict:
         raise ExportError(f"{name}: single precision is available for serial models only (the {kind} solvers "
                           "are double)")
     files: dict[str, str] = {}
-    if precision == "double":
-        for ext in ("c", "h"):
-            files[f"{name}.{ext}"] = (Path(m.directory) / f"{name}.{ext}").read_text()
-    else:
-        try:
-            from derive import emit
-            from derive.__main__ import derive_file
-        except ImportError as e:   # the runtime installs without SymPy; float generation needs derive
-            raise ExportError(f"--precision float re-emits the model's C and needs the derive package ({e.name})")
-        files.update(emit.render_c(derive_file(resolve(model)), "float"))
+    # generated/ holds the float pair as <name>_float.c/.h (derive/emit.py); the package names it <name>.c/.h
+    stem = name if precision == "double" else f"{name}_float"
+    for ext in ("c", "h"):
+        path = Path(m.directory) / f"{stem}.{ext}"
+        if not path.is_file():
+            raise ExportError(f"{name}: {path.name} is missing from {m.directory} (regenerate: make regen)")
+        files[f"{name}.{ext}"] = path.read_text()
+    files[f"{name}.c"] = files[f"{name}.c"].replace(f'#include "{stem}.h"', f'#include "{name}.h"', 1)
     files[f"{name}.h"] = strip_cdef(files[f"{name}.h"])
     for stem in RUNTIME_FILES[kind]:
         for ext in ("h", "c"):
@@ -214,8 +244,7 @@ def export(model: str, out: Path, precision: str = "double") -> dict:
     files[f"{name}.pc.in"] = _template("package.pc.in", **subs)
     files[f"{name}Config.cmake.in"] = _template("Config.cmake.in", **subs)
     cc = shutil.which("gcc")
-    stack = {opt: _stack_usage({k: v for k, v in files.items() if k.endswith((".c", ".h"))}, cc, [opt])
-             for opt in ("-O2", "-Os")}
+    stack = _stack_usage({k: v for k, v in files.items() if k.endswith((".c", ".h"))}, cc, ("-O2", "-Os"))
     subs.update(STACK_O2=_stack_table(stack["-O2"], files), STACK_OS=_stack_table(stack["-Os"], files))
     files["README.md"] = _template(f"README_{kind}.md", **subs) if (TEMPLATE_DIR / f"README_{kind}.md").exists() \
         else _template("README_serial.md", **subs)

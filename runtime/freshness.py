@@ -146,3 +146,11 @@ def current(directory: Path, name: str, digest: str) -> bool:
         return file_digests(directory, files) == files
     except OSError:
         return False
+
+
+def committed_root(path: Path) -> Path | None:
+    """Where the committed generated code of a model file lives: a file in a folder named ``models`` has it in
+    the ``generated`` folder beside that one (models/ -> generated/, tests/models/ -> tests/generated/). Any
+    other model file has none; the loader derives it on demand into the build cache."""
+    path = Path(path).resolve()
+    return path.parent.parent / "generated" if path.parent.name == "models" else None

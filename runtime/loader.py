@@ -6,9 +6,10 @@
     ptr = m.fnptr("fk_pose")      # the C function, to hand to runtime C solvers
     f = m.casadi("fk_pose")       # the same function as a casadi.Function over SX
 
-A model named in ``models/`` uses ``generated/<name>/`` when that code is current
-(its manifest's model hash matches the file); any other model file, or an edited
-one, is derived, generated and compiled on demand into ``build/generated/``.
+A model file in a ``models/`` folder uses the committed ``generated/<name>/`` beside that folder when that
+code is current (its manifest's content hash matches the file): ``models/`` -> ``generated/``, the test zoo's
+``tests/models/`` -> ``tests/generated/``. Any other model file, or an edited one, is derived, generated and
+compiled on demand into ``build/generated/``.
 """
 from __future__ import annotations
 
@@ -22,9 +23,8 @@ import numpy as np
 
 from . import native
 from .build import BUILD, ROOT, compile_shared, stale
-from .freshness import Identity, current, identify
+from .freshness import Identity, committed_root, current, identify
 
-GENERATED = ROOT / "generated"
 MODELS = ROOT / "models"
 
 
@@ -78,7 +78,8 @@ def _generated_dir(model_file: Path) -> Path:
     """Where current generated code for ``model_file`` lives, deriving it first if there is none."""
     ident = identify(model_file)
     if ident is not None:
-        for d in (GENERATED / ident.name, _on_demand_dir(ident)):
+        committed = committed_root(model_file)
+        for d in ([committed / ident.name] if committed else []) + [_on_demand_dir(ident)]:
             if current(d, ident.name, ident.digest):
                 return d
     # derive is only imported when code must be generated
@@ -224,7 +225,8 @@ def load(model: str | Path) -> Model:
         return _cache[directory]
     manifest = json.loads((directory / f"{directory.name}.json").read_text())
     name = manifest["model"]
-    lib_path = BUILD / f"{name}/lib{name}.so" if directory.parent == GENERATED else directory.parent / f"lib{name}.so"
+    # committed code compiles into build/<name>/ (as the Makefile does); on-demand code beside its folder
+    lib_path = directory.parent / f"lib{name}.so" if directory.is_relative_to(BUILD) else BUILD / f"{name}/lib{name}.so"
     sources = [directory / f"{name}.c", directory / f"{name}.h"]
     if stale(lib_path, sources):
         compile_shared([sources[0]], lib_path)

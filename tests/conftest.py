@@ -66,6 +66,26 @@ def spec_of(path: str | Path):
     return derive(load_model(p, root=ROOT))
 
 
+@lru_cache(maxsize=None)
+def lambdified_of(path: str | Path):
+    """The pinching reference route (the spec lambdified to NumPy) of a model file, built once per test run."""
+    from runtime.pinching.reference_sympy import Lambdified
+    return Lambdified(path, spec_of(path))
+
+
+# Test files that share derived specs run in one group, so that one worker derives each spec once; every other
+# file is a group of its own (what --dist loadfile would do).
+SHARED_SPECS = {"test_pinching_codegen.py": "pinching_specs", "test_pinching_derivation.py": "pinching_specs",
+                "test_pinching_forward.py": "pinching_specs",
+                "test_serial.py": "toz_spec", "test_codegen_serial.py": "toz_spec"}
+
+
+def pytest_itemcollected(item):
+    """Marked as each item is collected: pytest-xdist reads the marks in its pytest_collection_modifyitems."""
+    name = item.path.name
+    item.add_marker(pytest.mark.xdist_group(SHARED_SPECS.get(name, name)))
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT

@@ -36,13 +36,36 @@ def _includes():
     return [f"-I{C}"] + [f"-I{GEN / m}" for m in MODELS]
 
 
+_OBJECTS: dict[tuple, Path] = {}
+
+
 def _build(cc, out: Path, main: Path, extra=()):
-    cmd = [cc, "-std=c99", "-O1", "-g", *extra, *_includes(), str(main), *map(str, _sources()), "-o", str(out),
-           "-lm"]
+    """The harness and the runtime C at -O1, the generated straight-line code at -O0 (an optimising sanitizer
+    build of it takes minutes); all under the same sanitizers. Objects are compiled once per test process and
+    flag set, and shared by the programs linked from them."""
+    flags = _compile_only(extra)
+    objects = []
+    for src in _sources():
+        opt = "-O0" if src.parent.parent == GEN else "-O1"
+        key = (cc, opt, tuple(flags), src)
+        if key not in _OBJECTS:
+            obj = out.parent / f"{len(_OBJECTS)}_{src.stem}.o"
+            _run_cc([cc, "-std=c99", opt, "-g", *flags, *_includes(), "-c", str(src), "-o", str(obj)])
+            _OBJECTS[key] = obj
+        objects.append(_OBJECTS[key])
+    _run_cc([cc, "-std=c99", "-O1", "-g", *extra, *_includes(), str(main), *map(str, objects), "-o", str(out), "-lm"])
+    return out
+
+
+def _compile_only(flags):
+    """libFuzzer's driver (its main) is linked once, with the harness: sources are compiled fuzzer-no-link."""
+    return [f.replace("-fsanitize=fuzzer,", "-fsanitize=fuzzer-no-link,") for f in flags]
+
+
+def _run_cc(cmd):
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode:
         pytest.fail(f"build failed: {' '.join(cmd)}\n{res.stderr[-4000:]}")
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -105,9 +128,14 @@ def clang(tmp_path_factory):
     return cc
 
 
+@pytest.fixture(scope="module")
+def fuzz_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("fuzz")
+
+
 @pytest.mark.parametrize("target", FUZZ_TARGETS)
-def test_fuzz_briefly(clang, target, tmp_path):
-    exe = _build(clang, tmp_path / target, ROOT / "tests" / "c" / f"{target}.c",
+def test_fuzz_briefly(clang, target, fuzz_dir, tmp_path):
+    exe = _build(clang, fuzz_dir / target, ROOT / "tests" / "c" / f"{target}.c",
                  ["-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all"])
     corpus = tmp_path / "corpus"
     corpus.mkdir()

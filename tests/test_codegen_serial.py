@@ -7,10 +7,8 @@ import pytest
 import sympy as sp
 
 import runtime
-from derive.kinds import module_for
-from derive.model import load_model
 
-from conftest import ROOT
+from conftest import ROOT, spec_of
 
 N_POINTS = 200
 
@@ -28,8 +26,7 @@ def assert_close_rel(got, ref, rtol=1e-12):
 
 @pytest.mark.parametrize("name", ["toz2017_offset_wrist", "puma560"])
 def test_c_sympy_casadi_agree(name):
-    model = load_model(ROOT / f"models/{name}.toml", root=ROOT)
-    spec = module_for(model).derive(model)
+    spec = spec_of(ROOT / f"models/{name}.toml")
     m = runtime.load(name)
     ca_mod = casadi_module(name)
     rng = np.random.default_rng(12)

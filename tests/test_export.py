@@ -6,12 +6,13 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import run_cli as mechgen
+from conftest import ROOT, run_cli as mechgen
 from runtime.export import export
 
 MODEL = "toz2017_offset_wrist"
@@ -51,6 +52,20 @@ def test_cli_writes_the_package(tmp_path):
     assert "alo.c" not in names and "linalg.c" not in names          # only the solvers the IK needs
     bad = mechgen("export", "xu2001_triple_octahedron", "--out", tmp_path / "v", "--precision", "float")
     assert bad.returncode == 2 and "serial models only" in bad.stderr
+
+
+def test_float_export_needs_neither_sympy_nor_derive(tmp_path):
+    """The float pair is committed in generated/ (<model>_float.c/.h): a firmware engineer exports it with the
+    runtime alone; the package's .c includes the package's header name."""
+    code = ("import sys; sys.modules['sympy'] = None; sys.modules['derive'] = None\n"
+            "from runtime.export import export\n"
+            f"export({MODEL!r}, {str(tmp_path)!r}, 'float')\n")
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-3000:]
+    c = (tmp_path / f"{MODEL}.c").read_text()
+    assert f'#include "{MODEL}.h"' in c and "_float.h" not in c and "sinf(" in c
+    assert (tmp_path / f"{MODEL}.c").read_text() == (ROOT / "generated" / MODEL / f"{MODEL}_float.c").read_text() \
+        .replace(f'#include "{MODEL}_float.h"', f'#include "{MODEL}.h"')
 
 
 def test_headers_have_extern_c_and_no_cffi_markers(packages):

@@ -18,6 +18,22 @@ def test_generated_is_current_for_every_model():
         assert ident is not None and current(ROOT / "generated" / ident.name, ident.name, ident.digest), p
 
 
+def test_zoo_generated_is_current_and_loaded_without_deriving():
+    """tests/generated/ (the zoo's committed code, the folder beside tests/models/) is current, and the loader
+    takes it from there: loading a zoo model imports no SymPy."""
+    zoo_gen = sorted(p for p in (ROOT / "tests" / "generated").iterdir() if not p.name.startswith("."))
+    assert len(zoo_gen) >= 7
+    for d in zoo_gen:
+        ident = identify(ROOT / "tests" / "models" / f"{d.name}.toml")
+        assert ident is not None and current(d, ident.name, ident.digest), d
+    code = ("import sys, runtime; m = runtime.load(sys.argv[1]); print(m.directory); "
+            "assert 'sympy' not in sys.modules and 'derive' not in sys.modules")
+    res = subprocess.run([sys.executable, "-c", code, str(ROOT / "tests/models/ik_test_planar2.toml")], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == str(ROOT / "tests" / "generated" / "ik_test_planar2")
+
+
 def test_comment_and_layout_edits_do_not_change_the_hash(tmp_path):
     text = (ROOT / "models/puma560.toml").read_text()
     a = tmp_path / "puma.toml"

@@ -29,22 +29,22 @@ def derive(*args, seed="0"):
 
 
 def test_regeneration_is_byte_identical_under_other_hash_seeds(tmp_path):
-    serial = [ROOT / "models/toz2017_offset_wrist.toml", ROOT / "models/puma560.toml"]
-    for seed in ("1", "4242"):
-        res = derive("--out", tmp_path / seed, *serial, seed=seed)
+    """The Toz arm (every serial path: FK, dynamics, all-solutions IK) under a fixed other hash seed;
+    make check-generated, in CI, derives every model under yet another (Python's default seed is random per
+    process)."""
+    for name, seed in (("toz2017_offset_wrist", "4242"),):
+        res = derive("--out", tmp_path / seed, ROOT / f"models/{name}.toml", seed=seed)
         assert res.returncode == 0, res.stderr
-    for name in ("toz2017_offset_wrist", "puma560"):
         for f in sorted((GEN / name).iterdir()):
-            for seed in ("1", "4242"):
-                assert (tmp_path / seed / name / f.name).read_bytes() == f.read_bytes(), (seed, f)
+            assert (tmp_path / seed / name / f.name).read_bytes() == f.read_bytes(), (seed, f)
 
 
 def test_check_generated_reports_stale_code(tmp_path):
-    out = tmp_path / "gen"
-    shutil.copytree(GEN / "puma560", out / "puma560")
-    c = out / "puma560" / "puma560.c"
+    out, name = tmp_path / "gen", "ik_test_planar2"     # the zoo's smallest arm: its derivation takes seconds
+    shutil.copytree(ROOT / "tests/generated" / name, out / name)
+    c = out / name / f"{name}.c"
     c.write_text(c.read_text().replace("return 0;", "return 0; /* edited */", 1))
-    res = derive("--check", "--out", out, ROOT / "models/puma560.toml")
+    res = derive("--check", "--out", out, ROOT / f"tests/models/{name}.toml")
     assert res.returncode == 1
     assert "make regen" in res.stdout and "edited" in res.stdout
 
@@ -87,7 +87,8 @@ def test_generated_c_under_address_and_undefined_sanitizers(name, tmp_path):
     main = tmp_path / "main.c"
     main.write_text("\n".join(lines) + "\n")
     exe = tmp_path / "a.out"
-    subprocess.run([cc(), *STRICT, "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+    # -O0: an optimising sanitizer build of the long straight-line generated code takes minutes
+    subprocess.run([cc(), *STRICT, "-O0", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
                     f"-I{GEN / name}", str(main), str(GEN / name / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True)
     res = subprocess.run([str(exe)], capture_output=True, text=True)

@@ -19,6 +19,8 @@ from conftest import ROOT, run_cli, run_cli_process
 
 TOZ = (ROOT / "models/toz2017_offset_wrist.toml").read_text()
 PINCH = (ROOT / "models/yoshida2010_pinching.toml").read_text()
+# the smallest arm of the test zoo, where a test must derive a new file (a derivation of it takes seconds)
+PLANAR = ROOT / "tests/models/ik_test_planar2.toml"
 TITLE = 'title = "6-DOF NN-type serial arm with offset wrist (Toz 2017)"'
 D1 = 'd = "l1"'
 assert TITLE in TOZ and D1 in TOZ
@@ -120,9 +122,9 @@ def test_model_text_never_becomes_code(tmp_path):
     py = f'\\"\\"\\" + str(__import__(\'pathlib\').Path(\'{marker}\').write_text(\'py\')) + \\"\\"\\"'
     c = (f'*/ __attribute__((constructor)) static void pwn(void) {{ FILE *f = fopen(\\"{marker}\\", \\"w\\"); }}'
          ' /* #error x \\\\')
-    text = _apply(TITLE, f'title = "{py} {c}"').replace('name = "toz2017_offset_wrist"', 'name = "hostile_title"')
-    f = _variant(tmp_path, text)
-    res = run_cli("fk", f, "--q", "0.1,0.2,0.3,0.4,0.5,0.6", "--json")
+    text = _apply('title = "IK test arm: planar 2R"', f'title = "{py} {c}"', PLANAR.read_text())
+    f = _variant(tmp_path, text.replace('name = "ik_test_planar2"', 'name = "hostile_title"'))
+    res = run_cli("fk", f, "--q", "0.1,0.2", "--json")
     assert res.returncode == 0, res.stderr
     import runtime
     m = runtime.load(f)
@@ -133,7 +135,7 @@ def test_model_text_never_becomes_code(tmp_path):
     assert "#ifndef MECHGEN_HOSTILE_TITLE_H" in header[comment_end:] and "pwn" in header[:comment_end]
     exe = tmp_path / "probe"
     main = tmp_path / "main.c"
-    main.write_text('#include <stdio.h>\n#include "hostile_title.h"\nint main(void) { double q[6] = {0}, T[16];'
+    main.write_text('#include <stdio.h>\n#include "hostile_title.h"\nint main(void) { double q[2] = {0}, T[16];'
                     ' return hostile_title_fk_pose(q, T); }\n')
     subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{m.directory}", str(main),
                     str(m.directory / "hostile_title.c"), "-o", str(exe), "-lm"], check=True)
@@ -202,21 +204,21 @@ def test_help_and_current_model_do_not_import_sympy():
 
 def test_same_name_different_files_in_parallel(tmp_path):
     """Two model files with one name, run side by side: each run gets its own file's kinematics."""
-    puma = (ROOT / "models/puma560.toml").read_text()
+    planar = PLANAR.read_text()
     files = []
-    for k, a2 in enumerate((0.4318, 0.9)):
+    for k, a2 in enumerate((0.8, 1.3)):
         d = tmp_path / f"v{k}"
         d.mkdir()
-        files.append(_variant(d, puma.replace("a2 = 0.4318", f"a2 = {a2}"), "arm.toml"))
-    procs = [(a2, subprocess.Popen([sys.executable, "-m", "runtime", "fk", str(f), "--q", "0,0,0,0,0,0", "--json"],
+        files.append(_variant(d, _apply("a = 0.8", f"a = {a2}", planar), "arm.toml"))
+    procs = [(a2, subprocess.Popen([sys.executable, "-m", "runtime", "fk", str(f), "--q", "0,0", "--json"],
                                    cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-             for _ in range(2) for a2, f in zip((0.4318, 0.9), files)]
+             for _ in range(2) for a2, f in zip((0.8, 1.3), files)]
     xs = {}
     for a2, p in procs:
         out, err = p.communicate(timeout=600)
         assert p.returncode == 0, err
         xs.setdefault(a2, set()).add(round(json.loads(out)["pose"][0][3], 9))
-    assert xs == {0.4318: {round(0.4318 + 0.0203, 9)}, 0.9: {round(0.9 + 0.0203, 9)}}, xs
+    assert xs == {0.8: {round(1.0 + 0.8, 9)}, 1.3: {round(1.0 + 1.3, 9)}}, xs
 
 
 def test_mixed_generation_is_refused(tmp_path):
@@ -237,17 +239,17 @@ def test_mixed_generation_is_refused(tmp_path):
 def test_interrupted_derive_leaves_old_or_new(tmp_path):
     """SIGINT at several moments of `python -m derive`: one line, exit 130, and the folder is whole."""
     from runtime.freshness import current, identify
-    model = ROOT / "models/puma560.toml"
+    model, name = PLANAR, "ik_test_planar2"
     out = tmp_path / "gen"
     subprocess.run([sys.executable, "-m", "derive", "--out", str(out), str(model)], cwd=ROOT, check=True,
                    capture_output=True)
     ident = identify(model)
-    assert current(out / "puma560", "puma560", ident.digest)
+    assert current(out / name, name, ident.digest)
     for delay in (0.0, 0.5, 1.5):
         # a different model text each time, so that the run would rewrite the folder
-        m2 = tmp_path / "models" / "puma560.toml"
+        m2 = tmp_path / "models" / f"{name}.toml"
         m2.parent.mkdir(exist_ok=True)
-        m2.write_text(model.read_text().replace("a2 = 0.4318", f"a2 = {0.4318 + delay + 0.01}"))
+        m2.write_text(_apply("a = 0.8", f"a = {0.8 + delay + 0.01}", model.read_text()))
         p = subprocess.Popen([sys.executable, "-m", "derive", "--out", str(out), str(m2)], cwd=ROOT,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         p.stdout.read(len("[1/1] deriving"))    # the derivation has started (the interpreter is up)
@@ -258,10 +260,10 @@ def test_interrupted_derive_leaves_old_or_new(tmp_path):
         assert "Traceback" not in err, err
         if p.returncode == 130:
             assert len(err.strip().splitlines()) == 1 and "interrupted" in err
-        man = json.loads((out / "puma560" / "puma560.json").read_text())
+        man = json.loads((out / name / f"{name}.json").read_text())
         state = man["content_sha256"]
         new = identify(m2)
         assert state in (ident.digest, new.digest)
-        assert current(out / "puma560", "puma560", state)
+        assert current(out / name, name, state)
         ident = new if state == new.digest else ident
-        assert not [q for q in out.iterdir() if q.name.startswith(".puma560.new") or ".old-" in q.name]
+        assert not [q for q in out.iterdir() if q.name.startswith(f".{name}.new") or ".old-" in q.name]

@@ -294,11 +294,15 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
         f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position", f"-DJACOBIAN={name}_jacobian_geometric",
         f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian"]
     c_files = [str(root / "runtime/c" / f)
-               for f in ("serial_ik.c", "serial_alo_study.c", "alo.c", "rng.c", "mg_status.c")] + [str(src)]
+               for f in ("serial_ik.c", "serial_alo_study.c", "alo.c", "rng.c", "mg_status.c")]
     probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")],
                            input="int main(void){return 0;}", capture_output=True, text=True)
     if probe.returncode != 0:
         pytest.skip("the C compiler has no sanitizers")
+    # the generated straight-line code once, at -O0 (an optimising sanitizer build of it takes minutes)
+    gen_obj = tmp_path / f"{name}.o"
+    subprocess.run([cc, *flags, "-O0", "-c", str(src), "-o", str(gen_obj)], check=True, capture_output=True)
+    c_files.append(str(gen_obj))
     env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=0"}
     for driver in ("bench/c/ik_timing.c", "tests/c/alo_check.c"):
         subprocess.run([cc, *flags, str(root / driver), *c_files, "-o", str(tmp_path / Path(driver).stem), "-lm"],

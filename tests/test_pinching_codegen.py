@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive import pinching
-from derive.model import load_model
+from conftest import spec_of
 
 MODELS = ["yoshida2010_pinching", "disc_pinching"]
 
@@ -15,7 +14,7 @@ MODELS = ["yoshida2010_pinching", "disc_pinching"]
 @pytest.fixture(scope="module", params=MODELS)
 def setup(request, root):
     import runtime
-    spec = pinching.derive(load_model(root / "models" / f"{request.param}.toml", root=root))
+    spec = spec_of(root / "models" / f"{request.param}.toml")
     return spec, runtime.load(request.param)
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from conftest import lambdified_of
 from derive import lagrange
 from derive.pinching import S, Contour, Finger, System, rot
 
@@ -166,8 +167,7 @@ def _consistent_state(lam_model):
 
 @pytest.fixture(scope="module")
 def lam_model(root):
-    from runtime.pinching.reference_sympy import Lambdified
-    return Lambdified(root / "models" / "yoshida2010_pinching.toml")
+    return lambdified_of(root / "models" / "yoshida2010_pinching.toml")
 
 
 def test_s_update_31_corrected(lam_model, root):

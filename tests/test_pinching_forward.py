@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import lambdified_of
+
 MODELS = ["yoshida2010_pinching", "disc_pinching"]
 
 
@@ -54,7 +56,7 @@ def test_closed_loop_equals_numpy_kkt_solve_of_the_spec(setup, root):
     """Straight-line LDL^T range-space solve == numpy.linalg.solve of the dense KKT matrix from the SymPy spec."""
     from runtime.pinching import reference_sympy as ref
     m, res = setup
-    f = ref.Lambdified(root / "models" / f"{m.name}.toml")
+    f = lambdified_of(root / "models" / f"{m.name}.toml")
     p, names = _params(m, res)
     alpha, beta = p[names.index("alpha")], p[names.index("beta")]
     nq = len(m.metadata["coordinates"])

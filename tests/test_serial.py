@@ -7,10 +7,8 @@ import sympy as sp
 
 import runtime
 from derive.dh import link_modified
-from derive.kinds import module_for
-from derive.model import load_model
 
-from conftest import ROOT, zoo
+from conftest import ROOT, spec_of, zoo
 
 TOZ = ROOT / "models/toz2017_offset_wrist.toml"
 
@@ -30,8 +28,7 @@ def _paper_eq2(i, th, l):
 
 
 def test_link_transforms_match_paper_eq2():
-    model = load_model(TOZ, root=ROOT)
-    spec = module_for(model).derive(model)
+    spec = spec_of(TOZ)
     l = {i: v for i, v in enumerate([0, 200, 120, 50, 50, 50, 40])}
     for i in range(1, 7):
         f = spec.function(f"link_transform_{i}")

@@ -248,11 +248,30 @@ def test_pinching_grasp_at_the_model_gains_matches_a_direct_run(tmp_path):
                                                                          "damping_scale=1"])
     out = engine.run(plan, "yoshida2010_pinching", tmp_path, in_process=True, progress=False, plots=True)
     row = out.table.to_pylist()[0]
-    res = simulate("yoshida2010_pinching", method="dopri")
+    res = simulate("yoshida2010_pinching", method="rodas5")
     assert row["outcome"] == "settled" and row["error"] == ""
     assert row["final_theta"] == res.z[-1, res.nq - 1] and row["f1"] == res.multipliers[-1, 0]
     assert row["f_d"] == 1.0 and 0 < row["settle_time"] < 5
     assert out.summary["outcomes"]["settled"] == 1 and out.plots and out.plots[0].exists()
+
+
+def test_pinching_gain_point_is_the_run_with_those_parameters(tmp_path, monkeypatch):
+    """With RODAS the gains are entries of p: a scaled point derives nothing and equals a direct run with the
+    scaled parameters; the scaling reaches the dynamics (the end state differs from the model gains' run)."""
+    from runtime.pinching import sweep as pinching_sweep
+    from runtime.pinching.sim import simulate
+    monkeypatch.setattr(pinching_sweep, "variant_file", lambda *a: pytest.fail("a gain variant was derived"))
+    decl = declarations(PINCH)[0]
+    plan = engine.make_plan(decl, "yoshida2010_pinching", PINCH, grid=["shape=self", "f_d_scale=2",
+                                                                         "damping_scale=0.5"])
+    out = engine.run(plan, "yoshida2010_pinching", tmp_path, in_process=True, progress=False, plots=False)
+    row = out.table.to_pylist()[0]
+    p = {"f_d": 2.0, "c_1": 0.003, "c_2": 0.003, "gamma_1": 0.001, "gamma_2": 0.001}
+    res = simulate("yoshida2010_pinching", method="rodas5", params=p)
+    base = simulate("yoshida2010_pinching", method="rodas5")
+    assert row["f_d"] == 2.0 and row["damping"] == 0.003 and row["error"] == ""
+    assert row["final_theta"] == res.z[-1, res.nq - 1] and row["f1"] == res.multipliers[-1, 0]
+    assert abs(row["f1"] - base.multipliers[-1, 0]) > 0.1 * abs(base.multipliers[-1, 0])
 
 
 def test_variant_model_text_round_trips():
@@ -261,7 +280,21 @@ def test_variant_model_text_round_trips():
     assert tomllib.loads(toml_dumps(data)) == data
 
 
-@pytest.mark.slow
+def test_pinching_gain_variant_file_has_the_scaled_gains_and_its_own_name():
+    """The rk4/dopri routes bake the gains in: their variant is a model file of its own (derived when loaded)."""
+    from runtime.freshness import identify
+    from runtime.pinching.sweep import variant_file
+    f = variant_file(PINCH, (2.0, 0.5, 1.0))
+    data, base = tomllib.loads(f.read_text()), tomllib.loads(PINCH.read_text())
+    assert data["control"] == {**base["control"], "f_d": 2.0, "damping": [0.003, 0.003]}
+    assert {k: v for k, v in data.items() if k not in ("control", "name", "title", "sweeps")} == \
+        {k: v for k, v in base.items() if k not in ("control", "name", "title", "sweeps")}
+    ident = identify(f)
+    assert ident.name.startswith("yoshida2010_pinching_g") and ident.kind == "pinching"
+    assert variant_file(PINCH, (2.0, 0.5, 1.0)) == f and variant_file(PINCH, (2.0, 0.5, 2.0)) != f
+
+
+@pytest.mark.long_derivation
 def test_pinching_gain_variant_is_derived_with_scaled_gains(tmp_path):
     from runtime.loader import load
     from runtime.pinching.sweep import variant_file

@@ -20,8 +20,9 @@ ROOT = Path(__file__).resolve().parent.parent
 class Lambdified:
     """``f.name(*inputs)`` for every spec function, as NumPy arrays shaped like the spec's outputs."""
 
-    def __init__(self, model_path: str | Path):
-        self.spec = pinching.derive(load_model(model_path, root=ROOT))
+    def __init__(self, model_path: str | Path, spec=None):
+        """``spec``: the model's derived spec when the caller has it already (a derivation takes tens of s)."""
+        self.spec = spec or pinching.derive(load_model(model_path, root=ROOT))
         self.meta = self.spec.metadata
         for fn in self.spec.functions:
             args = [list(i.symbols) for i in fn.inputs]

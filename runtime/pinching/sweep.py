@@ -96,6 +96,22 @@ def variant_file(shape_file: Path, scales: tuple[float, float, float]) -> Path:
     return path
 
 
+# The RODAS methods run the parametrised closed loop (p holds the gains): a gain variant is a parameter vector.
+# The fixed-step and Dormand-Prince routes run functions with the gains baked in: a variant is a derived model.
+PARAMETRISED = ("rodas", "rodas5")
+METHODS = ("rodas5", "rodas", "dopri", "rk4")
+
+
+def gain_parameters(m, scales: tuple[float, float, float]) -> dict[str, float]:
+    """The closed loop's gain parameters of model ``m`` scaled by (f_d, damping, gamma), by name."""
+    ctl = m.metadata["control"]
+    out = {"f_d": ctl["f_d"] * scales[0]}
+    for i in range(2):
+        out[f"c_{i + 1}"] = ctl["damping"][i] * scales[1]
+        out[f"gamma_{i + 1}"] = ctl["gamma"][i] * scales[2]
+    return out
+
+
 def _shape_file(shape: str, model_ref: str) -> Path:
     from ..loader import resolve
     return Path(resolve(model_ref if shape == "self" else shape))
@@ -124,12 +140,16 @@ def grasp(model_ref: str, plan: dict, start: int, stop: int) -> dict:
         scales = (float(pts["f_d_scale"][i]), float(pts["damping_scale"][i]), float(pts["gamma_scale"][i]))
         try:
             base = _shape_file(str(pts["shape"][i]), model_ref)
-            file = base if scales == (1.0, 1.0, 1.0) else variant_file(base, scales)
-            m = load(file)
-            ctl = m.metadata["control"]
-            cols["f_d"][i], cols["damping"][i], cols["gamma"][i] = ctl["f_d"], ctl["damping"][0], ctl["gamma"][0]
+            if opts["method"] in PARAMETRISED:
+                m = load(base)
+                gains = gain_parameters(m, scales)
+            else:
+                m = load(base if scales == (1.0, 1.0, 1.0) else variant_file(base, scales))
+                gains = gain_parameters(m, (1.0, 1.0, 1.0))
+            cols["f_d"][i], cols["damping"][i], cols["gamma"][i] = gains["f_d"], gains["c_1"], gains["gamma_1"]
             duration = opts["duration"] if opts["duration"] > 0 else m.metadata["simulation"]["duration"]
-            res = simulate(m, duration, method=opts["method"], raise_on_failure=False)
+            res = simulate(m, duration, method=opts["method"], raise_on_failure=False,
+                           params=gains if opts["method"] in PARAMETRISED else None)
         except PinchError as e:
             outcome[i], error[i] = "failed", str(e)[:300]
             continue
@@ -214,8 +234,9 @@ def check_grasp(plan: dict) -> None:
     from ..freshness import identify
     from ..loader import ModelNotFound, resolve
     options = plan["options"]
-    if options["method"] not in ("rk4", "dopri"):
-        raise ValueError(f"options.method must be 'rk4' or 'dopri', got {options['method']!r}")
+    if options["method"] not in METHODS:
+        raise ValueError(f"options.method must be one of {', '.join(map(repr, METHODS))} (rk4 and dopri derive "
+                         f"a model per gain variant), got {options['method']!r}")
     if not 0 <= options["duration"] <= 3600:
         raise ValueError(f"options.duration must be in [0, 3600] s (0: the model's), got {options['duration']}")
     if not options["settle_velocity"] > 0:
@@ -241,5 +262,5 @@ STUDIES = {
         kind="pinching", type="grasp", doc="grasp outcome over object shapes and controller gains",
         sampling="grid", evaluate=grasp, summarise=summarise_grasp, plot=plot_grasp, chunk=1, unit="runs",
         axes={"shape": ("self",), "f_d_scale": (1.0,), "damping_scale": (1.0,), "gamma_scale": (1.0,)},
-        options={"duration": 0.0, "method": "dopri", "settle_velocity": 1e-3}, check=check_grasp),
+        options={"duration": 0.0, "method": "rodas5", "settle_velocity": 1e-3}, check=check_grasp),
 }

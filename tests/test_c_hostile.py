@@ -40,20 +40,19 @@ _OBJECTS: dict[tuple, Path] = {}
 
 
 def _build(cc, out: Path, main: Path, extra=()):
-    """The harness and the runtime C at -O1, the generated straight-line code at -O0 (an optimising sanitizer
-    build of it takes minutes); all under the same sanitizers. Objects are compiled once per test process and
-    flag set, and shared by the programs linked from them."""
+    """Everything at -O0 under the sanitizers (they check as much there, and an optimising sanitizer build of
+    the long straight-line generated code takes minutes). Objects are compiled once per test process and flag
+    set, and shared by the programs linked from them."""
     flags = _compile_only(extra)
     objects = []
     for src in _sources():
-        opt = "-O0" if src.parent.parent == GEN else "-O1"
-        key = (cc, opt, tuple(flags), src)
+        key = (cc, tuple(flags), src)
         if key not in _OBJECTS:
             obj = out.parent / f"{len(_OBJECTS)}_{src.stem}.o"
-            _run_cc([cc, "-std=c99", opt, "-g", *flags, *_includes(), "-c", str(src), "-o", str(obj)])
+            _run_cc([cc, "-std=c99", "-O0", "-g", *flags, *_includes(), "-c", str(src), "-o", str(obj)])
             _OBJECTS[key] = obj
         objects.append(_OBJECTS[key])
-    _run_cc([cc, "-std=c99", "-O1", "-g", *extra, *_includes(), str(main), *map(str, objects), "-o", str(out), "-lm"])
+    _run_cc([cc, "-std=c99", "-O0", "-g", *extra, *_includes(), str(main), *map(str, objects), "-o", str(out), "-lm"])
     return out
 
 

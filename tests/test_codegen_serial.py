@@ -31,7 +31,6 @@ def test_c_sympy_casadi_agree(name):
     ca_mod = casadi_module(name)
     rng = np.random.default_rng(12)
     Q = rng.uniform(-np.pi, np.pi, (N_POINTS, 6))
-    mpmath.mp.dps = 30
     for fname in ("fk_pose", "fk_position", "jacobian_geometric"):
         f = spec.function(fname)
         syms = list(f.inputs[0].symbols)
@@ -39,7 +38,8 @@ def test_c_sympy_casadi_agree(name):
         c_out = getattr(m, fname)(Q)
         ca_f = getattr(ca_mod, fname)()
         for q, c in zip(Q, c_out):
-            ref = np.array(hp(*[mpmath.mpf(float(x)) for x in q]).tolist(), dtype=float).reshape(c.shape)
+            with mpmath.workdps(30):   # not mp.dps = 30: other test files share this process's mpmath
+                ref = np.array(hp(*[mpmath.mpf(float(x)) for x in q]).tolist(), dtype=float).reshape(c.shape)
             assert_close_rel(c, ref)
             assert_close_rel(np.array(ca_f(q)).reshape(c.shape), ref)
 

@@ -29,10 +29,10 @@ def derive(*args, seed="0"):
 
 
 def test_regeneration_is_byte_identical_under_other_hash_seeds(tmp_path):
-    """The Toz arm (every serial path: FK, dynamics, all-solutions IK) under a fixed other hash seed;
+    """The UR5 (FK, dynamics, all-solutions IK, float pair; the quickest 6R to derive) under a fixed other hash seed;
     make check-generated, in CI, derives every model under yet another (Python's default seed is random per
     process)."""
-    for name, seed in (("toz2017_offset_wrist", "4242"),):
+    for name, seed in (("ur5", "4242"),):
         res = derive("--out", tmp_path / seed, ROOT / f"models/{name}.toml", seed=seed)
         assert res.returncode == 0, res.stderr
         for f in sorted((GEN / name).iterdir()):
@@ -51,8 +51,15 @@ def test_check_generated_reports_stale_code(tmp_path):
 
 @pytest.mark.parametrize("name", MODELS)
 def test_generated_c_is_strict_c99_without_state_or_allocation(name, tmp_path):
-    obj = tmp_path / f"{name}.o"
-    subprocess.run([cc(), *STRICT, "-O2", "-c", str(GEN / name / f"{name}.c"), "-o", str(obj)], check=True)
+    """The double pair, and the float pair where the kind has one. -O0: the -O2 build under the same strict
+    flags is make's and the loader's (runtime/cflags.txt), so this compile is for the symbol table."""
+    for stem in (name, f"{name}_float"):
+        if (GEN / name / f"{stem}.c").exists():
+            _check_symbols(name, GEN / name / f"{stem}.c", tmp_path / f"{stem}.o")
+
+
+def _check_symbols(name, src, obj):
+    subprocess.run([cc(), *STRICT, "-O0", "-c", str(src), "-o", str(obj)], check=True)
     syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
     defined, undefined = [], []
     for line in filter(None, syms):
@@ -61,7 +68,8 @@ def test_generated_c_is_strict_c99_without_state_or_allocation(name, tmp_path):
         (undefined if kind == "U" else defined).append((kind, sym))
     assert all(sym.startswith(name + "_") for kind, sym in defined if kind.isupper()), defined
     assert not [s for k, s in defined if k in "DdBbCG"], "mutable static data"
-    assert {s for _, s in undefined} <= LIBM, {s for _, s in undefined} - LIBM
+    libm = LIBM | {f + "f" for f in LIBM}
+    assert {s for _, s in undefined} <= libm, {s for _, s in undefined} - libm
 
 
 @pytest.mark.parametrize("name", MODELS)

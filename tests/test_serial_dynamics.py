@@ -87,7 +87,7 @@ def test_inverse_dynamics_and_mass_matrix_equal_pinocchio(name):
 
 
 # ------------------------------------------------------------------------- Lagrangian, finite differences
-mp.mp.dps = 40
+DPS = 40   # set where it is used (mp.workdps): other test files share this process's mpmath
 
 
 def _mp_link(conv, alpha, a, d, theta, derivative=False):
@@ -108,9 +108,10 @@ def lagrangian(name):
     m = runtime.load(name)
     conv, joints, B = chain(name)
     dyn = m.metadata["dynamics"]
-    s, p, n = mp.mpf(dyn["length_in_m"]), [mp.mpf(x) for x in dyn["p_default"]], len(joints)
-    rows = [tuple(mp.mpf(str(float(j[k]))) if j[k].is_Float else mp.mpf(j[k].evalf(50)) for k in
-                  ("alpha", "a", "d", "theta")) for j in joints]
+    with mp.workdps(DPS):
+        s, p, n = mp.mpf(dyn["length_in_m"]), [mp.mpf(x) for x in dyn["p_default"]], len(joints)
+        rows = [tuple(mp.mpf(str(float(j[k]))) if j[k].is_Float else mp.mpf(j[k].evalf(50)) for k in
+                      ("alpha", "a", "d", "theta")) for j in joints]
     g = mp.matrix(p[10 * n:])
     base = mp.matrix(B.tolist())
 
@@ -138,6 +139,11 @@ def lagrangian(name):
 
 def euler_lagrange_fd(L, n, q, qd, qdd):
     """tau = d/dt dL/dqd - dL/dq, every derivative a central difference at 40 digits."""
+    with mp.workdps(DPS):
+        return _euler_lagrange_fd(L, n, q, qd, qdd)
+
+
+def _euler_lagrange_fd(L, n, q, qd, qdd):
     h = mp.mpf("1e-12")
     q, qd, qdd = ([mp.mpf(float(x)) for x in v] for v in (q, qd, qdd))
 

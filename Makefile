@@ -28,13 +28,20 @@ PYTEST_ARGS ?= -n 2 --dist loadgroup
 .PHONY: all setup models libs regen check-generated fresh demo test test-long bench clean
 all: build/libmechgen_runtime.so models
 
+# uv installs the locked wheels in seconds where pip takes a minute or two; pip is the fallback without it
+UV_PIN  := uv==0.9.0
+INSTALL = if [ -x $(VENV)/bin/uv ]; then $(VENV)/bin/uv pip install -q --python $(VPY) $(1); \
+          else $(VPY) -m pip install -q --disable-pip-version-check $(1); fi
+
 setup: $(STAMP)
 $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)
-	$(VPY) -m pip install -q --disable-pip-version-check -r requirements.lock
-	$(VPY) -m pip install -q --disable-pip-version-check -r requirements-test.lock -c requirements.lock || \
+	@$(VPY) -m pip install -q --disable-pip-version-check $(UV_PIN) || echo "setup: $(UV_PIN) did not install; pip installs"
+	@echo "setup: requirements.lock, requirements-test.lock, this package (editable)"
+	@$(call INSTALL,-r requirements.lock)
+	@$(call INSTALL,-r requirements-test.lock -c requirements.lock) || \
 		echo "setup: the test-only peers (requirements-test.lock: Pinocchio) did not install; their tests skip"
-	$(VPY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+	@$(call INSTALL,--no-deps --no-build-isolation -e .)
 	@touch $@
 
 # derive what is stale by content, then compile each model's generated C (a sub-make sees new folders)

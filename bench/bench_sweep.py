@@ -36,7 +36,7 @@ def decl(model: str, study: str):
 
 STUDIES = {
     # name: (model, study, plan overrides (n or grid), main chunk, chunk sweep, unit)
-    "counts": ("toz2017_offset_wrist", "solution_counts", {"n": 16000}, 2000, (250, 1000, 4000), "poses"),
+    "counts": ("toz2017_offset_wrist", "solution_counts", {"n": 16000}, 1000, (250, 2000, 4000), "poses"),
     "truss": ("xu2001_triple_octahedron", "workspace", {"grid": ["x=-20:20:12", "y=-20:20:12"]}, 12,
               (1, 4, 12, 36), "poses"),
 }

@@ -76,7 +76,7 @@ demo: all
 
 # check before building: `make all` would otherwise regenerate stale code and hide it
 test: fresh
-	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -j2 all
 	$(VPY) -m pytest -q $(PYTEST_ARGS)
 
 # the tests that need a derivation no other test needs (general 6R chains: tens of minutes; left out of make test)

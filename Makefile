@@ -28,9 +28,10 @@ PYTEST_ARGS ?= -n 2 --dist loadgroup
 .PHONY: all setup models libs regen check-generated fresh demo test test-long bench clean
 all: build/libmechgen_runtime.so models
 
-# uv installs the locked wheels in seconds where pip takes a minute or two; pip is the fallback without it
+# uv installs the locked wheels in seconds where pip takes a minute or two; pip is the fallback without it.
+# --compile-bytecode as pip does: without .pyc files every process compiles SymPy afresh (6 s an import, not 2)
 UV_PIN  := uv==0.9.0
-INSTALL = if [ -x $(VENV)/bin/uv ]; then $(VENV)/bin/uv pip install -q --python $(VPY) $(1); \
+INSTALL = if [ -x $(VENV)/bin/uv ]; then $(VENV)/bin/uv pip install -q --compile-bytecode --python $(VPY) $(1); \
           else $(VPY) -m pip install -q --disable-pip-version-check $(1); fi
 
 setup: $(STAMP)

@@ -18,6 +18,7 @@ import re
 import shutil
 import subprocess
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from .build import BUILD
@@ -152,14 +153,15 @@ def _stack_usage(files: dict[str, str], cc: str | None, opts: tuple[str, ...]):
         for n, text in files.items():
             (d / n).write_text(text)
         sources = sorted(p.name for p in d.glob("*.c") if p.name != "example.c")
+
+        def compile_one(job):
+            opt, c = job
+            return subprocess.run([cc, "-std=c99", opt, "-fstack-usage", "-c", c, "-o", f"{opt[1:]}_{c[:-2]}.o"],
+                                  cwd=d, capture_output=True).returncode
+
         jobs = [(opt, c) for opt in opts for c in sources]
-        width = max(1, os.cpu_count() or 1)
-        done: dict[tuple[str, str], int] = {}
-        for k in range(0, len(jobs), width):
-            batch = [(job, subprocess.Popen([cc, "-std=c99", job[0], "-fstack-usage", "-c", job[1], "-o",
-                                             f"{job[0][1:]}_{job[1][:-2]}.o"], cwd=d, stdout=subprocess.DEVNULL,
-                                            stderr=subprocess.DEVNULL)) for job in jobs[k:k + width]]
-            done.update((job, proc.wait()) for job, proc in batch)
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+            done = dict(zip(jobs, pool.map(compile_one, jobs)))
         out = {}
         for opt in opts:
             if any(done[(opt, c)] for c in sources):

@@ -89,13 +89,8 @@ def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 3) -> np.ndarray:
     flat = M.reshape(M.shape[0], -1)
     for _ in range(steps):
         with np.errstate(all="ignore"):
-            pw = lam[:, None] ** j[None, :]
-            dpw = np.where(j > 0, j * lam[:, None] ** np.maximum(j - 1, 0), 0)
-            Mv = (pw @ flat).reshape(-1, *M.shape[1:])
-            Md = (dpw @ flat).reshape(-1, *M.shape[1:])
-            try:
-                g = np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
-            except np.linalg.LinAlgError:
+            g = _log_det_derivative(M, flat, j, lam)
+            if g is None:
                 break
             D = lam[:, None] - lam[None, :]
             np.fill_diagonal(D, np.inf)
@@ -105,6 +100,18 @@ def refine_roots(M: np.ndarray, lam: np.ndarray, steps: int = 3) -> np.ndarray:
         if np.all(np.abs(step[ok]) < 1e-14 * (1 + np.abs(lam[ok]))):
             break
     return lam
+
+
+def _log_det_derivative(M: np.ndarray, flat: np.ndarray, j: np.ndarray, x: np.ndarray):
+    """d/dx log det M(x) = tr(M(x)^-1 M'(x)) at every point of x (None when a M(x) is singular)."""
+    pw = x[:, None] ** j[None, :]
+    dpw = np.where(j > 0, j * x[:, None] ** np.maximum(j - 1, 0), 0)
+    Mv = (pw @ flat).reshape(-1, *M.shape[1:])
+    Md = (dpw @ flat).reshape(-1, *M.shape[1:])
+    try:
+        return np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
+    except np.linalg.LinAlgError:
+        return None
 
 
 def deflated_newton(M: np.ndarray, lam: np.ndarray, known: np.ndarray, counts: np.ndarray,
@@ -120,13 +127,8 @@ def deflated_newton(M: np.ndarray, lam: np.ndarray, known: np.ndarray, counts: n
         if x.size == 0:
             break
         with np.errstate(all="ignore"):
-            pw = x[:, None] ** j[None, :]
-            dpw = np.where(j > 0, j * x[:, None] ** np.maximum(j - 1, 0), 0)
-            Mv = (pw @ flat).reshape(-1, *M.shape[1:])
-            Md = (dpw @ flat).reshape(-1, *M.shape[1:])
-            try:
-                g = np.trace(np.linalg.solve(Mv, Md), axis1=1, axis2=2)
-            except np.linalg.LinAlgError:
+            g = _log_det_derivative(M, flat, j, x)
+            if g is None:
                 break
             g = g - np.sum(counts[None, :] / (x[:, None] - known[None, :]), axis=1)
             step = 1.0 / g

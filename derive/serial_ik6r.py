@@ -297,8 +297,13 @@ def _structure(a: np.ndarray, tol=1e-9):
     return k, m, top
 
 
+ALT_MIN_SCORE = 1e-6   # a fallback split scoring below this is near-degenerate (PUMA's, UR5's: ~1e-17): none
+MAX_ALTERNATES = 3     # MG_SERIAL_IK_ALL_MAX_ALT in runtime/c/serial_ik_all.h
+
+
 def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
-    """Evaluate every split on seeded random poses; the best-conditioned non-degenerate one, with its structure.
+    """Evaluate every split on seeded random poses; the best-conditioned non-degenerate one, with its structure,
+    and the fallbacks: per other hidden joint its best split (best first; none near-degenerate).
 
     Score: the least of (median over poses of) the smallest singular value of M at a random x relative to its
     largest (0 when M(x) is singular for every x), the gap to the second-smallest at the true root, and Q's
@@ -315,7 +320,7 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
         return out
 
     report = []
-    best = None
+    usable = []
     for d, k in SPLITS:
         J, P0, Pc, Ps, Q = equations(C_sym, T, d, k, pairs, pose)
         mats = [M.xreplace(back) for M in (P0, Pc, Ps, Q)]
@@ -345,9 +350,18 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
             top = max(s[2] for s in structs)
             entry.update(spurious_1px2=kk, spurious_x=mm, degree=top - 2 * kk - mm)
         report.append(entry)
-        if score > 0 and (best is None or score > best[0]):
-            best = (score, (d, k), J, (P0, Pc, Ps, Q), entry)
-    return best, report
+        if score > 0:
+            usable.append((score, (d, k), J, (P0, Pc, Ps, Q), entry))
+    usable.sort(key=lambda u: -u[0])
+    best = usable[0] if usable else None
+    # the fallbacks for poses hard on the best split (a root cluster in its hidden angle): per other hidden joint
+    # its best-conditioned split, when not near-degenerate, best first, at most MAX_ALTERNATES
+    alts, hidden = [], {best[2][2][0]} if best else set()
+    for u in usable[1:]:
+        if u[2][2][0] not in hidden and u[0] > ALT_MIN_SCORE and len(alts) < MAX_ALTERNATES:
+            alts.append(u)
+            hidden.add(u[2][2][0])
+    return best, alts, report
 
 
 def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
@@ -436,20 +450,9 @@ def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
     return best
 
 
-def derive_functions(convention, joints, base, tool):
-    """Spec functions ``ik6r_coefficients`` and ``ik6r_last_joint`` and the manifest entry, or ([], entry) when
-    every split is degenerate (then there is no all-solutions path: the CLI says so)."""
-    ell = length_scale(joints, base, tool)
-    C_sym, cpairs, back = constant_pairs(canonical(convention, joints, base, tool, ell))
-    C_unscaled = canonical(convention, joints, base, tool)
-    Cnum = [np.array(sp.N(M), dtype=float) for M in C_unscaled]
-    w, ppairs, T = pose_symbols(ell)
-    best, report = select_split(C_sym, T, cpairs + ppairs, w, back, Cnum)
-    entry = {"splits": report}
-    if best is None:
-        entry["status"] = "degenerate: every split gives a matrix polynomial singular for all x"
-        return [], entry
-    score, (d, k), J, (P0, Pc, Ps, Q), chosen = best
+def _split_functions(split, suffix, w, cpairs, ppairs, back, C_unscaled):
+    """``ik6r_coefficients<suffix>`` and ``ik6r_last_joint<suffix>`` of one split, and its manifest fields."""
+    score, (d, k), J, (P0, Pc, Ps, Q), chosen = split
     exact = exact_structure(P0, Pc, Ps, Q, w, cpairs + ppairs, back)
     if exact is not None:   # exact arithmetic overrides the numerical estimate of the structure
         chosen.update(spurious_1px2=exact[0], spurious_x=exact[1], degree=exact[2], exact=True)
@@ -457,13 +460,13 @@ def derive_functions(convention, joints, base, tool):
     Qm = Q.xreplace(back)
     layout = [j for j, _ in J] + [s for _, s in J] + [chosen["degree"], chosen["spurious_1px2"],
                                                        chosen["spurious_x"]]
-    entry.update(status="ok", direction=d, shift=k, joints=[j + 1 for j, _ in J], signs=[s for _, s in J],
-                 degree=chosen["degree"], spurious=f"(1 + x^2)^{chosen['spurious_1px2']} x^{chosen['spurious_x']}",
-                 length_scale=float(ell), layout=layout)
+    fields = dict(direction=d, shift=k, joints=[j + 1 for j, _ in J], signs=[s for _, s in J],
+                  degree=chosen["degree"], spurious=f"(1 + x^2)^{chosen['spurious_1px2']} x^{chosen['spurious_x']}",
+                  layout=layout)
     w_in = Input("w", sp.Matrix(w), "target pose as position x, y, z [model length] and ZYZ Euler (cos, sin) "
                                     "pairs of a, b, g with R = Rz(a) Ry(b) Rz(g)")
     f1 = Function(
-        "ik6r_coefficients",
+        "ik6r_coefficients" + suffix,
         f"Raghavan-Roth equations of split (direction {d}, shift {k}; hidden joint {J[2][0] + 1}): "
         "(P0 + Pc cos + Ps sin) X1 = Q X2, lengths divided by the model's largest; layout: joint order J1..J6 "
         "(0-based), their signs, the degree, the powers of the spurious factors (1 + x^2) and x.",
@@ -483,9 +486,35 @@ def derive_functions(convention, joints, base, tool):
         Hm = Hm * _rz(sp.cos(q[i]), sp.sin(q[i])) * C_unscaled[i + 1]
     Z = (_inv(G) * Tin * _inv(Hm))
     f2 = Function(
-        "ik6r_last_joint",
+        "ik6r_last_joint" + suffix,
         f"(cos, sin) of joint {j6 + 1} (up to a positive factor) from the other five and the pose.",
         (Input("q", q, "joint angles (the one solved for is not read)", "rad"),
          Input("T", Tin, "target pose, 4x4 row-major")),
         (Output("cs", sp.Matrix([Z[0, 0] + Z[1, 1], Z[1, 0] - Z[0, 1]]), "cos and sin times a positive factor"),))
-    return [f1, f2], entry
+    return [f1, f2], fields
+
+
+def derive_functions(convention, joints, base, tool):
+    """Spec functions ``ik6r_coefficients`` and ``ik6r_last_joint`` (and ``ik6r_coefficients_alt<i>``,
+    ``ik6r_last_joint_alt<i>``, i = 1, 2, ... for the usable splits on other hidden joints: the runtime's fallbacks,
+    in order, for poses hard on the first; manifest ``alternates``) and the manifest entry, or ([], entry) when
+    every split is degenerate (then there is no
+    all-solutions path: the CLI says so)."""
+    ell = length_scale(joints, base, tool)
+    C_sym, cpairs, back = constant_pairs(canonical(convention, joints, base, tool, ell))
+    C_unscaled = canonical(convention, joints, base, tool)
+    Cnum = [np.array(sp.N(M), dtype=float) for M in C_unscaled]
+    w, ppairs, T = pose_symbols(ell)
+    best, alts, report = select_split(C_sym, T, cpairs + ppairs, w, back, Cnum)
+    entry = {"splits": report}
+    if best is None:
+        entry["status"] = "degenerate: every split gives a matrix polynomial singular for all x"
+        return [], entry
+    functions, fields = _split_functions(best, "", w, cpairs, ppairs, back, C_unscaled)
+    entry.update(status="ok", length_scale=float(ell), **fields)
+    entry["alternates"] = []
+    for i, alt in enumerate(alts):
+        extra, alt_fields = _split_functions(alt, f"_alt{i + 1}", w, cpairs, ppairs, back, C_unscaled)
+        functions += extra
+        entry["alternates"].append(alt_fields)
+    return functions, entry

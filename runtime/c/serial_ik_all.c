@@ -416,25 +416,35 @@ static void scale_rows(work_t *W)
     }
 }
 
-int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
-                           double *work, mg_serial_ik_all_result *result)
+/* Relative uncertainty radius of a computed root z of R (coefficients c[0..deg]), to first order: the rounding-level
+ * backward error eps * sum |c_k| |z|^k over |z R'(z)|, with a safety factor. A cluster of roots (a near-multiple
+ * root) has a small R' and a large radius: its members may be real although computed off the unit circle. */
+static double root_radius(const cx *c, int deg, cx z)
 {
-    work_t *W = (work_t *)work;
-    double w[9], tol;
-    int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0;
-    if (!result) return MG_E_ARGUMENT;
-    memset(result, 0, sizeof *result);
-    result->status = MG_E_ARGUMENT;
-    if (!robot || !T || !work || !robot->coefficients || !robot->last_joint || !robot->fk_pose_jacobian ||
-        (!robot->lower) != (!robot->upper) || !rigid(T))
-        return MG_E_ARGUMENT;
-    if (q_seed)
-        for (i = 0; i < 6; i++)
-            if (!isfinite(q_seed[i])) return MG_E_ARGUMENT;
-    tol = robot->tol > 0.0 && isfinite(robot->tol) ? robot->tol : 1e-10;
+    cx p = c[deg], d = cx_make(0.0, 0.0);
+    double az = cx_abs(z), bound = cx_abs(c[deg]), der;
+    int k;
+    for (k = deg - 1; k >= 0; k--) {
+        d = cx_add(cx_mul(d, z), p);
+        p = cx_add(cx_mul(p, z), c[k]);
+        bound = bound * az + cx_abs(c[k]);
+    }
+    der = cx_abs(d) * (az > 0.0 ? az : 1.0);
+    if (!(der > 0.0)) return HUGE_VAL;
+    return 64.0 * 2.220446049250313e-16 * bound / der;
+}
+
+/* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
+ * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
+ * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
+static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients_fn coefficients,
+                       mg_ik6r_last_joint_fn last_joint, const double *T, double tol, work_t *W,
+                       mg_serial_ik_all_result *result, int *flags, int *hard, int *degree)
+{
+    double w[9];
+    int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0, mask[MAXDEG];
     pose_parameters(T, w);
-    result->status = MG_E_EVALUATION;
-    if (robot->coefficients(w, W->P, W->Q, W->layout) != 0) return MG_E_EVALUATION;
+    if (coefficients(w, W->P, W->Q, W->layout) != 0) return MG_E_EVALUATION;
     for (i = 0; i < 6; i++) {
         jn[i] = (int)W->layout[i];
         sg[i] = W->layout[6 + i] < 0 ? -1 : 1;
@@ -445,7 +455,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
     mm = (int)W->layout[14];
     if (D < 1 || D > MAXDEG || D + 2 * kk + mm > MAXDEG) return MG_E_EVALUATION;
     drop = MAXDEG - D - 2 * kk - mm;   /* spurious roots at x = infinity (hidden angle pi) */
-    result->degree = D;
+    *degree = D;
     householder(W);
     /* S_t = rows 8..13 of H^T P_t times the half-angle map */
     for (r = 0; r < 6; r++)
@@ -461,16 +471,19 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
     scale_rows(W);
     /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
      * z = 1 (m: x^m, hidden angle 0) and z = -1 (drop: x at infinity, angle pi); R = P / ((z-1)^m (z+1)^drop)
-     * has degree D, its roots on the unit circle are the real solutions. Samples at real angles: real LU. */
+     * has degree D, its roots on the unit circle are the real solutions. Samples at real angles: real LU.
+     * Sample j at angle pi (2j + 1) / n and the DFT's twiddles are all multiples of pi / n: one table. */
     n = D + 1 + ((D + 1) % 2);
     {
-        cx d[MAXSAMP];
+        cx d[MAXSAMP], tw[2 * MAXSAMP];
         double big = 0.0, hada = 0.0;
         int j, lo, hi;
+        for (j = 0; j < 2 * n; j++) tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
         for (j = 0; j < n; j++) {
-            double th = 2.0 * MG_PI_ * (j + 0.5) / n, c = cos(th), s = sin(th), det, ratio;
-            cx z = cx_make(c, s), f = cx_make(1.0, 0.0), zm1 = cx_make(c - 1.0, s), zp1 = cx_make(c + 1.0, s);
-            build_n(W, c, s, W->M);
+            cx z = tw[2 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
+               zp1 = cx_make(z.re + 1.0, z.im);
+            double det, ratio;
+            build_n(W, z.re, z.im, W->M);
             det = det_real(W->M, &ratio);
             for (i = 0; i < 12 - kk; i++) f = cx_mul(f, z);
             for (i = 0; i < mm; i++) f = cx_div(f, zm1);
@@ -478,12 +491,12 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
             d[j] = cx_scale(f, det);
             if (ratio > hada) hada = ratio;
         }
-        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_j R(z_j) z_j^(-l) */
+        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (2k + 1) mod 2n]^* */
             cx acc = cx_make(0.0, 0.0);
             int k;
             for (k = 0; k < n; k++) {
-                double ang = -2.0 * MG_PI_ * (double)j * (k + 0.5) / n;
-                acc = cx_add(acc, cx_mul(d[k], cx_make(cos(ang), sin(ang))));
+                cx e = tw[(j * (2 * k + 1)) % (2 * n)];
+                acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
             }
             W->coef[j] = cx_scale(acc, 1.0 / n);
             if (cx_abs(W->coef[j]) > big) big = cx_abs(W->coef[j]);
@@ -491,7 +504,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
          * largest stays at rounding level on every sample */
         if (!(hada > 1e-11)) {
-            result->flags |= MG_IK_ALL_DEGENERATE;
+            *flags |= MG_IK_ALL_DEGENERATE;
         } else {
             lo = 0;
             hi = D;
@@ -500,14 +513,19 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
             if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
                 mg_roots_report rep;
                 double *zr = (double *)W->roots;
-                int st = mg_roots_poly_complex(hi - lo, (const double *)(W->coef + lo), zr, 200, 1e-13,
-                                               NULL, &rep);
+                int st = mg_roots_poly_complex(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-13,
+                                               mask, &rep);
                 if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
-                else result->flags |= MG_IK_ALL_DROPPED;
+                else *flags |= MG_IK_ALL_DROPPED;
+                for (i = 0; i < nroots; i++) {   /* is a root off the circle possibly real? */
+                    double off = fabs(cx_abs(W->roots[i]) - 1.0), rad;
+                    if (!cx_finite(W->roots[i]) || off > 0.5) continue;
+                    rad = root_radius(W->coef + lo, hi - lo, W->roots[i]);
+                    if ((off > 2e-3 && off <= rad) || (off <= 2e-3 && rad > 1e-4)) *hard = 1;
+                }
             }
         }
     }
-    result->count = 0;
     for (i = 0; i < nroots; i++) {
         cx z = W->roots[i];
         double v[12], v2[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
@@ -522,7 +540,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         th[2] = atan2(z.im, z.re);
         build_n(W, cos(th[2]), sin(th[2]), W->M);
         nv = null_vectors(W->M, v, v2, cluster ? 1e-3 : 1e-7);
-        if (nv == 2) result->flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
+        if (nv == 2) *flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
         for (vi = 0; vi < nv; vi++) {
         const double *u = vi == 0 ? v : v2;
         int singular = 0;
@@ -549,18 +567,61 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         th[1] = atan2(X2[6], X2[7]);
         for (k = 0; k < 6; k++) q[k] = 0.0;
         for (k = 0; k < 5; k++) q[jn[k]] = sg[k] * th[k];
-        if (robot->last_joint(q, T, cs) != 0) continue;
+        if (last_joint(q, T, cs) != 0) continue;
         q[jn[5]] = atan2(cs[1], cs[0]);
         for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
         if (polish(robot, T, q, tol, &pe, &oe, &singular)) {
-            if (singular) result->flags |= MG_IK_ALL_SINGULAR;
+            if (singular) *flags |= MG_IK_ALL_SINGULAR;
             add_solution(robot, result, q, pe, oe);
         } else if (fabs(cx_abs(z) - 1.0) < 1e-6) {    /* a root on the unit circle that did not polish */
-            result->flags |= MG_IK_ALL_DROPPED;
+            *flags |= MG_IK_ALL_DROPPED;
         }
         }
     }
-    if (result->flags & MG_IK_ALL_DEGENERATE) {
+    if (*flags & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED)) *hard = 1;
+    return MG_OK;
+}
+
+int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
+                           double *work, mg_serial_ik_all_result *result)
+{
+    work_t *W = (work_t *)work;
+    double tol;
+    int i, flags = 0, hard = 0, degree = 0;
+    if (!result) return MG_E_ARGUMENT;
+    memset(result, 0, sizeof *result);
+    result->status = MG_E_ARGUMENT;
+    if (!robot || !T || !work || !robot->coefficients || !robot->last_joint || !robot->fk_pose_jacobian ||
+        (!robot->lower) != (!robot->upper) || robot->n_alt < 0 || robot->n_alt > MG_SERIAL_IK_ALL_MAX_ALT ||
+        !rigid(T))
+        return MG_E_ARGUMENT;
+    for (i = 0; i < robot->n_alt; i++)
+        if (!robot->coefficients_alt[i] || !robot->last_joint_alt[i]) return MG_E_ARGUMENT;
+    if (q_seed)
+        for (i = 0; i < 6; i++)
+            if (!isfinite(q_seed[i])) return MG_E_ARGUMENT;
+    tol = robot->tol > 0.0 && isfinite(robot->tol) ? robot->tol : 1e-10;
+    result->status = MG_E_EVALUATION;
+    if (solve_split(robot, robot->coefficients, robot->last_joint, T, tol, W, result, &flags, &hard, &degree)
+        != MG_OK)
+        return MG_E_EVALUATION;
+    result->degree = degree;
+    for (i = 0; hard && i < robot->n_alt && !(flags & MG_IK_ALL_DEGENERATE); i++) {
+        /* a fallback split (another hidden joint): its solutions join the set; a pose it solves without
+         * trouble is no longer reported as hard */
+        int flags2 = 0, degree2 = 0;
+        hard = 0;
+        if (solve_split(robot, robot->coefficients_alt[i], robot->last_joint_alt[i], T, tol, W, result, &flags2,
+                        &hard, &degree2) != MG_OK) {
+            hard = 1;
+            continue;
+        }
+        if (!hard && !(flags2 & MG_IK_ALL_DEGENERATE)) flags &= ~(MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED);
+        flags |= flags2;
+        result->fallback = i + 1;
+    }
+    result->flags |= flags;
+    if (flags & MG_IK_ALL_DEGENERATE) {
         /* a sample: Newton from the seed */
         double q[6], pe, oe;
         int singular = 0;

@@ -24,6 +24,7 @@
 /* cdef-begin */
 enum {
     MG_SERIAL_IK_ALL_MAX = 16,                 /* real solutions of a 6R arm: at most 16 */
+    MG_SERIAL_IK_ALL_MAX_ALT = 3,              /* fallback splits at most (derive/serial_ik6r.py MAX_ALTERNATES) */
     MG_SERIAL_IK_ALL_WORK_DOUBLES = 3072       /* workspace size, doubles */
 };
 
@@ -52,6 +53,9 @@ typedef struct {
     const double *upper;                      /* [6]; nullable together with lower */
     double tol;                               /* a solution's position (model units) and orientation (rad)
                                                * residuals are at most this (<= 0: 1e-10) */
+    int n_alt;                                /* 0..MG_SERIAL_IK_ALL_MAX_ALT fallback splits (other hidden joints; */
+    mg_ik6r_coefficients_fn coefficients_alt[3];   /* <model>_ik6r_coefficients_alt<i>): while the pose is hard */
+    mg_ik6r_last_joint_fn last_joint_alt[3];       /* on every split solved so far, the next is solved too */
 } mg_serial_ik_all_robot;
 
 typedef struct {
@@ -67,6 +71,8 @@ typedef struct {
     int flags;                   /* MG_IK_ALL_* */
     int degree;                  /* degree of the univariate solved */
     int real_roots;              /* (near-)real roots tried */
+    int fallback;                /* fallback splits solved: the pose was hard (a root cluster near the unit circle,
+                                  * a repeated or dropped root) on the first split and on fallback - 1 others */
     mg_serial_ik_all_solution solutions[16];   /* sorted by distance to the seed (wrapped angles) */
 } mg_serial_ik_all_result;
 

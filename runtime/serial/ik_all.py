@@ -35,6 +35,7 @@ class AllResult:
     real_roots: int
     seconds: float                 # wall time of the C solve
     status: int = 0
+    fallback: int = 0              # fallback splits solved (the pose was hard on the first split)
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -74,6 +75,13 @@ class AllSolver:
         self._robot.lower = _ptr(self.lower)
         self._robot.upper = _ptr(self.upper)
         self._robot.tol = float(tol)
+        # the fallback splits (other hidden joints) for poses hard on the first (derive/serial_ik6r.py)
+        n_alt = min(len(info.get("alternates", [])), int(self.lib.MG_SERIAL_IK_ALL_MAX_ALT))
+        self._robot.n_alt = n_alt
+        for i in range(n_alt):
+            self._robot.coefficients_alt[i] = ffi.cast("mg_ik6r_coefficients_fn",
+                                                       model.fnptr(f"ik6r_coefficients_alt{i + 1}"))
+            self._robot.last_joint_alt[i] = ffi.cast("mg_ik6r_last_joint_fn", model.fnptr(f"ik6r_last_joint_alt{i + 1}"))
         self._work = np.zeros(int(self.lib.MG_SERIAL_IK_ALL_WORK_DOUBLES))
         self._res = ffi.new("mg_serial_ik_all_result *")
 
@@ -86,7 +94,7 @@ class AllSolver:
                          np.array([sol[k].orientation_error for k in range(n)]),
                          np.array([bool(sol[k].within_limits) for k in range(n)], dtype=bool),
                          [name for bit, name in FLAGS.items() if res.flags & bit], int(res.degree),
-                         int(res.real_roots), seconds, int(res.status))
+                         int(res.real_roots), seconds, int(res.status), int(res.fallback))
 
     def _seed(self, seed_q):
         if seed_q is None:

@@ -82,6 +82,60 @@ def test_round_trip_1000_poses(arm):
     assert worst <= FK_TOL
 
 
+def _found(r, q):
+    return r.count > 0 and np.min(np.max(np.abs(wrapped(r.q - q)), axis=1)) < 1e-6
+
+
+def test_hidden_joint_near_0_or_pi(arm):
+    """The poses last round lost solutions on: the hidden joint of the split within 0.02 rad of 0 or pi, where on the
+    Toz arm four solutions nearly share the hidden angle (a near-4-fold root: N(0) has corank 4 when one has it
+    exactly; computed roots there land ~1e-2 off the unit circle), and for half of them also the first fallback
+    split's hidden joint (the Toz misses of a 10^5 sweep had both). Drawn from a fixed seed. Arms with fallback splits
+    must find the generating configuration on every pose; others on every pose they do not flag."""
+    m, s = arm
+    info = m.metadata["ik_all"]
+    hidden = [info["joints"][2] - 1] + [a["joints"][2] - 1 for a in info.get("alternates", [])]
+    rng = np.random.default_rng(2024)
+    qs = random_configurations(m, 400, seed=2025)
+    for k, q in enumerate(qs):
+        for h in hidden[:1 + (k % 2 and len(hidden) > 1)]:
+            q[h] = rng.choice([0.0, np.pi]) + rng.uniform(-0.02, 0.02)
+    qs = wrapped(qs)
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    results, _ = s.solve_batch(Ts, seed_q=qs)
+    missed = [k for k, (q, r) in enumerate(zip(qs, results)) if not _found(r, q)
+              and (info.get("alternates") or not r.flags)]
+    assert not missed, f"{len(missed)} of {len(qs)}: {missed[:8]}"
+    for T, r in zip(Ts, results):
+        if r.count:
+            dp, da = fk_residuals(m, r.q, T)
+            assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+
+
+def test_toz_complete_10000_poses():
+    """Toz arm, 10,000 seeded random poses: the generating configuration among the solutions on every pose (flagged
+    or not: last round missed 61 in 10^5, ~6 expected here), every solution reaching the pose to 1e-10 by FK computed
+    here, distinct, and an even count (real solutions pair up on this arm; an odd count is a lost solution)."""
+    m = runtime.load(TOZ)
+    s = AllSolver(m)
+    qs = random_configurations(m, 10000, seed=99)
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    results, _ = s.solve_batch(Ts, seed_q=qs)
+    missed = [k for k, (q, r) in enumerate(zip(qs, results)) if not _found(r, q)]
+    assert not missed, f"{len(missed)} missed: {missed[:8]}"
+    odd = [k for k, r in enumerate(results) if r.count % 2]
+    assert not odd, odd[:8]
+    worst = 0.0
+    for T, r in zip(Ts, results):
+        dp, da = fk_residuals(m, r.q, T)
+        worst = max(worst, dp.max(), da.max())
+        d = np.max(np.abs(wrapped(r.q[:, None, :] - r.q[None, :, :])), axis=2) + np.eye(r.count)
+        assert d.min() > 1e-7
+    assert worst <= FK_TOL
+    # the fallback splits are the exception, not the rule (measured: ~5 % of poses)
+    assert np.mean([r.fallback > 0 for r in results]) < 0.15
+
+
 def multistart(m, lm, T, starts, rng):
     sols = []
     for _ in range(starts):

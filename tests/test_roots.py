@@ -13,13 +13,14 @@ def _d(a):
     return ffi.from_buffer("double[]", a)
 
 
-def poly_roots(c, complex_coefficients=False, max_iter=100, tol=1e-14):
-    c = np.ascontiguousarray(c, dtype=complex if complex_coefficients else float)
+def poly_roots(c, complex_coefficients=False, max_iter=100, tol=1e-14, rounding_stop=False):
+    c = np.ascontiguousarray(c, dtype=complex if complex_coefficients or rounding_stop else float)
     deg = c.size - 1
     r = np.empty(deg, complex)
     mask = np.empty(deg, np.intc)
     rep = ffi.new("mg_roots_report *")
-    fn = lib.mg_roots_poly_complex if complex_coefficients else lib.mg_roots_poly
+    fn = lib.mg_roots_poly_complex_rounding if rounding_stop else \
+        lib.mg_roots_poly_complex if complex_coefficients else lib.mg_roots_poly
     st = fn(deg, _d(c), _d(r), max_iter, tol, ffi.from_buffer("int[]", mask), rep)
     return st, r, mask, rep
 
@@ -62,6 +63,22 @@ def test_zeros_infinity_and_multiple_roots():
     near = r[np.abs(r - 1) < 0.1]
     assert near.size == 3 and abs(near.mean() - 1) < 1e-4          # eps^(1/3) ~ 6e-6 each
     assert sorted(np.round(r[np.abs(r - 1) >= 0.1].real, 12)) == [2, 3]
+
+
+def test_rounding_stop():
+    """mg_roots_poly_complex_rounding: the triple root above stops at its attainable accuracy (|p| at rounding level)
+    within a few sweeps, counted converged; simple roots are as accurate as without the stop."""
+    c = np.real(np.poly([1, 1, 1, 2, 3]))[::-1]
+    st, r, mask, rep = poly_roots(c, max_iter=60, rounding_stop=True)
+    assert st == lib.MG_OK and rep.converged == 5 and rep.iterations < 30 and mask.tolist() == [1] * 5
+    near = r[np.abs(r - 1) < 0.1]
+    assert near.size == 3 and abs(near.mean() - 1) < 1e-4 and np.max(np.abs(near - 1)) < 1e-3
+    assert np.max(np.abs(np.sort(r[np.abs(r - 1) >= 0.1].real) - [2, 3])) < 1e-9
+    rng = np.random.default_rng(5)
+    for deg in (8, 16, 24):
+        c = rng.normal(size=deg + 1) + 1j * rng.normal(size=deg + 1)
+        st, r, mask, rep = poly_roots(c, rounding_stop=True)
+        assert st == lib.MG_OK and _match(np.roots(c[::-1]), r) < 1e-11
 
 
 def test_bad_arguments():

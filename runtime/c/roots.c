@@ -138,6 +138,7 @@ int mg_roots_start_circle(int n, double center_re, double center_im, double radi
 typedef struct {
     int deg;
     int cplx;                 /* 0: c[k] real; 1: c[2k], c[2k+1] = re, im */
+    int rounding_stop;        /* 1: a root stops once |p| is within Horner's rounding error bound */
     const double *c;          /* c_0 .. c_deg, c_deg != 0, c_0 != 0 */
 } poly_ctx;
 
@@ -157,9 +158,14 @@ static int poly_logderiv(void *vctx, double xr, double xi, double *g_re, double 
     const poly_ctx *P = (const poly_ctx *)vctx;
     const int n = P->deg;
     double m2 = xr * xr + xi * xi, cr, ci;
+    /* rounding_stop: |p(x)| within Horner's rounding error bound, 2 n eps sum |c_k| |x|^k (Higham, ch. 5;
+     * |re| + |im| for the moduli): x is a zero to working precision and no step can improve it (a multiple zero
+     * would otherwise wander for max_iter) */
+    const double noise = P->rounding_stop ? 2.0 * n * 2.220446049250313e-16 : 0.0;
     if (m2 <= 1.0) {                                    /* Horner for p and p' at x */
-        double pr, pi, dr = 0.0, di = 0.0;
+        double pr, pi, dr = 0.0, di = 0.0, ax = sqrt(m2), b;
         coef(P, n, &pr, &pi);
+        b = fabs(pr) + fabs(pi);
         for (int k = n - 1; k >= 0; k--) {
             double t = dr * xr - di * xi + pr;
             di = dr * xi + di * xr + pi;
@@ -168,16 +174,18 @@ static int poly_logderiv(void *vctx, double xr, double xi, double *g_re, double 
             t = pr * xr - pi * xi + cr;
             pi = pr * xi + pi * xr + ci;
             pr = t;
+            b = b * ax + fabs(cr) + fabs(ci);
         }
-        if (pr == 0.0 && pi == 0.0)
+        if ((pr == 0.0 && pi == 0.0) || pr * pr + pi * pi <= (noise * b) * (noise * b))
             return 1;
         cdiv(dr, di, pr, pi, g_re, g_im);
         return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
     }
     /* |x| > 1: y = 1/x, r(y) = sum c_k y^(n-k), g = y (n - y r'(y) / r(y)) */
     double yr = xr / m2, yi = -xi / m2;
-    double pr, pi, dr = 0.0, di = 0.0;
+    double pr, pi, dr = 0.0, di = 0.0, ay = 1.0 / sqrt(m2), b;
     coef(P, 0, &pr, &pi);
+    b = fabs(pr) + fabs(pi);
     for (int k = 1; k <= n; k++) {
         double t = dr * yr - di * yi + pr;
         di = dr * yi + di * yr + pi;
@@ -186,8 +194,9 @@ static int poly_logderiv(void *vctx, double xr, double xi, double *g_re, double 
         t = pr * yr - pi * yi + cr;
         pi = pr * yi + pi * yr + ci;
         pr = t;
+        b = b * ay + fabs(cr) + fabs(ci);
     }
-    if (pr == 0.0 && pi == 0.0)
+    if ((pr == 0.0 && pi == 0.0) || pr * pr + pi * pi <= (noise * b) * (noise * b))
         return 1;
     double qr, qi;
     cdiv(dr, di, pr, pi, &qr, &qi);                     /* r'/r */
@@ -204,8 +213,8 @@ static double coef_abs(const double *c, int cplx, int k)
     return cplx ? hypot(c[2 * k], c[2 * k + 1]) : fabs(c[k]);
 }
 
-static int poly_solve(int deg, const double *c, int cplx, double *roots, int max_iter, double tol,
-                      int *converged_mask, mg_roots_report *rep)
+static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, double *roots, int max_iter,
+                      double tol, int *converged_mask, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     if (deg < 1 || deg > MG_ROOTS_MAX_N || !c || !roots || max_iter < 1 || max_iter > MG_ROOTS_MAX_ITER ||
@@ -284,6 +293,7 @@ static int poly_solve(int deg, const double *c, int cplx, double *roots, int max
     poly_ctx P;
     P.deg = n;
     P.cplx = cplx;
+    P.rounding_stop = rounding_stop;
     P.c = cplx ? c + 2 * lo : c + lo;
     int st = mg_roots_aberth(n, poly_logderiv, &P, z, max_iter, tol, converged_mask ? converged_mask + lo : 0,
                              &r);
@@ -303,11 +313,17 @@ static int poly_solve(int deg, const double *c, int cplx, double *roots, int max
 int mg_roots_poly(int deg, const double *c, double *roots, int max_iter, double tol, int *converged_mask,
                   mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter, double tol,
                           int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 0, roots, max_iter, tol, converged_mask, rep);
+}
+
+int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int max_iter, double tol,
+                                   int *converged_mask, mg_roots_report *rep)
+{
+    return poly_solve(deg, c, 1, 1, roots, max_iter, tol, converged_mask, rep);
 }

@@ -69,6 +69,11 @@ int mg_roots_poly(int deg, const double *c, double *roots, int max_iter, double 
 /* As mg_roots_poly for complex coefficients c[2 (deg + 1)] = (re, im) of c_0 .. c_deg. */
 int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter, double tol,
                           int *converged_mask, mg_roots_report *rep);
+/* As mg_roots_poly_complex, and a root also stops (converged) once |p(x)| is within Horner's rounding error bound
+ * 2 deg eps sum |c_k| |x|^k: a multiple root stops at its attainable accuracy (~eps^(1/m) for an m-fold root)
+ * within a few sweeps instead of running to max_iter. */
+int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int max_iter, double tol,
+                                   int *converged_mask, mg_roots_report *rep);
 /* cdef-end */
 
 #endif

@@ -270,13 +270,13 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
                   double *oe, int *singular)
 {
     double T[16], J[36], A[36], e[6], bestq[6], bestr = HUGE_VAL;
-    int it, i, k;
+    int it, i, k, done = 0;
     *pe = *oe = HUGE_VAL;
     for (it = 0; it < 12; it++) {
         if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
         residual(Tt, T, e, pe, oe);
         if (*pe + *oe < bestr) { bestr = *pe + *oe; memcpy(bestq, q, sizeof bestq); }
-        if (*pe <= 0.1 * tol && *oe <= 0.1 * tol) break;
+        if (*pe <= 0.1 * tol && *oe <= 0.1 * tol) { done = 1; break; }
         memcpy(A, J, sizeof A);
         if (mg_lu_solve(6, A, e) != 0) {
             /* damped least squares: (J^T J + lambda I) dq = J^T e */
@@ -307,8 +307,10 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
             q[i] += e[i];
         }
     }
-    if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
-    residual(Tt, T, e, pe, oe);
+    if (!done) {            /* T, J, the residuals are those of q when the loop ended converged */
+        if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+        residual(Tt, T, e, pe, oe);
+    }
     if (!(*pe + *oe <= bestr)) {
         memcpy(q, bestq, sizeof bestq);
         if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
@@ -417,7 +419,7 @@ static void scale_rows(work_t *W)
 }
 
 /* Relative uncertainty radius of a computed root z of R (coefficients c[0..deg]), to first order: the rounding-level
- * backward error eps * sum |c_k| |z|^k over |z R'(z)|, with a safety factor. A cluster of roots (a near-multiple
+ * backward error eps * sum |c_k| |z|^k over |z R'(z)|, with safety factors. A cluster of roots (a near-multiple
  * root) has a small R' and a large radius: its members may be real although computed off the unit circle. */
 static double root_radius(const cx *c, int deg, cx z)
 {
@@ -431,7 +433,10 @@ static double root_radius(const cx *c, int deg, cx z)
     }
     der = cx_abs(d) * (az > 0.0 ? az : 1.0);
     if (!(der > 0.0)) return HUGE_VAL;
-    return 64.0 * 2.220446049250313e-16 * bound / der;
+    /* 64 eps: the coefficients' error (DFT of LU determinants); x 32: the first-order radius underestimates a
+     * k-fold cluster's (~ (r d^(k-1))^(1/k) for a cluster of diameter d); set on 10^5 random Toz poses and 400
+     * with the hidden joint near 0 or pi (tests/test_ik_all.py) */
+    return 2048.0 * 2.220446049250313e-16 * bound / der;
 }
 
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
@@ -457,23 +462,24 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     drop = MAXDEG - D - 2 * kk - mm;   /* spurious roots at x = infinity (hidden angle pi) */
     *degree = D;
     householder(W);
-    /* S_t = rows 8..13 of H^T P_t times the half-angle map */
-    for (r = 0; r < 6; r++)
-        for (c = 0; c < 9; c++) {
-            int t;
-            for (t = 0; t < 3; t++) {
-                double s = 0.0;
-                int k;
-                for (k = 0; k < 9; k++) s += W->P[NP * (8 + r) + 9 * t + k] * HALF[k][c];
-                W->S[t][9 * r + c] = s;
+    /* S_t = rows 8..13 of H^T P_t times the half-angle map (25 of its 81 entries are nonzero) */
+    memset(W->S, 0, sizeof W->S);
+    for (r = 0; r < 6; r++) {
+        int t, k;
+        for (t = 0; t < 3; t++)
+            for (k = 0; k < 9; k++) {
+                double p = W->P[NP * (8 + r) + 9 * t + k];
+                if (p == 0.0) continue;
+                for (c = 0; c < 9; c++)
+                    if (HALF[k][c]) W->S[t][9 * r + c] += p * HALF[k][c];
             }
-        }
+    }
     scale_rows(W);
     /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
      * z = 1 (m: x^m, hidden angle 0) and z = -1 (drop: x at infinity, angle pi); R = P / ((z-1)^m (z+1)^drop)
      * has degree D, its roots on the unit circle are the real solutions. Samples at real angles: real LU.
      * Sample j at angle pi (2j + 1) / n and the DFT's twiddles are all multiples of pi / n: one table. */
-    n = D + 1 + ((D + 1) % 2);
+    n = D + 1 + (drop > 0 ? (D + 1) % 2 : 0);   /* even when dividing by z + 1: no sample at z = -1 */
     {
         cx d[MAXSAMP], tw[2 * MAXSAMP];
         double big = 0.0, hada = 0.0;
@@ -513,15 +519,23 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
                 mg_roots_report rep;
                 double *zr = (double *)W->roots;
-                int st = mg_roots_poly_complex(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-13,
-                                               mask, &rep);
+                int st = mg_roots_poly_complex_rounding(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
+                                                        mask, &rep);
                 if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
                 else *flags |= MG_IK_ALL_DROPPED;
                 for (i = 0; i < nroots; i++) {   /* is a root off the circle possibly real? */
-                    double off = fabs(cx_abs(W->roots[i]) - 1.0), rad;
+                    double off = fabs(cx_abs(W->roots[i]) - 1.0), rad, near = 2.0 * off + 2e-3;
+                    int k, close = 0;
                     if (!cx_finite(W->roots[i]) || off > 0.5) continue;
                     rad = root_radius(W->coef + lo, hi - lo, W->roots[i]);
                     if ((off > 2e-3 && off <= rad) || (off <= 2e-3 && rad > 1e-4)) *hard = 1;
+                    /* three or more roots in a small disc across the circle: a near-multiple root of order >= 3,
+                     * beyond the first-order radius (off the circle by ~ the cluster's size; a lone complex
+                     * pair is z, 1/conj(z), two roots) */
+                    if (off < 0.05)
+                        for (k = 0; k < nroots; k++)
+                            if (k != i && cx_abs(cx_sub(W->roots[k], W->roots[i])) < near) close++;
+                    if (close >= 2) *hard = 1;
                 }
             }
         }
@@ -620,6 +634,8 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         flags |= flags2;
         result->fallback = i + 1;
     }
+    /* still hard after every fallback (or with none): a near-multiple root whose solutions may be incomplete */
+    if (hard && !(flags & MG_IK_ALL_DEGENERATE)) flags |= MG_IK_ALL_REPEATED;
     result->flags |= flags;
     if (flags & MG_IK_ALL_DEGENERATE) {
         /* a sample: Newton from the seed */

@@ -11,7 +11,10 @@
  * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth (roots.h); per real root the null vector
  * of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one structure) -> the
  * two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the full FK (generated
- * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed.
+ * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. A pose hard on the split (a root
+ * that may be real by its rounding-level radius, three or more roots in a small disc across the unit circle, a
+ * repeated or dropped root) is solved again on the fallback splits (`<model>_ik6r_coefficients_alt<i>`: other
+ * hidden joints) in turn until one is not hard, the solutions merged; still hard: flagged MG_IK_ALL_REPEATED.
  *
  * Embeddable C99: the caller owns the workspace (MG_SERIAL_IK_ALL_WORK_DOUBLES doubles), no malloc, no mutable
  * statics, libm only. Outputs are always finite. Units: the model's length unit, radians.

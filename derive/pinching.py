@@ -324,7 +324,10 @@ def derive(model: Model) -> Spec:
     nq = len(q)
     A = sysm.rows()
     sdot = sysm.s_rate(exact(sim_meta["tangency_gain"]))
-    M = _simplify_matrix(lagrange.mass_matrix(sysm.kinetic, u))
+    # M once, with the lengths, masses and radii as the symbols of the input p (the parametrised functions need
+    # that form); this model's M is it at the model's values (one trigsimp pass instead of two)
+    sym_sysm, M_sym, values = _symbolic_mass_matrix(fingers, mass, inertia)
+    M = M_sym.xreplace(values)
     kin = (u.T * M * u)[0] / 2
     F = lagrange.forcing(kin, q, u)
     bias = lagrange.bias(A, q, u, slow=list(zip(s, sdot)))
@@ -393,7 +396,8 @@ def derive(model: Model) -> Spec:
                   Output("tangents", frame_vecs(sysm.b), "2x2 tangents b_i"))),
     ]
     meta = _metadata(sysm, fingers, obj0, obj_adjust, sim_meta, f_d, damping, gamma, mass, inertia)
-    pfns, params = parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim_meta, meta)
+    pfns, params = parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim_meta, meta, sym_sysm,
+                                          M_sym)
     meta["parameters"] = params
     notes = _parameter_notes(params, len(q))
     return Spec(**header(model), functions=tuple(fns + pfns), metadata=meta, notes=notes)
@@ -454,18 +458,31 @@ def _parameter_notes(params, nq) -> tuple[str, ...]:
     return tuple(lines)
 
 
-def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, meta):
-    """forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop, closed_loop_jacobian (see the notes)."""
-    table = _param_table(fingers, mass, inertia, f_d, damping, gamma, sim, meta)
-    P = {name: sp.Symbol(f"P_{name}") for name, *_ in table}
+def _symbolic_mass_matrix(fingers, mass, inertia):
+    """The system with the fingers' lengths, masses, radii and bases and the object's mass and inertia as the
+    symbols P_<name> of the input p, its simplified mass matrix, and the map of those symbols to the model's values."""
+    values = {}
+
+    def sym(name, value):
+        values[sp.Symbol(f"P_{name}")] = value
+        return sp.Symbol(f"P_{name}")
     sym_fingers = []
     for i, f in enumerate(fingers, 1):
         n = len(f.lengths)
         sym_fingers.append(replace(
-            f, base=sp.Matrix([P[f"base{i}_x"], P[f"base{i}_y"]]),
-            lengths=[P[f"l{i}{k}"] for k in range(1, n + 1)], masses=[P[f"m{i}{k}"] for k in range(1, n + 1)],
-            link_radius=P[f"r0_{i}"], tip_radius=P[f"r_{i}"]))
-    sysm = System(sym_fingers, P["mass"], P["inertia"])
+            f, base=sp.Matrix([sym(f"base{i}_x", f.base[0]), sym(f"base{i}_y", f.base[1])]),
+            lengths=[sym(f"l{i}{k}", f.lengths[k - 1]) for k in range(1, n + 1)],
+            masses=[sym(f"m{i}{k}", f.masses[k - 1]) for k in range(1, n + 1)],
+            link_radius=sym(f"r0_{i}", f.link_radius), tip_radius=sym(f"r_{i}", f.tip_radius)))
+    sysm = System(sym_fingers, sym("mass", mass), sym("inertia", inertia))
+    return sysm, _simplify_matrix(lagrange.mass_matrix(sysm.kinetic, sysm.u)), values
+
+
+def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, meta, sysm, M):
+    """forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop, closed_loop_jacobian (see the notes);
+    ``sysm`` and ``M`` from _symbolic_mass_matrix."""
+    table = _param_table(fingers, mass, inertia, f_d, damping, gamma, sim, meta)
+    P = {name: sp.Symbol(f"P_{name}") for name, *_ in table}
     q, u, s = sysm.q, sysm.u, sysm.s
     nq, nj = len(q), len(q) - 3
     x = q.col_join(s).col_join(u)
@@ -473,7 +490,6 @@ def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, met
     alpha, beta, kT = P["alpha"], P["beta"], P["k_T"]
     A = sysm.rows()
     sdot = sysm.s_rate(kT)
-    M = _simplify_matrix(lagrange.mass_matrix(sysm.kinetic, u))
     F = lagrange.forcing((u.T * M * u)[0] / 2, q, u)
     bias = lagrange.bias(A, q, u, slow=list(zip(s, sdot)))
     phi4 = sp.Matrix(sysm.Q + [sysm.Rbar[i] - P[f"Rbar{i + 1}_0"] for i in range(2)])

@@ -119,16 +119,19 @@ def read_chain(model: Model):
     return convention, joints, _frame(model, "base"), _frame(model, "tool"), home
 
 
-def derive(model: Model) -> Spec:
-    convention, joints, base, tool, home = read_chain(model)
+def kinematics(model: Model) -> Spec:
+    """The kinematic functions alone (link transforms, forward kinematics, geometric Jacobian), as derive() makes
+    them first: for checks of the kinematics that need neither the dynamics nor the IK elimination."""
+    convention, joints, base, tool, _ = read_chain(model)
+    return Spec(**header(model), functions=tuple(_kinematics(model, convention, joints, base, tool)[2]))
+
+
+def _kinematics(model: Model, convention: str, joints: list[dict], base: sp.Matrix, tool: sp.Matrix):
     n = len(joints)
-    # everything the model file says is read and validated before any derivation starts
-    targets, alo, dynamics = _targets(model), _alo(model), serial_dynamics.read(model, n)
     link = LINKS[convention]
     q = sp.Matrix(sp.symbols(f"q1:{n + 1}", real=True))
     length = model.units(UNITS)["length"]
-    kinds = {j["type"] for j in joints}
-    if kinds == {"revolute"}:
+    if {j["type"] for j in joints} == {"revolute"}:
         q_in = Input("q", q, f"joint angles q1..q{n}", "rad")
     else:
         which = ", ".join(f"q{i + 1} {'rad' if j['type'] == 'revolute' else length}" for i, j in enumerate(joints))
@@ -177,6 +180,16 @@ def derive(model: Model) -> Spec:
                  "rows 3-5 angular velocity, columns q1..qn.",
                  (q_in,), (J_out,)),
     ]
+    return q, q_in, functions, pose, length
+
+
+def derive(model: Model) -> Spec:
+    convention, joints, base, tool, home = read_chain(model)
+    n = len(joints)
+    # everything the model file says is read and validated before any derivation starts
+    targets, alo, dynamics = _targets(model), _alo(model), serial_dynamics.read(model, n)
+    q, q_in, functions, pose, length = _kinematics(model, convention, joints, base, tool)
+    kinds = {j["type"] for j in joints}
     functions += serial_dynamics.pose_functions(q_in, pose, length)
     dyn_functions, dyn_meta = serial_dynamics.derive(dynamics, convention, joints, base, q)
     functions += dyn_functions

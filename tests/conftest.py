@@ -67,6 +67,15 @@ def spec_of(path: str | Path):
 
 
 @lru_cache(maxsize=None)
+def kinematics_of(path: str | Path):
+    """The kinematic functions of a serial model file (derive/serial.kinematics: seconds, where the whole spec
+    with its dynamics and IK elimination takes tens of seconds)."""
+    from derive.model import load_model
+    from derive.serial import kinematics
+    return kinematics(load_model(Path(path), root=ROOT))
+
+
+@lru_cache(maxsize=None)
 def lambdified_of(path: str | Path):
     """The pinching reference route (the spec lambdified to NumPy) of a model file, built once per test run."""
     from runtime.pinching.reference_sympy import Lambdified
@@ -76,8 +85,7 @@ def lambdified_of(path: str | Path):
 # Test files that share derived specs run in one group, so that one worker derives each spec once; every other
 # file is a group of its own (what --dist loadfile would do).
 SHARED_SPECS = {"test_pinching_codegen.py": "pinching_specs", "test_pinching_derivation.py": "pinching_specs",
-                "test_pinching_forward.py": "pinching_specs",
-                "test_serial.py": "toz_spec", "test_codegen_serial.py": "toz_spec"}
+                "test_pinching_forward.py": "pinching_specs"}
 
 
 def pytest_itemcollected(item):

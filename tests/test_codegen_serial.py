@@ -8,7 +8,7 @@ import sympy as sp
 
 import runtime
 
-from conftest import ROOT, spec_of
+from conftest import ROOT, kinematics_of
 
 N_POINTS = 200
 
@@ -26,7 +26,7 @@ def assert_close_rel(got, ref, rtol=1e-12):
 
 @pytest.mark.parametrize("name", ["toz2017_offset_wrist", "puma560"])
 def test_c_sympy_casadi_agree(name):
-    spec = spec_of(ROOT / f"models/{name}.toml")
+    spec = kinematics_of(ROOT / f"models/{name}.toml")
     m = runtime.load(name)
     ca_mod = casadi_module(name)
     rng = np.random.default_rng(12)
@@ -34,7 +34,7 @@ def test_c_sympy_casadi_agree(name):
     for fname in ("fk_pose", "fk_position", "jacobian_geometric"):
         f = spec.function(fname)
         syms = list(f.inputs[0].symbols)
-        hp = sp.lambdify(syms, f.outputs[0].expr, modules="mpmath")
+        hp = sp.lambdify(syms, f.outputs[0].expr, modules="mpmath", cse=True)   # sin(q1) once a point
         c_out = getattr(m, fname)(Q)
         ca_f = getattr(ca_mod, fname)()
         for q, c in zip(Q, c_out):

@@ -15,7 +15,7 @@ import runtime
 from runtime import native
 from runtime.serial.ik import Solver
 
-from conftest import ZOO, run_cli, zoo
+from conftest import ROOT, ZOO, run_cli, zoo
 
 TOZ = "toz2017_offset_wrist"
 N_RANDOM = 1000
@@ -287,25 +287,24 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
     if cc is None:
         pytest.skip("no C compiler")
     s = Solver(runtime.load(TOZ))
-    name, src = s.model.name, s.model.directory / f"{s.model.name}.c"
-    root = src.parents[2]
+    name, generated, root = s.model.name, s.model.directory / f"{s.model.name}.c", ROOT
     flags = [f for f in CFLAGS if f not in ("-fPIC", "-shared", "-O2")] + [
-        "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{root / 'runtime/c'}",
+        "-O0", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{root / 'runtime/c'}",
         f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position", f"-DJACOBIAN={name}_jacobian_geometric",
         f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian"]
-    c_files = [str(root / "runtime/c" / f)
-               for f in ("serial_ik.c", "serial_alo_study.c", "alo.c", "rng.c", "mg_status.c")]
     probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")],
                            input="int main(void){return 0;}", capture_output=True, text=True)
     if probe.returncode != 0:
         pytest.skip("the C compiler has no sanitizers")
-    # the generated straight-line code once, at -O0 (an optimising sanitizer build of it takes minutes)
-    gen_obj = tmp_path / f"{name}.o"
-    subprocess.run([cc, *flags, "-O0", "-c", str(src), "-o", str(gen_obj)], check=True, capture_output=True)
-    c_files.append(str(gen_obj))
+    # every source once, at -O0 (the sanitizers check as much there; -O1 takes five times as long), linked twice
+    sources = [root / "runtime/c" / f for f in ("serial_ik.c", "serial_alo_study.c", "alo.c", "rng.c", "mg_status.c")]
+    objects = []
+    for src in [*sources, generated]:
+        objects.append(str(tmp_path / f"{src.stem}.o"))
+        subprocess.run([cc, *flags, "-c", str(src), "-o", objects[-1]], check=True, capture_output=True)
     env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=0"}
     for driver in ("bench/c/ik_timing.c", "tests/c/alo_check.c"):
-        subprocess.run([cc, *flags, str(root / driver), *c_files, "-o", str(tmp_path / Path(driver).stem), "-lm"],
+        subprocess.run([cc, *flags, str(root / driver), *objects, "-o", str(tmp_path / Path(driver).stem), "-lm"],
                        check=True, capture_output=True)
 
     q = np.vstack([random_q(s, 30, 10), np.zeros(6), [0, 0, np.pi / 2, 0, 0, 0]])

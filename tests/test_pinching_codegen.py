@@ -35,15 +35,17 @@ def _random_inputs(fn, rng, q_ref):
     return vals
 
 
-def _mp_reference(fn, values):
+def _mp_reference(fn):
+    """fn's outputs as a function of its flat inputs, evaluated by mpmath at 30 digits (common subexpressions
+    once: a state's sin/cos appear hundreds of times in the expanded expressions)."""
     syms = [s for inp in fn.inputs for s in inp.symbols]
-    flat = [mpmath.mpf(float(x)) for v in values for x in np.ravel(v)]
-    out = []
-    with mpmath.workdps(30):
-        for o in fn.outputs:
-            f = sp.lambdify(syms, list(o.expr), "mpmath")
-            out.append(np.array([float(x) for x in f(*flat)]).reshape(o.shape))
-    return out
+    fs = [sp.lambdify(syms, list(o.expr), "mpmath", cse=True) for o in fn.outputs]
+
+    def evaluate(values):
+        flat = [mpmath.mpf(float(x)) for v in values for x in np.ravel(v)]
+        with mpmath.workdps(30):
+            return [np.array([float(x) for x in f(*flat)]).reshape(o.shape) for f, o in zip(fs, fn.outputs)]
+    return evaluate
 
 
 def test_c_and_casadi_match_sympy(setup):
@@ -54,9 +56,10 @@ def test_c_and_casadi_match_sympy(setup):
         if fn.steps:   # straight-line solves: checked against a NumPy KKT solve in test_pinching_forward.py
             continue
         cas = m.casadi(fn.name)
+        reference = _mp_reference(fn)
         for _ in range(3):
             vals = _random_inputs(fn, rng, q_ref)
-            ref = _mp_reference(fn, vals)
+            ref = reference(vals)
             got_c = m.functions[fn.name](*vals)
             got_c = got_c if isinstance(got_c, tuple) else (got_c,)
             got_ca = cas(*vals)

@@ -8,7 +8,7 @@ import sympy as sp
 import runtime
 from derive.dh import link_modified
 
-from conftest import ROOT, spec_of, zoo
+from conftest import ROOT, kinematics_of, zoo
 
 TOZ = ROOT / "models/toz2017_offset_wrist.toml"
 
@@ -28,7 +28,7 @@ def _paper_eq2(i, th, l):
 
 
 def test_link_transforms_match_paper_eq2():
-    spec = spec_of(TOZ)
+    spec = kinematics_of(TOZ)
     l = {i: v for i, v in enumerate([0, 200, 120, 50, 50, 50, 40])}
     for i in range(1, 7):
         f = spec.function(f"link_transform_{i}")

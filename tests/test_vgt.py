@@ -114,18 +114,21 @@ def _independent(g):
 
 
 def _newton_many(residual, T, starts, iterations=60):
-    """Real solutions of eqs (3) by damped Newton (central-difference Jacobian) from many starts,
-    all at once."""
+    """Real solutions of eqs (3) by damped Newton (forward-difference Jacobian) from many starts, all at once;
+    a start whose step has vanished is left where it is (the iteration would not move it again)."""
     q = np.array(starts, dtype=float)
     E = np.eye(6) * 1e-7
+    active = np.arange(len(q))
     for _ in range(iterations):
-        r = residual(T, q)
-        J = np.stack([(residual(T, q + E[j]) - residual(T, q - E[j])) / 2e-7 for j in range(6)], axis=-1)
+        qa = q[active]
+        r = residual(T, qa)
+        J = np.stack([(residual(T, qa + E[j]) - r) / 1e-7 for j in range(6)], axis=-1)
         ok = np.abs(np.linalg.det(J)) > 1e-12 * np.abs(J).max(axis=(1, 2)) ** 6
-        step = np.zeros_like(q)
+        step = np.zeros_like(qa)
         step[ok] = np.linalg.solve(J[ok], r[ok][..., None])[..., 0]
-        scale = np.minimum(1.0, 0.5 / np.maximum(np.abs(step).max(axis=1), 1e-300))
-        q = q - step * scale[:, None]
+        size = np.abs(step).max(axis=1)
+        q[active] = qa - step * np.minimum(1.0, 0.5 / np.maximum(size, 1e-300))[:, None]
+        active = active[ok & (size > 1e-15)]     # a singular Jacobian gives no step: such a start stays
     q = q[np.abs(residual(T, q)).max(axis=1) < 1e-10]
     q = (q + np.pi) % (2 * np.pi) - np.pi
     found = []

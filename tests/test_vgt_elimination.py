@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import sympy as sp
 import sympy.combinatorics
+from sympy.polys.matrices import DomainMatrix
 
 from derive import resultant, vgt
 from derive.model import load_model
@@ -85,11 +86,12 @@ def test_degrees_4_16_128(which):
     # eq (17): det of the Bezout matrix (16) has degree 16 in y1 and in y3
     B = vgt.bezout_eq16(r13, r14)
     assert B.shape == (4, 4) and not B.has(Y2)
-    dom = sp.QQ
-    P = [[sp.Poly(B[i, j], Y1, Y3, domain=dom) for j in range(4)] for i in range(4)]
-    p17 = sp.Poly(0, Y1, Y3, domain=dom)
-    for perm in itertools.permutations(range(4)):       # Leibniz formula in exact Poly arithmetic
-        term = sp.Poly(sp.combinatorics.Permutation(list(perm)).signature(), Y1, Y3, domain=dom)
+    # Leibniz formula in exact Poly arithmetic, over the integers: each entry's denominators cleared (a nonzero
+    # factor per entry scales det by a nonzero constant, so the degrees are those of det (16))
+    P = [[sp.Poly(B[i, j], Y1, Y3, domain=sp.QQ).clear_denoms(convert=True)[1] for j in range(4)] for i in range(4)]
+    p17 = sp.Poly(0, Y1, Y3, domain=sp.ZZ)
+    for perm in itertools.permutations(range(4)):
+        term = sp.Poly(sp.combinatorics.Permutation(list(perm)).signature(), Y1, Y3, domain=sp.ZZ)
         for i, j in enumerate(perm):
             term = term * P[i][j]
         p17 = p17 + term
@@ -100,7 +102,7 @@ def test_degrees_4_16_128(which):
     degrees = [16] * 4 + [4] * 16
     lead = sp.Matrix(20, 20, lambda i, j: sp.Poly(S[i, j], Y3).coeff_monomial(Y3**degrees[i]))
     assert all(sp.Poly(S[i, j], Y3).degree() <= degrees[i] for i in range(20) for j in range(20))
-    assert sum(degrees) == 128 and sp.simplify(lead.det()) != 0
+    assert sum(degrees) == 128 and DomainMatrix.from_Matrix(lead).convert_to(sp.QQ).det() != 0   # exact
 
 
 def test_numeric_elimination_matches_symbolic_coefficients():

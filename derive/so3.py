@@ -49,11 +49,13 @@ def log3(R: sp.Matrix) -> sp.Matrix:
     one_minus_c = _guard(1 - c, near, 2)
 
     def axis_from(k: int) -> sp.Matrix:
-        # a_k^2 = B_kk / (1 - c) >= 1/3 for the largest diagonal entry; the others are guarded only
+        # a_k^2 = B_kk / (1 - c) >= 1/3 for the largest diagonal entry; the others are guarded only.  The
+        # conditions are written without the guards (equal where the branch is used: near pi, 1 - c > 0 and
+        # a = B[k, :] / ((1 - c) a_k)), since a condition holding a Piecewise costs SymPy seconds to fold.
         sq = B[k, k] / one_minus_c
-        ak = sp.sqrt(_guard(sq, sq > sp.Rational(1, 10), sp.Rational(1, 10)))
+        ak = sp.sqrt(_guard(sq, B[k, k] > (1 - c) / 10, sp.Rational(1, 10)))
         a = sp.Matrix([B[k, j] / (one_minus_c * ak) if j != k else ak for j in range(3)])
-        sign = sp.Piecewise((-1, (a.T * v)[0] < 0), (1, True))
+        sign = sp.Piecewise((-1, (B[k, :] * v)[0] < 0), (1, True))
         return sign * a
 
     a0, a1, a2 = axis_from(0), axis_from(1), axis_from(2)

@@ -6,6 +6,15 @@
     fixed-step ``rk`` (RK4 at 1 kHz);
   - SciPy solve_ivp (RK45) on SymPy-lambdified NumPy functions (the route without code generation).
 
+What is timed, on each side (details in runtime/pinching/work_precision.py):
+  - C: the one call into the runtime C from the consistent initial state to 5 s (initialisation outside);
+  - CVODES: the call of the CasADi integrator, built beforehand (construction outside), over the generated
+    CasADi functions, the same Baumgarte gains as the C adaptive routes, outputs on the same 0.01 s grid;
+every route best of 5 runs, wall time and CPU time of this thread (CPU time is the honest figure on a loaded
+machine: wall time counts other processes' slices).  The goal: RODAS5P at its default tolerances within 1e-8
+of the reference, max|phi| <= 1e-9 m at every step, and >= 20x faster, in both wall and CPU time, than the
+loosest CVODES tolerance of the sweep that is also within 1e-8 (matched accuracy).
+
 Error: max |z(5 s) - z_ref| over the state, z_ref from Dormand-Prince at rtol 1e-12.  Models: the paper's
 (full sweep), the disc and a contour the runtime was not tuned on (tests/models/spiral_pinching.toml; quick
 sweep).  Writes out/pinching_work_precision.png.  Usage: bench_pinching.py [--json FILE] [--no-scipy] [--quick]

@@ -34,9 +34,12 @@ def test_rodas_meets_the_accuracy_and_constraint_goals(case, method):
 @pytest.mark.parametrize("method,loose,tight,gain,floor", [("rodas", 1e-4, 1e-7, 100, 2e-10),
                                                           ("rodas5", 3e-3, 3e-7, 10, 5e-11)])
 def test_rodas_converges_with_the_tolerance(case, method, loose, tight, gain, floor):
-    """The error falls with the tolerance (a wrong tableau entry would stall it at a low order)."""
+    """The error falls with the tolerance (a wrong tableau entry would stall it at a low order).  The constraint
+    tolerance is loose (1e-6 m), so that the state tolerance alone sets the steps: at ctol 1e-10 the constraint
+    control bounds the loose run's steps too (its error 9e-11 on the disc, within 10x of the tight run's), and
+    the test would no longer see the order."""
     m, ref = case
-    errs = [np.max(np.abs(simulate(m, 5.0, method=method, rtol=tol, atol=tol * 1e-2, ctol=1e-10).z[-1] - ref.z[-1]))
+    errs = [np.max(np.abs(simulate(m, 5.0, method=method, rtol=tol, atol=tol * 1e-2, ctol=1e-6).z[-1] - ref.z[-1]))
             for tol in (loose, tight)]
     assert errs[1] < errs[0] / gain and errs[1] < floor, errs
 
@@ -148,3 +151,16 @@ def test_rodas_projection_holds_the_constraints_to_rounding():
     r = simulate("yoshida2010_pinching", 2.0, method="rodas5", project=True)
     assert r.status == 0 and r.max_violation < 1e-13
     assert simulate("yoshida2010_pinching", 2.0, method="rodas5").max_violation > 1e-12   # without: ctol-bound
+
+
+def test_rodas_a_violation_no_step_cures_is_projected_away(case):
+    """A tight constraint tolerance with weak stabilisation (the model's adaptive gains) and a loose state
+    tolerance: after the first steps the violation keeps growing past ctol however short the step (it is the
+    rate phi' the stabilisation has yet to pull back).  The run projects the step's start onto the constraints
+    and goes on (it used to end with 'step size too small'): every accepted step within ctol, the final state
+    still within 1e-8 of the reference."""
+    m, ref = case
+    r = simulate(m, 5.0, method="rodas5", rtol=3e-3, atol=3e-5, ctol=1e-10)
+    assert r.status == 0 and r.t[-1] == pytest.approx(5.0)
+    assert r.max_violation <= 1e-10
+    assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8

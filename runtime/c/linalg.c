@@ -122,14 +122,17 @@ void mg_lu_apply(int n, const double *LU, const int *perm, double *b)
             b[p] = t;
         }
     }
-    for (i = 1; i < n; ++i) {
-        double s = b[i];
-        for (j = 0; j < i; ++j) s -= LU[i * n + j] * b[j];
-        b[i] = s;
+    /* column-oriented substitutions: the updates of one column are independent (no chain of dependent
+     * multiply-adds along a row, which is what bounds the time for small n) */
+    for (j = 0; j < n - 1; ++j) {
+        const double bj = b[j];
+        if (bj != 0.0)
+            for (i = j + 1; i < n; ++i) b[i] -= LU[i * n + j] * bj;
     }
-    for (i = n - 1; i >= 0; --i) {
-        double s = b[i];
-        for (j = i + 1; j < n; ++j) s -= LU[i * n + j] * b[j];
-        b[i] = s / LU[i * n + i];
+    for (j = n - 1; j >= 0; --j) {
+        const double bj = b[j] / LU[j * n + j];
+        b[j] = bj;
+        if (bj != 0.0)
+            for (i = 0; i < j; ++i) b[i] -= LU[i * n + j] * bj;
     }
 }

@@ -399,55 +399,62 @@ static int closed_valid(const mg_pinching_closed_model *m)
     return m && m->nq >= 5 && m->nq <= MAXQ && m->closed_loop && m->closed_loop_jacobian && m->p;
 }
 
+/* max and min that propagate NaN (fmax/fmin drop a NaN argument, and are library calls at -O2) */
+static double max_nan(double a, double b) { return (b > a || b != b) ? b : a; }
+static double min_nan(double a, double b) { return (b < a || b != b) ? b : a; }
+
 /* A generated call's status in mg_status terms: non-finite output with a vanishing pivot is a singular KKT. */
 static int closed_status(int code, const double *pivots, int npiv, const double *lam)
 {
-    double big = 0.0, small = INFINITY;
     if (code == MG_E_INPUT) return MG_E_EVALUATION;   /* outputs (pivots) not written */
-    for (int i = 0; i < npiv; ++i) {
-        if (!(pivots[i] == pivots[i])) return MG_E_SINGULAR;
-        big = fmax(big, fabs(pivots[i]));
-    }
-    /* the M pivots and the Schur pivots have different units: compare each group with its own largest */
+    /* the M pivots and the Schur pivots have different units: compare each group with its own largest (a
+     * group of zeros, a negative or non-finite pivot is singular) */
     for (int g = 0; g < 2; ++g) {
         const int lo = g ? npiv - 4 : 0, hi = g ? npiv : npiv - 4;
-        double gb = 0.0;
-        for (int i = lo; i < hi; ++i) gb = fmax(gb, fabs(pivots[i]));
-        for (int i = lo; i < hi; ++i) small = fmin(small, pivots[i] / (gb > 0.0 ? gb : 1.0));
+        double big = 0.0, small = INFINITY;
+        for (int i = lo; i < hi; ++i) {
+            const double v = pivots[i];
+            if (!(v == v)) return MG_E_SINGULAR;
+            big = max_nan(big, fabs(v));
+            small = min_nan(small, v);
+        }
+        if (!(big > 0.0) || !(small > 1e-13 * big) || !(big < HUGE_VAL)) return MG_E_SINGULAR;
     }
-    if (!(small > 1e-13) || !(big > 0.0)) return MG_E_SINGULAR;
     if (code) return MG_E_EVALUATION;
     if (lam && (!(lam[0] > 0.0) || !(lam[1] > 0.0))) return MG_E_CONTACT_LOST;
     return MG_OK;
 }
 
-/* Step matrix for (I c - J) x = r with c = 1/(h g), reduced to w = (s, u) by q' = u: E is nw x nw. */
-static void reduced_matrix(int nq, const double *J, double c, double *E)
+/* Step matrix for (I/hg - J) x = r, reduced to w = (s, u) by q' = u: E is nw x nw, scaled by hg (so that no
+ * division is needed): E = I - hg J_ww - hg^2 J_wq (only the u rows of J_wq are non-zero). */
+static void reduced_matrix(int nq, const double *J, double hg, double *E)
 {
     const int nx = 2 * nq + 2, nw = nq + 2;
-    for (int a = 0; a < nw; ++a)
+    for (int a = 0; a < nw; ++a) {
+        const double *Ja = J + (nq + a) * nx;
         for (int b = 0; b < nw; ++b) {
-            const int i = nq + a, j = nq + b;
-            double v = (a == b ? c : 0.0) - J[i * nx + j];
-            if (b >= 2) v -= J[i * nx + (b - 2)] / c;
+            double v = (a == b ? 1.0 : 0.0) - hg * Ja[nq + b];
+            if (b >= 2) v -= hg * hg * Ja[b - 2];
             E[a * nw + b] = v;
         }
+    }
 }
 
-static void reduced_solve(int nq, const double *J, double c, const double *LU, const int *perm, const double *r,
+/* x solves (I/hg - J) x = r, E from reduced_matrix factored in (LU, perm). */
+static void reduced_solve(int nq, const double *J, double hg, const double *LU, const int *perm, const double *r,
                           double *x)
 {
     const int nx = 2 * nq + 2, nw = nq + 2;
     double w[MAXW];
     for (int a = 0; a < nw; ++a) {
-        const int i = nq + a;
-        double v = r[i];
-        for (int k = 0; k < nq; ++k) v += J[i * nx + k] * r[k] / c;
-        w[a] = v;
+        const double *Ja = J + (nq + a) * nx;
+        double v = 0.0;
+        for (int k = 0; k < nq; ++k) v += Ja[k] * r[k];
+        w[a] = hg * (r[nq + a] + hg * v);
     }
     mg_lu_apply(nw, LU, perm, w);
     for (int a = 0; a < nw; ++a) x[nq + a] = w[a];
-    for (int k = 0; k < nq; ++k) x[k] = (r[k] + w[2 + k]) / c;
+    for (int k = 0; k < nq; ++k) x[k] = hg * (r[k] + w[2 + k]);
 }
 
 /* Coordinate projection of z onto the constraint manifold: (q, s) by minimum-norm Newton on the six position
@@ -519,7 +526,8 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     const int nq = m->nq, nx = 2 * nq + 2, nw = nq + 2, npiv = nq + 4;
     const rosenbrock_tableau *tab = opt->method == 1 ? &RODAS5P : &RODAS4;
     const int ns = tab->s;
-    double J[MAXZ * MAXZ], Jn[MAXZ * MAXZ], E[MAXW * MAXW], f0[MAXZ], fn[MAXZ], K[MAXS][MAXZ], y[MAXZ], r[MAXZ];
+    double Jbuf[2][MAXZ * MAXZ], E[MAXW * MAXW], f0[MAXZ], fn[MAXZ], K[MAXS][MAXZ], y[MAXZ], r[MAXZ];
+    double *J = Jbuf[0], *Jn = Jbuf[1];   /* the Jacobian at z, and at the step's end (swapped on acceptance) */
     double lam[4], lamn[4], phi[6], phin[6], en[2], piv[MAXQ + 4], obs[3], obs_new[3] = {0.0, 0.0, 0.0};
     int perm[MAXW];
     int st = closed_status(m->closed_loop_jacobian(z, m->p, f0, lam, J, phi, en, piv), piv, npiv, lam);
@@ -528,7 +536,7 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     obs[0] = en[0];
     obs[1] = en[1];
     obs[2] = 0.0;
-    for (int i = 0; i < 6; ++i) obs[2] = fmax(obs[2], fabs(phi[i]));
+    for (int i = 0; i < 6; ++i) obs[2] = max_nan(obs[2], fabs(phi[i]));
     mg_pinching_model view;  /* record() reads only nq from the model */
     memset(&view, 0, sizeof view);
     view.nq = nq;
@@ -537,21 +545,22 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     double t = 0.0, h = fmin(opt->h0, opt->hmax), next_sample = opt->sample_dt;
     long attempts = 0;
     double h_acc = 0.0, err_acc = 1.0;   /* last accepted step and its error (predictive control) */
-    int last_rejected = 0;
+    int last_rejected = 0, constraint_rejections = 0;   /* consecutive rejections for the constraints alone */
     while (st == MG_OK && t < t_end) {
         if (attempts++ >= opt->max_steps) { st = MG_E_NOT_CONVERGED; break; }
         if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
         const double dt = (t + h >= t_end || t + 1.01 * h >= t_end) ? t_end - t : h;
-        const double c = 1.0 / (dt * tab->g);
-        reduced_matrix(nq, J, c, E);
+        const double hg = dt * tab->g;
+        reduced_matrix(nq, J, hg, E);
         int fail = mg_lu_factor(nw, E, perm) ? MG_E_SINGULAR : MG_OK;
         for (int s = 0; s < ns && fail == MG_OK; ++s) {
             const double *F = f0;
-            if (s > 0) {
-                for (int i = 0; i < nx; ++i) {
-                    double v = z[i];
-                    for (int j = 0; j < s; ++j) v += tab->a[s][j] * K[j][i];
-                    y[i] = v;
+            if (s > 0) {     /* y = z + sum_j a_sj k_j, one stage at a time (independent, vectorisable) */
+                memcpy(y, z, sizeof(double) * (size_t)nx);
+                for (int j = 0; j < s; ++j) {
+                    const double a = tab->a[s][j];
+                    if (a != 0.0)
+                        for (int i = 0; i < nx; ++i) y[i] += a * K[j][i];
                 }
                 double lt[4], pt[6], et[2], pv[MAXQ + 4];
                 int code = m->closed_loop(y, m->p, fn, lt, pt, et, pv);
@@ -560,27 +569,30 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
                 if (cs != MG_OK) { fail = cs; break; }
                 F = fn;
             }
-            for (int i = 0; i < nx; ++i) {
-                double v = F[i];
-                for (int j = 0; j < s; ++j) v += tab->c[s][j] / dt * K[j][i];
-                r[i] = v;
+            memcpy(r, F, sizeof(double) * (size_t)nx);
+            for (int j = 0; j < s; ++j) {
+                const double cj = tab->c[s][j] / dt;
+                for (int i = 0; i < nx; ++i) r[i] += cj * K[j][i];
             }
-            reduced_solve(nq, J, c, E, perm, r, K[s]);
+            reduced_solve(nq, J, hg, E, perm, r, K[s]);
         }
-        double err = INFINITY;
+        double err = INFINITY, cerr = 0.0;   /* step error (accept if <= 1); constraint error max|phi| / ctol */
+        double serr = INFINITY;              /* the state error alone */
         int snew = fail;
         if (fail == MG_OK) {
             err = 0.0;
-            for (int i = 0; i < nx; ++i) {
-                double v = z[i];
-                for (int s = 0; s < ns; ++s) v += tab->m[s] * K[s][i];
-                y[i] = v;
+            memcpy(y, z, sizeof(double) * (size_t)nx);
+            for (int s = 0; s < ns; ++s) {
+                const double ms = tab->m[s];
+                if (ms != 0.0)
+                    for (int i = 0; i < nx; ++i) y[i] += ms * K[s][i];
             }
-            for (int i = 0; i < nx; ++i) {
-                const double sc = opt->atol + opt->rtol * fmax(fabs(z[i]), fabs(y[i]));
-                err = fmax(err, fabs(K[ns - 1][i]) / sc);
+            for (int i = 0; i < nx; ++i) {   /* NaN-propagating max: a non-finite component fails the step */
+                const double sc = opt->atol + opt->rtol * max_nan(fabs(z[i]), fabs(y[i]));
+                err = max_nan(err, fabs(K[ns - 1][i]) / sc);
             }
             if (!isfinite(err)) err = INFINITY;
+            serr = err;
             if (err <= 1.0 && opt->project) {   /* onto the constraints before evaluating there */
                 const int ps = project_state(m, y);
                 if (ps != MG_OK) { err = INFINITY; snew = ps; }
@@ -590,10 +602,16 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
                 rep->evaluations++;
                 if (snew == MG_OK || snew == MG_E_CONTACT_LOST) {
                     double viol = 0.0;
-                    for (int i = 0; i < 6; ++i) viol = fmax(viol, fabs(phin[i]));
+                    for (int i = 0; i < 6; ++i) viol = max_nan(viol, fabs(phin[i]));
                     /* constraint error: only a violation that grows past ctol rejects the step (one that
-                     * the stabilisation is already shrinking cannot be cured by a shorter step) */
-                    if (viol > obs[2]) err = fmax(err, viol / opt->ctol);
+                     * the stabilisation is already shrinking cannot be cured by a shorter step).  The step-size
+                     * control below sees it always (what the next step adds is local error, ~h^5), but a
+                     * shrinking one capped at 0.95^5, where it asks for no shorter step: a violation near ctol
+                     * that the (weak) stabilisation is slowly pulling back would otherwise shrink every
+                     * step by 5 % until the step is too small */
+                    cerr = viol / opt->ctol;
+                    if (viol > obs[2]) err = max_nan(err, cerr);
+                    else cerr = min_nan(cerr, 0.7737809375);
                     obs_new[0] = en[0];
                     obs_new[1] = en[1];
                     obs_new[2] = viol;
@@ -606,7 +624,9 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
             t += dt;
             memcpy(z, y, sizeof(double) * (size_t)nx);
             memcpy(f0, fn, sizeof(double) * (size_t)nx);
-            memcpy(J, Jn, sizeof(double) * (size_t)(nx * nx));
+            double *Jt = J;
+            J = Jn;
+            Jn = Jt;
             memcpy(lam, lamn, sizeof lam);
             memcpy(obs, obs_new, sizeof obs);
             rep->steps++;
@@ -614,25 +634,47 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
             while (next_sample <= t + 1e-12 * opt->sample_dt) next_sample += opt->sample_dt;
             record(&view, &tr, rep, t, z, lam, obs, sample);
             if (snew == MG_E_CONTACT_LOST) st = MG_E_CONTACT_LOST;
-            /* step-size control of Hairer & Wanner's rodas: the standard factor, or Gustafsson's predictive one
-             * (from the last two accepted steps) if it is smaller; no growth right after a rejection */
-            const double k = tab->order;
-            double fac = err > 0.0 ? 0.9 * pow(err, -1.0 / k) : 6.0;
-            if (h_acc > 0.0 && err > 0.0) {
-                const double gus = 0.9 * (dt / h_acc) * pow(err_acc / (err * err), 1.0 / k);
+            /* step-size control of Hairer & Wanner's rodas on the larger of the state and the constraint error
+             * (one smooth signal: controlling on the constraint error only while it grows made the steps
+             * zig-zag, one rejection in three attempts): the standard factor, or Gustafsson's predictive one
+             * (from the last two accepted steps) if it is smaller; no growth right after a rejection; safety
+             * factor 0.95 (0.9 cost 3-5 % more steps here, with no fewer rejections) */
+            const double k = tab->order, e = max_nan(err, cerr);
+            double fac = e > 0.0 ? 0.95 * pow(e, -1.0 / k) : 6.0;
+            if (h_acc > 0.0 && e > 0.0) {
+                const double gus = 0.95 * (dt / h_acc) * pow(err_acc / (e * e), 1.0 / k);
                 fac = fmin(fac, gus);
             }
             fac = fmin(6.0, fmax(0.2, fac));
             if (last_rejected) fac = fmin(fac, 1.0);
             h_acc = dt;
-            err_acc = fmax(1e-2, err);
+            err_acc = fmax(1e-2, e);
             last_rejected = 0;
+            constraint_rejections = 0;
             h = fmin(opt->hmax, dt * fac);
         } else {
             rep->rejected++;
             h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -1.0 / tab->order)) : 0.25);
             if (rep->steps == 0 && isfinite(err)) h = fmin(h, 0.1 * dt);   /* first step: start well below */
             last_rejected = 1;
+            constraint_rejections = serr <= 1.0 && isfinite(err) ? constraint_rejections + 1 : 0;
+            if (constraint_rejections >= 3 && m->projection) {
+                /* the violation still grows past ctol after two shorter steps: it is not this step's local
+                 * error (that falls as h^5) but the rate phi' the stabilisation has yet to pull back, which no
+                 * step size cures.  Project the step's start onto the constraints (phi = 0, A u = 0), and retry
+                 * from there with the step just tried */
+                int ps = project_state(m, z);
+                if (ps == MG_OK) {
+                    ps = closed_status(m->closed_loop_jacobian(z, m->p, f0, lam, J, phi, en, piv), piv, npiv, lam);
+                    rep->evaluations++;
+                }
+                if (ps != MG_OK) { st = ps; break; }   /* z projected but not evaluable: stop there */
+                obs[2] = 0.0;
+                for (int i = 0; i < 6; ++i) obs[2] = max_nan(obs[2], fabs(phi[i]));
+                h = dt;
+                constraint_rejections = 0;
+                continue;
+            }
             if (fail != MG_OK && h < 1e-14 * t_end) { st = fail; break; }
             if (!isfinite(err) && snew != MG_OK && snew != MG_E_CONTACT_LOST && h < 1e-14 * t_end) {
                 st = snew;

@@ -20,7 +20,7 @@ FUNCTIONS = {  # struct field (= generated function) -> cffi type
 
 # Defaults of the linearly implicit methods (bench/bench_pinching.py: within 1e-8 of the reference at 5 s):
 # state tolerances of RODAS4 and RODAS5P, and the constraint tolerance (m) a growing violation must stay under
-RODAS_RTOL, RODAS_ATOL = 1e-5, 1e-7
+RODAS_RTOL, RODAS_ATOL = 5e-6, 5e-8
 RODAS5_RTOL, RODAS5_ATOL = 3e-4, 3e-6
 RODAS_CTOL = 8e-10
 
@@ -188,9 +188,10 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
     elif method in ("rodas", "rodas5"):
         cap = int(np.ceil(duration / sample_dt)) + 3
         buf = ffi.new("double[]", cap * width)
-        # strong stabilisation (the model's fixed-step gains): harmless for an L-stable method, and it keeps
-        # the constraint drift of long steps small
-        gains = dict(alpha=sim["alpha"], beta=sim["beta"], k_T=sim["tangency_gain"])
+        # the model's adaptive Baumgarte gains, as CVODES and Dormand-Prince use (measured, 5 s, all three
+        # bench models: the fixed-step gains 200/s need 10-20 % more steps at the same constraint tolerance, and
+        # 1000/s 40 %; below 20/s the runs fail: 10/s ends with a step too small)
+        gains = dict(alpha=sim["adaptive_alpha"], beta=sim["adaptive_beta"], k_T=sim["tangency_gain"])
         pv = ffi.new("double[]", list(parameters(m, list(st.p0), list(st.rbar0), **{**gains, **(params or {})})))
         cm = ffi.new("mg_pinching_closed_model *")
         cm.nq = nq

@@ -5,8 +5,21 @@ the generated Jacobian, CasADi CVODES over the generated CasADi functions, CasAD
     res = study("yoshida2010_pinching")      # dict: reference, points per route, goals
     plot(res, "out/yoshida2010_pinching_work_precision.png")
 
-Timings are the integrator call alone (the C call, or CasADi's integrator call), best of ``repeat`` runs, all in
-this process, so ratios between routes are meaningful on a loaded machine; the absolute numbers are not.
+Timings are the integrator call alone, best of ``repeat`` runs for every route (wall time and, separately, the
+best CPU time of this thread over the same runs), all in this process, so ratios between routes are meaningful
+on a loaded machine; the absolute numbers are not.  What is timed on each side:
+
+  - C routes: the one call into the runtime C (``mg_pinching_rk4`` / ``_dopri`` / ``_rodas``) from the consistent
+    initial state to 5 s, over the generated C functions (compiled with runtime/cflags.txt), sample rows written
+    at every 0.01 s (the adaptive routes: at the first accepted step at or after each multiple); the initial
+    Newton, the parameter vector and the cffi set-up are outside the timer.
+  - CasADi CVODES: ``integ(x0=z0)``, the call of a ``casadi.integrator("cvodes")`` built beforehand (outside the
+    timer) over the generated CasADi functions (``dynamics_terms`` loaded from its serialized .casadi file, the
+    KKT solve as ``casadi.solve`` in an MX graph, the Jacobian by CasADi's AD), the same Baumgarte gains as the
+    C Dormand-Prince and RODAS (the model's adaptive ones), outputs on the same 0.01 s grid; CVODES' defaults
+    otherwise (BDF, Newton with CasADi's default direct linear solver on the AD Jacobian), max_num_steps 100000.
+  - The matched-accuracy ratio compares RODAS5P at its default tolerances with the loosest CVODES tolerance of the
+    sweep whose error at 5 s is within 1e-8 (GOAL_ERROR) of the reference.
 The error is max |z(T) - z_ref(T)| over the state (q, s, u); the reference is Dormand-Prince at rtol 1e-12,
 atol 1e-14, checked against a run at 1e-13 (its own error estimate is reported).
 """
@@ -23,14 +36,14 @@ GOAL_ERROR, GOAL_VIOLATION, GOAL_RATIO = 1e-8, 1e-9, 20.0
 ROUTES = {   # route -> list of settings (full sweep); the quick sweep keeps the marked ones
     "C RK4": [dict(step=h) for h in (2e-3, 1e-3, 5e-4, 2.5e-4)],
     "C Dormand-Prince 5(4)": [dict(rtol=r, atol=r * 1e-3) for r in (1e-6, 1e-8, 1e-10)],
-    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 1e-5, 1e-6, 1e-7)],
+    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 1e-5, 5e-6, 1e-6, 1e-7)],
     "C RODAS5P (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (3e-3, 3e-4, 3e-5, 3e-6, 3e-7)],
     # (atol = rtol / 100 everywhere: the defaults of runtime.pinching.sim)
     "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-8, 1e-10)],
     "CasADi RK4": [dict()],
 }
 QUICK = {"C RK4": [dict(step=1e-3)], "C Dormand-Prince 5(4)": [dict(rtol=1e-8, atol=1e-11)],
-         "C RODAS4 (generated Jacobian)": [dict(rtol=1e-5, atol=1e-7)],
+         "C RODAS4 (generated Jacobian)": [dict(rtol=5e-6, atol=5e-8)],
          "C RODAS5P (generated Jacobian)": [dict(rtol=3e-4, atol=3e-6)],
          "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-10)]}
 HEADLINE = "C RODAS5P (generated Jacobian)"
@@ -80,7 +93,7 @@ def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 5, ro
             elif route.startswith("C RODAS5P"):
                 r = _best(lambda: _c_run(m, "rodas5", duration, **kw), repeat)
             elif route == "CasADi CVODES":
-                r = _best(lambda: _casadi_run(m, duration, "cvodes", **kw), max(2, repeat // 2))
+                r = _best(lambda: _casadi_run(m, duration, "cvodes", **kw), repeat)   # as many runs as the C
             else:
                 r = _best(lambda: _casadi_run(m, duration, "rk4"), 1)
             err = float(np.max(np.abs(r.pop("z") - zref)))
@@ -99,12 +112,13 @@ def goals(res: dict) -> dict:
     violation <= GOAL_VIOLATION, and <= 1/GOAL_RATIO of CVODES' integrator-call time, both against CVODES at its
     route default (rtol 1e-10) and against the fastest CVODES point that meets GOAL_ERROR (matched accuracy)."""
     pts = res["points"]
-    ro = [p for p in pts.get(HEADLINE, []) if np.isclose(p["settings"]["rtol"], DEFAULT_RODAS["rtol"], rtol=1e-9)]
+    ro = [p for p in pts.get(HEADLINE, []) if np.isclose(p["settings"]["rtol"], DEFAULT_RODAS["rtol"], rtol=1e-9, atol=0)]
     cv = pts.get("CasADi CVODES", [])
     if not ro or not cv:
         return {}
     ro = ro[0]
-    cv_default = [p for p in cv if np.isclose(p["settings"]["rtol"], 1e-10, rtol=1e-9)]
+    # (atol=0: numpy's default atol 1e-8 took the rtol 1e-8 point for the 1e-10 one)
+    cv_default = [p for p in cv if np.isclose(p["settings"]["rtol"], 1e-10, rtol=1e-9, atol=0)]
     cv_matched = [p for p in cv if p["error"] <= GOAL_ERROR]
     out = {"rodas_error": ro["error"], "rodas_max_violation": ro["violation"], "rodas_seconds": ro["seconds"],
            "rodas_cpu_seconds": ro["cpu_seconds"], "rodas_steps": ro["steps"]}

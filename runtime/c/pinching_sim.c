@@ -544,7 +544,7 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     if (st == MG_E_CONTACT_LOST) { rep->status = st; return st; }
     double t = 0.0, h = fmin(opt->h0, opt->hmax), next_sample = opt->sample_dt;
     long attempts = 0;
-    double h_acc = 0.0, err_acc = 1.0;   /* last accepted step and its error (predictive control) */
+    double h_acc = 0.0, acc_root = 1.0;  /* last accepted step and its error^(1/order) (predictive control) */
     int last_rejected = 0, constraint_rejections = 0;   /* consecutive rejections for the constraints alone */
     while (st == MG_OK && t < t_end) {
         if (attempts++ >= opt->max_steps) { st = MG_E_NOT_CONVERGED; break; }
@@ -610,7 +610,8 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
                      * that the (weak) stabilisation is slowly pulling back would otherwise shrink every
                      * step by 5 % until the step is too small */
                     cerr = viol / opt->ctol;
-                    if (viol > obs[2]) err = max_nan(err, cerr);
+                    if (!(viol == viol)) err = cerr = INFINITY;      /* a non-finite residual fails the step */
+                    else if (viol > obs[2]) err = max_nan(err, cerr);
                     else cerr = min_nan(cerr, 0.7737809375);
                     obs_new[0] = en[0];
                     obs_new[1] = en[1];
@@ -640,15 +641,16 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
              * (from the last two accepted steps) if it is smaller; no growth right after a rejection; safety
              * factor 0.95 (0.9 cost 3-5 % more steps here, with no fewer rejections) */
             const double k = tab->order, e = max_nan(err, cerr);
-            double fac = e > 0.0 ? 0.95 * pow(e, -1.0 / k) : 6.0;
+            const double pe = e > 0.0 ? pow(e, -1.0 / k) : 0.0;   /* the one pow of the step */
+            double fac = e > 0.0 ? 0.95 * pe : 6.0;
             if (h_acc > 0.0 && e > 0.0) {
-                const double gus = 0.95 * (dt / h_acc) * pow(err_acc / (e * e), 1.0 / k);
+                const double gus = 0.95 * (dt / h_acc) * acc_root * pe * pe;   /* (err_acc / e^2)^(1/k) */
                 fac = fmin(fac, gus);
             }
             fac = fmin(6.0, fmax(0.2, fac));
             if (last_rejected) fac = fmin(fac, 1.0);
             h_acc = dt;
-            err_acc = fmax(1e-2, e);
+            acc_root = e >= 1e-2 ? 1.0 / pe : pow(1e-2, 1.0 / k);   /* max(1e-2, e)^(1/k) */
             last_rejected = 0;
             constraint_rejections = 0;
             h = fmin(opt->hmax, dt * fac);

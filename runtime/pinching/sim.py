@@ -210,7 +210,8 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         opt.rtol = d_rtol if rtol is None else rtol
         opt.atol = d_atol if atol is None else atol
         opt.ctol = RODAS_CTOL if ctol is None else ctol
-        opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-4, 0.5, sample_dt, 1_000_000
+        # first step 1 ms (1e-4 took 1-2 more steps on the bench models); hmax 0.5 s (5 s: 2-5x the error at 5 s)
+        opt.h0, opt.hmax, opt.sample_dt, opt.max_steps = 1e-3, 0.5, sample_dt, 1_000_000
         opt.method = 1 if method == "rodas5" else 0
         t0, c0 = time.perf_counter(), time.thread_time()
         code = lib.mg_pinching_rodas(cm, z, duration, opt, buf, cap, rep)

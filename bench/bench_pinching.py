@@ -10,7 +10,7 @@ What is timed, on each side (details in runtime/pinching/work_precision.py):
   - C: the one call into the runtime C from the consistent initial state to 5 s (initialisation outside);
   - CVODES: the call of the CasADi integrator, built beforehand (construction outside), over the generated
     CasADi functions, the same Baumgarte gains as the C adaptive routes, outputs on the same 0.01 s grid;
-every route best of 5 runs, wall time and CPU time of this thread (CPU time is the honest figure on a loaded
+every route best of 7 runs, taken in rounds over all points, wall time and CPU time of this thread (CPU time is the honest figure on a loaded
 machine: wall time counts other processes' slices).  The goal: RODAS5P at its default tolerances within 1e-8
 of the reference, max|phi| <= 1e-9 m at every step, and >= 20x faster, in both wall and CPU time, than the
 loosest CVODES tolerance of the sweep that is also within 1e-8 (matched accuracy).

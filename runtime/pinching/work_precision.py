@@ -5,9 +5,10 @@ the generated Jacobian, CasADi CVODES over the generated CasADi functions, CasAD
     res = study("yoshida2010_pinching")      # dict: reference, points per route, goals
     plot(res, "out/yoshida2010_pinching_work_precision.png")
 
-Timings are the integrator call alone, best of ``repeat`` runs for every route (wall time and, separately, the
-best CPU time of this thread over the same runs), all in this process, so ratios between routes are meaningful
-on a loaded machine; the absolute numbers are not.  What is timed on each side:
+Timings are the integrator call alone, best of ``repeat`` (7) runs for every route but CasADi's RK4 (one): wall
+time and, separately, the best CPU time of this thread over the same runs, all in this process, so ratios
+between routes are meaningful on a loaded machine; the absolute numbers are not.  The runs go in rounds over
+all points (one run of each, then the next round), so every point meets the same load.  What is timed:
 
   - C routes: the one call into the runtime C (``mg_pinching_rk4`` / ``_dopri`` / ``_rodas``) from the consistent
     initial state to 5 s, over the generated C functions (compiled with runtime/cflags.txt), sample rows written
@@ -50,9 +51,8 @@ HEADLINE = "C RODAS5P (generated Jacobian)"
 DEFAULT_RODAS = dict(rtol=3e-4, atol=3e-6)   # = runtime.pinching.sim RODAS5_RTOL, RODAS5_ATOL
 
 
-def _best(fn, repeat):
-    """Best of ``repeat`` runs by wall time; the CPU time reported is the best CPU time of the same runs."""
-    runs = [fn() for _ in range(repeat)]
+def _best(runs):
+    """The run with the best wall time; the CPU time reported is the best CPU time of the same runs."""
     best = dict(min(runs, key=lambda r: r["seconds"]))
     best["cpu_seconds"] = min(r["cpu_seconds"] for r in runs)
     return best
@@ -72,33 +72,40 @@ def _casadi_run(m, duration, method, **kw):
             "evaluations": None, "status": "ok"}
 
 
-def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 5, routes=None) -> dict:
+def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 7, routes=None) -> dict:
     m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
     ref = simulate(m, duration, method="dopri", rtol=1e-12, atol=1e-14)
     check = simulate(m, duration, method="dopri", rtol=1e-13, atol=1e-15)
     zref = ref.z[-1]
     table = QUICK if quick else ROUTES
-    points = {}
+    tasks = []   # (route, settings, run, repeats)
     for route, settings in table.items():
         if routes is not None and route not in routes:
             continue
-        rows = []
         for kw in settings:
-            if route == "C RK4":
-                r = _best(lambda: _c_run(m, "rk4", duration, **kw), repeat)
-            elif route == "C Dormand-Prince 5(4)":
-                r = _best(lambda: _c_run(m, "dopri", duration, **kw), repeat)
-            elif route.startswith("C RODAS4"):
-                r = _best(lambda: _c_run(m, "rodas", duration, **kw), repeat)
-            elif route.startswith("C RODAS5P"):
-                r = _best(lambda: _c_run(m, "rodas5", duration, **kw), repeat)
-            elif route == "CasADi CVODES":
-                r = _best(lambda: _casadi_run(m, duration, "cvodes", **kw), repeat)   # as many runs as the C
+            if route == "CasADi RK4":
+                tasks.append((route, kw, lambda kw=kw: _casadi_run(m, duration, "rk4"), 1))   # ~0.5 s a run
+                continue
+            if route == "CasADi CVODES":
+                run = (lambda kw=kw: _casadi_run(m, duration, "cvodes", **kw))
             else:
-                r = _best(lambda: _casadi_run(m, duration, "rk4"), 1)
-            err = float(np.max(np.abs(r.pop("z") - zref)))
-            rows.append({"settings": kw, "error": err, **r})
-        points[route] = rows
+                method = {"C RK4": "rk4", "C Dormand-Prince 5(4)": "dopri"}.get(route) or \
+                    ("rodas5" if route.startswith("C RODAS5P") else "rodas")
+                run = (lambda kw=kw, method=method: _c_run(m, method, duration, **kw))
+            tasks.append((route, kw, run, repeat))
+    # rounds over every point, so that each point's runs are spread over the whole study and meet the same load
+    # as the others' (best of a burst of millisecond runs, against the best of CVODES' longer ones, was a
+    # matter of when the burst fell: the headline ratio moved by +-40 % between bench runs)
+    runs = [[] for _ in tasks]
+    for k in range(max((t[3] for t in tasks), default=0)):
+        for i, (_, _, run, n) in enumerate(tasks):
+            if k < n:
+                runs[i].append(run())
+    points = {}
+    for (route, kw, _, _), rs in zip(tasks, runs):
+        r = _best(rs)
+        err = float(np.max(np.abs(r.pop("z") - zref)))
+        points.setdefault(route, []).append({"settings": kw, "error": err, **r})
     out = {"model": m.name, "duration": duration,
            "reference": {"method": "C Dormand-Prince 5(4), rtol 1e-12, atol 1e-14", "steps": int(ref.steps),
                          "difference_to_rtol_1e-13": float(np.max(np.abs(check.z[-1] - zref)))},

@@ -164,3 +164,16 @@ def test_rodas_a_violation_no_step_cures_is_projected_away(case):
     assert r.status == 0 and r.t[-1] == pytest.approx(5.0)
     assert r.max_violation <= 1e-10
     assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 1e-8
+
+
+def test_rodas_a_violation_that_grows_however_short_the_steps_does_not_stall_the_run():
+    """Twice the grip force, half the damping, the model's weak (adaptive) gains: accepted steps whose violation
+    grows towards ctol although each is shorter than the last (it used to go on shrinking until 'step size too
+    small' at 0.043 s).  The run projects onto the constraints and goes on: to 5 s, within ctol everywhere, and
+    at 5 s within 5e-8 of a tight run with the strong gains (the same trajectory on the constraints)."""
+    p = {"f_d": 2.0, "c_1": 0.003, "c_2": 0.003, "gamma_1": 0.001, "gamma_2": 0.001}
+    r = simulate("yoshida2010_pinching", 5.0, method="rodas5", params=p)
+    ref = simulate("yoshida2010_pinching", 5.0, method="rodas5", rtol=1e-8, atol=1e-10, ctol=1e-12,
+                   params={**p, "alpha": 200.0, "beta": 200.0})
+    assert r.status == 0 and r.t[-1] == pytest.approx(5.0) and r.max_violation <= 8e-10
+    assert np.max(np.abs(r.z[-1] - ref.z[-1])) < 5e-8

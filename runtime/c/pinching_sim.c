@@ -505,6 +505,24 @@ static int project_state(const mg_pinching_closed_model *m, double *z)
     return MG_OK;
 }
 
+/* Project z onto the constraints (project_state) and evaluate f, lam, J and obs = (kinetic, potential, max|phi|)
+ * there: a restart of the integration on the manifold.  Returns an mg_status code (contact lost included). */
+static int restart_on_constraints(const mg_pinching_closed_model *m, double *z, double *f, double *lam, double *J,
+                                  double *obs, mg_pinching_report *rep)
+{
+    double phi[6], en[2], piv[MAXQ + 4];
+    int st = project_state(m, z);
+    if (st != MG_OK) return st;
+    st = closed_status(m->closed_loop_jacobian(z, m->p, f, lam, J, phi, en, piv), piv, m->nq + 4, lam);
+    rep->evaluations++;
+    if (st != MG_OK) return st;
+    obs[0] = en[0];
+    obs[1] = en[1];
+    obs[2] = 0.0;
+    for (int i = 0; i < 6; ++i) obs[2] = max_nan(obs[2], fabs(phi[i]));
+    return MG_OK;
+}
+
 int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end,
                       const mg_pinching_rodas_options *opt, double *samples, int capacity,
                       mg_pinching_report *report)
@@ -546,6 +564,8 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
     long attempts = 0;
     double h_acc = 0.0, acc_root = 1.0;  /* last accepted step and its error^(1/order) (predictive control) */
     int last_rejected = 0, constraint_rejections = 0;   /* consecutive rejections for the constraints alone */
+    int constraint_shrinks = 0;   /* consecutive accepted steps cut for a violation that grew all the same */
+    double cerr_acc = 0.0;        /* the last accepted step's constraint error */
     while (st == MG_OK && t < t_end) {
         if (attempts++ >= opt->max_steps) { st = MG_E_NOT_CONVERGED; break; }
         if (h < 1e-14 * (t_end > 0 ? t_end : 1.0)) { st = MG_E_STEP_TOO_SMALL; break; }
@@ -649,11 +669,24 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
             }
             fac = fmin(6.0, fmax(0.2, fac));
             if (last_rejected) fac = fmin(fac, 1.0);
-            h_acc = dt;
+            /* the constraint error sets the step, and grew although this step was shorter than the last: not
+             * local error (that falls as h^5) but the rate phi' the stabilisation pulls back slowly.  Shortening
+             * on would go on until the step is too small; after three such steps project onto the
+             * constraints instead, and keep the step */
+            constraint_shrinks = cerr > serr && cerr > cerr_acc && dt < h_acc ? constraint_shrinks + 1 : 0;
             acc_root = e >= 1e-2 ? 1.0 / pe : pow(1e-2, 1.0 / k);   /* max(1e-2, e)^(1/k) */
+            h_acc = dt;
+            cerr_acc = cerr;
             last_rejected = 0;
             constraint_rejections = 0;
             h = fmin(opt->hmax, dt * fac);
+            if (constraint_shrinks >= 3 && m->projection && st == MG_OK) {
+                const int ps = restart_on_constraints(m, z, f0, lam, J, obs, rep);
+                if (ps != MG_OK) { st = ps; break; }
+                constraint_shrinks = 0;
+                cerr_acc = 0.0;
+                h = fmin(opt->hmax, dt);
+            }
         } else {
             rep->rejected++;
             h = dt * (isfinite(err) ? fmax(0.2, 0.9 * pow(err, -1.0 / tab->order)) : 0.25);
@@ -665,14 +698,8 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
                  * error (that falls as h^5) but the rate phi' the stabilisation has yet to pull back, which no
                  * step size cures.  Project the step's start onto the constraints (phi = 0, A u = 0), and retry
                  * from there with the step just tried */
-                int ps = project_state(m, z);
-                if (ps == MG_OK) {
-                    ps = closed_status(m->closed_loop_jacobian(z, m->p, f0, lam, J, phi, en, piv), piv, npiv, lam);
-                    rep->evaluations++;
-                }
+                const int ps = restart_on_constraints(m, z, f0, lam, J, obs, rep);
                 if (ps != MG_OK) { st = ps; break; }   /* z projected but not evaluable: stop there */
-                obs[2] = 0.0;
-                for (int i = 0; i < 6; ++i) obs[2] = max_nan(obs[2], fabs(phi[i]));
                 h = dt;
                 constraint_rejections = 0;
                 continue;

@@ -124,8 +124,9 @@ typedef struct {
  * [0 0 I]).  A step is accepted when the state error is <= 1 and max|phi| at its end is <= ctol or smaller than
  * at its start (the stabilisation, alpha, beta, k_T in p, pulls phi back).  The step size follows the larger of the
  * state error and max|phi| / ctol (predictive control).  After three rejections in a row for the constraints
- * alone (a violation still growing however short the step: the rate phi' that weak gains pull back slowly), the
- * step's start is projected onto phi = 0, A u = 0 if m->projection is set, and the step retried.  Statuses as
+ * alone, or three accepted steps each shorter than the last whose violation grew all the same (a violation that
+ * grows however short the step: the rate phi' that weak gains pull back slowly), the state is projected onto
+ * phi = 0, A u = 0 if m->projection is set, and the run goes on from there.  Statuses as
  * the other integrators: MG_E_CONTACT_LOST (z = first accepted state with f_i <= 0), MG_E_SINGULAR (a KKT pivot
  * <= 1e-13 of the largest, or the step matrix singular at every step size), MG_E_EVALUATION, MG_E_STEP_TOO_SMALL,
  * MG_E_NOT_CONVERGED (max_steps), MG_E_ARGUMENT.  m, z, opt must not be NULL; samples may be NULL (capacity

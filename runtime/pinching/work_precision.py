@@ -5,8 +5,22 @@ the generated Jacobian, CasADi CVODES over the generated CasADi functions, CasAD
     res = study("yoshida2010_pinching")      # dict: reference, points per route, goals
     plot(res, "out/yoshida2010_pinching_work_precision.png")
 
-Timings are the integrator call alone (the C call, or CasADi's integrator call), best of ``repeat`` runs, all in
-this process, so ratios between routes are meaningful on a loaded machine; the absolute numbers are not.
+Timings are the integrator call alone, best of ``repeat`` (7) runs for every route but CasADi's RK4 (one): wall
+time and, separately, the best CPU time of this thread over the same runs, all in this process, so ratios
+between routes are meaningful on a loaded machine; the absolute numbers are not.  The runs go in rounds over
+all points (one run of each, then the next round), so every point meets the same load.  What is timed:
+
+  - C routes: the one call into the runtime C (``mg_pinching_rk4`` / ``_dopri`` / ``_rodas``) from the consistent
+    initial state to 5 s, over the generated C functions (compiled with runtime/cflags.txt), sample rows written
+    at every 0.01 s (the adaptive routes: at the first accepted step at or after each multiple); the initial
+    Newton, the parameter vector and the cffi set-up are outside the timer.
+  - CasADi CVODES: ``integ(x0=z0)``, the call of a ``casadi.integrator("cvodes")`` built beforehand (outside the
+    timer) over the generated CasADi functions (``dynamics_terms`` loaded from its serialized .casadi file, the
+    KKT solve as ``casadi.solve`` in an MX graph, the Jacobian by CasADi's AD), the same Baumgarte gains as the
+    C Dormand-Prince and RODAS (the model's adaptive ones), outputs on the same 0.01 s grid; CVODES' defaults
+    otherwise (BDF, Newton with CasADi's default direct linear solver on the AD Jacobian), max_num_steps 100000.
+  - The matched-accuracy ratio compares RODAS5P at its default tolerances with the loosest CVODES tolerance of the
+    sweep whose error at 5 s is within 1e-8 (GOAL_ERROR) of the reference.
 The error is max |z(T) - z_ref(T)| over the state (q, s, u); the reference is Dormand-Prince at rtol 1e-12,
 atol 1e-14, checked against a run at 1e-13 (its own error estimate is reported).
 """
@@ -23,23 +37,22 @@ GOAL_ERROR, GOAL_VIOLATION, GOAL_RATIO = 1e-8, 1e-9, 20.0
 ROUTES = {   # route -> list of settings (full sweep); the quick sweep keeps the marked ones
     "C RK4": [dict(step=h) for h in (2e-3, 1e-3, 5e-4, 2.5e-4)],
     "C Dormand-Prince 5(4)": [dict(rtol=r, atol=r * 1e-3) for r in (1e-6, 1e-8, 1e-10)],
-    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 1e-5, 1e-6, 1e-7)],
+    "C RODAS4 (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (1e-4, 1e-5, 5e-6, 1e-6, 1e-7)],
     "C RODAS5P (generated Jacobian)": [dict(rtol=r, atol=r * 1e-2) for r in (3e-3, 3e-4, 3e-5, 3e-6, 3e-7)],
     # (atol = rtol / 100 everywhere: the defaults of runtime.pinching.sim)
     "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-8, 1e-10)],
     "CasADi RK4": [dict()],
 }
 QUICK = {"C RK4": [dict(step=1e-3)], "C Dormand-Prince 5(4)": [dict(rtol=1e-8, atol=1e-11)],
-         "C RODAS4 (generated Jacobian)": [dict(rtol=1e-5, atol=1e-7)],
+         "C RODAS4 (generated Jacobian)": [dict(rtol=5e-6, atol=5e-8)],
          "C RODAS5P (generated Jacobian)": [dict(rtol=3e-4, atol=3e-6)],
          "CasADi CVODES": [dict(rtol=r, atol=r * 1e-2) for r in (1e-6, 3e-7, 1e-7, 1e-10)]}
 HEADLINE = "C RODAS5P (generated Jacobian)"
 DEFAULT_RODAS = dict(rtol=3e-4, atol=3e-6)   # = runtime.pinching.sim RODAS5_RTOL, RODAS5_ATOL
 
 
-def _best(fn, repeat):
-    """Best of ``repeat`` runs by wall time; the CPU time reported is the best CPU time of the same runs."""
-    runs = [fn() for _ in range(repeat)]
+def _best(runs):
+    """The run with the best wall time; the CPU time reported is the best CPU time of the same runs."""
     best = dict(min(runs, key=lambda r: r["seconds"]))
     best["cpu_seconds"] = min(r["cpu_seconds"] for r in runs)
     return best
@@ -59,33 +72,40 @@ def _casadi_run(m, duration, method, **kw):
             "evaluations": None, "status": "ok"}
 
 
-def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 5, routes=None) -> dict:
+def study(model, duration: float = 5.0, quick: bool = False, repeat: int = 7, routes=None) -> dict:
     m = load(model) if isinstance(model, str) or not hasattr(model, "fnptr") else model
     ref = simulate(m, duration, method="dopri", rtol=1e-12, atol=1e-14)
     check = simulate(m, duration, method="dopri", rtol=1e-13, atol=1e-15)
     zref = ref.z[-1]
     table = QUICK if quick else ROUTES
-    points = {}
+    tasks = []   # (route, settings, run, repeats)
     for route, settings in table.items():
         if routes is not None and route not in routes:
             continue
-        rows = []
         for kw in settings:
-            if route == "C RK4":
-                r = _best(lambda: _c_run(m, "rk4", duration, **kw), repeat)
-            elif route == "C Dormand-Prince 5(4)":
-                r = _best(lambda: _c_run(m, "dopri", duration, **kw), repeat)
-            elif route.startswith("C RODAS4"):
-                r = _best(lambda: _c_run(m, "rodas", duration, **kw), repeat)
-            elif route.startswith("C RODAS5P"):
-                r = _best(lambda: _c_run(m, "rodas5", duration, **kw), repeat)
-            elif route == "CasADi CVODES":
-                r = _best(lambda: _casadi_run(m, duration, "cvodes", **kw), max(2, repeat // 2))
+            if route == "CasADi RK4":
+                tasks.append((route, kw, lambda kw=kw: _casadi_run(m, duration, "rk4"), 1))   # ~0.5 s a run
+                continue
+            if route == "CasADi CVODES":
+                run = (lambda kw=kw: _casadi_run(m, duration, "cvodes", **kw))
             else:
-                r = _best(lambda: _casadi_run(m, duration, "rk4"), 1)
-            err = float(np.max(np.abs(r.pop("z") - zref)))
-            rows.append({"settings": kw, "error": err, **r})
-        points[route] = rows
+                method = {"C RK4": "rk4", "C Dormand-Prince 5(4)": "dopri"}.get(route) or \
+                    ("rodas5" if route.startswith("C RODAS5P") else "rodas")
+                run = (lambda kw=kw, method=method: _c_run(m, method, duration, **kw))
+            tasks.append((route, kw, run, repeat))
+    # rounds over every point, so that each point's runs are spread over the whole study and meet the same load
+    # as the others' (best of a burst of millisecond runs, against the best of CVODES' longer ones, was a
+    # matter of when the burst fell: the headline ratio moved by +-40 % between bench runs)
+    runs = [[] for _ in tasks]
+    for k in range(max((t[3] for t in tasks), default=0)):
+        for i, (_, _, run, n) in enumerate(tasks):
+            if k < n:
+                runs[i].append(run())
+    points = {}
+    for (route, kw, _, _), rs in zip(tasks, runs):
+        r = _best(rs)
+        err = float(np.max(np.abs(r.pop("z") - zref)))
+        points.setdefault(route, []).append({"settings": kw, "error": err, **r})
     out = {"model": m.name, "duration": duration,
            "reference": {"method": "C Dormand-Prince 5(4), rtol 1e-12, atol 1e-14", "steps": int(ref.steps),
                          "difference_to_rtol_1e-13": float(np.max(np.abs(check.z[-1] - zref)))},
@@ -99,12 +119,13 @@ def goals(res: dict) -> dict:
     violation <= GOAL_VIOLATION, and <= 1/GOAL_RATIO of CVODES' integrator-call time, both against CVODES at its
     route default (rtol 1e-10) and against the fastest CVODES point that meets GOAL_ERROR (matched accuracy)."""
     pts = res["points"]
-    ro = [p for p in pts.get(HEADLINE, []) if np.isclose(p["settings"]["rtol"], DEFAULT_RODAS["rtol"], rtol=1e-9)]
+    ro = [p for p in pts.get(HEADLINE, []) if np.isclose(p["settings"]["rtol"], DEFAULT_RODAS["rtol"], rtol=1e-9, atol=0)]
     cv = pts.get("CasADi CVODES", [])
     if not ro or not cv:
         return {}
     ro = ro[0]
-    cv_default = [p for p in cv if np.isclose(p["settings"]["rtol"], 1e-10, rtol=1e-9)]
+    # (atol=0: numpy's default atol 1e-8 took the rtol 1e-8 point for the 1e-10 one)
+    cv_default = [p for p in cv if np.isclose(p["settings"]["rtol"], 1e-10, rtol=1e-9, atol=0)]
     cv_matched = [p for p in cv if p["error"] <= GOAL_ERROR]
     out = {"rodas_error": ro["error"], "rodas_max_violation": ro["violation"], "rodas_seconds": ro["seconds"],
            "rodas_cpu_seconds": ro["cpu_seconds"], "rodas_steps": ro["steps"]}

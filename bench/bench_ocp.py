@@ -3,11 +3,13 @@
 * generated: the model's generated CasADi SX functions (inverse_dynamics, fk_position); CasADi differentiates
   them, IPOPT gets exact first and second derivatives;
 * lambdified: what a user without the pipeline would do: the same SymPy expressions turned into NumPy functions
-  by ``sympy.lambdify``, wrapped as ``casadi.Callback`` with CasADi's finite differences for the Jacobians and
-  IPOPT's limited-memory (L-BFGS) Hessian (finite-difference Hessians of a 2000-variable NLP are not usable).
+  by ``sympy.lambdify``, wrapped as ``casadi.Callback`` with CasADi's finite differences for the Jacobians (per
+  instance, the same assembly as the generated route: runtime/ocp/sparse_nlp.py) and IPOPT's limited-memory
+  (L-BFGS) Hessian (finite-difference Hessians of a 1500-variable NLP are not usable).
 
-Same transcription, same initial guess, same tolerances.  Prints IPOPT seconds and iterations of both and their
-ratio.  ``python bench/bench_ocp.py [--knots N] [--study NAME]``.
+Same transcription, same initial guess, same tolerances.  Prints IPOPT seconds (building the derivative functions
+included) and iterations of every route as it finishes, and the ratio of the finite-difference route to the
+generated one with the exact Hessian, both in one process.  ``python bench/bench_ocp.py [--knots N] [--study NAME]``.
 """
 from __future__ import annotations
 
@@ -75,29 +77,31 @@ def main(argv=None):
     m = runtime.load(MODEL)
     study = studies.pick(studies.declared(loader.resolve(MODEL), m.metadata), args.study, MODEL)
     rows = []
-    t0 = time.perf_counter()
-    r = serial.solve(m, study, args.knots)
-    rows.append(("generated SX, exact Hessian", r, time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    r = serial.solve(m, study, args.knots, ipopt={"hessian_approximation": "limited-memory"})
-    rows.append(("generated SX, L-BFGS Hessian", r, time.perf_counter() - t0))
+
+    def row(label, res):
+        rows.append((label, res))
+        if len(rows) == 1:
+            print(f"{MODEL} / {study['name']}: IPOPT on the via-point OCP "
+                  f"({res['kkt']['variables']} variables, {res['kkt']['constraints']} constraints)")
+            print(f"{'route':<48} {'IPOPT s':>9} {'iter':>6} {'status':<28} {'objective':>10} {'resim ok':>8}")
+        print(f"{label:<48} {res['seconds']:9.3f} {res['iterations']:6d} {res['status']:<28} "
+              f"{res['objective']:10.5f} {str(res['resimulation']['success']):>8}", flush=True)
+
+    row("generated SX, exact Hessian", serial.solve(m, study, args.knots))
+    row("generated SX, L-BFGS Hessian",
+        serial.solve(m, study, args.knots, ipopt={"hessian_approximation": "limited-memory"}))
     t0 = time.perf_counter()
     fns = lambdified(MODEL)
     setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
     r = serial.solve(m, study, args.knots, functions=fns, ipopt={"hessian_approximation": "limited-memory",
                                                                  "max_iter": 1000})
-    rows.append(("lambdified NumPy + finite differences, L-BFGS", r, time.perf_counter() - t0))
-    print(f"{MODEL} / {study['name']}: IPOPT on the via-point OCP "
-          f"({r['kkt']['variables']} variables, {r['kkt']['constraints']} constraints)")
-    print(f"{'route':<48} {'IPOPT s':>9} {'iter':>6} {'status':<28} {'objective':>10} {'resim ok':>8}")
-    for label, res, wall in rows:
-        print(f"{label:<48} {res['seconds']:9.3f} {res['iterations']:6d} {res['status']:<28} "
-              f"{res['objective']:10.5f} {str(res['resimulation']['success']):>8}")
+    row("lambdified NumPy + finite differences, L-BFGS", r)
     base = rows[0][1]["seconds"]
     print(f"lambdify set-up (SymPy derive + lambdify): {setup:.2f} s, not counted above")
-    print(f"ratio lambdified / generated (IPOPT seconds): {rows[2][1]['seconds'] / base:.1f}x; "
-          f"per iteration: {rows[2][1]['seconds'] / max(1, rows[2][1]['iterations']) / (base / max(1, rows[0][1]['iterations'])):.1f}x")
+    per_it = lambda res: res["seconds"] / max(1, res["iterations"])
+    print(f"ratio lambdified+FD / generated exact (IPOPT seconds, same process): {rows[2][1]['seconds'] / base:.1f}x "
+          f"(goal >= 10x); per iteration: {per_it(rows[2][1]) / per_it(rows[0][1]):.1f}x; "
+          f"lambdified+FD / generated L-BFGS: {rows[2][1]['seconds'] / rows[1][1]['seconds']:.1f}x")
 
 
 if __name__ == "__main__":

@@ -28,6 +28,16 @@ typedef int (*mg_ocp_dynamics_fn)(const double *x, const double *u, const double
 int mg_ocp_resim_run(int nx, int nu, int naux, mg_ocp_dynamics_fn f, const double *p, int intervals,
                      const double *t_knots, const double *u_knots, const double *u_mid, int substeps,
                      const double *x0, double *x_out, double *aux_out, int *rows_done);
+
+/* A state feedback law of the form int g(const double *x, const double *p, double *u) (e.g. a pinching model's
+ * blind_grasp_torque), returning 0 on success. */
+typedef int (*mg_ocp_policy_fn)(const double *x, const double *p, double *u);
+
+/* As mg_ocp_resim_run under the control u(t) + g(x(t), p): the piecewise polynomial is then the feedforward part
+ * of a policy that also has the state feedback g (g NULL: mg_ocp_resim_run). */
+int mg_ocp_resim_run_policy(int nx, int nu, int naux, mg_ocp_dynamics_fn f, mg_ocp_policy_fn g, const double *p,
+                            int intervals, const double *t_knots, const double *u_knots, const double *u_mid,
+                            int substeps, const double *x0, double *x_out, double *aux_out, int *rows_done);
 /* cdef-end */
 
 #endif

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 
-import casadi as ca
 import numpy as np
 
 from .. import native
@@ -13,30 +12,26 @@ class StudyFailed(RuntimeError):
     """A study could not be set up or run (e.g. no IK solution for a target to start from): exit 1."""
 
 
-def kkt_residuals(opti: ca.Opti, sol) -> dict:
-    """Stationarity, complementarity and primal feasibility of the NLP at ``sol``, recomputed from the problem.
+def kkt_residuals(grad_f, J, g, lam_g, lam_x, x, lbx, ubx, lbg, ubg) -> dict:
+    """Stationarity, complementarity and primal feasibility of the NLP at IPOPT's answer, from the gradient
+    ``grad_f``, the constraint Jacobian ``J`` (scipy sparse or array) and values ``g`` there.
 
-    With CasADi's signs (lam_g > 0 where the upper bound is active, < 0 at the lower one): stationarity
-    |grad f + J_gᵀ lam_g|_inf, relative to max(1, |grad f|_inf); complementarity max |lam_i| times the distance
-    of g_i to the bound its sign points to; the primal violation max(lbg - g, g - ubg, 0), in the constraints'
-    own units.
+    With CasADi's signs (a multiplier > 0 where the upper bound is active, < 0 at the lower one, for constraints
+    and simple bounds alike): stationarity |grad f + J_gᵀ lam_g + lam_x|_inf, relative to max(1, |grad f|_inf);
+    complementarity max |lam_i| times the distance to the bound its sign points to; the primal violation
+    max(lb - g, g - ub, lbx - x, x - ubx, 0), in the constraints' own units.
     """
-    f = ca.Function("kkt", [opti.x], [ca.gradient(opti.f, opti.x), ca.jacobian(opti.g, opti.x), opti.g])
-    gf, Jg, gv = f(sol.value(opti.x))
-    grad_f = np.array(gf).ravel()
-    J = Jg.sparse() if hasattr(Jg, "sparse") else np.array(Jg)
-    lam = np.atleast_1d(np.array(sol.value(opti.lam_g), float).ravel())
-    g = np.array(gv).ravel()
-    lb = np.atleast_1d(np.array(sol.value(opti.lbg), float).ravel())
-    ub = np.atleast_1d(np.array(sol.value(opti.ubg), float).ravel())
-    stat = np.abs(grad_f + J.T @ lam).max()
-    dist = np.where(lam > 0, ub - g, g - lb)
-    dist = np.where(np.isfinite(dist), dist, 0.0)
-    comp = float(np.max(np.abs(lam) * np.abs(dist))) if lam.size else 0.0
-    primal = float(np.max(np.r_[lb - g, g - ub, 0.0][np.isfinite(np.r_[lb - g, g - ub, 0.0])]))
+    stat = np.abs(grad_f + J.T @ lam_g + lam_x).max()
+
+    def comp(lam, v, lb, ub):
+        dist = np.where(lam > 0, ub - v, v - lb)
+        return float(np.max(np.abs(lam) * np.abs(np.where(np.isfinite(dist), dist, 0.0)), initial=0.0))
+
+    viol = np.r_[lbg - g, g - ubg, lbx - x, x - ubx, 0.0]
     return {"stationarity": float(stat / max(1.0, np.abs(grad_f).max())), "stationarity_abs": float(stat),
-            "complementarity": comp, "primal": primal, "variables": int(grad_f.size), "constraints": int(g.size),
-            "multipliers_sign_ok": bool(np.all((lam <= 1e-8) | (ub - lb > 0) | np.isclose(ub, lb)))}
+            "complementarity": max(comp(lam_g, g, lbg, ubg), comp(lam_x, x, lbx, ubx)),
+            "primal": float(np.max(viol[np.isfinite(viol)])), "variables": int(x.size), "constraints": int(g.size),
+            "multipliers_sign_ok": bool(np.all((lam_g <= 1e-8) | (ubg - lbg > 0) | np.isclose(ubg, lbg)))}
 
 
 def status_text(code: int) -> str:

@@ -27,19 +27,19 @@ interval), open loop from x(0).  Success requires IPOPT's success *and* a re-sim
 """
 from __future__ import annotations
 
-import time
-
 import casadi as ca
 import numpy as np
 
 from .. import native
 from . import common
+from .sparse_nlp import SparseNLP
 
 
 def read_study(t, root, metadata: dict) -> dict:
     """Validate a ``pinching_rotate`` [[ocp]] table (keys in docs/ocp.md)."""
     t.check_keys(["name", "type", "rotation", "duration", "torque_limit", "f_min", "friction", "knots",
-                  "substeps", "theta_tolerance", "max_iter"])
+                  "substeps", "theta_tolerance", "max_iter", "policy",
+                  "settle", "acceleration_weight", "force_backoff"])
     if "multipliers" not in metadata or "parameters" not in metadata:
         raise t.error("type", "a pinching model with forward dynamics for a pinching_rotate study", "other kind")
     study = {
@@ -52,25 +52,55 @@ def read_study(t, root, metadata: dict) -> dict:
         "substeps": t.int("substeps", default=20, minimum=1),
         "theta_tolerance": t.float("theta_tolerance", default=1e-3, positive=True),
         "max_iter": t.int("max_iter", default=500, minimum=1),
+        "settle": t.float("settle", default=0.0, nonnegative=True),
+        "acceleration_weight": t.float("acceleration_weight", default=0.0, nonnegative=True),
+        "force_backoff": t.float("force_backoff", default=0.0, nonnegative=True),
+        "policy": t.str("policy", default="blind_grasp", choices=("blind_grasp", "open_loop")),
     }
     if not 0 < abs(study["rotation"]) <= 1.5:
         raise t.error("rotation", "a rotation in rad with 0 < |rotation| <= 1.5", study["rotation"])
     return study
 
 
+def _blind_grasp(m, x0, p, T, intervals):
+    """The blind-grasping controller alone from x0 over T (the C re-simulator with no feedforward, RK4 at the
+    model's fixed step or finer): the states at the ``intervals`` + 1 interval boundaries."""
+    nu = len(m.metadata["coordinates"]) - 3
+    substeps = max(1, int(np.ceil(T / intervals / m.metadata["simulation"]["step"])))
+    t = np.linspace(0.0, T, intervals + 1)
+    zero = np.zeros((intervals + 1) * nu)
+    x, _, status, done = _run(m, p, t, zero, None, x0, substeps, policy=True)
+    if status != 0 or done != intervals * substeps + 1:
+        raise common.StudyFailed(f"the blind-grasping simulation failed: {common.status_text(status)}")
+    return x[::substeps]
+
+
 def _warm_start(m, x0, p, T, K):
     """The blind-grasping controller simulated from x0 (C RK4), at the knots and midpoints."""
-    from ..pinching.sim import simulate
-
-    h = T / K
-    sim = simulate(m, duration=T, method="rk4", step=min(1e-3, h / 4), sample_dt=h / 2,
-                   alpha=p[_index(m, "alpha")], beta=p[_index(m, "beta")], raise_on_failure=False)
-    ts = np.linspace(0, T, 2 * K + 1)
-    z = np.array([np.interp(ts, sim.t, sim.z[:, j]) for j in range(sim.z.shape[1])]).T
-    z[0] = x0
-    tau = m.blind_grasp_torque(z, np.tile(p, (len(z), 1)))
-    xdot, lam = m.forward_dynamics(z, tau, np.tile(p, (len(z), 1)))
+    z = _blind_grasp(m, x0, p, T, 2 * K)
+    P = np.tile(p, (len(z), 1))
+    tau = m.blind_grasp_torque(z, P)
+    xdot, lam = m.forward_dynamics(z, tau, P)
     return z, xdot, lam, tau
+
+
+def _run(m, p, t, u_knots, u_mid, x0, sub, policy):
+    """mg_ocp_resim_run_policy on forward_dynamics (+ blind_grasp_torque feedback when ``policy``)."""
+    lib, ffi = native.lib(), native.ffi
+    K, nx = len(t) - 1, len(x0)
+    nu = len(m.metadata["coordinates"]) - 3
+    rows = K * sub + 1
+    out, aux = np.zeros((rows, nx)), np.zeros((rows, 4))
+    done = ffi.new("int *")
+    arrays = [np.ascontiguousarray(a, float) for a in (p, t, u_knots, x0)]
+    mid = np.ascontiguousarray(u_mid, float) if u_mid is not None else None
+    buf = lambda a: ffi.from_buffer("double[]", a)
+    g = ffi.cast("mg_ocp_policy_fn", m.fnptr("blind_grasp_torque")) if policy else ffi.NULL
+    status = lib.mg_ocp_resim_run_policy(nx, nu, 4, ffi.cast("mg_ocp_dynamics_fn", m.fnptr("forward_dynamics")), g,
+                                         buf(arrays[0]), K, buf(arrays[1]), buf(arrays[2]),
+                                         buf(mid) if mid is not None else ffi.NULL, sub, buf(arrays[3]), buf(out),
+                                         buf(aux), done)
+    return out[:done[0]], aux[:done[0]], status, done[0]
 
 
 def _index(m, name):
@@ -85,6 +115,8 @@ def solve(m, study: dict, knots: int | None = None, ipopt=None) -> dict:
     T = study["duration"]
     h = T / K
     x0, p = initial_state(m)
+    if study["settle"] > 0:                      # start from the grasp's equilibrium under blind grasping
+        x0 = _blind_grasp(m, x0, p, study["settle"], max(1, int(round(study["settle"] / 0.01))))[-1]
     nx, nq = len(x0), len(meta["coordinates"])
     nu = nq - 3
     ith = meta["coordinates"].index("theta")
@@ -92,91 +124,88 @@ def solve(m, study: dict, knots: int | None = None, ipopt=None) -> dict:
     tmax, fmin, mu = study["torque_limit"], study["f_min"], study["friction"]
 
     R = m.casadi("kkt_residual")
-    R_all = R.map(2 * K + 1)
-    opti = ca.Opti()
-    X, XD = opti.variable(nx, K + 1), opti.variable(nx, K + 1)
-    L, U = opti.variable(4, K + 1), opti.variable(nu, K + 1)
-    XDm, Lm, Um = opti.variable(nx, K), opti.variable(4, K), opti.variable(nu, K)
-    Xm = (X[:, :-1] + X[:, 1:]) / 2 + h * (XD[:, :-1] - XD[:, 1:]) / 8
-    opti.subject_to(ca.vec(X[:, 1:] - X[:, :-1] - h * (XD[:, :-1] + 4 * XDm + XD[:, 1:]) / 6) == 0)
-    P = ca.DM(p)
-    res = R_all(ca.horzcat(X, Xm), ca.horzcat(XD, XDm), ca.horzcat(L, Lm), ca.horzcat(U, Um),
-                ca.repmat(P, 1, 2 * K + 1))
-    opti.subject_to(ca.vec(res) == 0)
-    opti.subject_to(X[:, 0] == ca.DM(x0))
-    LL, UU = ca.horzcat(L, Lm), ca.horzcat(U, Um)
-    opti.subject_to(ca.vec(LL[0:2, :]) >= fmin)
-    for i in range(2):
-        opti.subject_to(LL[2 + i, :] - mu * LL[i, :] <= 0)
-        opti.subject_to(-LL[2 + i, :] - mu * LL[i, :] <= 0)
-    opti.subject_to(opti.bounded(-tmax, ca.vec(UU), tmax))
-    opti.subject_to(X[ith, -1] == target)
-    opti.subject_to(X[nq + 2:, -1] == 0)
-    opti.subject_to(XD[nq + 2:, -1] == 0)
-    Us = UU / tmax
-    effort = h / 6 * (ca.sumsqr(Us[:, 0:K]) + 4 * ca.sumsqr(Us[:, K + 1:]) + ca.sumsqr(Us[:, 1:K + 1]))
-    opti.minimize(effort)
+    # one function of z = (x, x', lam, tau) per instance, the parameters folded in (numbers in this study)
+    z = ca.SX.sym("z", 2 * nx + 4 + nu)
+    kkt = ca.Function("kkt", [z], [R(z[:nx], z[nx:2 * nx], z[2 * nx:2 * nx + 4], z[2 * nx + 4:], ca.DM(p))])
 
-    z, xdot, lam, tau = _warm_start(m, x0, p, T, K)
-    opti.set_initial(X, z[::2].T)
-    opti.set_initial(XD, xdot[::2].T)
-    opti.set_initial(L, lam[::2].T)
-    opti.set_initial(U, np.clip(tau[::2], -tmax, tmax).T)
-    opti.set_initial(XDm, xdot[1::2].T)
-    opti.set_initial(Lm, lam[1::2].T)
-    opti.set_initial(Um, np.clip(tau[1::2], -tmax, tmax).T)
-    opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "expand": True},
-                {"tol": 1e-9, "constr_viol_tol": 1e-10, "max_iter": study["max_iter"], "mu_strategy": "adaptive",
-                 **(ipopt or {})})
-    t0 = time.perf_counter()
-    try:
-        sol = opti.solve()
-        ok = True
-    except RuntimeError:
-        sol = opti.debug
-        ok = False
-    seconds = time.perf_counter() - t0
-    stats = opti.stats()
-    val = lambda e: np.array(sol.value(e), float)
-    Xv, XDv, Lv, Uv = val(X), val(XD), val(L), val(U)
-    Lmv, Umv = val(Lm).reshape(4, K), val(Um).reshape(nu, K)
-    kkt = common.kkt_residuals(opti, sol)
+    zg, xdot, lam, tau = _warm_start(m, x0, p, T, K)
+    knot, mid = slice(0, None, 2), slice(1, None, 2)
+    nlp = SparseNLP()
+    xlo, xhi = np.full((nx, K + 1), -np.inf), np.full((nx, K + 1), np.inf)
+    xlo[:, 0] = xhi[:, 0] = x0                                # the consistent initial state
+    xlo[ith, -1] = xhi[ith, -1] = target                      # the target angle, at rest
+    xlo[nq + 2:, -1] = xhi[nq + 2:, -1] = 0.0
+    xdlo, xdhi = np.full((nx, K + 1), -np.inf), np.full((nx, K + 1), np.inf)
+    xdlo[nq + 2:, -1] = xdhi[nq + 2:, -1] = 0.0
+    # the OCP keeps f >= f_min + force_backoff at its knots and midpoints, so that the re-simulated forces, which
+    # dip between them, still keep the declared f >= f_min (the verdict's bound)
+    flo = np.array([fmin, fmin, -np.inf, -np.inf])[:, None] + np.array([1, 1, 0, 0])[:, None] * study["force_backoff"]
+    X = nlp.variable("X", nx, K + 1, lb=xlo, ub=xhi, init=zg[knot].T)
+    XD = nlp.variable("XD", nx, K + 1, lb=xdlo, ub=xdhi, init=xdot[knot].T)
+    L = nlp.variable("L", 4, K + 1, lb=flo, init=lam[knot].T)
+    U = nlp.variable("U", nu, K + 1, lb=-tmax, ub=tmax, init=np.clip(tau[knot], -tmax, tmax).T)
+    Xm = nlp.variable("Xm", nx, K, init=zg[mid].T)
+    XDm = nlp.variable("XDm", nx, K, init=xdot[mid].T)
+    Lm = nlp.variable("Lm", 4, K, lb=flo, init=lam[mid].T)
+    Um = nlp.variable("Um", nu, K, lb=-tmax, ub=tmax, init=np.clip(tau[mid], -tmax, tmax).T)
+    # the Hermite midpoint state is a variable (linear equality): every KKT instance sees only its own variables
+    nlp.constrain(Xm - (X[:, :-1] + X[:, 1:]) / 2 - h * (XD[:, :-1] - XD[:, 1:]) / 8, 0, 0)
+    nlp.constrain(X[:, 1:] - X[:, :-1] - h * (XD[:, :-1] + 4 * XDm + XD[:, 1:]) / 6, 0, 0)
+    ix = nlp.index
+    for a, b, c, d in (("X", "XD", "L", "U"), ("Xm", "XDm", "Lm", "Um")):
+        nlp.constrain_each(kkt, np.vstack([ix[a], ix[b], ix[c], ix[d]]), 0, 0)
+    LL = ca.horzcat(L, Lm)
+    for i in range(2):                                       # |lambda_i| <= mu f_i
+        nlp.constrain(ca.vertcat(LL[2 + i, :] - mu * LL[i, :], -LL[2 + i, :] - mu * LL[i, :]), -np.inf, 0)
+    effort = h / 6 * (ca.sumsqr(U[:, :-1]) + 4 * ca.sumsqr(Um) + ca.sumsqr(U[:, 1:])) / tmax ** 2
+    # regularisation (docs/ocp.md): Simpson's rule of |u'|^2, the accelerations of every coordinate
+    acc = h / 6 * (ca.sumsqr(XD[nq + 2:, :-1]) + 4 * ca.sumsqr(XDm[nq + 2:, :]) + ca.sumsqr(XD[nq + 2:, 1:]))
+    nlp.minimize(effort + study["acceleration_weight"] * acc)
+    r = nlp.solve({"tol": 1e-9, "constr_viol_tol": 1e-10, "max_iter": study["max_iter"], "mu_strategy": "adaptive",
+                   **(ipopt or {})})
+    val = lambda name: nlp.value(r, name)
+    Xv, XDv, Lv, Uv = val("X"), val("XD"), val("L"), val("U")
+    Xmv, Lmv, Umv = val("Xm"), val("Lm"), val("Um")
     t = np.linspace(0, T, K + 1)
     result = {
-        "status": stats.get("return_status", "unknown"),
-        "ipopt_success": bool(ok and stats.get("success", False)),
-        "objective": float(sol.value(opti.f)),
-        "iterations": int(stats.get("iter_count", -1)),
-        "seconds": seconds,
-        "max_constraint_violation": kkt["primal"],
-        "kkt": kkt,
+        "status": r["status"],
+        "ipopt_success": r["success"],
+        "objective": r["f"],
+        "iterations": r["iterations"],
+        "seconds": r["seconds"],
+        "setup_seconds": r["setup_seconds"],
+        "ipopt_timings": r["timings"],
+        "max_constraint_violation": r["kkt"]["primal"],
+        "kkt": r["kkt"],
+        "policy": study["policy"],
         "target": target,
         "theta0": float(x0[ith]),
         "f_min": fmin, "friction_coefficient": mu, "torque_limit": tmax,
         "trajectory": {"t": t.tolist(), "q": Xv[:nq].T.tolist(), "s": Xv[nq:nq + 2].T.tolist(),
                        "u": Xv[nq + 2:].T.tolist(), "theta": Xv[ith].tolist(), "tau": Uv.T.tolist(),
-                       "tau_mid": Umv.T.tolist(), "forces": Lv.T.tolist(), "forces_mid": Lmv.T.tolist()},
-        "initial_guess": {"controller": "blind_grasp_torque", "final_theta": float(z[-1, ith])},
+                       "tau_mid": Umv.T.tolist(), "forces": Lv.T.tolist(), "forces_mid": Lmv.T.tolist(),
+                       "x": Xv.T.tolist(), "x_mid": Xmv.T.tolist()},
+        "initial_guess": {"controller": "blind_grasp_torque", "final_theta": float(zg[-1, ith])},
     }
-    result["resimulation"] = resimulate(m, study, t, Xv, Uv, Umv, p, target, ith)
+    result["resimulation"] = resimulate(m, study, t, Xv, Uv, Umv, p, target, ith, Xmv)
     return result
 
 
-def resimulate(m, study, t, Xv, Uv, Umv, p, target, ith) -> dict:
+def resimulate(m, study, t, Xv, Uv, Umv, p, target, ith, Xmv=None) -> dict:
+    """The OCP's torques through the C integrator from x(0).  Policy ``blind_grasp``: the blind-grasping
+    controller's feedback g(x) plus the feedforward tau_ocp - g(x_ocp) at the knots and midpoints (quadratic in
+    between), so that along the OCP's own motion the torques are the OCP's; ``open_loop``: tau_ocp alone."""
     K = len(t) - 1
-    nx, nu = Xv.shape[0], Uv.shape[0]
-    sub = int(study["substeps"])
-    lib, ffi = native.lib(), native.ffi
+    fb = study["policy"] == "blind_grasp"
+    if fb:
+        P = np.tile(p, (K + 1, 1))
+        Uv = Uv - m.blind_grasp_torque(Xv.T, P).T
+        Umv = Umv - m.blind_grasp_torque(Xmv.T, P[:K]).T
+    nx = Xv.shape[0]
+    # RK4 at the model's fixed step or finer (the stabilised contact dynamics are stiff: 5 ms steps diverge)
+    sub = max(int(study["substeps"]), int(np.ceil((t[1] - t[0]) / m.metadata["simulation"]["step"] - 1e-9)))
     rows = K * sub + 1
-    out, aux = np.zeros((rows, nx)), np.zeros((rows, 4))
-    done = ffi.new("int *")
-    arrays = [np.ascontiguousarray(a, float) for a in (p, t, Uv.T, Umv.T, Xv[:, 0])]
-    buf = lambda a: ffi.from_buffer("double[]", a)
-    status = lib.mg_ocp_resim_run(nx, nu, 4, ffi.cast("mg_ocp_dynamics_fn", m.fnptr("forward_dynamics")),
-                                  buf(arrays[0]), K, buf(arrays[1]), buf(arrays[2]), buf(arrays[3]), sub,
-                                  buf(arrays[4]), buf(out), buf(aux), done)
-    n = done[0]
-    x, lam = out[:n], aux[:n]
+    x, lam, status, n = _run(m, p, t, Uv.T, Umv.T, Xv[:, 0], sub, policy=fb)
     ts = np.concatenate([np.linspace(t[k], t[k + 1], sub + 1)[:-1] for k in range(K)] + [[t[-1]]])[:n]
     fmin, mu = study["f_min"], study["friction"]
     force_margin = float((lam[:, :2] - fmin).min()) if n else -np.inf

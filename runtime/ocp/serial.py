@@ -22,13 +22,12 @@ OCP's initial state, open loop; the result is trusted only if the re-simulated a
 """
 from __future__ import annotations
 
-import time
-
 import casadi as ca
 import numpy as np
 
 from .. import native
 from . import common
+from .sparse_nlp import SparseNLP
 
 
 def _guess(m, study, ik):
@@ -74,54 +73,13 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
     q_guess_targets, T_guess = _guess(m, study, Solver(m))
 
     ID, FK = functions or (m.casadi("inverse_dynamics"), m.casadi("fk_position"))
-    if functions is None:
-        # the parameters are numbers in this study: fold them into the SX graph (zeros and ones vanish)
-        qs, vs, as_ = (ca.SX.sym(x, n) for x in "qva")
-        ID = ca.Function("inverse_dynamics_p", [qs, vs, as_, ca.SX.sym("p", len(p))], [ID(qs, vs, as_, ca.DM(p))])
-    ID_knots, ID_mid = ID.map(K + 1), ID.map(K)
-
-    opti = ca.Opti()
-    Q, V, A = opti.variable(n, K + 1), opti.variable(n, K + 1), opti.variable(n, K + 1)
-    Am = opti.variable(n, K)
-    if study["objective"] == "time":
-        T = opti.variable(S)
-        opti.subject_to(opti.bounded(0.05, T, 60.0))
-    else:
-        T = ca.DM(T_guess)
-    h = ca.repmat(ca.reshape(ca.repmat((T / N).T, N, 1), 1, K), n, 1)      # n x K interval lengths
-    Q0, Q1, V0, V1, A0, A1 = Q[:, :-1], Q[:, 1:], V[:, :-1], V[:, 1:], A[:, :-1], A[:, 1:]
-    Qm = (Q0 + Q1) / 2 + h * (V0 - V1) / 8
-    Vm = (V0 + V1) / 2 + h * (A0 - A1) / 8
-    opti.subject_to(ca.vec(Q1 - Q0 - h * (V0 + 4 * Vm + V1) / 6) == 0)
-    opti.subject_to(ca.vec(V1 - V0 - h * (A0 + 4 * Am + A1) / 6) == 0)
-    P = ca.DM(p)
-    tau_k = ID_knots(Q, V, A, ca.repmat(P, 1, K + 1))
-    tau_m = ID_mid(Qm, Vm, Am, ca.repmat(P, 1, K))
-    scale = ca.DM(1 / tmax)
-    tk_s, tm_s = tau_k * ca.repmat(scale, 1, K + 1), tau_m * ca.repmat(scale, 1, K)
-    opti.subject_to(ca.vec(tk_s) <= 1)
-    opti.subject_to(ca.vec(tk_s) >= -1)
-    opti.subject_to(ca.vec(tm_s) <= 1)
-    opti.subject_to(ca.vec(tm_s) >= -1)
-    lo, hi = ca.repmat(ca.DM(lim[:, 0]), 1, K + 1), ca.repmat(ca.DM(lim[:, 1]), 1, K + 1)
-    opti.subject_to(opti.bounded(lo, Q, hi))
-    vm = ca.repmat(ca.DM(vmax), 1, K + 1)
-    opti.subject_to(opti.bounded(-vm, V, vm))
-    opti.subject_to(opti.bounded(-vm[:, :-1], Vm, vm[:, :-1]))
-    opti.subject_to(V[:, 0] == 0)
-    opti.subject_to(V[:, -1] == 0)
-    for j, xyz in enumerate(study["targets_xyz"]):
-        opti.subject_to(FK(Q[:, j * N]) == ca.DM(xyz))
-    # Simpson's rule of |tau/tau_max|^2 per interval
-    effort = ca.sum1(ca.sum2((ca.sum1(tk_s[:, :-1] ** 2) + 4 * ca.sum1(tm_s ** 2) + ca.sum1(tk_s[:, 1:] ** 2))
-                             * h[0, :] / 6))
-    if study["objective"] == "time":
-        opti.minimize(ca.sum1(T) + study["torque_weight"] * effort)
-    else:
-        opti.minimize(effort)
+    # one function of z = (q, qd, qdd) per instance, the torques over their limits; SX when the generated one is
+    # (the parameters are numbers in this study: folded into the graph, zeros and ones vanish), MX otherwise
+    sym = ca.SX if ID.is_a("SXFunction") else ca.MX
+    z = sym.sym("z", 3 * n)
+    torque = ca.Function("torque_over_limit", [z], [ID(z[:n], z[n:2 * n], z[2 * n:], ca.DM(p)) / ca.DM(tmax)])
 
     # initial guess: the cosine profile through the IK configurations
-    t_guess = np.concatenate([[0.0], np.cumsum(T_guess)])
     qg, vg, ag, amg = (np.zeros((n, K + 1)), np.zeros((n, K + 1)), np.zeros((n, K + 1)), np.zeros((n, K)))
     for s in range(S):
         a, b, Ts = q_guess_targets[s], q_guess_targets[s + 1], T_guess[s]
@@ -134,44 +92,73 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
             if i < N:
                 um = (i + 0.5) / N
                 amg[:, s * N + i] = (b - a) * np.pi ** 2 / (2 * Ts ** 2) * np.cos(np.pi * um)
-    opti.set_initial(Q, qg)
-    opti.set_initial(V, vg)
-    opti.set_initial(A, ag)
-    opti.set_initial(Am, amg)
+    hg = np.repeat(T_guess / N, N)
+    qmg = (qg[:, :-1] + qg[:, 1:]) / 2 + hg * (vg[:, :-1] - vg[:, 1:]) / 8
+    vmg = (vg[:, :-1] + vg[:, 1:]) / 2 + hg * (ag[:, :-1] - ag[:, 1:]) / 8
+    tkg = m.inverse_dynamics(qg.T, vg.T, ag.T, np.tile(p, (K + 1, 1))).T / tmax[:, None]
+    tmg = m.inverse_dynamics(qmg.T, vmg.T, amg.T, np.tile(p, (K, 1))).T / tmax[:, None]
+
+    nlp = SparseNLP()
+    vlim = np.tile(vmax[:, None], (1, K + 1))
+    vlim[:, [0, -1]] = 0.0                                     # at rest on the first and the last target
+    Q = nlp.variable("Q", n, K + 1, lb=lim[:, :1], ub=lim[:, 1:], init=qg)
+    V = nlp.variable("V", n, K + 1, lb=-vlim, ub=vlim, init=vg)
+    A = nlp.variable("A", n, K + 1, init=ag)
+    Qm = nlp.variable("Qm", n, K, init=qmg)
+    Vm = nlp.variable("Vm", n, K, lb=-vmax[:, None], ub=vmax[:, None], init=vmg)
+    Am = nlp.variable("Am", n, K, init=amg)
+    Uk = nlp.variable("Uk", n, K + 1, lb=-1, ub=1, init=np.clip(tkg, -1, 1))
+    Um = nlp.variable("Um", n, K, lb=-1, ub=1, init=np.clip(tmg, -1, 1))
     if study["objective"] == "time":
-        opti.set_initial(T, T_guess)
-    opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                          "expand": functions is None},
-                {"tol": 1e-8, "constr_viol_tol": 1e-8, "max_iter": study["max_iter"], "mu_strategy": "adaptive",
-                 **(ipopt or {})})
-    t0 = time.perf_counter()
-    try:
-        sol = opti.solve()
-        ok = True
-    except RuntimeError:
-        sol = opti.debug
-        ok = False
-    seconds = time.perf_counter() - t0
-    stats = opti.stats()
-    val = sol.value
-    Tv = np.atleast_1d(np.array(val(T) if study["objective"] == "time" else T_guess, float))
-    qv, vv, av, amv = (np.array(val(x)).reshape(n, -1) for x in (Q, V, A, Am))
-    kkt = common.kkt_residuals(opti, sol)
+        T = nlp.variable("T", S, lb=0.05, ub=60.0, init=T_guess)
+    else:
+        T = ca.SX(ca.DM(T_guess))
+    h = ca.repmat(ca.reshape(ca.repmat((T / N).T, N, 1), 1, K), n, 1)      # n x K interval lengths
+    Q0, Q1, V0, V1, A0, A1 = Q[:, :-1], Q[:, 1:], V[:, :-1], V[:, 1:], A[:, :-1], A[:, 1:]
+    # the Hermite midpoint states are variables tied by (bi)linear equalities: then every instance of the
+    # dynamics sees only its own 18 variables (a block-diagonal Hessian instead of blocks coupling two knots)
+    nlp.constrain(Qm - (Q0 + Q1) / 2 - h * (V0 - V1) / 8, 0, 0)
+    nlp.constrain(Vm - (V0 + V1) / 2 - h * (A0 - A1) / 8, 0, 0)
+    nlp.constrain(Q1 - Q0 - h * (V0 + 4 * Vm + V1) / 6, 0, 0)
+    nlp.constrain(V1 - V0 - h * (A0 + 4 * Am + A1) / 6, 0, 0)
+    # torques (over their limits, bounded by +-1) are variables equal to the inverse dynamics
+    ix = nlp.index
+    nlp.constrain_each(torque, np.vstack([ix["Q"], ix["V"], ix["A"]]), 0, 0, plus=-Uk)
+    nlp.constrain_each(torque, np.vstack([ix["Qm"], ix["Vm"], ix["Am"]]), 0, 0, plus=-Um)
+    xyz = np.array(study["targets_xyz"], float).T
+    nlp.constrain_each(FK, ix["Q"][:, ::N], xyz, xyz)         # the tool on every target at the segment ends
+    # Simpson's rule of |tau/tau_max|^2 per interval
+    effort = ca.sum2((ca.sum1(Uk[:, :-1] ** 2) + 4 * ca.sum1(Um ** 2) + ca.sum1(Uk[:, 1:] ** 2)) * h[0, :] / 6)
+    # regularisation: Simpson's rule of |qdd / v_max|^2 (docs/ocp.md: without it a joint the targets leave free,
+    # the light flange, chatters between its velocity limits and bang-bang torques go unresolved by the knots)
+    ws = ca.repmat(ca.DM(1 / vmax), 1, K)
+    acc = ca.sum2((ca.sum1((A0 * ws) ** 2) + 4 * ca.sum1((Am * ws) ** 2) + ca.sum1((A1 * ws) ** 2)) * h[0, :] / 6)
+    main = ca.sum1(T) + study["torque_weight"] * effort if study["objective"] == "time" else effort
+    nlp.minimize(main + study["acceleration_weight"] * acc)
+
+    r = nlp.solve({"tol": 1e-8, "constr_viol_tol": 1e-8, "max_iter": study["max_iter"], "mu_strategy": "adaptive",
+                   **(ipopt or {})})
+    Tv = np.atleast_1d(nlp.value(r, "T") if study["objective"] == "time" else T_guess).astype(float).ravel()
+    qv, vv, av, qmv, vmv, amv = (nlp.value(r, x) for x in ("Q", "V", "A", "Qm", "Vm", "Am"))
+    kkt = r["kkt"]
     hs = np.repeat(Tv / N, N)
     t = np.concatenate([[0.0], np.cumsum(hs)])
-    qmv = (qv[:, :-1] + qv[:, 1:]) / 2 + hs * (vv[:, :-1] - vv[:, 1:]) / 8
-    vmv = (vv[:, :-1] + vv[:, 1:]) / 2 + hs * (av[:, :-1] - av[:, 1:]) / 8
     tau = m.inverse_dynamics(qv.T, vv.T, av.T, np.tile(p, (K + 1, 1)))          # (K+1, n), C
     tau_mid = m.inverse_dynamics(qmv.T, vmv.T, amv.T, np.tile(p, (K, 1)))
     viol = max(kkt["primal"], 0.0)
     result = {
-        "status": stats.get("return_status", "unknown"),
-        "ipopt_success": bool(ok and stats.get("success", False)),
-        "objective": float(val(opti.f)),
-        "iterations": int(stats.get("iter_count", -1)),
-        "seconds": seconds,
+        "status": r["status"],
+        "ipopt_success": r["success"],
+        "objective": r["f"],
+        "iterations": r["iterations"],
+        "seconds": r["seconds"],
+        "setup_seconds": r["setup_seconds"],
+        "ipopt_timings": r["timings"],
         "max_constraint_violation": viol,
         "kkt": kkt,
+        "acceleration_weight": study["acceleration_weight"],
+        "acceleration_term": float(np.sum((((av[:, :-1] ** 2 + 4 * amv ** 2 + av[:, 1:] ** 2) / vmax[:, None] ** 2)
+                                           .sum(0)) * hs / 6) * study["acceleration_weight"]),
         "durations": Tv.tolist(),
         "total_time": float(Tv.sum()),
         "trajectory": {"t": t.tolist(), "q": qv.T.tolist(), "qd": vv.T.tolist(), "qdd": av.T.tolist(),
@@ -252,7 +239,7 @@ def resimulate(m, study, t, qv, vv, tau, tau_mid, p, qmv=None, vmv=None) -> dict
 def read_study(t, root, metadata: dict) -> dict:
     """Validate a ``via_points`` [[ocp]] table (keys in docs/ocp.md)."""
     t.check_keys(["name", "type", "targets", "objective", "duration", "torque_weight", "knots", "substeps",
-                  "tolerance", "rest_tolerance", "max_iter", "feedback_bandwidth", "feedback_share"])
+                  "tolerance", "rest_tolerance", "max_iter", "acceleration_weight", "feedback_bandwidth", "feedback_share"])
     dyn = metadata.get("dynamics")
     if not dyn:
         raise t.error("type", "a model with a [dynamics] section for a via_points study", "no [dynamics]")
@@ -270,6 +257,7 @@ def read_study(t, root, metadata: dict) -> dict:
     study = {
         "targets": names, "targets_xyz": [known[x] for x in names], "objective": objective,
         "torque_weight": t.float("torque_weight", default=0.01, nonnegative=True),
+        "acceleration_weight": t.float("acceleration_weight", default=0.0, nonnegative=True),
         "knots": t.int("knots", default=8, minimum=2),
         "substeps": t.int("substeps", default=40, minimum=1),
         "tolerance": t.float("tolerance", default=0.5, positive=True),

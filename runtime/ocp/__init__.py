@@ -1,4 +1,4 @@
-"""Optimal-control studies over the generated CasADi functions (casadi.Opti + IPOPT, exact derivatives).
+"""Optimal-control studies over the generated CasADi functions (IPOPT, exact derivatives assembled per kind).
 
     from runtime import ocp
     result = ocp.run("toz2017_offset_wrist")                  # the model's first [[ocp]] study

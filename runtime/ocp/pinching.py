@@ -8,7 +8,7 @@ controls: the finger joint torques tau.  Transcription: Hermite–Simpson colloc
                                             A u' + bias + 2 alpha A u + beta² phi,
 
 imposed at every knot and interval midpoint, with x' and the multipliers lam = (f1, f2, lambda1, lambda2) as
-decision variables; the midpoint state is the Hermite interpolant x_m = (x_k + x_k+1)/2 + h (x'_k - x'_k+1)/8 and
+decision variables; the midpoint state (a variable) equals the Hermite interpolant x_m = (x_k + x_k+1)/2 + h (x'_k - x'_k+1)/8 and
 the defect Simpson's rule x_k+1 - x_k = h (x'_k + 4 x'_m + x'_k+1)/6.  No matrix is factorised inside the NLP
 (every constraint is a generated SX function with exact derivatives).  The Baumgarte gains alpha, beta and the
 tangency gain k_T are the model's parameters p, the same in the OCP and in the re-simulation, so the two solve
@@ -20,9 +20,13 @@ f_i >= f_min and |lambda_i| <= mu f_i at every knot and midpoint; at t = T: thet
 system at rest (u = 0, u' = 0).  Objective: ∫ |tau / tau_max|² dt (Simpson).  Initial guess: a simulation of the
 blind-grasping controller (the paper's, `blind_grasp_torque`) from the same start, sampled at the knots.
 
-Re-simulation: the optimal torques (quadratic on each interval through tau_k, tau_m, tau_k+1) drive the
-generated ``forward_dynamics`` in the runtime C integrator (runtime/c/ocp_resim.c, RK4, ``substeps`` steps per
-interval), open loop from x(0).  Success requires IPOPT's success *and* a re-simulated final theta within
+Start: the consistent initial state, or the state after ``settle`` s of blind grasping (the grasp's equilibrium).
+Objective also w ∫ |u'|² dt (``acceleration_weight``); the OCP's f_min is raised by ``force_backoff``.
+
+Re-simulation: the policy g(x) + (tau - g(x_ocp)) with g the blind-grasping controller (``policy =
+"blind_grasp"``; the feedforward quadratic on each interval through its knot and midpoint values) or the optimal
+torques alone (``"open_loop"``) drives the generated ``forward_dynamics`` in the runtime C integrator
+(runtime/c/ocp_resim.c, RK4 at the model's fixed step or finer) from x(0).  Success requires IPOPT's success *and* a re-simulated final theta within
 ``theta_tolerance`` of the target with the forces inside f >= f_min, |lambda| <= mu f at every step.
 """
 from __future__ import annotations
@@ -152,8 +156,8 @@ def solve(m, study: dict, knots: int | None = None, ipopt=None) -> dict:
     nlp.constrain(Xm - (X[:, :-1] + X[:, 1:]) / 2 - h * (XD[:, :-1] - XD[:, 1:]) / 8, 0, 0)
     nlp.constrain(X[:, 1:] - X[:, :-1] - h * (XD[:, :-1] + 4 * XDm + XD[:, 1:]) / 6, 0, 0)
     ix = nlp.index
-    for a, b, c, d in (("X", "XD", "L", "U"), ("Xm", "XDm", "Lm", "Um")):
-        nlp.constrain_each(kkt, np.vstack([ix[a], ix[b], ix[c], ix[d]]), 0, 0)
+    nlp.constrain_each(kkt, np.hstack([np.vstack([ix[a], ix[b], ix[c], ix[d]])
+                                       for a, b, c, d in (("X", "XD", "L", "U"), ("Xm", "XDm", "Lm", "Um"))]), 0, 0)
     LL = ca.horzcat(L, Lm)
     for i in range(2):                                       # |lambda_i| <= mu f_i
         nlp.constrain(ca.vertcat(LL[2 + i, :] - mu * LL[i, :], -LL[2 + i, :] - mu * LL[i, :]), -np.inf, 0)
@@ -168,15 +172,7 @@ def solve(m, study: dict, knots: int | None = None, ipopt=None) -> dict:
     Xmv, Lmv, Umv = val("Xm"), val("Lm"), val("Um")
     t = np.linspace(0, T, K + 1)
     result = {
-        "status": r["status"],
-        "ipopt_success": r["success"],
-        "objective": r["f"],
-        "iterations": r["iterations"],
-        "seconds": r["seconds"],
-        "setup_seconds": r["setup_seconds"],
-        "ipopt_timings": r["timings"],
-        "max_constraint_violation": r["kkt"]["primal"],
-        "kkt": r["kkt"],
+        **SparseNLP.summary(r),
         "policy": study["policy"],
         "target": target,
         "theta0": float(x0[ith]),

@@ -2,18 +2,20 @@
 
 Transcription (Hermite–Simpson, separated form, implicit dynamics).  The horizon is cut into one segment per
 pair of consecutive targets, each of ``knots`` intervals of equal length h_s = T_s / knots.  Decision variables
-at every knot: q, qd, qdd; at every interval midpoint: qdd_m; per segment its duration T_s (objective
-``time``) or nothing (objective ``torque``, T_s fixed).  Midpoint states are the Hermite interpolants
+at every knot: q, qd, qdd and tau/tau_max; at every interval midpoint: q_m, qd_m, qdd_m and tau_m/tau_max; per
+segment its duration T_s (objective ``time``) or nothing (objective ``torque``, T_s fixed).  The midpoint states
+are tied by equalities to the Hermite interpolants
 
     q_m  = (q_k + q_k+1)/2 + h (qd_k - qd_k+1)/8,     qd_m = (qd_k + qd_k+1)/2 + h (qdd_k - qdd_k+1)/8,
 
 the defects are Simpson's rule, q_k+1 - q_k = h (qd_k + 4 qd_m + qd_k+1)/6 (and the same for qd), and the torques
-are the generated inverse dynamics tau = ID(q, qd, qdd, p) at knots and midpoints (no mass-matrix solve in the
-NLP: the implicit form keeps every constraint a cheap SX function with exact first and second derivatives).
+equal the generated inverse dynamics tau = ID(q, qd, qdd, p) at knots and midpoints (no mass-matrix solve in
+the NLP: the implicit form keeps every constraint a cheap SX function with exact first and second derivatives,
+taken once for ID and assembled over the instances by sparse_nlp.SparseNLP).
 Bounds: |q| within the joint limits, |qd| <= velocity_limit and |tau| <= torque_limit at knots and midpoints; the
 arm is at rest (qd = 0) at the first and the last target and its tool origin is on every target at the segment
 boundaries (generated fk_position).  Objective: sum T_s + w ∫ |tau / tau_max|² dt (time) or ∫ |tau/tau_max|² dt
-(torque), both by Simpson's rule.
+(torque), plus the regularisation w_a ∫ |qdd / v_max|² dt (``acceleration_weight``), all by Simpson's rule.
 
 The torques (quadratic in time on each interval, through tau_k, tau_m, tau_k+1) are then re-simulated by the C
 runtime (runtime/c/serial_dynamics_sim.c: RK4 on M(q) q'' = tau - h, ``substeps`` steps per interval) from the
@@ -123,8 +125,8 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
     nlp.constrain(V1 - V0 - h * (A0 + 4 * Am + A1) / 6, 0, 0)
     # torques (over their limits, bounded by +-1) are variables equal to the inverse dynamics
     ix = nlp.index
-    nlp.constrain_each(torque, np.vstack([ix["Q"], ix["V"], ix["A"]]), 0, 0, plus=-Uk)
-    nlp.constrain_each(torque, np.vstack([ix["Qm"], ix["Vm"], ix["Am"]]), 0, 0, plus=-Um)
+    knots_and_mids = np.hstack([np.vstack([ix["Q"], ix["V"], ix["A"]]), np.vstack([ix["Qm"], ix["Vm"], ix["Am"]])])
+    nlp.constrain_each(torque, knots_and_mids, 0, 0, plus=-ca.horzcat(Uk, Um))
     xyz = np.array(study["targets_xyz"], float).T
     nlp.constrain_each(FK, ix["Q"][:, ::N], xyz, xyz)         # the tool on every target at the segment ends
     # Simpson's rule of |tau/tau_max|^2 per interval
@@ -140,22 +142,12 @@ def solve(m, study: dict, knots: int | None = None, functions=None, ipopt=None) 
                    **(ipopt or {})})
     Tv = np.atleast_1d(nlp.value(r, "T") if study["objective"] == "time" else T_guess).astype(float).ravel()
     qv, vv, av, qmv, vmv, amv = (nlp.value(r, x) for x in ("Q", "V", "A", "Qm", "Vm", "Am"))
-    kkt = r["kkt"]
     hs = np.repeat(Tv / N, N)
     t = np.concatenate([[0.0], np.cumsum(hs)])
     tau = m.inverse_dynamics(qv.T, vv.T, av.T, np.tile(p, (K + 1, 1)))          # (K+1, n), C
     tau_mid = m.inverse_dynamics(qmv.T, vmv.T, amv.T, np.tile(p, (K, 1)))
-    viol = max(kkt["primal"], 0.0)
     result = {
-        "status": r["status"],
-        "ipopt_success": r["success"],
-        "objective": r["f"],
-        "iterations": r["iterations"],
-        "seconds": r["seconds"],
-        "setup_seconds": r["setup_seconds"],
-        "ipopt_timings": r["timings"],
-        "max_constraint_violation": viol,
-        "kkt": kkt,
+        **SparseNLP.summary(r),
         "acceleration_weight": study["acceleration_weight"],
         "acceleration_term": float(np.sum((((av[:, :-1] ** 2 + 4 * amv ** 2 + av[:, 1:] ** 2) / vmax[:, None] ** 2)
                                            .sum(0)) * hs / 6) * study["acceleration_weight"]),

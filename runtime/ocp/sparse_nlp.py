@@ -154,7 +154,7 @@ class SparseNLP:
         from . import common
 
         exact = ipopt.get("hessian_approximation", "exact") == "exact"
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         b = self.build(hessian=exact)
         opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "jac_g": b["jac_g"],
                 "grad_f": b["grad_f"], **({"hess_lag": b["hess_lag"]} if exact else {}), **(plugin_options or {}),
@@ -166,17 +166,26 @@ class SparseNLP:
         ubg = np.concatenate(self._ubg) if self._ubg else np.zeros(0)
         x0 = np.clip(np.concatenate(self._x0), lbx, ubx)
         res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        seconds = time.perf_counter() - t0
+        seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
         stats = solver.stats()
         x = np.array(res["x"]).ravel()
         gf = np.array(b["grad_f"](x, [])[1]).ravel()
         gv, Jv = b["jac_g"](x, [])
         kkt = common.kkt_residuals(gf, Jv.sparse(), np.array(gv).ravel(), np.array(res["lam_g"]).ravel(),
                                    np.array(res["lam_x"]).ravel(), x, lbx, ubx, lbg, ubg)
-        return {"x": x, "f": float(res["f"]), "stats": stats, "kkt": kkt, "seconds": seconds,
+        return {"x": x, "f": float(res["f"]), "stats": stats, "kkt": kkt, "seconds": seconds, "cpu_seconds": cpu,
                 "setup_seconds": setup, "success": bool(stats.get("success", False)),
                 "status": stats.get("return_status", "unknown"), "iterations": int(stats.get("iter_count", -1)),
                 "timings": {k: v for k, v in stats.items() if k.startswith(("t_wall_", "n_call_"))}}
+
+    @staticmethod
+    def summary(result) -> dict:
+        """The keys every study reports about its solve (docs/ocp.md, JSON)."""
+        return {"status": result["status"], "ipopt_success": result["success"], "objective": result["f"],
+                "iterations": result["iterations"], "seconds": result["seconds"],
+                "cpu_seconds": result["cpu_seconds"],
+                "setup_seconds": result["setup_seconds"], "ipopt_timings": result["timings"],
+                "max_constraint_violation": max(result["kkt"]["primal"], 0.0), "kkt": result["kkt"]}
 
     def value(self, result, name):
         return result["x"][self.index[name]]

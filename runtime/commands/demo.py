@@ -28,6 +28,8 @@ STUDIES = [
      ["vgt", "xu2001_triple_octahedron", "--out", "{out}"]),
     ("Yoshida 2010 pinching: 5 s of blind grasping", ["pinching", "yoshida2010_pinching", "--duration", "5",
                                                       "--out", "{out}"]),
+    ("Yoshida 2010 pinching: turn the grasped object 0.05 rad and stop (OCP, re-simulated under the policy)",
+     ["ocp", "yoshida2010_pinching", "--out", "{out}"]),
     ("Pinching a second object (circular left side)", ["pinching", "disc_pinching", "--duration", "5", "--out", "{out}"]),
 ]
 

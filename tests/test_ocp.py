@@ -193,3 +193,12 @@ def test_pinching_study_turns_the_object_inside_the_cone():
     bad = pinching.resimulate(m, {**study, "policy": "open_loop"}, t, X, np.array(tr["tau"]).T,
                               np.array(tr["tau_mid"]).T, p, r["target"], ith, Xm)
     assert not bad["success"]
+
+
+def test_an_unconverged_solve_is_reported_not_raised():
+    """IPOPT stopped early: the study returns its status (run() then says success false, the CLI exits 1)."""
+    m = runtime.load(ARM)
+    study = studies.declared(ROOT / "models" / f"{ARM}.toml", m.metadata)[0]
+    r = serial.solve(m, study, ipopt={"max_iter": 3})
+    assert r["status"] == "Maximum_Iterations_Exceeded" and not r["ipopt_success"] and r["iterations"] == 3
+    assert r["kkt"]["primal"] > 1e-3                      # far from feasible after 3 iterations

@@ -15,7 +15,7 @@ import shutil
 import signal
 import tempfile
 import textwrap
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import jinja2
@@ -409,8 +409,8 @@ def render(spec: Spec) -> dict[str, bytes]:
     kernels = [_kernel(spec, f) for f in spec.functions]
     ctx = {"spec": spec, "kernels": kernels, "guard": f"MECHGEN_{spec.model.upper()}_H", "real": "double"}
     files = dict(render_c(spec, "double", kernels))
-    if spec.kind in FLOAT_KINDS:
-        single = render_c(spec, "float")
+    if spec.kind in FLOAT_KINDS:   # the functions a single-precision runtime uses (Function.single)
+        single = render_c(replace(spec, functions=tuple(f for f in spec.functions if f.single)), "float")
         files.update({float_name(spec.model, n.rsplit(".", 1)[1]): t for n, t in single.items()})
     ca_bodies = {k.name: _casadi_body(k) for k in kernels}
     files[f"{spec.model}_casadi.py"] = env.get_template("model_casadi.py.j2").render(

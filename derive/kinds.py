@@ -3,7 +3,7 @@
 A kind is a module ``derive/<kind>.py`` that defines
 
 - ``TABLES``: the top-level keys of its model files besides the common ones (``kind``, ``name``, ``title``,
-  ``units``, ``sweeps``); any other key is refused with the same located message for every kind;
+  ``units``, ``sweeps``, ``ocp``); any other key is refused with the same located message for every kind;
 - ``UNITS``: the quantities its ``[units]`` table may set, each with its default unit (see
   ``derive.model.UNITS`` for the units known);
 - ``CONVERTS_DEGREES = True`` if it converts angles given with ``[units] angle = "deg"`` (else refused);
@@ -25,7 +25,8 @@ KINDS = {
     "vgt": "derive.vgt",
     "pinching": "derive.pinching",
 }
-COMMON_KEYS = ("kind", "name", "title", "units", "sweeps")   # [[sweeps]]: studies, read by runtime/sweep
+# [[sweeps]] and [[ocp]]: study declarations, read (and validated) at run time by runtime/sweep and runtime/ocp
+COMMON_KEYS = ("kind", "name", "title", "units", "sweeps", "ocp")
 
 
 def module_for(model: Model):

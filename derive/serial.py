@@ -30,7 +30,7 @@ from .spec import Function, Input, Output, Spec
 
 JOINT_TYPES = ("revolute", "prismatic")
 MAX_JOINTS = 16            # MG_SERIAL_IK_MAX_JOINTS of runtime/c/serial_ik.h
-TABLES = ("parameters", "serial", "targets", "alo", "dynamics", "ocp")
+TABLES = ("parameters", "serial", "targets", "alo", "dynamics")
 UNITS = {"length": "m", "angle": "rad"}
 CONVERTS_DEGREES = True    # alpha, revolute theta offsets, limits and home
 TWO_PI = 2 * math.pi

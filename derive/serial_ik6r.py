@@ -473,7 +473,8 @@ def _split_functions(split, suffix, w, cpairs, ppairs, back, C_unscaled):
         (w_in,),
         (Output("P", P, "[P0 | Pc | Ps], 14 x 27 (X1 = s4s5 s4c5 c4s5 c4c5 s4 c4 s5 c5 1)"),
          Output("Q", Qm, "14 x 8 (X2 = s1s2 s1c2 c1s2 c1c2 s1 c1 s2 c2)"),
-         Output("layout", sp.Matrix([sp.Integer(v) for v in layout]), "constants of the split")))
+         Output("layout", sp.Matrix([sp.Integer(v) for v in layout]), "constants of the split")),
+        single=False)   # the all-solutions runtime (runtime/c/serial_ik_all.c) is double only
     # the joint the 14 equations leave out, from the other five and the pose
     j6 = J[5][0]
     q = sp.Matrix(sp.symbols("q1:7", real=True))
@@ -490,7 +491,8 @@ def _split_functions(split, suffix, w, cpairs, ppairs, back, C_unscaled):
         f"(cos, sin) of joint {j6 + 1} (up to a positive factor) from the other five and the pose.",
         (Input("q", q, "joint angles (the one solved for is not read)", "rad"),
          Input("T", Tin, "target pose, 4x4 row-major")),
-        (Output("cs", sp.Matrix([Z[0, 0] + Z[1, 1], Z[1, 0] - Z[0, 1]]), "cos and sin times a positive factor"),))
+        (Output("cs", sp.Matrix([Z[0, 0] + Z[1, 1], Z[1, 0] - Z[0, 1]]), "cos and sin times a positive factor"),),
+        single=False)
     return [f1, f2], fields
 
 

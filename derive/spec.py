@@ -81,6 +81,9 @@ class Function:
     # respects these dependencies, and never substitutes them back (for algorithms such as a structured linear
     # solve whose expanded form would be huge).
     steps: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+    # also in the single-precision pair of the kinds that have one (derive/emit.FLOAT_KINDS); False for a function
+    # only a double-precision runtime uses
+    single: bool = True
 
     def __post_init__(self):
         object.__setattr__(self, "inputs", tuple(self.inputs))

@@ -443,8 +443,10 @@ def _parameter_notes(params, nq) -> tuple[str, ...]:
     nx = 2 * nq + 2
     lines = [
         "Forward dynamics with parameters (forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop,",
-        f"closed_loop_jacobian): state x[{nx}] = (q[{nq}], s[2], u[{nq}]), x' = (u, s', u'); joint torques tau on the",
-        "finger joints (base to tip, finger 1 first); multipliers (f1, f2, lambda1, lambda2) as in the other functions.",
+        f"closed_loop_rate, closed_loop_jacobian): state x[{nx}] = (q[{nq}], s[2], u[{nq}]), x' = (u, s', u');",
+        "joint torques tau on the finger joints (base to tip, finger 1 first); multipliers (f1, f2, lambda1,",
+        "lambda2) as in the other functions.  closed_loop_rate is closed_loop without the multipliers, phi and the",
+        "energy among its outputs (x' and the pivots: what an implicit integrator's stage needs).",
         "    M(q) u' + A(q, s)^T lam = F(q, u) + (tau, 0, 0, 0)",
         "    A(q, s) u' = -bias - 2 alpha A u - beta^2 (Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0)",
         "    s' = s_rate with the tangency term k_T T_i / (1 + iota_i r_i kappa_i)",
@@ -478,8 +480,31 @@ def _symbolic_mass_matrix(fingers, mass, inertia):
     return sysm, _simplify_matrix(lagrange.mass_matrix(sysm.kinetic, sysm.u)), values
 
 
+def _angle_sums(e):
+    """e with sin and cos of a sum of coordinates (q11 + q12, ...) written by the addition theorems in those of
+    the single coordinates: the same values, one sincos call per coordinate instead of one per partial sum in the
+    generated C (the integrator's functions are called ~470 times a run; libm's sincos was ~30 % of their time)."""
+    def sin_cos(a):
+        if not (a.is_Add and all(t.is_Symbol for t in a.args)):
+            return sp.sin(a), sp.cos(a)
+        s1, c1 = sp.sin(a.args[0]), sp.cos(a.args[0])
+        s2, c2 = sin_cos(sp.Add(*a.args[1:]))
+        return s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
+
+    def is_sum(f):
+        return isinstance(f, (sp.sin, sp.cos)) and f.args[0].is_Add and all(t.is_Symbol for t in f.args[0].args)
+    return e.replace(is_sum, lambda f: sin_cos(f.args[0])[0 if isinstance(f, sp.sin) else 1])
+
+
+def _with_angle_sums(fn: Function) -> Function:
+    """fn with _angle_sums applied to its steps and outputs."""
+    return replace(fn, steps=tuple((w, _angle_sums(e)) for w, e in fn.steps),
+                   outputs=tuple(replace(o, expr=o.expr.applyfunc(_angle_sums)) for o in fn.outputs))
+
+
 def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, meta, sysm, M):
-    """forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop, closed_loop_jacobian (see the notes);
+    """forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop, closed_loop_rate, closed_loop_jacobian,
+    constraint_projection (see the notes);
     ``sysm`` and ``M`` from _symbolic_mass_matrix."""
     table = _param_table(fingers, mass, inertia, f_d, damping, gamma, sim, meta)
     P = {name: sp.Symbol(f"P_{name}") for name, *_ in table}
@@ -549,6 +574,13 @@ def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, met
                      Output("energy", energy, "kinetic energy, controller potential", "J"),
                      Output("pivots", sp.Matrix(fac.pivots), f"{nq + 4} LDL^T pivots (> 0 when regular)")),
         steps=tuple(prog.steps)))
+    # what a Rosenbrock stage needs: x' and the pivots (a singular KKT is seen there), without the multipliers'
+    # outputs, phi and the energy (the emitter drops every step and subexpression that x' and the pivots do not use)
+    fns.append(Function(
+        "closed_loop_rate", "closed_loop's x' and LDL^T pivots alone (what an implicit integrator's stage needs)",
+        (I_x, I_p), (Output("xdot", xdot, f"x', {nx} entries"),
+                     Output("pivots", sp.Matrix(fac.pivots), f"{nq + 4} LDL^T pivots (> 0 when regular)")),
+        steps=tuple(prog.steps)))
     # exact Jacobian d x'/d x: K d(u', lam)/dx = -d r/dx with r the dynamic and constraint rows at the solution
     ud_sol, lam_sol = sp.Matrix(xdot[nq + 2:]), lam
     r = (M * ud_s + A.T * lam_s - F - gen(ctl)).col_join(A * ud_s - rhs_con)
@@ -572,6 +604,8 @@ def parametrised_functions(fingers, mass, inertia, f_d, damping, gamma, sim, met
         (I_x, I_p), (Output("phi", phi6, "Q1, Q2, Rbar1 - Rbar1_0, Rbar2 - Rbar2_0, T1, T2", "m"),
                      Output("G", phi6.jacobian(list(qs)), f"6x{nq + 2}: d phi / d(q, s)"),
                      Output("A", A, f"4x{nq}: rows Q1, Q2 (normal contact), rolling 1, rolling 2"))))
+    # the functions an integrator calls at every stage and step: trigonometry of angle sums expanded
+    fns = [_with_angle_sums(f) if f.name.startswith("closed_loop") else f for f in fns]
     params = [{"name": n, "default": d, "unit": un, "doc": doc} for n, d, un, doc in table]
     return fns, params
 

@@ -1,5 +1,5 @@
 """The parametrised forward dynamics (forward_dynamics, kkt_residual, blind_grasp_torque, closed_loop,
-closed_loop_jacobian): against a NumPy KKT solve of the SymPy spec lambdified, against the C runtime's own KKT
+closed_loop_rate, closed_loop_jacobian): against a NumPy KKT solve of the SymPy spec lambdified, against the C runtime's own KKT
 route, C against CasADi, the Jacobian against central differences and against CasADi's own differentiation."""
 from __future__ import annotations
 
@@ -118,6 +118,26 @@ def test_kkt_residual_vanishes_at_the_solution_only(setup):
         assert np.max(np.abs(r)) < 1e-9 * max(1.0, np.max(np.abs(xdot)))
         r2 = m.kkt_residual(z, xdot, mult + 1e-3, tau, p)
         assert np.max(np.abs(r2)) > 1e-6
+
+
+def test_closed_loop_rate_is_closed_loops_xdot_and_pivots(setup):
+    """closed_loop_rate (what a RODAS stage calls) == closed_loop's x' and pivots, in C and in CasADi, on and off
+    the constraints; its straight-line code is shorter (no multipliers' outputs, phi or energy)."""
+    m, res = setup
+    p, _ = _params(m, res)
+    rng = np.random.default_rng(13)
+    rate = m.casadi("closed_loop_rate")
+    for z in _states(m, res, rng):
+        xdot, _, _, _, piv = m.closed_loop(z, p)
+        xr, pr = m.closed_loop_rate(z, p)
+        # (the same expressions; their subexpressions may be grouped differently: rounding differs)
+        assert np.allclose(xr, xdot, rtol=1e-13, atol=1e-13 * np.max(np.abs(xdot)))
+        assert np.allclose(pr, piv, rtol=1e-13, atol=0)
+        cx, cp = rate(z, p)
+        assert np.allclose(np.array(cx).ravel(), xdot, rtol=1e-12, atol=1e-12 * np.max(np.abs(xdot)))
+        assert np.allclose(np.array(cp).ravel(), piv, rtol=1e-12, atol=0)
+    ops = {f["name"]: f["ops"] for f in m.manifest["functions"]}
+    assert ops["closed_loop_rate"] < ops["closed_loop"]
 
 
 def test_jacobian_matches_central_differences(setup):

@@ -100,11 +100,15 @@ int mg_lu_factor(int n, double *A, int *perm)
                 A[k * n + j] = A[p * n + j];
                 A[p * n + j] = t;
             }
-        for (i = k + 1; i < n; ++i) {
-            const double f = A[i * n + k] / A[k * n + k];
-            A[i * n + k] = f;
-            if (f == 0.0) continue;
-            for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+        {
+            const double inv = 1.0 / A[k * n + k];   /* one division per column, kept on the diagonal */
+            A[k * n + k] = inv;
+            for (i = k + 1; i < n; ++i) {
+                const double f = A[i * n + k] * inv;
+                A[i * n + k] = f;
+                if (f == 0.0) continue;
+                for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            }
         }
     }
     return 0;
@@ -130,7 +134,7 @@ void mg_lu_apply(int n, const double *LU, const int *perm, double *b)
             for (i = j + 1; i < n; ++i) b[i] -= LU[i * n + j] * bj;
     }
     for (j = n - 1; j >= 0; --j) {
-        const double bj = b[j] / LU[j * n + j];
+        const double bj = b[j] * LU[j * n + j];   /* the diagonal holds 1/U_jj: no division in the chain */
         b[j] = bj;
         if (bj != 0.0)
             for (i = 0; i < j; ++i) b[i] -= LU[i * n + j] * bj;

@@ -25,9 +25,10 @@ int mg_lu_solve(int n, double *A, double *b);
  * or b not finite) as mg_lu_solve; MG_E_SINGULAR if A is not positive definite; MG_E_OUTPUT if x is not
  * finite. */
 int mg_cholesky_solve(int n, double *A, double *b);
-/* LU factorisation with partial pivoting of the n x n row-major A in place (L unit lower, U upper), row
- * permutation in perm[n] (neither may be NULL; n >= 1). Returns 0, or 1 if a pivot is below 1e-14 times the
- * largest entry of A or not finite (A is then not usable). */
+/* LU factorisation with partial pivoting of the n x n row-major A in place (L unit lower below the diagonal, U
+ * upper above it, and the diagonal holding 1/U_ii: mg_lu_apply then needs no division), row permutation in
+ * perm[n] (neither may be NULL; n >= 1). Returns 0, or 1 if a pivot is below 1e-14 times the largest entry of A
+ * or not finite (A is then not usable). */
 int mg_lu_factor(int n, double *A, int *perm);
 
 /* b (n entries, not NULL) becomes the solution x of A x = b, A factored by mg_lu_factor (LU, perm not NULL). */

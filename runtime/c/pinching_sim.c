@@ -582,8 +582,16 @@ int mg_pinching_rodas(const mg_pinching_closed_model *m, double *z, double t_end
                     if (a != 0.0)
                         for (int i = 0; i < nx; ++i) y[i] += a * K[j][i];
                 }
-                double lt[4], pt[6], et[2], pv[MAXQ + 4];
-                int code = m->closed_loop(y, m->p, fn, lt, pt, et, pv);
+                /* a stage needs x' alone, and the pivots for a singular KKT (contact loss is checked at the
+                 * accepted states): closed_loop_rate skips the multipliers' outputs, phi and the energy */
+                double pv[MAXQ + 4];
+                int code;
+                if (m->closed_loop_rate) {
+                    code = m->closed_loop_rate(y, m->p, fn, pv);
+                } else {
+                    double lt[4], pt[6], et[2];
+                    code = m->closed_loop(y, m->p, fn, lt, pt, et, pv);
+                }
                 rep->evaluations++;
                 int cs = closed_status(code, pv, npiv, NULL);
                 if (cs != MG_OK) { fail = cs; break; }

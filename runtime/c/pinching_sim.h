@@ -87,11 +87,13 @@ int mg_pinching_dopri(const mg_pinching_model *m, double *z, double t_end, doubl
  *
  * The model's generated functions (derive/pinching.py, parametrised_functions) with the parameter vector p:
  *   closed_loop(x, p) -> xdot, multipliers[4], phi[6], energy[2] (kinetic, potential), pivots[nq + 4]
+ *   closed_loop_rate(x, p) -> xdot, pivots: closed_loop's x' and pivots alone (a Rosenbrock stage's call)
  *   closed_loop_jacobian(x, p) -> xdot, multipliers, jacobian[nx*nx] (d x'/d x), phi, energy, pivots
  * with x = z = (q, s, u), nx = 2 nq + 2.  The Baumgarte and tangency gains (alpha, beta, k_T) and p_i(0), Rbar_i(0)
  * are entries of p (see the model header's notes); mg_pinching_init gives p_i(0), Rbar_i(0). */
 typedef int (*mg_pinching_closed_fn)(const double *x, const double *p, double *xdot, double *multipliers,
                                      double *phi, double *energy, double *pivots);
+typedef int (*mg_pinching_rate_fn)(const double *x, const double *p, double *xdot, double *pivots);
 typedef int (*mg_pinching_closed_jac_fn)(const double *x, const double *p, double *xdot, double *multipliers,
                                          double *jacobian, double *phi, double *energy, double *pivots);
 
@@ -102,6 +104,7 @@ typedef struct {
     int nq;                                    /* 5 <= nq <= MG_PINCHING_MAX_Q */
     mg_pinching_closed_fn closed_loop;         /* not NULL */
     mg_pinching_closed_jac_fn closed_loop_jacobian;  /* not NULL */
+    mg_pinching_rate_fn closed_loop_rate;      /* may be NULL: the stages call closed_loop (same x', more outputs) */
     mg_pinching_projection_fn projection;      /* may be NULL: no projection (then opt->project must be 0) */
     const double *p;                           /* parameter vector of the functions, not NULL */
 } mg_pinching_closed_model;

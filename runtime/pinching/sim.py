@@ -199,6 +199,8 @@ def simulate(model, duration: float | None = None, method: str = "rk4", step: fl
         cm.closed_loop_jacobian = ffi.cast("mg_pinching_closed_jac_fn", m.fnptr("closed_loop_jacobian"))
         cm.p = pv
         names = {f["name"] for f in m.manifest["functions"]}
+        if "closed_loop_rate" in names:   # the stages' call (x' and pivots alone); without it closed_loop
+            cm.closed_loop_rate = ffi.cast("mg_pinching_rate_fn", m.fnptr("closed_loop_rate"))
         can_project = "constraint_projection" in names
         if can_project:
             cm.projection = ffi.cast("mg_pinching_projection_fn", m.fnptr("constraint_projection"))

@@ -23,6 +23,7 @@ RUNTIME_C := $(wildcard runtime/c/*.c)
 RUNTIME_H := $(wildcard runtime/c/*.h)
 STAMP  := $(VENV)/.installed
 NAMES   = $(notdir $(wildcard generated/*))
+ZOO_NAMES = $(notdir $(wildcard tests/generated/*))
 PYTEST_ARGS ?= -n 2 --dist loadgroup
 
 .PHONY: all setup models libs regen check-generated fresh demo test test-long bench clean
@@ -50,13 +51,15 @@ models: | $(STAMP)
 	@$(VPY) -m derive --stale $(MODELS) $(ZOO)
 	@$(MAKE) --no-print-directory libs
 
+# a model's library from its committed code ($(2): generated or tests/generated), where the loader looks for it
 define model_lib
-build/$(1)/lib$(1).so: generated/$(1)/$(1).c generated/$(1)/$(1).h runtime/cflags.txt
+build/$(1)/lib$(1).so: $(2)/$(1)/$(1).c $(2)/$(1)/$(1).h runtime/cflags.txt
 	@mkdir -p $$(@D)
 	$$(CC) $$(CFLAGS) $$(SOFLAGS) -o $$@ $$< -lm
 endef
-$(foreach n,$(NAMES),$(eval $(call model_lib,$(n))))
-libs: $(foreach n,$(NAMES),build/$(n)/lib$(n).so)
+$(foreach n,$(NAMES),$(eval $(call model_lib,$(n),generated)))
+$(foreach n,$(ZOO_NAMES),$(eval $(call model_lib,$(n),tests/generated)))
+libs: $(foreach n,$(NAMES) $(ZOO_NAMES),build/$(n)/lib$(n).so)
 
 build/libmechgen_runtime.so: $(RUNTIME_C) $(RUNTIME_H) runtime/cflags.txt
 	@mkdir -p build

@@ -245,7 +245,7 @@ def test_interrupted_derive_leaves_old_or_new(tmp_path):
                    capture_output=True)
     ident = identify(model)
     assert current(out / name, name, ident.digest)
-    for delay in (0.0, 0.5, 1.5):
+    for delay in (0.0, 0.2, 0.5, 1.5):   # the 2-joint arm derives in about 0.6 s
         # a different model text each time, so that the run would rewrite the folder
         m2 = tmp_path / "models" / f"{name}.toml"
         m2.parent.mkdir(exist_ok=True)
@@ -256,7 +256,9 @@ def test_interrupted_derive_leaves_old_or_new(tmp_path):
         time.sleep(delay)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=300)
-        assert p.returncode in (0, 130), err
+        # -SIGINT: the signal came while the interpreter shut down, after the run (Python's finalisation puts the
+        # default handler back); the folder must then be the new one
+        assert p.returncode in (0, 130, -signal.SIGINT), err
         assert "Traceback" not in err, err
         if p.returncode == 130:
             assert len(err.strip().splitlines()) == 1 and "interrupted" in err
@@ -264,6 +266,7 @@ def test_interrupted_derive_leaves_old_or_new(tmp_path):
         state = man["content_sha256"]
         new = identify(m2)
         assert state in (ident.digest, new.digest)
+        assert p.returncode != -signal.SIGINT or state == new.digest
         assert current(out / name, name, state)
         ident = new if state == new.digest else ident
         assert not [q for q in out.iterdir() if q.name.startswith(f".{name}.new") or ".old-" in q.name]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import importlib
 
-from runtime.freshness import content_hash
+from runtime.freshness import STUDY_KEYS, content_hash
 
 from .model import Model, ModelError
 from .spec import Spec
@@ -25,8 +25,8 @@ KINDS = {
     "vgt": "derive.vgt",
     "pinching": "derive.pinching",
 }
-# [[sweeps]] and [[ocp]]: study declarations, read (and validated) at run time by runtime/sweep and runtime/ocp
-COMMON_KEYS = ("kind", "name", "title", "units", "sweeps", "ocp")
+# with the study declarations [[sweeps]] and [[ocp]], read (and validated) at run time by runtime/sweep, runtime/ocp
+COMMON_KEYS = ("kind", "name", "title", "units", *STUDY_KEYS)
 
 
 def module_for(model: Model):

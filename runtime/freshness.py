@@ -106,13 +106,13 @@ def identify(path: Path) -> Identity | None:
     return Identity(Path(path), name, kind, content_hash(Path(path), data, kind))
 
 
-# Top-level tables that do not determine generated code: the sweep studies ([[sweeps]], runtime/sweep) are read
-# at run time, so declaring or editing one leaves the model's generated code current.
-NOT_DERIVED = ("sweeps", "ocp")   # study declarations, read at run time: not part of the generated code
+# Study declarations ([[sweeps]], [[ocp]]): top-level keys of every kind, read at run time, so declaring or editing
+# one leaves the model's generated code current (derive/kinds.COMMON_KEYS takes them from here)
+STUDY_KEYS = ("sweeps", "ocp")
 
 
 def content_hash(path: Path, data: dict, kind: str) -> str:
-    data = {k: v for k, v in data.items() if k not in NOT_DERIVED}
+    data = {k: v for k, v in data.items() if k not in STUDY_KEYS}
     h = hashlib.sha256()
     h.update(b"model\0" + json.dumps(data, sort_keys=True, default=str, ensure_ascii=True).encode() + b"\0")
     h.update(b"path\0" + display_path(path).encode() + b"\0")

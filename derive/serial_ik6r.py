@@ -298,6 +298,10 @@ def _structure(a: np.ndarray, tol=1e-9):
 
 
 ALT_MIN_SCORE = 1e-6   # a fallback split scoring below this is near-degenerate (PUMA's, UR5's: ~1e-17): none
+# A score below this is rounding noise of a degenerate split (seen: 3e-18 to 1.3e-16; usable ones: >= 8e-4). It is
+# 0: else whether such a split counts as usable, and the manifest, hang on how SymPy ordered the operations
+# (PYTHONHASHSEED).
+ZERO_SCORE = 1e-12
 MAX_ALTERNATES = 3     # MG_SERIAL_IK_ALL_MAX_ALT in runtime/c/serial_ik_all.h
 
 
@@ -340,7 +344,7 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
             if sv[-1] / sv[0] > 1e-10:
                 structs.append(_structure(det_coefficients(Ms)))
         score = min(np.median(gen), np.median(gap), np.median(qc))
-        if np.median(gen) < 1e-10:
+        if np.median(gen) < 1e-10 or score < ZERO_SCORE:
             score = 0.0
         entry = {"direction": d, "shift": k, "hidden_joint": J[2][0] + 1, "score": float(f"{score:.3g}")}
         if structs and score > 0:

@@ -1,8 +1,11 @@
 """Sweeps on Dask (runtime/sweep): throughput and parallel efficiency, for two studies:
-the Toz arm's real-solution counts (random poses, all-solutions IK, chunks of thousands of poses) and the
-truss workspace map (a pose grid, ~15 ms a pose, chunks of tens).
+the Toz arm's real-solution counts (the model's declared study: 10^5 random poses, all-solutions IK, chunks of
+10^4) and the truss workspace map (a pose grid, ~15 ms a pose, chunks of tens).
 
   - in-process (no Dask): the baseline, evaluations per second of the study code alone;
+  - the machine's own ceiling: the same chunks split between two plain processes started together (no Dask),
+    E0 = T(in-process) / (2 T(two processes)); below 1 when two busy cores run slower than one (shared caches,
+    the host's scheduling of the virtual cores), which no scheduler can win back;
   - a LocalCluster of 1 and of 2 worker processes (one thread each, warmed up: every worker has loaded the
     model before the clock starts; runs alternate and the best of --repeats is kept, since other processes
     share the cores): wall time; parallel efficiency E = T(1 worker) / (2 T(2 workers)), and the same
@@ -36,7 +39,7 @@ def decl(model: str, study: str):
 
 STUDIES = {
     # name: (model, study, plan overrides (n or grid), main chunk, chunk sweep, unit)
-    "counts": ("toz2017_offset_wrist", "solution_counts", {"n": 16000}, 1000, (250, 2000, 4000), "poses"),
+    "counts": ("toz2017_offset_wrist", "solution_counts", {}, 10000, (1000, 2500, 25000), "poses"),
     "truss": ("xu2001_triple_octahedron", "workspace", {"grid": ["x=-20:20:12", "y=-20:20:12"]}, 12,
               (1, 4, 12, 36), "poses"),
 }
@@ -45,7 +48,7 @@ STUDIES = {
 def plan(name: str, chunk: int, small: bool = False) -> dict:
     model, study, over, _, _, _ = STUDIES[name]
     if small:
-        over = {"n": 8} if "n" in over else {"grid": ["x=-20:20:2", "y=-20:20:2"]}
+        over = {"grid": ["x=-20:20:2", "y=-20:20:2"]} if "grid" in over else {"n": 8}
     return engine.make_plan(decl(model, study), model, ROOT / "models" / f"{model}.toml", chunk=chunk, **over)
 
 
@@ -61,6 +64,26 @@ def timed(p, tmp, cluster=None, **kw):
     return out
 
 
+def _chunks_in_a_row(p: dict, model: str, todo: list) -> float:
+    """In a plain process: the chunks one after the other, after loading the model; the seconds they took."""
+    engine.evaluate_chunk(p["kind"], p["type"], model, p, 0, 1)
+    time.sleep(0.5)                  # both processes loaded before either starts the clock's work
+    t0 = time.perf_counter()
+    for _, a, b in todo:
+        engine.evaluate_chunk(p["kind"], p["type"], model, p, a, b)
+    return time.perf_counter() - t0
+
+
+def ceiling(p: dict, model: str) -> float:
+    """Wall time of the plan's chunks dealt alternately to two plain processes (no Dask) started together."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    todo = engine.chunks(p)
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as pool:
+        halves = [pool.submit(_chunks_in_a_row, p, model, todo[i::2]) for i in (0, 1)]
+        return max(h.result() for h in halves)
+
+
 def bench(name: str, repeats: int, tmp: str) -> dict:
     model, study, _, chunk, sweep, unit = STUDIES[name]
     rows: dict = {}
@@ -72,6 +95,10 @@ def bench(name: str, repeats: int, tmp: str) -> dict:
     rows["in_process"] = {"seconds": ref.seconds, "per_second": n / ref.seconds}
     print(f"{model} {study}: {n} {unit}, {len(engine.chunks(base))} chunks of {chunk}; in-process (no Dask): "
           f"{ref.seconds:.2f} s, {n / ref.seconds:.4g} {unit}/s")
+    two = min(ceiling(base, model) for _ in range(repeats))
+    rows["two_plain_processes"] = {"seconds": two, "efficiency": ref.seconds / (2 * two)}
+    print(f"  two plain processes (no Dask), half the chunks each: {two:.2f} s (best of {repeats}): the machine's "
+          f"ceiling E0 = {100 * ref.seconds / (2 * two):.0f} %")
     same = True
     with engine.Cluster(None, 1) as c1, engine.Cluster(None, 2) as c2:
         clusters = {1: c1, 2: c2}
@@ -104,7 +131,8 @@ def bench(name: str, repeats: int, tmp: str) -> dict:
     rows["efficiency_vs_in_process"] = ref.seconds / (2 * t2)
     print(f"  parallel efficiency, 2 workers: {100 * rows['efficiency_2_workers']:.0f} % (T1 / 2 T2), "
           f"{100 * rows['efficiency_vs_in_process']:.0f} % against in-process; 1 worker / in-process "
-          f"{t1 / ref.seconds:.3f}")
+          f"{t1 / ref.seconds:.3f}; against the machine's ceiling E0: "
+          f"{100 * rows['efficiency_2_workers'] * 2 * two / ref.seconds:.0f} %")
     print("  chunk-size sweep, 2 workers:")
     for r in rows["chunk_sweep_2_workers"]:
         print(f"    chunk {r['chunk']:>5}: {r['tasks']:>4} tasks, {r['seconds']:.2f} s, Dask's share of the workers' "

@@ -82,16 +82,33 @@ def lambdified_of(path: str | Path):
     return Lambdified(path, spec_of(path))
 
 
-# Test files that share derived specs run in one group, so that one worker derives each spec once; every other
-# file is a group of its own (what --dist loadfile would do).
-SHARED_SPECS = {"test_pinching_codegen.py": "pinching_specs", "test_pinching_derivation.py": "pinching_specs",
-                "test_pinching_forward.py": "pinching_specs"}
+# Tests that share a derived spec run in one group, so that one worker derives each spec once: the pinching files'
+# tests of one model (the disc's and the paper object's specs, ~17 s each, on the two workers); every other file is
+# a group of its own (what --dist loadfile would do).
+SHARED_SPECS = ("test_pinching_codegen.py", "test_pinching_derivation.py", "test_pinching_forward.py")
+# The groups that take longest (minutes under load), handed out first so that no long group starts last and
+# leaves the other worker idle at the end (longest-first scheduling); the others keep the files' order.
+LONGEST_FIRST = ("pinching_yoshida2010_pinching", "test_export.py", "pinching_disc_pinching", "test_c_hostile.py",
+                 "test_generated.py", "test_vgt_round2.py", "test_sweep.py")
+
+
+def _group(item) -> str:
+    name = item.path.name
+    if name in SHARED_SPECS:
+        return "pinching_" + ("disc_pinching" if "disc_pinching" in item.nodeid else "yoshida2010_pinching")
+    return name
 
 
 def pytest_itemcollected(item):
     """Marked as each item is collected: pytest-xdist reads the marks in its pytest_collection_modifyitems."""
-    name = item.path.name
-    item.add_marker(pytest.mark.xdist_group(SHARED_SPECS.get(name, name)))
+    item.add_marker(pytest.mark.xdist_group(_group(item)))
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(items):
+    """The longest groups first (a stable sort: the same order on every worker, as xdist requires)."""
+    rank = {g: i for i, g in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda it: rank.get(_group(it), len(rank)))
 
 
 @pytest.fixture(scope="session")

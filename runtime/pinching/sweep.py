@@ -3,10 +3,12 @@
 ``grasp``: the outcome of blind grasping (runtime/pinching/sim.py) over a grid of object shapes and
 controller gains.  Axes: ``shape`` (pinching model files or names, e.g. the catenary object and the disc;
 ``self`` is the swept model), and ``f_d_scale``, ``damping_scale``, ``gamma_scale`` (factors applied to the
-shape model's [control] f_d, damping c_i and gamma_i).  The gains are constants of the derivation, so each
-grid point off the model's own gains is a model variant: a model file written under build/sweep_variants/
-(the shape's file with its [control] values replaced) that the loader derives and compiles once, on the worker
-that needs it (tens of seconds; then cached).  Recorded per point: the outcome (``settled``: the run reached
+shape model's [control] f_d, damping c_i and gamma_i).  With the RODAS methods (the default, ``rodas5``) the
+gains are entries of the closed loop's parameter vector: a grid point is a parameter vector, nothing derived.
+With ``rk4`` and ``dopri`` they are constants of the derivation, so each grid point off the model's own gains is
+a model variant: a model file written under build/sweep_variants/ (the shape's file with its [control] values
+replaced) that the loader derives and compiles once, on the worker that needs it (tens of seconds; then
+cached).  Recorded per point: the outcome (``settled``: the run reached
 the end with every velocity below ``settle_velocity``; ``contact lost``: a normal force reached zero;
 ``moving``: neither; ``failed``: initialisation or integration stopped otherwise), the object's final angle,
 the time after which every velocity stays below ``settle_velocity`` (NaN if never), final forces f1, f2 and

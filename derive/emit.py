@@ -208,6 +208,18 @@ class _CasadiPrinter(PythonCodePrinter):
     def _print_Relational(self, expr):
         return f"({self._print(expr.lhs)} {expr.rel_op} {self._print(expr.rhs)})"
 
+    def _print_Max(self, expr):
+        out = self._print(expr.args[0])
+        for a in expr.args[1:]:
+            out = f"ca.fmax({out}, {self._print(a)})"
+        return out
+
+    def _print_Min(self, expr):
+        out = self._print(expr.args[0])
+        for a in expr.args[1:]:
+            out = f"ca.fmin({out}, {self._print(a)})"
+        return out
+
 
 def _casadi_call(ca_name):
     return lambda self, e: f"ca.{ca_name}({', '.join(self._print(a) for a in e.args)})"

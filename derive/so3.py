@@ -26,14 +26,15 @@ def vee(S: sp.Matrix) -> sp.Matrix:
     return sp.Matrix([S[2, 1], S[0, 2], S[1, 0]])
 
 
-def _guard(value, ok, fallback):
-    """``value`` where ``ok``, else a harmless constant.
+def _floor(value, least):
+    """``value`` wherever the branch reading it is used, and never below ``least`` elsewhere.
 
-    CasADi's if_else evaluates and differentiates both branches and multiplies the unused one by zero, so a
-    branch that is not finite (0/0 at the identity, 1/(1 - c) away from pi) would turn the derivative into
-    NaN; every division and square root below reads its argument through a guard.
-    """
-    return sp.Piecewise((value, ok), (fallback, True))
+    CasADi's if_else evaluates and differentiates both branches, and reverse mode multiplies the unused
+    branch's infinite partial (sqrt at 0, 1/(1 - c) at the identity) by its zero adjoint: NaN.  A Piecewise
+    guard (x where ok, else 1) does not prevent it: SymPy folds sqrt(Piecewise) into Piecewise(sqrt(x), 1) and
+    common-subexpression elimination then computes sqrt(x) outside the branch.  A Max keeps every square root
+    and quotient finite with a finite derivative everywhere (fmax in C, ca.fmax in CasADi)."""
+    return sp.Max(value, least)
 
 
 def log3(R: sp.Matrix) -> sp.Matrix:
@@ -41,19 +42,19 @@ def log3(R: sp.Matrix) -> sp.Matrix:
     c = (R[0, 0] + R[1, 1] + R[2, 2] - 1) / 2
     v = vee(R - R.T) / 2
     x = (v.T * v)[0]
-    s = sp.sqrt(_guard(x, x >= SMALL, 1))
+    s = sp.sqrt(_floor(x, SMALL))            # the branch using s has x >= SMALL
     factor = sp.Piecewise((1 + x / 6 + 3 * x**2 / 40, x < SMALL), (sp.atan2(s, c) / s, True))
-    near = c < NEAR_PI_COS
-    theta = sp.atan2(sp.sqrt(_guard(x, near, 1)), c)
+    # at theta = pi exactly x = 0: sqrt(1e-32) moves atan2 by 1e-16, below half an ulp of pi
+    theta = sp.atan2(sp.sqrt(_floor(x, SMALL**4)), c)
     B = (R + R.T) / 2 - c * sp.eye(3)
-    one_minus_c = _guard(1 - c, near, 2)
+    one_minus_c = _floor(1 - c, sp.Rational(1, 10))   # > 1.8 where the near-pi branch is used
 
     def axis_from(k: int) -> sp.Matrix:
-        # a_k^2 = B_kk / (1 - c) >= 1/3 for the largest diagonal entry; the others are guarded only.  The
-        # conditions are written without the guards (equal where the branch is used: near pi, 1 - c > 0 and
-        # a = B[k, :] / ((1 - c) a_k)), since a condition holding a Piecewise costs SymPy seconds to fold.
+        # a_k^2 = B_kk / (1 - c) >= 1/3 for the largest diagonal entry (the one used); the others are floored
+        # only.  The conditions are written without the floors (equal where the branch is used: near pi,
+        # 1 - c > 0 and a = B[k, :] / ((1 - c) a_k)).
         sq = B[k, k] / one_minus_c
-        ak = sp.sqrt(_guard(sq, B[k, k] > (1 - c) / 10, sp.Rational(1, 10)))
+        ak = sp.sqrt(_floor(sq, sp.Rational(1, 10)))
         a = sp.Matrix([B[k, j] / (one_minus_c * ak) if j != k else ak for j in range(3)])
         sign = sp.Piecewise((-1, (B[k, :] * v)[0] < 0), (1, True))
         return sign * a

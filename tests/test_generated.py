@@ -15,7 +15,7 @@ GEN = ROOT / "generated"
 MODELS = sorted(p.name for p in GEN.iterdir() if (p / f"{p.name}.json").exists())
 LIBM = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh",
         "exp", "log", "sqrt",
-        "pow", "fabs", "sincos", "cbrt", "hypot", "floor", "ceil", "fmod", "copysign"}
+        "pow", "fabs", "sincos", "cbrt", "hypot", "floor", "ceil", "fmod", "copysign", "fmax", "fmin"}
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 
 

@@ -246,6 +246,32 @@ def test_log3_inverts_the_exponential_on_every_branch():
     np.testing.assert_allclose(np.abs(half), [np.pi, 0, 0], atol=1e-15)
 
 
+def test_log3_derivatives_are_finite_on_every_branch():
+    """CasADi's Jacobian, and the gradient and Hessian of |w|^2 (reverse mode, as IPOPT's), are finite at the
+    identity and at pi exactly, where an unused branch's square root of 0 once made them NaN; and the Jacobian
+    equals central differences of the C function away from the branch switches."""
+    m = runtime.load("toz2017_offset_wrist")
+    f = m.casadi("rotation_log3")
+    R = ca.SX.sym("R", 3, 3)
+    w = f(R)
+    d = ca.Function("d", [R], [ca.jacobian(w, R), ca.gradient(ca.sumsqr(w), R), ca.hessian(ca.sumsqr(w), R)[0]])
+    special = [np.eye(3), np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0]),
+               Rotation.from_rotvec(np.pi * np.array([1.0, 2.0, 2.0]) / 3).as_matrix()]
+    for Rn in special + [Rotation.from_rotvec(v).as_matrix() for v in _rotations(5)]:
+        for out in d(Rn):
+            assert np.all(np.isfinite(np.array(out))), Rn
+    h = 1e-6
+    for v in ([0.3, -0.2, 0.5], [1e-5, 2e-5, -1e-5], [2.0, -1.5, 0.7], [0.0, 0.1, 3.1]):
+        Rn = Rotation.from_rotvec(v).as_matrix()
+        J = np.array(ca.Function("J", [R], [ca.jacobian(w, R)])(Rn))
+        for k in range(9):               # CasADi's column-major entries of R
+            E = np.zeros(9)
+            E[k] = h
+            dR = E.reshape(3, 3, order="F")
+            fd = (m.rotation_log3(Rn + dR) - m.rotation_log3(Rn - dR)) / (2 * h)
+            np.testing.assert_allclose(J[:, k], fd, rtol=0, atol=1e-6)
+
+
 def test_a_pose_error_composed_from_log3_has_no_false_root():
     m = runtime.load("toz2017_offset_wrist")
     log3 = m.casadi("rotation_log3")
@@ -253,7 +279,7 @@ def test_a_pose_error_composed_from_log3_has_no_false_root():
     J = ca.Function("J", [R], [ca.jacobian(log3(R), R)])
     w = np.array([0.3, -0.2, 0.5])
     Rw = Rotation.from_rotvec(w).as_matrix()
-    assert np.all(np.isfinite(np.array(J(Rw))))      # (at the identity exactly it is not finite yet: docs/ocp.md)
+    assert np.all(np.isfinite(np.array(J(Rw))))
     # pose error log3(G^T R(q)) composed in CasADi from the generated fk_pose and rotation_log3
     q_s, G_s = ca.SX.sym("q", 6), ca.SX.sym("G", 4, 4)
     T_s = m.casadi("fk_pose")(q_s)

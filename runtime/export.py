@@ -33,7 +33,6 @@ RUNTIME_FILES = {
     "vgt": ["mg_status", "linalg", "vgt_track"],
     "pinching": ["mg_status", "linalg", "pinching_sim"],
 }
-FLOAT_KINDS = {"serial"}   # the vgt and pinching solvers are double only
 _CDEF = re.compile(r"^[ \t]*/\* cdef-(begin|end) \*/[ \t]*\n", re.M)
 
 
@@ -211,9 +210,11 @@ def export(model: str, out: Path, precision: str = "double") -> dict:
     manifest, name, kind = m.manifest, m.name, m.manifest["kind"]
     if kind not in RUNTIME_FILES:
         raise ExportError(f"{name}: kind {kind!r} has no export")
-    if precision == "float" and kind not in FLOAT_KINDS:
-        raise ExportError(f"{name}: single precision is available for serial models only (the {kind} solvers "
-                          "are double)")
+    # the emitter writes a float pair for the kinds whose runtime has a single-precision build
+    # (derive/emit.FLOAT_KINDS: serial); the vgt and pinching solvers are double only
+    if precision == "float" and not (Path(m.directory) / f"{name}_float.c").is_file():
+        raise ExportError(f"{name}: single precision is not available for kind {kind!r} (its solvers are double "
+                          "only; serial models have a float pair)")
     files: dict[str, str] = {}
     # generated/ holds the float pair as <name>_float.c/.h (derive/emit.py); the package names it <name>.c/.h
     stem = name if precision == "double" else f"{name}_float"

@@ -51,7 +51,7 @@ def test_cli_writes_the_package(tmp_path):
             f"{MODEL}.pc.in", "example.c", "README.md"} <= names
     assert "alo.c" not in names and "linalg.c" not in names          # only the solvers the IK needs
     bad = mechgen("export", "xu2001_triple_octahedron", "--out", tmp_path / "v", "--precision", "float")
-    assert bad.returncode == 2 and "serial models only" in bad.stderr
+    assert bad.returncode == 2 and "single precision is not available for kind 'vgt'" in bad.stderr
 
 
 def test_float_export_needs_neither_sympy_nor_derive(tmp_path):

@@ -190,35 +190,30 @@ class _CasadiPrinter(PythonCodePrinter):
             out = f"ca.if_else({self._print(cond)}, {self._print(value)}, {out})"
         return out
 
-    def _print_And(self, expr):
+    def _nested(self, expr, call):
+        """An n-ary And, Or, Max, Min as nested binary CasADi calls."""
         out = self._print(expr.args[0])
         for a in expr.args[1:]:
-            out = f"ca.logic_and({out}, {self._print(a)})"
+            out = f"{call}({out}, {self._print(a)})"
         return out
 
+    def _print_And(self, expr):
+        return self._nested(expr, "ca.logic_and")
+
     def _print_Or(self, expr):
-        out = self._print(expr.args[0])
-        for a in expr.args[1:]:
-            out = f"ca.logic_or({out}, {self._print(a)})"
-        return out
+        return self._nested(expr, "ca.logic_or")
+
+    def _print_Max(self, expr):
+        return self._nested(expr, "ca.fmax")
+
+    def _print_Min(self, expr):
+        return self._nested(expr, "ca.fmin")
 
     def _print_Not(self, expr):
         return f"ca.logic_not({self._print(expr.args[0])})"
 
     def _print_Relational(self, expr):
         return f"({self._print(expr.lhs)} {expr.rel_op} {self._print(expr.rhs)})"
-
-    def _print_Max(self, expr):
-        out = self._print(expr.args[0])
-        for a in expr.args[1:]:
-            out = f"ca.fmax({out}, {self._print(a)})"
-        return out
-
-    def _print_Min(self, expr):
-        out = self._print(expr.args[0])
-        for a in expr.args[1:]:
-            out = f"ca.fmin({out}, {self._print(a)})"
-        return out
 
 
 def _casadi_call(ca_name):

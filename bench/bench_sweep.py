@@ -3,9 +3,9 @@ the Toz arm's real-solution counts (the model's declared study: 10^5 random pose
 10^4) and the truss workspace map (a pose grid, ~15 ms a pose, chunks of tens).
 
   - in-process (no Dask): the baseline, evaluations per second of the study code alone;
-  - the machine's own ceiling: the same chunks split between two plain processes started together (no Dask),
-    E0 = T(in-process) / (2 T(two processes)); below 1 when two busy cores run slower than one (shared caches,
-    the host's scheduling of the virtual cores), which no scheduler can win back;
+  - the machine's own ceiling: the chunks dealt alternately to two plain processes started together (no Dask),
+    each timing its own half: E0 = T(in-process) / (T(half a) + T(half b)); below 1 when two busy cores run
+    slower than one (shared caches, the host's scheduling of the virtual cores), which no scheduler can win back;
   - a LocalCluster of 1 and of 2 worker processes (one thread each, warmed up: every worker has loaded the
     model before the clock starts; runs alternate and the best of --repeats is kept, since other processes
     share the cores): wall time; parallel efficiency E = T(1 worker) / (2 T(2 workers)), and the same
@@ -75,13 +75,14 @@ def _chunks_in_a_row(p: dict, model: str, todo: list) -> float:
 
 
 def ceiling(p: dict, model: str) -> float:
-    """Wall time of the plan's chunks dealt alternately to two plain processes (no Dask) started together."""
+    """The plan's chunks dealt alternately to two plain processes (no Dask) started together: the sum of the two
+    halves' wall times, each timed in its process (the in-process time when two busy cores cost nothing)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     todo = engine.chunks(p)
     with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as pool:
         halves = [pool.submit(_chunks_in_a_row, p, model, todo[i::2]) for i in (0, 1)]
-        return max(h.result() for h in halves)
+        return sum(h.result() for h in halves)
 
 
 def bench(name: str, repeats: int, tmp: str) -> dict:
@@ -96,9 +97,9 @@ def bench(name: str, repeats: int, tmp: str) -> dict:
     print(f"{model} {study}: {n} {unit}, {len(engine.chunks(base))} chunks of {chunk}; in-process (no Dask): "
           f"{ref.seconds:.2f} s, {n / ref.seconds:.4g} {unit}/s")
     two = min(ceiling(base, model) for _ in range(repeats))
-    rows["two_plain_processes"] = {"seconds": two, "efficiency": ref.seconds / (2 * two)}
-    print(f"  two plain processes (no Dask), half the chunks each: {two:.2f} s (best of {repeats}): the machine's "
-          f"ceiling E0 = {100 * ref.seconds / (2 * two):.0f} %")
+    rows["two_plain_processes"] = {"seconds_summed": two, "efficiency": ref.seconds / two}
+    print(f"  two plain processes (no Dask) at once, half the chunks each: {two:.2f} s summed (best of {repeats}): "
+          f"the machine's ceiling E0 = {100 * ref.seconds / two:.0f} %")
     same = True
     with engine.Cluster(None, 1) as c1, engine.Cluster(None, 2) as c2:
         clusters = {1: c1, 2: c2}
@@ -131,8 +132,8 @@ def bench(name: str, repeats: int, tmp: str) -> dict:
     rows["efficiency_vs_in_process"] = ref.seconds / (2 * t2)
     print(f"  parallel efficiency, 2 workers: {100 * rows['efficiency_2_workers']:.0f} % (T1 / 2 T2), "
           f"{100 * rows['efficiency_vs_in_process']:.0f} % against in-process; 1 worker / in-process "
-          f"{t1 / ref.seconds:.3f}; against the machine's ceiling E0: "
-          f"{100 * rows['efficiency_2_workers'] * 2 * two / ref.seconds:.0f} %")
+          f"{t1 / ref.seconds:.3f}; E / E0 (what Dask loses beyond the machine's ceiling): "
+          f"{100 * rows['efficiency_2_workers'] * two / ref.seconds:.0f} %")
     print("  chunk-size sweep, 2 workers:")
     for r in rows["chunk_sweep_2_workers"]:
         print(f"    chunk {r['chunk']:>5}: {r['tasks']:>4} tasks, {r['seconds']:.2f} s, Dask's share of the workers' "

@@ -65,7 +65,10 @@ def main(argv=None) -> int:
     m = runtime.load(MODEL)
     fast = vgt.Solver(m, method="fast")   # also puts OpenBLAS on one thread
     cpath = vgt.Solver(m, method="c")     # all in runtime C: Ehrlich-Aberth on det (18), C recovery
-    cpath.seed_roots()                    # one-time per solver (the roots at the model's own pose)
+    cpath.seed_roots()                    # one-time per solver (roots and solutions at the model's own pose)
+    elim = vgt.Solver(m, method="c")      # the same without the homotopy: Ehrlich-Aberth on det (18) cold
+    elim.homotopy = False
+    elim.seed_roots()
     ref = vgt.Solver(m, method="reference")
     prev = vgt.Solver(m, method="reference", offsets=vgt.PREVIOUS_OFFSETS)   # the path before this one
     nat = vgt.Native(m)
@@ -97,6 +100,12 @@ def main(argv=None) -> int:
         cpath.solve(m.metadata["pose"])
         paper_c = [cpath.solve(m.metadata["pose"]) for _ in range(reps)]
     rand_c = [cpath.solve(T) for T in poses]
+    rand_e = [elim.solve(T) for T in poses]
+    t_rand_e = float(np.median([r.seconds for r in rand_e]))
+    stages_e = {k: float(np.median([r.stats["stages_s"][k] for r in rand_e])) for k in STAGES}
+    e_agree = all(same_real(a, b) for a, b in zip(rand_e, rand))
+    e_evals = float(np.median([r.stats["aberth"]["evaluations"] for r in rand_e]))
+    e_sweeps = float(np.median([r.stats["aberth"]["sweeps"] for r in rand_e]))
     t_paper_c = float(np.median([r.seconds for r in paper_c]))
     t_rand_c = float(np.median([r.seconds for r in rand_c]))
     t_rand_c_max = float(max(r.seconds for r in rand_c))
@@ -104,8 +113,11 @@ def main(argv=None) -> int:
     c_agree = same_real(paper_c[0], paper[0]) and all(same_real(a, b) for a, b in zip(rand_c, rand))
     c_complete = sum(len(r.solutions) == 128 for r in paper_c + rand_c)
     c_fallback = sum(bool(r.stats.get("fallback")) for r in paper_c + rand_c)
-    c_evals = float(np.median([r.stats["aberth"]["evaluations"] for r in rand_c]))
-    c_sweeps = float(np.median([r.stats["aberth"]["sweeps"] for r in rand_c]))
+    hom = [r.stats["homotopy"] for r in rand_c if r.stats.get("start") == "homotopy"]
+    c_homotopy = len(hom)
+    c_steps = float(np.median([h["steps"] for h in hom])) / 128 if hom else float("nan")
+    c_evals = float(np.median([h["evaluations"] for h in hom])) / 128 if hom else float("nan")
+    c_retracked = sum(h["retracked"] for h in hom)
     # warm starts along a smooth trajectory (0.05 mm and 0.2 mrad a step) from a random pose
     nw = 20 if args.quick else 60
     Tw0 = random_pose(rng)
@@ -188,7 +200,11 @@ def main(argv=None) -> int:
         "c_random_pose_max_ms": t_rand_c_max * 1e3, "c_stages_random_ms": {k: v * 1e3 for k, v in stages_c.items()},
         "c_ratio_random_to_eig": t_rand_c / eig, "c_ratio_paper_to_eig": t_paper_c / eig,
         "c_same_real_as_fast": c_agree, "c_complete_128": c_complete, "c_runs": len(paper_c + rand_c),
-        "c_fallbacks": c_fallback, "c_eliminant_evaluations_median": c_evals, "c_sweeps_median": c_sweeps,
+        "c_fallbacks": c_fallback, "c_homotopy_solves": c_homotopy, "c_homotopy_steps_per_path": c_steps,
+        "c_homotopy_evaluations_per_path": c_evals, "c_homotopy_retracked_paths": c_retracked,
+        "eliminant_random_pose_ms": t_rand_e * 1e3, "eliminant_ratio_random_to_eig": t_rand_e / eig,
+        "eliminant_stages_random_ms": {k: v * 1e3 for k, v in stages_e.items()}, "eliminant_same_real_as_fast": e_agree,
+        "eliminant_evaluations_median": e_evals, "eliminant_sweeps_median": e_sweeps,
         "warm_ms_median": t_warm * 1e3, "warm_ms_mean": t_warm_mean * 1e3, "warm_ratio_to_eig": t_warm / eig,
         "warm_continued": continued, "warm_steps": nw, "warm_same_real_as_fast": w_ok,
     }
@@ -215,10 +231,14 @@ def main(argv=None) -> int:
     print(f"all in C (method c), paper pose: {t_paper_c * 1e3:8.2f} ms  median of {reps} ({t_paper_c / eig:4.2f} x eig)")
     print(f"all in C (method c), random    : {t_rand_c * 1e3:8.2f} ms  median of 20 poses, max {t_rand_c_max * 1e3:.2f} ms "
           f"({t_rand_c / eig:4.2f} x eig; fast {t_rand * 1e3:.2f} ms = {t_rand / eig:4.2f} x eig)")
-    print(f"  stages [ms]                  : {fmt(stages_c)}  (roots: Ehrlich-Aberth, median {c_sweeps:.0f} sweeps, "
-          f"{c_evals:.0f} evaluations of det'/det)")
+    print(f"  stages [ms]                  : {fmt(stages_c)}  (roots: the homotopy from the model pose's solutions "
+          f"in {c_homotopy}/{len(rand_c)} random poses, median {c_steps:.1f} steps, {c_evals:.1f} evaluations a path; "
+          f"{c_retracked} paths tracked again)")
     print(f"  128 distinct: {c_complete}/{len(paper_c + rand_c)}; Python fallback recovery in {c_fallback}; same real "
           f"solutions as fast: {'yes' if c_agree else 'NO'}")
+    print(f"  eliminant instead (no homotopy): {t_rand_e * 1e3:8.2f} ms median ({t_rand_e / eig:4.2f} x eig); stages [ms] "
+          f"{fmt(stages_e)} (Ehrlich-Aberth, median {e_sweeps:.0f} sweeps, {e_evals:.0f} evaluations of det'/det); "
+          f"same real solutions as fast: {'yes' if e_agree else 'NO'}")
     print(f"warm-started along a trajectory: {t_warm * 1e3:8.2f} ms  median of {nw} steps (mean {t_warm_mean * 1e3:.2f} ms, "
           f"{t_warm / eig:4.3f} x eig); {continued}/{nw} continued without the eliminant; same real solutions as "
           f"fast: {'yes' if w_ok else 'NO'}")
@@ -226,7 +246,7 @@ def main(argv=None) -> int:
           f"kernel = {kernel * 1e6:.2f} us); {int((status == 0).sum())}/{n} converged")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
-    return 0 if agree and prev_within and complete == len(results) and c_agree and w_ok else 1
+    return 0 if agree and prev_within and complete == len(results) and c_agree and e_agree and w_ok else 1
 
 
 if __name__ == "__main__":

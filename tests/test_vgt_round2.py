@@ -104,15 +104,19 @@ def _random_pose(rng):
     return T
 
 
-def test_c_path_matches_lapack_path_on_random_poses(model):
-    """The all-C path (Ehrlich-Aberth on det (18), recovery in C) and the LAPACK-eigenvalue path give
-    128 distinct solutions and the same real ones on 16 random poses."""
+@pytest.mark.parametrize("homotopy", [True, False], ids=["homotopy", "eliminant"])
+def test_c_path_matches_lapack_path_on_random_poses(model, homotopy):
+    """The all-C path (cold: the homotopy from the model pose's solutions, or Ehrlich-Aberth on det (18)
+    and recovery in C) and the LAPACK-eigenvalue path give 128 distinct solutions and the same real ones
+    on 17 random poses."""
     c, fast = vgt.Solver(model, method="c"), vgt.Solver(model, method="fast")
+    c.homotopy = homotopy
     rng = np.random.default_rng(101)
     # the first pose needed the second Ehrlich-Aberth round (127 distinct after the first)
     for T in [_random_pose(np.random.default_rng(13))] + [_random_pose(rng) for _ in range(16)]:
         a, b = c.solve(T), fast.solve(T)
         assert len(a.solutions) == len(b.solutions) == 128 and not a.degenerate
+        assert a.stats["start"] == ("homotopy" if homotopy else "seed")
         ka = np.array([s.angles for s in a.real]).reshape(-1, 6)
         kb = np.array([s.angles for s in b.real]).reshape(-1, 6)
         assert ka.shape == kb.shape and (ka.size == 0 or np.max(np.abs(ka - kb)) < 1e-8)
@@ -151,8 +155,67 @@ def test_warm_start_along_a_trajectory(model):
             ka = np.array([s.angles for s in prev.real]).reshape(-1, 6)
             kb = np.array([s.angles for s in ref.real]).reshape(-1, 6)
             assert len(prev.solutions) == 128 and ka.shape == kb.shape and np.max(np.abs(ka - kb)) < 1e-8
-    # a path that fails or meets another sends that pose back to the eliminant (warm roots): still right
-    assert starts.count("continued") >= 3 and set(starts) <= {"continued", "warm"}
+    # a path that fails or meets another sends that pose to the homotopy from the previous pose (or, should
+    # that lose paths, to the eliminant from the previous roots): still right
+    assert starts.count("continued") >= 3 and set(starts) <= {"continued", "homotopy", "warm"}
+
+
+def _c_solutions_equal(za, zb):
+    """Two lists of solutions (rotated half-angles) are the same set (compared as exp(2i atan z))."""
+    fa, fb = (np.exp(2j * np.arctan(z)) for z in (za, zb))
+    return len(fa) == len(fb) and all(np.min(np.max(np.abs(fb - x), axis=1)) < 1e-7 for x in fa)
+
+
+def test_homotopy_gives_the_eliminants_solutions(model):
+    """mg_vgt_solve_homotopy from the model pose's 128 solutions: at random poses the same 128 solutions as
+    the eliminant's recovery, each a solution of (4); the report counts the work."""
+    s = vgt.Solver(model, method="c")
+    s.seed_roots()
+    kr0, z0 = s._seed_z
+    rng = np.random.default_rng(23)
+    for _ in range(4):
+        kr = vgt.rotate_k(model.biquadratic_coefficients(_random_pose(rng)), s.offsets)
+        z, rep = s.k.homotopy(kr0, z0, kr)
+        assert rep["status"] == 0 and rep["found"] == 128 and rep["failed"] == 0
+        assert rep["steps"] >= 128 and rep["evaluations"] > 4 * rep["steps"] - 4 * rep["rejected"]
+        assert np.max(s.k.residual(kr, z)) < 1e-9
+        p, q = s.eliminant_pq(kr)
+        y3, _, _ = s.k.eliminant_roots(p, q, s.seed_roots(), 100)
+        ze, _ = s.k.recover_all(kr, y3)
+        assert len(ze) == 128 and _c_solutions_equal(z, ze)
+
+
+def test_homotopy_reports_lost_paths_and_the_solver_falls_back(model):
+    """Starts that are not 128 distinct solutions (half of them repeated) cannot give 128 distinct
+    solutions: the homotopy says MG_E_NOT_CONVERGED with what it found, and a cold solve then takes the
+    eliminant (and is right).  Bad arguments: MG_E_ARGUMENT, non-finite ones MG_E_INPUT, nothing done."""
+    s = vgt.Solver(model, method="c")
+    s.seed_roots()
+    kr0, z0 = s._seed_z
+    T = _random_pose(np.random.default_rng(29))
+    kr = vgt.rotate_k(model.biquadratic_coefficients(T), s.offsets)
+    bad = np.concatenate([z0[:64], z0[:64]])
+    z, rep = s.k.homotopy(kr0, bad, kr)
+    assert rep["status"] == 5 and 0 < rep["found"] <= 64 and len(z) == rep["found"]
+    assert np.max(s.k.residual(kr, z)) < 1e-9
+    good = s.solve(T)
+    s._seed_z = (kr0, bad)
+    r = s.solve(T)
+    assert r.stats["start"] == "seed" and len(r.solutions) == 128 and _c_solutions_equal(
+        np.tan((np.array([x.angles for x in r.solutions]) - s.offsets) / 2),
+        np.tan((np.array([x.angles for x in good.solutions]) - s.offsets) / 2))
+    ffi, lib = s.k.ffi, s.k.lib
+    out = np.zeros((128, 6), complex)
+    rp = ffi.new("mg_vgt_homotopy_report *")
+    d = s.k._d
+    assert lib.mg_vgt_solve_homotopy(ffi.NULL, d(np.ascontiguousarray(z0)), d(kr), d(out), rp) == 3
+    nan_k = kr.copy()
+    nan_k[2, 3] = np.nan
+    assert lib.mg_vgt_solve_homotopy(d(kr0), d(np.ascontiguousarray(z0)), d(nan_k), d(out), rp) == 1
+    assert rp.found == 0 and not out.any()
+    zero_row = kr.copy()
+    zero_row[4] = 0.0
+    assert lib.mg_vgt_solve_homotopy(d(kr0), d(np.ascontiguousarray(z0)), d(zero_row), d(out), rp) == 1
 
 
 def test_tracking_stops_at_a_fold_and_reports_the_meeting_branch(model):

@@ -120,41 +120,87 @@ void mg_vgt_biquadratic_residual(long n, const double *k, const double *z, doubl
                                                   cx_load(z + 12 * t + 2 * PAIR_B[i]));
 }
 
-/* Solve A x = b (complex, n <= 20, row-major, in place) by partial pivoting; 1 if a pivot is zero. */
-static int cx_solve(int n, cx *A, cx *b)
+/* 1 / b by the conjugate (the operands here are far from over- or underflow; callers check finiteness) */
+static cx cx_inv(cx b)
 {
-    for (int c = 0; c < n; c++) {
-        int p = c;
-        double best = cx_abs1(A[c * n + c]);
-        for (int r = c + 1; r < n; r++) {
-            double v = cx_abs1(A[r * n + c]);
-            if (v > best) {
-                best = v;
-                p = r;
-            }
+    double d = b.re * b.re + b.im * b.im;
+    return cx_make(b.re / d, -b.im / d);
+}
+
+/* The six biquadratics of the real k[54] at v[6]: F[i], and their derivatives da[i] by v[A_i], db[i] by v[B_i]
+ * (the only two nonzeros of row i of the Jacobian). */
+static void biquad_eval(const double *k, const cx *v, cx *F, cx *da, cx *db)
+{
+    for (int i = 0; i < 6; i++) {
+        const double *K = k + 9 * i;
+        cx x = v[PAIR_A[i]], y = v[PAIR_B[i]], x2 = cx_mul(x, x), y2 = cx_mul(y, y), Kb[3], Kd[3];
+        for (int r = 0; r < 3; r++) {
+            const double a = K[3 * r], b = K[3 * r + 1], c = K[3 * r + 2];
+            Kb[r] = cx_make(a * y2.re + b * y.re + c, a * y2.im + b * y.im);
+            Kd[r] = cx_make(2.0 * a * y.re + b, 2.0 * a * y.im);
         }
-        if (!(best > 0.0))
-            return 1;
-        if (p != c) {
-            for (int j = 0; j < n; j++) {
-                cx t = A[c * n + j]; A[c * n + j] = A[p * n + j]; A[p * n + j] = t;
-            }
-            cx t = b[c]; b[c] = b[p]; b[p] = t;
-        }
-        for (int r = c + 1; r < n; r++) {
-            if (A[r * n + c].re == 0.0 && A[r * n + c].im == 0.0)
-                continue;                       /* the Jacobian of (4) has two entries a row */
-            cx f = cx_div(A[r * n + c], A[c * n + c]);
-            for (int j = c + 1; j < n; j++)
-                A[r * n + j] = cx_sub(A[r * n + j], cx_mul(f, A[c * n + j]));
-            b[r] = cx_sub(b[r], cx_mul(f, b[c]));
-        }
+        F[i] = cx_add(cx_add(cx_mul(x2, Kb[0]), cx_mul(x, Kb[1])), Kb[2]);
+        da[i] = cx_add(cx_mul(cx_scale(x, 2.0), Kb[0]), Kb[1]);
+        db[i] = cx_add(cx_add(cx_mul(x2, Kd[0]), cx_mul(x, Kd[1])), Kd[2]);
     }
-    for (int r = n - 1; r >= 0; r--) {
-        cx s = b[r];
-        for (int j = r + 1; j < n; j++)
-            s = cx_sub(s, cx_mul(A[r * n + j], b[j]));
-        b[r] = cx_div(s, A[r * n + r]);
+}
+
+/* The variables and equations of (4) form one 6-cycle: equation CYC_E[j] couples CYC_V[j] and CYC_V[j+1]
+ * (mod 6), and CYC_V[j] is its x (A) for even j, its y (B) for odd j. */
+static const int CYC_V[6] = {0, 3, 1, 4, 2, 5};
+static const int CYC_E[6] = {0, 5, 4, 3, 2, 1};
+
+/* Solve J u = r for the Jacobian of (4) given by da, db (as biquad_eval), r indexed by equation, u by
+ * variable.  In cycle order J is bidiagonal (row j: u_j, u_j+1) but for its last row (u_5, u_0): Gaussian
+ * elimination with partial pivoting keeps that structure (the rows not yet used, plus one "spike" row,
+ * the last, that fills in), so it is as stable as the dense one in O(6^2) work at most, O(6) without
+ * row swaps.  1 if singular or not finite. */
+static int cycle_solve(const cx *da, const cx *db, const cx *r, cx *u)
+{
+    cx U[6][6], rhs[6], S[6], sb, w[6];
+    int dense[6];                           /* row j of U is a former spike (else: u_j, u_j+1 only) */
+    const cx zero = cx_make(0.0, 0.0);
+    for (int j = 0; j < 6; j++)
+        S[j] = zero;
+    S[0] = da[CYC_E[5]];                    /* row 5: u_0 (its x, A) and u_5 (its y, B) */
+    S[5] = db[CYC_E[5]];
+    sb = r[CYC_E[5]];
+    for (int j = 0; j < 5; j++) {
+        int e = CYC_E[j];
+        cx *row = U[j];
+        for (int c = j + 2; c < 6; c++)
+            row[c] = zero;
+        row[j] = (j & 1) ? db[e] : da[e];
+        row[j + 1] = (j & 1) ? da[e] : db[e];
+        rhs[j] = r[e];
+        dense[j] = cx_abs1(S[j]) > cx_abs1(row[j]);
+        if (dense[j]) {                     /* the spike is the pivot row */
+            for (int c = j; c < 6; c++) {
+                cx t = row[c]; row[c] = S[c]; S[c] = t;
+            }
+            cx t = rhs[j]; rhs[j] = sb; sb = t;
+        }
+        if (!(cx_abs1(row[j]) > 0.0))
+            return 1;
+        cx m = cx_mul(S[j], cx_inv(row[j]));
+        int end = dense[j] ? 6 : j + 2;
+        for (int c = j + 1; c < end; c++)
+            S[c] = cx_sub(S[c], cx_mul(m, row[c]));
+        sb = cx_sub(sb, cx_mul(m, rhs[j]));
+    }
+    if (!(cx_abs1(S[5]) > 0.0))
+        return 1;
+    w[5] = cx_mul(sb, cx_inv(S[5]));
+    for (int j = 4; j >= 0; j--) {
+        cx acc = rhs[j];
+        for (int c = j + 1, end = dense[j] ? 6 : j + 2; c < end; c++)
+            acc = cx_sub(acc, cx_mul(U[j][c], w[c]));
+        w[j] = cx_mul(acc, cx_inv(U[j][j]));
+    }
+    for (int j = 0; j < 6; j++) {
+        if (!cx_finite(w[j]))
+            return 1;
+        u[CYC_V[j]] = w[j];
     }
     return 0;
 }
@@ -171,30 +217,12 @@ void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter,
         for (int i = 0; i < 6; i++)
             v[i] = cx_load(zt + 2 * i);
         for (int it = 0; it < max_iter; it++) {
-            cx F[6], J[36];
-            int ok = 1;
-            for (int i = 0; i < 36; i++)
-                J[i] = cx_make(0.0, 0.0);
-            for (int i = 0; i < 6 && ok; i++) {
-                const double *K = k + 9 * i;
-                int a = PAIR_A[i], b = PAIR_B[i];
-                cx xa = v[a], yb = v[b];
-                cx ma[3] = {cx_mul(xa, xa), xa, cx_make(1.0, 0.0)};
-                cx mb[3] = {cx_mul(yb, yb), yb, cx_make(1.0, 0.0)};
-                cx Kb[3], Ka[3];
-                for (int r = 0; r < 3; r++) {
-                    Kb[r] = cx_add(cx_add(cx_scale(mb[0], K[3 * r]), cx_scale(mb[1], K[3 * r + 1])),
-                                   cx_make(K[3 * r + 2], 0.0));
-                    Ka[r] = cx_add(cx_add(cx_scale(ma[0], K[r]), cx_scale(ma[1], K[3 + r])),
-                                   cx_make(K[6 + r], 0.0));
-                }
-                F[i] = cx_add(cx_add(cx_mul(ma[0], Kb[0]), cx_mul(ma[1], Kb[1])), Kb[2]);
-                J[6 * i + a] = cx_add(cx_mul(cx_scale(xa, 2.0), Kb[0]), Kb[1]);
-                J[6 * i + b] = cx_add(cx_mul(cx_scale(yb, 2.0), Ka[0]), Ka[1]);
-                ok = cx_finite(F[i]) && cx_finite(J[6 * i + a]) && cx_finite(J[6 * i + b]);
-            }
-            if (!ok || cx_solve(6, J, F))
+            cx F[6], da[6], db[6], dv[6];
+            biquad_eval(k, v, F, da, db);
+            if (cycle_solve(da, db, F, dv))
                 break;
+            for (int i = 0; i < 6; i++)
+                F[i] = dv[i];
             double step = 0.0, size = 0.0;
             int finite = 1;
             for (int i = 0; i < 6; i++)
@@ -761,4 +789,297 @@ int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *d
     if (distinct)
         *distinct = S.n;
     return ok ? MG_OK : MG_E_NOT_CONVERGED;
+}
+
+/* --- Cold start by a parameter homotopy from the solutions of another pose (see vgt_offload.h) -------- */
+
+/* H(z, t) = (1 - t) g F0(z) + t F1(z), F0, F1 the biquadratics of k0, k1: H at (v, t), its Jacobian
+ * (da, db as biquad_eval) and dH/dt = F1 - g F0. */
+typedef struct {
+    const double *k0, *k1;
+    cx g;
+} homotopy;
+
+static void hom_eval(const homotopy *h, const cx *v, double t, cx *H, cx *da, cx *db, cx *Ht)
+{
+    cx F0[6], a0[6], b0[6], F1[6], a1[6], b1[6];
+    biquad_eval(h->k0, v, F0, a0, b0);
+    biquad_eval(h->k1, v, F1, a1, b1);
+    cx g0 = cx_scale(h->g, 1.0 - t);
+    for (int i = 0; i < 6; i++) {
+        cx gF0 = cx_mul(h->g, F0[i]);
+        H[i] = cx_add(cx_scale(gF0, 1.0 - t), cx_scale(F1[i], t));
+        da[i] = cx_add(cx_mul(g0, a0[i]), cx_scale(a1[i], t));
+        db[i] = cx_add(cx_mul(g0, b0[i]), cx_scale(b1[i], t));
+        if (Ht)
+            Ht[i] = cx_sub(F1[i], gF0);
+    }
+}
+
+/* dz/dt at (v, t) into dv; 1 if the Jacobian is singular */
+static int hom_tangent(const homotopy *h, const cx *v, double t, cx *dv)
+{
+    cx H[6], da[6], db[6], Ht[6];
+    hom_eval(h, v, t, H, da, db, Ht);
+    if (cycle_solve(da, db, Ht, dv))
+        return 1;
+    for (int i = 0; i < 6; i++)
+        dv[i] = cx_scale(dv[i], -1.0);
+    return 0;
+}
+
+/* largest |dv_i| / (1 + |v_i|) */
+static double rel_size(const cx *dv, const cx *v)
+{
+    double m = 0.0;
+    for (int i = 0; i < 6; i++) {
+        double s = cx_abs1(dv[i]) / (1.0 + cx_abs1(v[i]));
+        m = s > m ? s : m;
+    }
+    return isfinite(m) ? m : INFINITY;
+}
+
+/* Newton on H(., t) from v (in/out): at most 3 steps, the first at most first_max (relative), each next at
+ * most a quarter of the one before (a point in the basin of this path's solution, not another's).
+ * 0 once a step is below tol (or the first below 3e-3); *first: the first step's size; tan[6] (if not NULL): dz/dt at the last
+ * point evaluated (within tol of v: the next step's tangent at the cost of one more solve). */
+static int hom_correct(const homotopy *h, cx *v, double t, double first_max, double tol, double *first, cx *tan,
+                       long *evals)
+{
+    double prev = INFINITY;
+    *first = INFINITY;
+    for (int it = 0; it < 3; it++) {
+        cx H[6], da[6], db[6], dv[6], Ht[6];
+        hom_eval(h, v, t, H, da, db, Ht);
+        (*evals)++;
+        if (cycle_solve(da, db, H, dv))
+            return 1;
+        double s = rel_size(dv, v);
+        if (it == 0)
+            *first = s;
+        if (!(s <= (it == 0 ? first_max : 0.25 * prev)))
+            return 1;
+        for (int i = 0; i < 6; i++)
+            v[i] = cx_sub(v[i], dv[i]);
+        /* one step is enough below 3e-3: what it leaves, O(s^2), the next step corrects (a path that
+         * jumped shows at the end, as two paths on one solution) */
+        if (s <= tol || (it == 0 && s <= 3e-3)) {
+            if (!tan)
+                return 0;
+            if (cycle_solve(da, db, Ht, tan))
+                return 1;
+            for (int i = 0; i < 6; i++)
+                tan[i] = cx_scale(tan[i], -1.0);
+            return 0;
+        }
+        prev = s;
+    }
+    return 1;
+}
+
+/* Track one path of H from v (a solution at t = 0) to t = 1: RK4 predictor on dz/dt (its first stage is
+ * the tangent the corrector left), Newton corrector, the step aimed at a first corrector step of 3e-3
+ * (O(dt^5)), halved on failure; at t = 1 the caller polishes (Newton on (4)).  (A cubic Hermite predictor through the last two points costs no
+ * evaluation but needs twice the steps: no gain.)  0 when t = 1 was reached. */
+static int hom_track(const homotopy *h, cx *v, double hmax, int max_steps, long *steps, long *rejected, long *evals)
+{
+    double t = 0.0, dt = 0.1 * hmax;
+    cx d[6];
+    if (hom_tangent(h, v, t, d))
+        return 1;
+    (*evals)++;
+    for (int n = 0; n < max_steps; n++) {
+        int last = dt >= 1.0 - t;
+        if (last)
+            dt = 1.0 - t;
+        cx p[6], dn[6], k2[6], k3[6], k4[6], w[6];
+        (*steps)++;
+        for (int i = 0; i < 6; i++)
+            w[i] = cx_add(v[i], cx_scale(d[i], 0.5 * dt));
+        int bad = hom_tangent(h, w, t + 0.5 * dt, k2);
+        for (int i = 0; i < 6 && !bad; i++)
+            w[i] = cx_add(v[i], cx_scale(k2[i], 0.5 * dt));
+        bad = bad || hom_tangent(h, w, t + 0.5 * dt, k3);
+        for (int i = 0; i < 6 && !bad; i++)
+            w[i] = cx_add(v[i], cx_scale(k3[i], dt));
+        bad = bad || hom_tangent(h, w, t + dt, k4);
+        *evals += 3;
+        for (int i = 0; i < 6 && !bad; i++)
+            p[i] = cx_add(v[i], cx_scale(cx_add(cx_add(d[i], k4[i]), cx_scale(cx_add(k2[i], k3[i]), 2.0)), dt / 6.0));
+        double first = INFINITY;
+        bad = bad || hom_correct(h, p, last ? 1.0 : t + dt, 0.02, 1e-5, &first, dn, evals);
+        if (bad) {
+            dt *= 0.5;
+            (*rejected)++;
+            if (dt < 1e-9)
+                return 1;
+            continue;
+        }
+        memcpy(v, p, sizeof p);
+        if (last)
+            return 0;
+        memcpy(d, dn, sizeof d);
+        t += dt;
+        double grow = first > 0.0 ? pow(3e-3 / first, 0.2) : 3.0;
+        dt = fmin(dt * fmin(fmax(grow, 0.5), 3.0), hmax);
+    }
+    return 1;
+}
+
+/* Rows i of f[6 n] (unit coordinates) that repeat an earlier one (max |f - f'| < 1e-7) get dup[i] = 1:
+ * sorted by Re f_0, each row is compared only with the rows within 1e-7 of it in that key. */
+static void mark_duplicates(int n, const cx *f, int *dup)
+{
+    int idx[MG_VGT_SOLUTIONS];
+    for (int i = 0; i < n; i++) {
+        double key = f[6 * i].re;
+        int j = i;
+        while (j > 0 && f[6 * idx[j - 1]].re > key) {
+            idx[j] = idx[j - 1];
+            j--;
+        }
+        idx[j] = i;
+        dup[i] = 0;
+    }
+    for (int a = 0; a < n; a++) {
+        int i = idx[a];
+        if (dup[i])
+            continue;
+        for (int b = a + 1; b < n && f[6 * idx[b]].re - f[6 * i].re < 1e-7; b++) {
+            int j = idx[b];
+            double d = 0.0;
+            for (int c = 0; c < 6 && d < 1e-7; c++)
+                d = fmax(d, cx_abs(cx_sub(f[6 * i + c], f[6 * j + c])));
+            if (d < 1e-7)
+                dup[j > i ? j : i] = 1;     /* the later row is the repeat */
+        }
+    }
+}
+
+/* Newton on (4) with k to full accuracy from row v; converged: relative residual < 1e-9 and finite unit
+ * coordinates f[6] */
+static int finish_row(const double *k, double *zrow, cx *f)
+{
+    double res;
+    mg_vgt_newton_biquadratic(1, k, zrow, 25, &res);
+    if (!(res < 1e-9))
+        return 0;
+    cx v[6];
+    for (int i = 0; i < 6; i++)
+        v[i] = cx_load(zrow + 2 * i);
+    unit_coords(v, f);
+    for (int i = 0; i < 6; i++)
+        if (!cx_finite(f[i]))
+            return 0;
+    return 1;
+}
+
+static int normalised_k(const double *k, double *kn)
+{
+    for (int i = 0; i < 6; i++) {
+        double m = 0.0;
+        for (int j = 0; j < 9; j++)
+            m = fmax(m, fabs(k[9 * i + j]));
+        if (!(m > 0.0) || !isfinite(m))
+            return 1;
+        for (int j = 0; j < 9; j++)
+            kn[9 * i + j] = k[9 * i + j] / m;
+    }
+    return 0;
+}
+
+int mg_vgt_solve_homotopy(const double *k0, const double *z0, const double *k1, double *z,
+                          mg_vgt_homotopy_report *report)
+{
+    mg_vgt_homotopy_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.status = MG_E_ARGUMENT;
+    double kn0[54], kn1[54];
+    if (k0 && z0 && k1 && z) {
+        rep.status = MG_E_INPUT;
+        int finite = 1;
+        for (int i = 0; i < 54; i++)
+            finite = finite && isfinite(k0[i]) && isfinite(k1[i]);
+        for (int i = 0; i < 12 * MG_VGT_SOLUTIONS; i++)
+            finite = finite && isfinite(z0[i]);
+        if (finite && !normalised_k(k0, kn0) && !normalised_k(k1, kn1))
+            rep.status = MG_OK;
+    }
+    if (rep.status != MG_OK) {
+        if (report)
+            *report = rep;
+        return rep.status;
+    }
+    /* the gamma trick: with a generic complex g the 128 paths stay apart for t in [0, 1) */
+    homotopy h;
+    h.k0 = kn0;
+    h.k1 = kn1;
+    h.g = cx_make(0.6513797483013, 0.7587506129821);     /* |g| = 1, arg g = 0.862 */
+    cx f[6 * MG_VGT_SOLUTIONS];
+    int ok[MG_VGT_SOLUTIONS], dup[MG_VGT_SOLUTIONS];
+    for (int pass = 0; pass < 3; pass++) {
+        double hmax = pass == 0 ? 1.0 : (pass == 1 ? 0.05 : 0.01);
+        int todo = 0;
+        if (pass > 0) {                     /* many lost paths: not a generic pose (the caller falls back) */
+            int lost = 0;
+            for (int r = 0; r < MG_VGT_SOLUTIONS; r++)
+                lost += !ok[r] || dup[r];
+            if (lost > 32)
+                break;
+        }
+        for (int r = 0; r < MG_VGT_SOLUTIONS; r++) {
+            if (pass > 0 && ok[r] && !dup[r])
+                continue;
+            if (pass > 0)
+                rep.retracked++;
+            todo++;
+            cx v[6];
+            for (int i = 0; i < 6; i++)
+                v[i] = cx_load(z0 + 12 * r + 2 * i);
+            int bad = hom_track(&h, v, hmax, pass == 0 ? 100 : 400, &rep.steps, &rep.rejected, &rep.evaluations);
+            for (int i = 0; i < 6; i++)
+                cx_store(z + 12 * r + 2 * i, v[i]);
+            ok[r] = !bad && finish_row(k1, z + 12 * r, f + 6 * r);
+            if (!ok[r])
+                for (int i = 0; i < 6; i++)
+                    f[6 * r + i] = cx_make(NAN, NAN);
+        }
+        if (!todo)
+            break;
+        /* rows that met another: both tracked again (which one jumped is not known) */
+        int any = 0;
+        mark_duplicates(MG_VGT_SOLUTIONS, f, dup);
+        for (int r = 0; r < MG_VGT_SOLUTIONS; r++)
+            if (dup[r]) {
+                any = 1;
+                for (int s = 0; s < MG_VGT_SOLUTIONS; s++) {
+                    double d = 0.0;
+                    for (int c = 0; c < 6 && d < 1e-7; c++)
+                        d = fmax(d, cx_abs(cx_sub(f[6 * r + c], f[6 * s + c])));
+                    if (s != r && d < 1e-7)
+                        dup[s] = 1;
+                }
+            }
+        int missing = any;
+        for (int r = 0; r < MG_VGT_SOLUTIONS; r++)
+            missing = missing || !ok[r];
+        if (!missing)
+            break;
+    }
+    int n = 0;
+    mark_duplicates(MG_VGT_SOLUTIONS, f, dup);
+    for (int r = 0; r < MG_VGT_SOLUTIONS; r++) {
+        if (!ok[r])
+            rep.failed++;
+        else if (!dup[r]) {
+            if (n != r)
+                memmove(z + 12 * n, z + 12 * r, 12 * sizeof(double));
+            n++;
+        }
+    }
+    rep.found = n;
+    rep.status = n == MG_VGT_SOLUTIONS ? MG_OK : MG_E_NOT_CONVERGED;
+    if (report)
+        *report = rep;
+    return rep.status;
 }

@@ -97,5 +97,29 @@ int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solv
  * MG_E_NOT_CONVERGED otherwise (a row failed, or two rows met: a path jumped; solve anew).  distinct (may
  * be NULL) out: distinct converged rows.  MG_E_ARGUMENT, MG_E_INPUT (non-finite k): nothing done. */
 int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *distinct);
+
+/* --- Cold start without the eliminant: a parameter homotopy from the 128 solutions of another pose ------
+ * H(z, t) = (1 - t) g F0(z) + t F1(z), F0, F1 the biquadratics (4) of k0, k1 (each equation scaled to
+ * max |k| = 1), g a fixed complex constant (the gamma trick: for all but finitely many g the paths do not
+ * meet for t in [0, 1), so the 128 nonsingular solutions of F0 go to all solutions of F1).  Each path:
+ * RK4 predictor on dz/dt = -H_z^-1 H_t, Newton corrector (O(6) solves: the Jacobian of (4) is a 6-cycle),
+ * adaptive step (100 steps at most); then Newton on (4) with k1.  Paths that fail or end on the same
+ * solution as another are tracked again with smaller steps (twice at most; not when more than 32 are). */
+typedef struct {
+    int status;          /* MG_OK: 128 distinct solutions; MG_E_NOT_CONVERGED: fewer (found);
+                            MG_E_ARGUMENT, MG_E_INPUT (non-finite k or z0, an equation of k all zero) */
+    int found;           /* distinct solutions written to z */
+    int failed;          /* paths that did not end on a solution of (4) with k1 */
+    int retracked;       /* path trackings after the first 128 */
+    long steps;          /* predictor-corrector steps, all paths */
+    long rejected;       /* of them, steps that were rejected (and halved) */
+    long evaluations;    /* evaluations of H and its derivatives */
+} mg_vgt_homotopy_report;
+
+/* k0[54], k1[54]: rotated k_ij of the start and target poses; z0[2*6*128]: the 128 distinct solutions of
+ * (4) at k0 (rotated half-angles, as mg_vgt_solve_all gives them).  z[2*6*128] out: the distinct solutions
+ * at k1, report->found of them.  report may be NULL.  Returns report->status. */
+int mg_vgt_solve_homotopy(const double *k0, const double *z0, const double *k1, double *z,
+                          mg_vgt_homotopy_report *report);
 /* cdef-end */
 #endif

@@ -77,6 +77,19 @@ class Kernels:
         st = self.lib.mg_vgt_continue_all(self._d(kr), z.shape[0], self._d(z), max_iter, d)
         return z, st == 0
 
+    def homotopy(self, kr0, z0, kr):
+        """The distinct solutions at kr by the parameter homotopy from the 128 solutions z0 at kr0 (in C),
+        and the report as a dict."""
+        kr0 = np.ascontiguousarray(kr0, dtype=float)
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z0 = np.ascontiguousarray(z0, dtype=complex).reshape(128, 6)
+        z = np.empty((128, 6), complex)
+        rep = self.ffi.new("mg_vgt_homotopy_report *")
+        self.lib.mg_vgt_solve_homotopy(self._d(kr0), self._d(z0), self._d(kr), self._d(z), rep)
+        return z[:rep.found].copy(), {"status": rep.status, "found": rep.found, "failed": rep.failed,
+                                      "retracked": rep.retracked, "steps": rep.steps, "rejected": rep.rejected,
+                                      "evaluations": rep.evaluations}
+
     def refine_roots(self, M, lam, steps=3):
         lam = np.array(lam[np.isfinite(lam)], dtype=complex)
         if lam.size:

@@ -143,6 +143,8 @@ class Solver:
         self.offsets = np.array(OFFSETS if offsets is None else offsets, dtype=float).reshape(6)
         self.k = NumpyKernels() if method == "reference" else Kernels()
         self._seed = None                   # roots y3 of the model's own pose: the "c" method's starts
+        self._seed_z = None                 # (rotated k, the 128 solutions) there: the homotopy's start
+        self.homotopy = True                # "c": cold solves by the homotopy from _seed_z (else the eliminant)
         self.max_sweeps = 30                # Ehrlich-Aberth sweeps of the "c" method
         self.check_degenerate = True        # multistart Newton on (3) when the count is not 128
         self.nat = None                     # runtime/c/vgt_track.c (Newton on (3) of the real solutions)
@@ -182,13 +184,18 @@ class Solver:
 
     # --- everything --------------------------------------------------------------------------------
     def seed_roots(self) -> np.ndarray:
-        """The 128 roots y3 of det (18) at the model's own pose, from a circle (computed once per Solver):
-        the start points of the "c" method's roots at any other pose (warm=None)."""
+        """The 128 roots y3 of det (18) at the model's own pose, from a circle, and the 128 solutions there
+        (computed once per Solver): the start points of the "c" method at any other pose (warm=None): the
+        solutions start the homotopy, the roots the eliminant's Ehrlich-Aberth (its fallback)."""
         if self._seed is None:
             pose, _ = nearest_pose(np.array(self.m.metadata["pose"], dtype=float).reshape(4, 4))
-            p, q = self.eliminant_pq(rotate_k(self.m.biquadratic_coefficients(pose), self.offsets))
+            kr = rotate_k(self.m.biquadratic_coefficients(pose), self.offsets)
+            p, q = self.eliminant_pq(kr)
             circle = np.exp(1j * (2 * np.pi * np.arange(128) / 128 + 0.4))
             self._seed, _, _ = self.k.eliminant_roots(p, q, circle, 300)
+            z, _ = self.k.recover_all(kr, self._seed)
+            if len(z) == 128:
+                self._seed_z = (kr, z)
         return self._seed
 
     def solve(self, T, warm=None) -> Result:
@@ -213,27 +220,34 @@ class Solver:
         if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
             found, ok = self.k.continue_all(kr, warm.stats["z"])     # the 128 paths, one Newton each
             kr0 = warm.stats.get("kr")
-            for parts in ((2, 4) if not ok and kr0 is not None else ()):
-                # a path failed or two met: the same homotopy in smaller steps of the k_ij (linear in
-                # between: the biquadratic form is kept), before falling back to the eliminant
-                z = warm.stats["z"]
-                for j in range(1, parts + 1):
-                    z, ok = self.k.continue_all(kr0 + (kr - kr0) * (j / parts), z)
-                    if not ok:
-                        break
-                if ok:
-                    found = z
-                    stats["continuation_parts"] = parts
-                    break
             if ok:
                 stats["start"] = "continued"
+            elif kr0 is not None:
+                # a path failed or two met: the homotopy from the previous pose (short paths)
+                found, stats["homotopy"] = self.k.homotopy(kr0, warm.stats["z"], kr)
+                ok = len(found) == 128
+                stats["start"] = "homotopy"
+            if ok:
                 t1 = t2 = time.perf_counter()
-                y3 = warm.stats["roots"]                 # the roots are not recomputed: only a count here
+                y3 = found[:, 5]                 # the roots of the eliminant, from the solutions
                 stats["roots"] = y3
                 finite = np.isfinite(y3)
                 t3 = time.perf_counter()
             else:
                 found = None
+        elif self.method == "c" and warm is None and self.homotopy and self._seed_z is not None:
+            # cold: the parameter homotopy from the model pose's 128 solutions (no eliminant)
+            t1 = time.perf_counter()
+            found, stats["homotopy"] = self.k.homotopy(*self._seed_z, kr)
+            t2 = time.perf_counter()
+            if len(found) == 128:
+                stats["start"] = "homotopy"
+                y3 = found[:, 5]
+                stats["roots"] = y3
+                finite = np.isfinite(y3)
+                t3 = t2
+            else:
+                found = None                     # not generic (or paths lost): the eliminant
         if found is not None:
             pass
         elif self.method == "c":
@@ -273,7 +287,7 @@ class Solver:
             start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
             found = self._recover(kr, start, raw, M, stats)
             t3 = time.perf_counter()
-        sols = self._solutions(kr, pose, found, y3, distinct=stats.get("start") == "continued")
+        sols = self._solutions(kr, pose, found, y3, distinct=stats.get("start") in ("continued", "homotopy"))
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
             stats["kr"] = kr

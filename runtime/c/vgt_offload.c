@@ -398,6 +398,9 @@ int mg_vgt_det_deflated(long n, int deg, int size, const double *M, double *lam,
     return 0;
 }
 
+static void mark_duplicates(int n, const cx *f, int *dup);
+static double rel_size(const cx *dv, const cx *v);
+
 /* --- det (18) through its structure, and the whole all-solutions pass (see vgt_offload.h) ------------- */
 
 #define DP 16                                   /* p: degree 16 in y1 and in y3 */
@@ -763,31 +766,69 @@ int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solv
     return rep.status;
 }
 
+/* Newton on (4) with k from v (in/out), at most max_iter steps, until a step is below 1e-9 relative (|.|_1
+ * per coordinate over 1 + |v_i|: what it leaves is O(1e-18) at a simple solution).  Gives up when a
+ * step is not finite or not shorter than 0.9 of the one before after the third.  Returns the relative
+ * residual (as mg_vgt_biquadratic_residual, max over the equations), +inf when it did not converge. */
+static double newton_row(const double *k, cx *v, int max_iter)
+{
+    double prev = INFINITY;
+    for (int it = 0; it < max_iter; it++) {
+        cx F[6], da[6], db[6], dv[6];
+        biquad_eval(k, v, F, da, db);
+        if (cycle_solve(da, db, F, dv))
+            return INFINITY;
+        double s = rel_size(dv, v);
+        if (!(s < INFINITY) || (it >= 3 && s > 0.9 * prev))
+            return INFINITY;
+        for (int i = 0; i < 6; i++)
+            v[i] = cx_sub(v[i], dv[i]);
+        if (s <= 1e-9) {
+            double worst = 0.0;
+            for (int i = 0; i < 6; i++)
+                worst = fmax(worst, relative_residual_eq(k + 9 * i, v[PAIR_A[i]], v[PAIR_B[i]]));
+            return worst;
+        }
+        prev = s;
+    }
+    return INFINITY;
+}
+
 int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *distinct)
 {
-    if (!k || !z || n < 1 || n > MG_VGT_SOLUTIONS || max_iter < 1)
+    if (!k || !z || n < 1 || n > MG_VGT_SOLUTIONS || max_iter < 1 || max_iter > MG_VGT_MAX_STEPS)
         return MG_E_ARGUMENT;
     for (int i = 0; i < 54; i++)
         if (!isfinite(k[i]))
             return MG_E_INPUT;
-    sol_set S;
-    S.n = S.overflow = 0;
-    int ok = 1;
+    cx f[6 * MG_VGT_SOLUTIONS];
+    int dup[MG_VGT_SOLUTIONS], ok = 1, m = 0;
     for (long t = 0; t < n; t++) {
-        double res;
-        mg_vgt_newton_biquadratic(1, k, z + 12 * t, max_iter, &res);
-        if (!(res < 1e-9)) {
-            ok = 0;
-            continue;
-        }
         cx v[6];
         for (int i = 0; i < 6; i++)
             v[i] = cx_load(z + 12 * t + 2 * i);
-        if (!add_distinct(&S, v))
-            ok = 0;                              /* two paths met: one of them jumped */
+        double res = newton_row(k, v, max_iter);
+        for (int i = 0; i < 6; i++)
+            cx_store(z + 12 * t + 2 * i, v[i]);
+        int good = res < 1e-9;
+        if (good) {
+            unit_coords(v, f + 6 * m);
+            for (int i = 0; i < 6; i++)
+                good = good && cx_finite(f[6 * m + i]);
+        }
+        if (good)
+            m++;
+        else
+            ok = 0;
     }
+    mark_duplicates(m, f, dup);
+    int nd = 0;
+    for (int i = 0; i < m; i++)
+        nd += !dup[i];
+    if (nd < m)
+        ok = 0;                                  /* two paths met: one of them jumped */
     if (distinct)
-        *distinct = S.n;
+        *distinct = nd;
     return ok ? MG_OK : MG_E_NOT_CONVERGED;
 }
 

@@ -2,6 +2,7 @@
 variable of the k_ij of eqs (4), and the paper's own half-angles for reporting."""
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -27,13 +28,18 @@ def _moebius(tau: float) -> np.ndarray:
     return np.array([[1.0, 2 * tau, tau * tau], [-tau, 1 - tau * tau, tau], [tau * tau, -2 * tau, 1.0]])
 
 
+@functools.lru_cache(maxsize=8)
+def _moebius_pairs(offsets: tuple):
+    """The Moebius matrices of each equation's two variables, stacked (M_a^T, M_b): (6, 3, 3) each."""
+    M = [_moebius(math.tan(a / 2)) for a in offsets]
+    return np.array([M[a].T for a, _ in PAIRS]), np.array([M[b] for _, b in PAIRS])
+
+
 def rotate_k(k: np.ndarray, offsets=OFFSETS) -> np.ndarray:
     """The k_ij of eqs (4) in the rotated half-angles (each row is a 3x3 form in [x^2, x, 1] x [y^2, y, 1])."""
-    M = [_moebius(math.tan(a / 2)) for a in offsets]
-    out = np.empty_like(k)
-    for i, (a, b) in enumerate(PAIRS):
-        out[i] = (M[a].T @ k[i].reshape(3, 3) @ M[b]).ravel()
-    return out
+    MaT, Mb = _moebius_pairs(tuple(float(a) for a in np.asarray(offsets, dtype=float).ravel()))
+    k = np.asarray(k, dtype=float)
+    return (MaT @ k.reshape(6, 3, 3) @ Mb).reshape(k.shape)
 
 
 def half_angles(angles) -> list:

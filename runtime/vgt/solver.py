@@ -73,6 +73,16 @@ def single_thread_blas() -> None:
                 break
 
 
+def _two_atan(z: np.ndarray) -> np.ndarray:
+    """2 arctan(z) (principal value, as np.arctan) by its real formulae, several times faster than the complex
+    arctan: Re = atan2(2a, 1 - a^2 - b^2), Im = ln((a^2 + (1 + b)^2) / (a^2 + (1 - b)^2)) / 2, z = a + ib."""
+    a, b = z.real, z.imag
+    a2 = a * a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.arctan2(2 * a, 1 - a2 - b * b) + 0.5j * np.log((a2 + (1 + b) ** 2) / (a2 + (1 - b) ** 2))
+    return out
+
+
 def nearest_pose(T) -> tuple[np.ndarray, float]:
     """The pose with the rotation nearest (Frobenius, via SVD) to T's 3x3 block; and that distance."""
     T = np.asarray(T, dtype=float).reshape(4, 4)
@@ -90,7 +100,7 @@ def nearest_pose(T) -> tuple[np.ndarray, float]:
     return out, float(np.linalg.norm(R - T[:3, :3]))
 
 
-@dataclass
+@dataclass(slots=True)
 class Solution:
     angles: np.ndarray          # psi1..3, theta1..3 [rad], complex for complex solutions
     residual: float             # max_i ||Q - P| - m_i| [model length units] (real solutions)
@@ -101,7 +111,7 @@ class Solution:
 
     @property
     def is_real(self) -> bool:
-        return not np.iscomplexobj(self.angles)
+        return self.angles.dtype.kind != "c"
 
 
 @dataclass
@@ -335,7 +345,9 @@ class Solver:
                 sols = sols + extra
             real = real + extra
         t4 = time.perf_counter()
-        real = sorted(real, key=lambda s: tuple(np.round(s.angles, 9)))
+        if real:                                # sorted by the angles rounded to 1e-9 (stable, lexicographic)
+            order = np.lexsort(np.round(np.array([s.angles for s in real]), 9).T[::-1])
+            real = [real[i] for i in order.tolist()]
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
         # those at infinity included (infinite eigenvalues)
         stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
@@ -444,7 +456,7 @@ class Solver:
     def _solutions(self, kr, pose, found, y3, distinct=False):
         """Solutions from the rows found (rotated half-angles); distinct: the rows are known to be distinct
         (the C continuation checked), so the de-duplication is skipped."""
-        angles = 2 * np.arctan(found) + self.offsets
+        angles = _two_atan(found) + self.offsets
         keep = np.arange(len(angles)) if distinct else _distinct(angles)
         sols = self._finish(pose, angles[keep])
         if sols and len(sols) < y3.size:
@@ -478,29 +490,26 @@ class Solver:
         residual, lengths, feasibility."""
         if self.method != "c":
             return self._finish_numpy(pose, angles)
-        n = len(angles)
-        sols: list = [None] * n
-        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
+        nan = float("nan")
+        sols = [Solution(a, nan) for a in angles]
+        if not sols:
+            return sols
+        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7)
         if near_real.size:
             if self.nat is None:
                 self.nat = Native(self.m)
             r, lengths, resid = self.nat.polish(pose, angles[near_real].real, 6, 1e-13 * self.scale)
-            good = (np.isfinite(resid) & (resid < 1e-9)).tolist()
+            good = np.isfinite(resid) & (resid < 1e-9)
             tiny = lengths < 1e-6 * self.scale
-            anytiny = tiny.any(axis=1).tolist()
-            rl, resl = list(r), resid.tolist()
-            for j, i in enumerate(near_real.tolist()):
-                if good[j]:
-                    s = Solution(rl[j], resl[j], lengths=lengths[j])
-                    if anytiny[j]:
-                        s.feasible = False
-                        names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny[j]))
-                        s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
-                    sols[i] = s
-        nan = float("nan")
-        for i, a in enumerate(angles):
-            if sols[i] is None:
-                sols[i] = Solution(a, nan)
+            anytiny = tiny.any(axis=1)
+            resl = resid.tolist()
+            for j in np.flatnonzero(good).tolist():
+                s = Solution(r[j], resl[j], lengths=lengths[j])
+                if anytiny[j]:
+                    s.feasible = False
+                    names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny[j]))
+                    s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
+                sols[near_real[j]] = s
         return sols
 
     def _finish_numpy(self, pose, angles):

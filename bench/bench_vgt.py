@@ -85,6 +85,17 @@ def main(argv=None) -> int:
         eigs.append(time.perf_counter() - t0)
     eig = float(np.median(eigs))
 
+    def eig_once():
+        t0 = time.perf_counter()
+        sla.eigvals(A, check_finite=False)
+        return time.perf_counter() - t0
+
+    def timed(f, samples):
+        """f(), after one eigensolve timed into samples: a shared machine's load moves both alike, so the
+        ratios of the C path below are to the eig samples taken among its own runs."""
+        samples.append(eig_once())
+        return f()
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", vgt.PoseWarning)
         fast.solve(m.metadata["pose"])                                   # warm-up
@@ -98,9 +109,11 @@ def main(argv=None) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", vgt.PoseWarning)
         cpath.solve(m.metadata["pose"])
-        paper_c = [cpath.solve(m.metadata["pose"]) for _ in range(reps)]
-    rand_c = [cpath.solve(T) for T in poses]
-    rand_e = [elim.solve(T) for T in poses]
+        eig_pc, eig_rc, eig_e, eig_w = [], [], [], []
+        paper_c = [timed(lambda: cpath.solve(m.metadata["pose"]), eig_pc) for _ in range(reps)]
+    rand_c = [timed(lambda: cpath.solve(T), eig_rc) for T in poses]
+    rand_e = [timed(lambda: elim.solve(T), eig_e) for T in poses]
+    eig_pc, eig_rc, eig_e = (float(np.median(x)) for x in (eig_pc, eig_rc, eig_e))
     t_rand_e = float(np.median([r.seconds for r in rand_e]))
     stages_e = {k: float(np.median([r.stats["stages_s"][k] for r in rand_e])) for k in STAGES}
     e_agree = all(same_real(a, b) for a, b in zip(rand_e, rand))
@@ -128,12 +141,13 @@ def main(argv=None) -> int:
         c_, s_ = np.cos(2e-4 * i), np.sin(2e-4 * i)
         T[:3, :3] = Tw0[:3, :3] @ np.array([[c_, -s_, 0], [s_, c_, 0], [0, 0, 1]])
         T[:3, 3] += [0.05 * i * 0.6, -0.05 * i * 0.5, 0.05 * i * 0.62]
-        w_prev = cpath.solve(T, warm=w_prev)
+        w_prev = timed(lambda: cpath.solve(T, warm=w_prev), eig_w)
         warm.append(w_prev.seconds)
         w_start.append(w_prev.stats["start"])
         if i % 10 == 0:
             w_ok = w_ok and same_real(w_prev, fast.solve(T)) and len(w_prev.solutions) == 128
     t_warm = float(np.median(warm))
+    eig_w = float(np.median(eig_w))
     t_warm_mean = float(np.mean(warm))
     continued = w_start.count("continued")
     t_paper = float(np.median([r.seconds for r in paper]))
@@ -198,14 +212,16 @@ def main(argv=None) -> int:
         "tracking_steps_converged": int((status == 0).sum()), "tracking_steps": n,
         "c_paper_pose_ms": t_paper_c * 1e3, "c_random_pose_ms": t_rand_c * 1e3,
         "c_random_pose_max_ms": t_rand_c_max * 1e3, "c_stages_random_ms": {k: v * 1e3 for k, v in stages_c.items()},
-        "c_ratio_random_to_eig": t_rand_c / eig, "c_ratio_paper_to_eig": t_paper_c / eig,
+        "c_ratio_random_to_eig": t_rand_c / eig_rc, "c_ratio_paper_to_eig": t_paper_c / eig_pc,
+        "eig128_interleaved_ms": {"c_paper": eig_pc * 1e3, "c_random": eig_rc * 1e3, "eliminant": eig_e * 1e3,
+                                  "warm": eig_w * 1e3},
         "c_same_real_as_fast": c_agree, "c_complete_128": c_complete, "c_runs": len(paper_c + rand_c),
         "c_fallbacks": c_fallback, "c_homotopy_solves": c_homotopy, "c_homotopy_steps_per_path": c_steps,
         "c_homotopy_evaluations_per_path": c_evals, "c_homotopy_retracked_paths": c_retracked,
-        "eliminant_random_pose_ms": t_rand_e * 1e3, "eliminant_ratio_random_to_eig": t_rand_e / eig,
+        "eliminant_random_pose_ms": t_rand_e * 1e3, "eliminant_ratio_random_to_eig": t_rand_e / eig_e,
         "eliminant_stages_random_ms": {k: v * 1e3 for k, v in stages_e.items()}, "eliminant_same_real_as_fast": e_agree,
         "eliminant_evaluations_median": e_evals, "eliminant_sweeps_median": e_sweeps,
-        "warm_ms_median": t_warm * 1e3, "warm_ms_mean": t_warm_mean * 1e3, "warm_ratio_to_eig": t_warm / eig,
+        "warm_ms_median": t_warm * 1e3, "warm_ms_mean": t_warm_mean * 1e3, "warm_ratio_to_eig": t_warm / eig_w,
         "warm_continued": continued, "warm_steps": nw, "warm_same_real_as_fast": w_ok,
     }
     fmt = lambda st: ", ".join(f"{k.replace('_', ' ')} {v * 1e3:.2f}" for k, v in st.items())
@@ -228,19 +244,22 @@ def main(argv=None) -> int:
           f"eigenproblem in {standard}/{len(results)} runs (QZ in the others); with the previous offsets: median "
           f"{np.median(cond_prev):.1e} on {ref_reps} poses")
     print(f"max residual of a reported solution: {worst:.1e} mm")
-    print(f"all in C (method c), paper pose: {t_paper_c * 1e3:8.2f} ms  median of {reps} ({t_paper_c / eig:4.2f} x eig)")
+    print(f"all in C (method c), paper pose: {t_paper_c * 1e3:8.2f} ms  median of {reps} ({t_paper_c / eig_pc:4.2f} x eig "
+          f"= {eig_pc * 1e3:.2f} ms timed among these runs; the paper pose is the homotopy's own start pose)")
     print(f"all in C (method c), random    : {t_rand_c * 1e3:8.2f} ms  median of 20 poses, max {t_rand_c_max * 1e3:.2f} ms "
-          f"({t_rand_c / eig:4.2f} x eig; fast {t_rand * 1e3:.2f} ms = {t_rand / eig:4.2f} x eig)")
+          f"({t_rand_c / eig_rc:4.2f} x eig = {eig_rc * 1e3:.2f} ms timed among these runs; fast {t_rand * 1e3:.2f} ms "
+          f"= {t_rand / eig:4.2f} x eig)")
     print(f"  stages [ms]                  : {fmt(stages_c)}  (roots: the homotopy from the model pose's solutions "
           f"in {c_homotopy}/{len(rand_c)} random poses, median {c_steps:.1f} steps, {c_evals:.1f} evaluations a path; "
           f"{c_retracked} paths tracked again)")
     print(f"  128 distinct: {c_complete}/{len(paper_c + rand_c)}; Python fallback recovery in {c_fallback}; same real "
           f"solutions as fast: {'yes' if c_agree else 'NO'}")
-    print(f"  eliminant instead (no homotopy): {t_rand_e * 1e3:8.2f} ms median ({t_rand_e / eig:4.2f} x eig); stages [ms] "
+    print(f"  eliminant instead (no homotopy): {t_rand_e * 1e3:8.2f} ms median ({t_rand_e / eig_e:4.2f} x eig); stages [ms] "
           f"{fmt(stages_e)} (Ehrlich-Aberth, median {e_sweeps:.0f} sweeps, {e_evals:.0f} evaluations of det'/det); "
           f"same real solutions as fast: {'yes' if e_agree else 'NO'}")
     print(f"warm-started along a trajectory: {t_warm * 1e3:8.2f} ms  median of {nw} steps (mean {t_warm_mean * 1e3:.2f} ms, "
-          f"{t_warm / eig:4.3f} x eig); {continued}/{nw} continued without the eliminant; same real solutions as "
+          f"{t_warm / eig_w:4.3f} x eig = {eig_w * 1e3:.2f} ms timed among these steps); {continued}/{nw} continued "
+          f"by Newton alone; same real solutions as "
           f"fast: {'yes' if w_ok else 'NO'}")
     print(f"tracking step (C)              : {step * 1e6:8.2f} us  ({step / kernel:5.1f} x one residual+Jacobian "
           f"kernel = {kernel * 1e6:.2f} us); {int((status == 0).sum())}/{n} converged")

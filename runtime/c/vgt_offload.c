@@ -62,19 +62,14 @@ static void roots_y(const double *K, cx x, cx *r1, cx *r2)
 /* |x-form K y-form| / sum of |terms|, +inf when not finite. */
 static double relative_residual_eq(const double *K, cx x, cx y)
 {
-    cx mx[3], my[3], val = cx_make(0.0, 0.0);
-    double ax[3], ay[3], scale = 0.0;
-    mx[0] = cx_mul(x, x); mx[1] = x; mx[2] = cx_make(1.0, 0.0);
-    my[0] = cx_mul(y, y); my[1] = y; my[2] = cx_make(1.0, 0.0);
-    for (int i = 0; i < 3; i++) {
-        ax[i] = cx_abs(mx[i]);
-        ay[i] = cx_abs(my[i]);
+    cx x2 = cx_mul(x, x), y2 = cx_mul(y, y), Kb[3];
+    double ax = cx_abs(x), ay = cx_abs(y), sx[3] = {ax * ax, ax, 1.0}, sy[3] = {ay * ay, ay, 1.0}, scale = 0.0;
+    for (int r = 0; r < 3; r++) {
+        const double a = K[3 * r], b = K[3 * r + 1], c = K[3 * r + 2];
+        Kb[r] = cx_make(a * y2.re + b * y.re + c, a * y2.im + b * y.im);
+        scale += sx[r] * (fabs(a) * sy[0] + fabs(b) * sy[1] + fabs(c));
     }
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            val = cx_add(val, cx_scale(cx_mul(mx[i], my[j]), K[3 * i + j]));
-            scale += ax[i] * fabs(K[3 * i + j]) * ay[j];
-        }
+    cx val = cx_add(cx_add(cx_mul(x2, Kb[0]), cx_mul(x, Kb[1])), Kb[2]);
     double r = cx_abs(val) / (scale > 1e-300 ? scale : 1e-300);
     return isfinite(r) ? r : INFINITY;
 }
@@ -123,8 +118,8 @@ void mg_vgt_biquadratic_residual(long n, const double *k, const double *z, doubl
 /* 1 / b by the conjugate (the operands here are far from over- or underflow; callers check finiteness) */
 static cx cx_inv(cx b)
 {
-    double d = b.re * b.re + b.im * b.im;
-    return cx_make(b.re / d, -b.im / d);
+    double d = 1.0 / (b.re * b.re + b.im * b.im);
+    return cx_make(b.re * d, -b.im * d);
 }
 
 /* The six biquadratics of the real k[54] at v[6]: F[i], and their derivatives da[i] by v[A_i], db[i] by v[B_i]
@@ -157,7 +152,7 @@ static const int CYC_E[6] = {0, 5, 4, 3, 2, 1};
  * row swaps.  1 if singular or not finite. */
 static int cycle_solve(const cx *da, const cx *db, const cx *r, cx *u)
 {
-    cx U[6][6], rhs[6], S[6], sb, w[6];
+    cx U[6][6], rhs[6], S[6], sb, w[6], inv[6];
     int dense[6];                           /* row j of U is a former spike (else: u_j, u_j+1 only) */
     const cx zero = cx_make(0.0, 0.0);
     for (int j = 0; j < 6; j++)
@@ -182,7 +177,8 @@ static int cycle_solve(const cx *da, const cx *db, const cx *r, cx *u)
         }
         if (!(cx_abs1(row[j]) > 0.0))
             return 1;
-        cx m = cx_mul(S[j], cx_inv(row[j]));
+        inv[j] = cx_inv(row[j]);
+        cx m = cx_mul(S[j], inv[j]);
         int end = dense[j] ? 6 : j + 2;
         for (int c = j + 1; c < end; c++)
             S[c] = cx_sub(S[c], cx_mul(m, row[c]));
@@ -195,7 +191,7 @@ static int cycle_solve(const cx *da, const cx *db, const cx *r, cx *u)
         cx acc = rhs[j];
         for (int c = j + 1, end = dense[j] ? 6 : j + 2; c < end; c++)
             acc = cx_sub(acc, cx_mul(U[j][c], w[c]));
-        w[j] = cx_mul(acc, cx_inv(U[j][j]));
+        w[j] = cx_mul(acc, inv[j]);
     }
     for (int j = 0; j < 6; j++) {
         if (!cx_finite(w[j]))
@@ -552,8 +548,9 @@ int mg_vgt_eliminant_logderiv(void *ctx, double re, double im, double *g_re, dou
 static void unit_coords(const cx *z, cx *f)
 {
     for (int i = 0; i < 6; i++) {
-        cx iz = cx_make(-z[i].im, z[i].re);
-        f[i] = cx_div(cx_add(cx_make(1.0, 0.0), iz), cx_sub(cx_make(1.0, 0.0), iz));
+        /* (1 - im + i re) / (1 + im - i re) = (1 - im + i re)(1 + im + i re) / |1 + im - i re|^2 */
+        double a = 1.0 - z[i].im, b = 1.0 + z[i].im, re = z[i].re, d = 1.0 / (b * b + re * re);
+        f[i] = cx_make((a * b - re * re) * d, re * (a + b) * d);
     }
 }
 
@@ -767,7 +764,7 @@ int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solv
 }
 
 /* Newton on (4) with k from v (in/out), at most max_iter steps, until a step is below 1e-9 relative (|.|_1
- * per coordinate over 1 + |v_i|: what it leaves is O(1e-18) at a simple solution).  Gives up when a
+ * per coordinate over 1 + |v_i|), or what it leaves, estimated from the last two steps, below 1e-14.  Gives up when a
  * step is not finite or not shorter than 0.9 of the one before after the third.  Returns the relative
  * residual (as mg_vgt_biquadratic_residual, max over the equations), +inf when it did not converge. */
 static double newton_row(const double *k, cx *v, int max_iter)
@@ -783,7 +780,8 @@ static double newton_row(const double *k, cx *v, int max_iter)
             return INFINITY;
         for (int i = 0; i < 6; i++)
             v[i] = cx_sub(v[i], dv[i]);
-        if (s <= 1e-9) {
+        /* converged: this step tiny, or (quadratic convergence, e_k+1 ~ s_k^3 / s_k-1^2) what it leaves is */
+        if (s <= 1e-9 || (it > 0 && s * s * s <= 1e-14 * prev * prev)) {
             double worst = 0.0;
             for (int i = 0; i < 6; i++)
                 worst = fmax(worst, relative_residual_eq(k + 9 * i, v[PAIR_A[i]], v[PAIR_B[i]]));
@@ -1123,4 +1121,24 @@ int mg_vgt_solve_homotopy(const double *k0, const double *z0, const double *k1, 
     if (report)
         *report = rep;
     return rep.status;
+}
+
+void mg_vgt_angles(long n, const double *z, const double *offsets, double *angles, int *near_real)
+{
+    if (n <= 0 || n > MG_VGT_MAX_POINTS || !z || !offsets || !angles)
+        return;
+    for (long t = 0; t < n; t++) {
+        double imax = 0.0;
+        for (int i = 0; i < 6; i++) {
+            /* 2 atan(a + ib) = atan2(2a, 1 - a^2 - b^2) + i/2 ln((a^2 + (1+b)^2) / (a^2 + (1-b)^2)) */
+            double a = z[12 * t + 2 * i], b = z[12 * t + 2 * i + 1], d = a * a + (1.0 - b) * (1.0 - b);
+            double re = atan2(2.0 * a, (1.0 - b) * (1.0 + b) - a * a) + offsets[i];
+            double im = 0.5 * log1p(4.0 * b / d);
+            angles[12 * t + 2 * i] = re;
+            angles[12 * t + 2 * i + 1] = im;
+            imax = fmax(imax, fabs(im));
+        }
+        if (near_real)
+            near_real[t] = imax < 1e-7;          /* false for NaN too */
+    }
 }

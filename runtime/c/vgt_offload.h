@@ -29,6 +29,11 @@ void mg_vgt_back_substitute(long n, const double *k, const double *y3, double *z
  * non-finite Jacobian, or when it wanders (after 6 steps, 3 steps in a row not 10% shorter). res[n] out: max over the six equations of |E_i| / sum |terms|, +inf if not finite. */
 void mg_vgt_newton_biquadratic(long n, const double *k, double *z, int max_iter, double *res);
 
+/* The angles of n rows z[n*6] of rotated half-angles (complex): angles[n*6] (complex) = 2 atan z + offsets[6]
+ * (principal value, as numpy's arctan); near_real[n] (may be NULL): 1 where every imaginary part is below
+ * 1e-7. */
+void mg_vgt_angles(long n, const double *z, const double *offsets, double *angles, int *near_real);
+
 /* Relative residuals (as above) of the six biquadratics at n points z[n*6] (complex): res[n*6]. */
 void mg_vgt_biquadratic_residual(long n, const double *k, const double *z, double *res);
 

@@ -34,6 +34,16 @@ class Kernels:
             self.lib.mg_vgt_newton_biquadratic(z.shape[0], self._d(kr), self._d(z), iterations, self._d(res))
         return z, res
 
+    def angles(self, z, offsets):
+        """(2 atan z + offsets, near-real mask): the angles of rows of rotated half-angles, in C."""
+        z = np.ascontiguousarray(z, dtype=complex).reshape(-1, 6)
+        out = np.empty_like(z)
+        mask = np.empty(z.shape[0], np.intc)
+        if z.shape[0]:
+            self.lib.mg_vgt_angles(z.shape[0], self._d(z), self._d(np.ascontiguousarray(offsets, dtype=float)),
+                                   self._d(out), self.ffi.from_buffer("int[]", mask))
+        return out, mask.astype(bool)
+
     def residual(self, kr, z):
         kr = np.ascontiguousarray(kr, dtype=float)
         z = np.ascontiguousarray(z, dtype=complex).reshape(-1, 6)

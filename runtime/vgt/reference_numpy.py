@@ -118,6 +118,12 @@ class NumpyKernels:
         return back_substitute(kr, y3)
 
     @staticmethod
+    def angles(z, offsets):
+        """(2 atan z + offsets, near-real mask)."""
+        a = 2 * np.arctan(z) + offsets
+        return a, np.max(np.abs(a.imag), axis=1) < 1e-7 if len(a) else np.zeros(0, bool)
+
+    @staticmethod
     def newton(kr, z, iterations=25):
         z = newton_biquadratic(kr, z, iterations)
         with np.errstate(all="ignore"):

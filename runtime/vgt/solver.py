@@ -83,11 +83,19 @@ def _two_atan(z: np.ndarray) -> np.ndarray:
     return out
 
 
+_I3 = np.eye(3)
+# the note of a real solution with zero-length actuators, by the bit mask of those actuators (0: none)
+_ZERO_LENGTH_NOTES = [""] + [
+    "actuator(s) " + ", ".join(f"l{t + 1}" for t in range(6) if code >> t & 1) +
+    " of zero length (a middle triangle collapsed to a point)" for code in range(1, 64)]
+
+
 def nearest_pose(T) -> tuple[np.ndarray, float]:
     """The pose with the rotation nearest (Frobenius, via SVD) to T's 3x3 block; and that distance."""
     T = np.asarray(T, dtype=float).reshape(4, 4)
     R0 = T[:3, :3]
-    if np.abs(R0.T @ R0 - np.eye(3)).max() < 1e-15 and np.linalg.det(R0) > 0:
+    (a, b, c), (d, e, f), (g, h, i) = R0.tolist()
+    if np.abs(R0.T @ R0 - _I3).max() < 1e-15 and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0:
         out = T.copy()                      # a rotation already (to rounding): no SVD
         out[3] = [0, 0, 0, 1]
         return out, 0.0
@@ -211,8 +219,11 @@ class Solver:
     def solve(self, T, warm=None) -> Result:
         """Every solution at pose T.  Result.seconds: wall time of this call (pose projection included,
         loading and compiling the model not, nor the one-time seed_roots()).  warm (method "c"): a Result of a
-        nearby pose (its 128 solutions are continued by Newton on (4); if a path fails or two meet, its
-        roots y3 start the eliminant's roots), or 128 roots y3 (default start: seed_roots())."""
+        nearby pose (its 128 solutions are continued by Newton on (4), from the secant through the two poses
+        before when the Result has one; if a path fails or two meet, the homotopy from that pose; should that
+        lose paths, its roots y3 start the eliminant's roots), or 128 roots y3 (start of the eliminant's
+        roots).  Cold (warm None): the homotopy from the model pose's solutions (seed_roots()), the
+        eliminant from the seed roots when that loses paths."""
         if self.method == "c" and warm is None:
             self.seed_roots()
         t0 = time.perf_counter()
@@ -228,15 +239,31 @@ class Solver:
         stats: dict = {}
         found = None
         if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
-            found, ok = self.k.continue_all(kr, warm.stats["z"])     # the 128 paths, one Newton each
-            kr0 = warm.stats.get("kr")
+            z1, kr0 = warm.stats["z"], warm.stats.get("kr")
+            found, ok = None, False
+            before = warm.stats.get("before")
+            if before is not None and kr0 is not None:
+                # predictor: the secant through the two previous poses' solutions, scaled by how far the
+                # k_ij moved along it (a trajectory's next pose is mostly its last step again)
+                kb, zb = before
+                d = kr0 - kb
+                dd = float(np.vdot(d, d))
+                a = float(np.vdot(d, kr - kr0)) / dd if dd > 0 else 0.0
+                if 0.0 < a < 4.0:
+                    found, ok = self.k.continue_all(kr, z1 + a * (z1 - zb))
+            if not ok:
+                found, ok = self.k.continue_all(kr, z1)     # the 128 paths, one Newton each
             if ok:
                 stats["start"] = "continued"
+                if kr0 is not None:
+                    stats["before"] = (kr0, z1)
             elif kr0 is not None:
                 # a path failed or two met: the homotopy from the previous pose (short paths)
-                found, stats["homotopy"] = self.k.homotopy(kr0, warm.stats["z"], kr)
+                found, stats["homotopy"] = self.k.homotopy(kr0, z1, kr)
                 ok = len(found) == 128
                 stats["start"] = "homotopy"
+                if ok:
+                    stats["before"] = (kr0, z1)       # row for row: no path was dropped
             if ok:
                 t1 = t2 = time.perf_counter()
                 y3 = found[:, 5]                 # the roots of the eliminant, from the solutions
@@ -297,11 +324,10 @@ class Solver:
             start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
             found = self._recover(kr, start, raw, M, stats)
             t3 = time.perf_counter()
-        sols = self._solutions(kr, pose, found, y3, distinct=stats.get("start") in ("continued", "homotopy"))
+        sols, real = self._solutions(kr, pose, found, y3, distinct=stats.get("start") in ("continued", "homotopy"))
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
             stats["kr"] = kr
-        real = [s for s in sols if s.is_real]
         degenerate, message = False, ""
         # 128 distinct solutions prove the list complete (the Bezout bound).  Anything else (fewer; more,
         # i.e. rounding noise of an eliminant that vanishes identically; roots that never converge) is
@@ -350,8 +376,9 @@ class Solver:
             real = [real[i] for i in order.tolist()]
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
         # those at infinity included (infinite eigenvalues)
+        msum = len(sols) if len(sols) == 128 else sum(s.multiplicity for s in sols)   # 128: all simple
         stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
-                      "multiplicity_sum": sum(s.multiplicity for s in sols), "method": self.method,
+                      "multiplicity_sum": msum, "method": self.method,
                       "stages_s": {"elimination": t1 - t0, "roots": t2 - t1, "recovery": t3 - t2,
                                    "real_polish": t4 - t3}})
         seconds = time.perf_counter() - t0
@@ -454,16 +481,19 @@ class Solver:
         return found
 
     def _solutions(self, kr, pose, found, y3, distinct=False):
-        """Solutions from the rows found (rotated half-angles); distinct: the rows are known to be distinct
-        (the C continuation checked), so the de-duplication is skipped."""
-        angles = _two_atan(found) + self.offsets
-        keep = np.arange(len(angles)) if distinct else _distinct(angles)
-        sols = self._finish(pose, angles[keep])
+        """(solutions, the real ones) from the rows found (rotated half-angles); distinct: the rows are known
+        to be distinct (the C continuation checked), so the de-duplication is skipped."""
+        angles, near_real = self.k.angles(found, self.offsets)
+        keep = slice(None)
+        if not distinct:
+            keep = _distinct(angles)
+            angles, near_real = angles[keep], near_real[keep]
+        sols, real = self._finish(pose, angles, near_real)
         if sols and len(sols) < y3.size:
             rcond = reciprocal_condition(kr, found[keep])
             ys = np.tan((np.array([s.angles[5] for s in sols]) - self.offsets[5]) / 2)
             self._multiplicities(sols, rcond, ys, y3)
-        return sols
+        return sols, real
 
     def _polish(self, kr, z, tol=1e-9):
         """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""
@@ -484,39 +514,35 @@ class Solver:
             return merged[_distinct_z(merged, 1e-7)]
         return self._polish(kr, np.concatenate([found, more]))
 
-    def _finish(self, pose, angles):
-        """Solutions from distinct angle rows: the (near-)real ones polished by Newton on the original
-        distances (3) with the generated Jacobian (method c: in C, mg_vgt_polish; else NumPy, batched);
-        residual, lengths, feasibility."""
+    def _finish(self, pose, angles, near_real):
+        """(solutions, the real ones) from distinct angle rows (near_real: the rows within 1e-7 of real): the
+        near-real ones polished by Newton on the original distances (3) with the generated Jacobian (method
+        c: in C, mg_vgt_polish; else NumPy, batched); residual, lengths, feasibility."""
         if self.method != "c":
-            return self._finish_numpy(pose, angles)
+            return self._finish_numpy(pose, angles, near_real)
         nan = float("nan")
         sols = [Solution(a, nan) for a in angles]
-        if not sols:
-            return sols
-        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7)
+        real = []
+        near_real = np.flatnonzero(near_real)
         if near_real.size:
             if self.nat is None:
                 self.nat = Native(self.m)
             r, lengths, resid = self.nat.polish(pose, angles[near_real].real, 6, 1e-13 * self.scale)
-            good = np.isfinite(resid) & (resid < 1e-9)
-            tiny = lengths < 1e-6 * self.scale
-            anytiny = tiny.any(axis=1)
-            resl = resid.tolist()
-            for j in np.flatnonzero(good).tolist():
-                s = Solution(r[j], resl[j], lengths=lengths[j])
-                if anytiny[j]:
-                    s.feasible = False
-                    names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny[j]))
-                    s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
-                sols[near_real[j]] = s
-        return sols
+            good = np.flatnonzero(np.isfinite(resid) & (resid < 1e-9)).tolist()
+            codes = ((lengths < 1e-6 * self.scale) @ (1 << np.arange(6))).tolist()   # zero-length actuators
+            resl, rows, lrows, idx = resid.tolist(), list(r), list(lengths), near_real.tolist()
+            for j in good:
+                code = codes[j]
+                s = Solution(rows[j], resl[j], 1, lrows[j], not code, _ZERO_LENGTH_NOTES[code])
+                sols[idx[j]] = s
+                real.append(s)
+        return sols, real
 
-    def _finish_numpy(self, pose, angles):
+    def _finish_numpy(self, pose, angles, near_real):
         """_finish with the real polish in NumPy (methods fast and reference, as before the C polish)."""
         n = len(angles)
         sols: list = [None] * n
-        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
+        near_real = np.flatnonzero(near_real)
         if near_real.size:
             r = angles[near_real].real.copy()
             P = np.repeat(pose[None], r.shape[0], axis=0)
@@ -551,7 +577,7 @@ class Solver:
         for i in range(n):
             if sols[i] is None:
                 sols[i] = Solution(angles[i], float("nan"))
-        return sols
+        return sols, [s for s in sols if s.is_real]
 
     @staticmethod
     def _multiplicities(sols, rcond, ys, y3):

@@ -135,7 +135,7 @@ def main(argv=None) -> int:
     nw = 20 if args.quick else 60
     Tw0 = random_pose(rng)
     w_prev = cpath.solve(Tw0)
-    warm, w_start, w_ok = [], [], True
+    warm, w_start, w_cont, w_ok = [], [], [], True
     for i in range(1, nw + 1):
         T = Tw0.copy()
         c_, s_ = np.cos(2e-4 * i), np.sin(2e-4 * i)
@@ -144,9 +144,11 @@ def main(argv=None) -> int:
         w_prev = timed(lambda: cpath.solve(T, warm=w_prev), eig_w)
         warm.append(w_prev.seconds)
         w_start.append(w_prev.stats["start"])
+        w_cont.append(w_prev.stats.get("continue_s", float("nan")))
         if i % 10 == 0:
             w_ok = w_ok and same_real(w_prev, fast.solve(T)) and len(w_prev.solutions) == 128
     t_warm = float(np.median(warm))
+    t_cont = float(np.median(w_cont))
     eig_w = float(np.median(eig_w))
     t_warm_mean = float(np.mean(warm))
     continued = w_start.count("continued")
@@ -222,6 +224,7 @@ def main(argv=None) -> int:
         "eliminant_stages_random_ms": {k: v * 1e3 for k, v in stages_e.items()}, "eliminant_same_real_as_fast": e_agree,
         "eliminant_evaluations_median": e_evals, "eliminant_sweeps_median": e_sweeps,
         "warm_ms_median": t_warm * 1e3, "warm_ms_mean": t_warm_mean * 1e3, "warm_ratio_to_eig": t_warm / eig_w,
+        "warm_continuation_c_ms": t_cont * 1e3, "warm_continuation_ratio_to_eig": t_cont / eig_w,
         "warm_continued": continued, "warm_steps": nw, "warm_same_real_as_fast": w_ok,
     }
     fmt = lambda st: ", ".join(f"{k.replace('_', ' ')} {v * 1e3:.2f}" for k, v in st.items())
@@ -259,7 +262,8 @@ def main(argv=None) -> int:
           f"same real solutions as fast: {'yes' if e_agree else 'NO'}")
     print(f"warm-started along a trajectory: {t_warm * 1e3:8.2f} ms  median of {nw} steps (mean {t_warm_mean * 1e3:.2f} ms, "
           f"{t_warm / eig_w:4.3f} x eig = {eig_w * 1e3:.2f} ms timed among these steps); {continued}/{nw} continued "
-          f"by Newton alone; same real solutions as "
+          f"by Newton alone (the C continuation in it: {t_cont * 1e3:.2f} ms = {t_cont / eig_w:.3f} x eig); "
+          f"same real solutions as "
           f"fast: {'yes' if w_ok else 'NO'}")
     print(f"tracking step (C)              : {step * 1e6:8.2f} us  ({step / kernel:5.1f} x one residual+Jacobian "
           f"kernel = {kernel * 1e6:.2f} us); {int((status == 0).sum())}/{n} converged")

@@ -763,10 +763,38 @@ int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solv
     return rep.status;
 }
 
+/* the six biquadratics of k at v, values only */
+static void biquad_values(const double *k, const cx *v, cx *F)
+{
+    for (int i = 0; i < 6; i++) {
+        const double *K = k + 9 * i;
+        cx x = v[PAIR_A[i]], y = v[PAIR_B[i]], x2 = cx_mul(x, x), y2 = cx_mul(y, y), Kb[3];
+        for (int r = 0; r < 3; r++)
+            Kb[r] = cx_make(K[3 * r] * y2.re + K[3 * r + 1] * y.re + K[3 * r + 2], K[3 * r] * y2.im + K[3 * r + 1] * y.im);
+        F[i] = cx_add(cx_add(cx_mul(x2, Kb[0]), cx_mul(x, Kb[1])), Kb[2]);
+    }
+}
+
+/* max over the six equations of |F_i| / sum |terms| (|.|_1 for the sizes: within sqrt 2 of
+ * relative_residual_eq, without its square roots) for F = biquad_eval's at v */
+static double residual_fast(const double *k, const cx *v, const cx *F)
+{
+    double worst = 0.0;
+    for (int i = 0; i < 6; i++) {
+        const double *K = k + 9 * i;
+        double ax = cx_abs1(v[PAIR_A[i]]), ay = cx_abs1(v[PAIR_B[i]]), sx[3] = {ax * ax, ax, 1.0}, scale = 0.0;
+        for (int r = 0; r < 3; r++)
+            scale += sx[r] * ((fabs(K[3 * r]) * ay + fabs(K[3 * r + 1])) * ay + fabs(K[3 * r + 2]));
+        double q = cx_abs1(F[i]) / (scale > 1e-300 ? scale : 1e-300);
+        worst = q > worst ? q : worst;
+    }
+    return isfinite(worst) ? worst : INFINITY;
+}
+
 /* Newton on (4) with k from v (in/out), at most max_iter steps, until a step is below 1e-9 relative (|.|_1
- * per coordinate over 1 + |v_i|), or what it leaves, estimated from the last two steps, below 1e-14.  Gives up when a
- * step is not finite or not shorter than 0.9 of the one before after the third.  Returns the relative
- * residual (as mg_vgt_biquadratic_residual, max over the equations), +inf when it did not converge. */
+ * per coordinate over 1 + |v_i|), or what it leaves, estimated from the last two steps, below 1e-14.
+ * Gives up when a step is not finite or not shorter than 0.9 of the one before after the third.  Returns
+ * the relative residual at the answer (residual_fast), +inf when it did not converge. */
 static double newton_row(const double *k, cx *v, int max_iter)
 {
     double prev = INFINITY;
@@ -782,10 +810,8 @@ static double newton_row(const double *k, cx *v, int max_iter)
             v[i] = cx_sub(v[i], dv[i]);
         /* converged: this step tiny, or (quadratic convergence, e_k+1 ~ s_k^3 / s_k-1^2) what it leaves is */
         if (s <= 1e-9 || (it > 0 && s * s * s <= 1e-14 * prev * prev)) {
-            double worst = 0.0;
-            for (int i = 0; i < 6; i++)
-                worst = fmax(worst, relative_residual_eq(k + 9 * i, v[PAIR_A[i]], v[PAIR_B[i]]));
-            return worst;
+            biquad_values(k, v, F);
+            return residual_fast(k, v, F);
         }
         prev = s;
     }
@@ -969,17 +995,22 @@ static int hom_track(const homotopy *h, cx *v, double hmax, int max_steps, long 
  * sorted by Re f_0, each row is compared only with the rows within 1e-7 of it in that key. */
 static void mark_duplicates(int n, const cx *f, int *dup)
 {
-    int idx[MG_VGT_SOLUTIONS];
+    int idx[MG_VGT_SOLUTIONS], tmp[MG_VGT_SOLUTIONS];
     for (int i = 0; i < n; i++) {
-        double key = f[6 * i].re;
-        int j = i;
-        while (j > 0 && f[6 * idx[j - 1]].re > key) {
-            idx[j] = idx[j - 1];
-            j--;
-        }
-        idx[j] = i;
+        idx[i] = i;
         dup[i] = 0;
     }
+    for (int w = 1; w < n; w *= 2)              /* bottom-up merge sort by Re f_0 */
+        for (int lo = 0; lo < n - w; lo += 2 * w) {
+            int mid = lo + w, hi = lo + 2 * w < n ? lo + 2 * w : n, a = lo, b = mid, o = lo;
+            while (a < mid && b < hi)
+                tmp[o++] = f[6 * idx[b]].re < f[6 * idx[a]].re ? idx[b++] : idx[a++];
+            while (a < mid)
+                tmp[o++] = idx[a++];
+            while (b < hi)
+                tmp[o++] = idx[b++];
+            memcpy(idx + lo, tmp + lo, (size_t)(hi - lo) * sizeof(int));
+        }
     for (int a = 0; a < n; a++) {
         int i = idx[a];
         if (dup[i])

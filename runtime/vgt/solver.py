@@ -241,6 +241,7 @@ class Solver:
         if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
             z1, kr0 = warm.stats["z"], warm.stats.get("kr")
             found, ok = None, False
+            tc = time.perf_counter()
             before = warm.stats.get("before")
             if before is not None and kr0 is not None:
                 # predictor: the secant through the two previous poses' solutions, scaled by how far the
@@ -253,6 +254,7 @@ class Solver:
                     found, ok = self.k.continue_all(kr, z1 + a * (z1 - zb))
             if not ok:
                 found, ok = self.k.continue_all(kr, z1)     # the 128 paths, one Newton each
+            stats["continue_s"] = time.perf_counter() - tc
             if ok:
                 stats["start"] = "continued"
                 if kr0 is not None:

@@ -327,6 +327,7 @@ class Solver:
             found = self._recover(kr, start, raw, M, stats)
             t3 = time.perf_counter()
         sols, real = self._solutions(kr, pose, found, y3, distinct=stats.get("start") in ("continued", "homotopy"))
+        sorted_real = real if self.method == "c" else None   # _finish (c) gives them sorted
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
             stats["kr"] = kr
@@ -373,7 +374,7 @@ class Solver:
                 sols = sols + extra
             real = real + extra
         t4 = time.perf_counter()
-        if real:                                # sorted by the angles rounded to 1e-9 (stable, lexicographic)
+        if real and sorted_real is not real:    # sorted by the angles rounded to 1e-9 (stable, lexicographic)
             order = np.lexsort(np.round(np.array([s.angles for s in real]), 9).T[::-1])
             real = [real[i] for i in order.tolist()]
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
@@ -533,6 +534,8 @@ class Solver:
             good = np.flatnonzero(np.isfinite(resid) & (resid < 1e-9)).tolist()
             codes = ((lengths < 1e-6 * self.scale) @ (1 << np.arange(6))).tolist()   # zero-length actuators
             resl, rows, lrows, idx = resid.tolist(), list(r), list(lengths), near_real.tolist()
+            if good:                            # sorted by the angles rounded to 1e-9 (stable, lexicographic)
+                good = [good[i] for i in np.lexsort(np.round(r[good], 9).T[::-1]).tolist()]
             for j in good:
                 code = codes[j]
                 s = Solution(rows[j], resl[j], 1, lrows[j], not code, _ZERO_LENGTH_NOTES[code])

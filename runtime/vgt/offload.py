@@ -34,6 +34,16 @@ class Kernels:
             self.lib.mg_vgt_newton_biquadratic(z.shape[0], self._d(kr), self._d(z), iterations, self._d(res))
         return z, res
 
+    def angles(self, z, offsets):
+        """(2 atan z + offsets, near-real mask): the angles of rows of rotated half-angles, in C."""
+        z = np.ascontiguousarray(z, dtype=complex).reshape(-1, 6)
+        out = np.empty_like(z)
+        mask = np.empty(z.shape[0], np.intc)
+        if z.shape[0]:
+            self.lib.mg_vgt_angles(z.shape[0], self._d(z), self._d(np.ascontiguousarray(offsets, dtype=float)),
+                                   self._d(out), self.ffi.from_buffer("int[]", mask))
+        return out, mask.astype(bool)
+
     def residual(self, kr, z):
         kr = np.ascontiguousarray(kr, dtype=float)
         z = np.ascontiguousarray(z, dtype=complex).reshape(-1, 6)
@@ -76,6 +86,19 @@ class Kernels:
         d = self.ffi.new("int *")
         st = self.lib.mg_vgt_continue_all(self._d(kr), z.shape[0], self._d(z), max_iter, d)
         return z, st == 0
+
+    def homotopy(self, kr0, z0, kr):
+        """The distinct solutions at kr by the parameter homotopy from the 128 solutions z0 at kr0 (in C),
+        and the report as a dict."""
+        kr0 = np.ascontiguousarray(kr0, dtype=float)
+        kr = np.ascontiguousarray(kr, dtype=float)
+        z0 = np.ascontiguousarray(z0, dtype=complex).reshape(128, 6)
+        z = np.empty((128, 6), complex)
+        rep = self.ffi.new("mg_vgt_homotopy_report *")
+        self.lib.mg_vgt_solve_homotopy(self._d(kr0), self._d(z0), self._d(kr), self._d(z), rep)
+        return z[:rep.found].copy(), {"status": rep.status, "found": rep.found, "failed": rep.failed,
+                                      "retracked": rep.retracked, "steps": rep.steps, "rejected": rep.rejected,
+                                      "evaluations": rep.evaluations}
 
     def refine_roots(self, M, lam, steps=3):
         lam = np.array(lam[np.isfinite(lam)], dtype=complex)

@@ -73,11 +73,29 @@ def single_thread_blas() -> None:
                 break
 
 
+def _two_atan(z: np.ndarray) -> np.ndarray:
+    """2 arctan(z) (principal value, as np.arctan) by its real formulae, several times faster than the complex
+    arctan: Re = atan2(2a, 1 - a^2 - b^2), Im = ln((a^2 + (1 + b)^2) / (a^2 + (1 - b)^2)) / 2, z = a + ib."""
+    a, b = z.real, z.imag
+    a2 = a * a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.arctan2(2 * a, 1 - a2 - b * b) + 0.5j * np.log((a2 + (1 + b) ** 2) / (a2 + (1 - b) ** 2))
+    return out
+
+
+_I3 = np.eye(3)
+# the note of a real solution with zero-length actuators, by the bit mask of those actuators (0: none)
+_ZERO_LENGTH_NOTES = [""] + [
+    "actuator(s) " + ", ".join(f"l{t + 1}" for t in range(6) if code >> t & 1) +
+    " of zero length (a middle triangle collapsed to a point)" for code in range(1, 64)]
+
+
 def nearest_pose(T) -> tuple[np.ndarray, float]:
     """The pose with the rotation nearest (Frobenius, via SVD) to T's 3x3 block; and that distance."""
     T = np.asarray(T, dtype=float).reshape(4, 4)
     R0 = T[:3, :3]
-    if np.abs(R0.T @ R0 - np.eye(3)).max() < 1e-15 and np.linalg.det(R0) > 0:
+    (a, b, c), (d, e, f), (g, h, i) = R0.tolist()
+    if np.abs(R0.T @ R0 - _I3).max() < 1e-15 and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0:
         out = T.copy()                      # a rotation already (to rounding): no SVD
         out[3] = [0, 0, 0, 1]
         return out, 0.0
@@ -90,7 +108,7 @@ def nearest_pose(T) -> tuple[np.ndarray, float]:
     return out, float(np.linalg.norm(R - T[:3, :3]))
 
 
-@dataclass
+@dataclass(slots=True)
 class Solution:
     angles: np.ndarray          # psi1..3, theta1..3 [rad], complex for complex solutions
     residual: float             # max_i ||Q - P| - m_i| [model length units] (real solutions)
@@ -101,7 +119,7 @@ class Solution:
 
     @property
     def is_real(self) -> bool:
-        return not np.iscomplexobj(self.angles)
+        return self.angles.dtype.kind != "c"
 
 
 @dataclass
@@ -143,6 +161,8 @@ class Solver:
         self.offsets = np.array(OFFSETS if offsets is None else offsets, dtype=float).reshape(6)
         self.k = NumpyKernels() if method == "reference" else Kernels()
         self._seed = None                   # roots y3 of the model's own pose: the "c" method's starts
+        self._seed_z = None                 # (rotated k, the 128 solutions) there: the homotopy's start
+        self.homotopy = True                # "c": cold solves by the homotopy from _seed_z (else the eliminant)
         self.max_sweeps = 30                # Ehrlich-Aberth sweeps of the "c" method
         self.check_degenerate = True        # multistart Newton on (3) when the count is not 128
         self.nat = None                     # runtime/c/vgt_track.c (Newton on (3) of the real solutions)
@@ -182,20 +202,28 @@ class Solver:
 
     # --- everything --------------------------------------------------------------------------------
     def seed_roots(self) -> np.ndarray:
-        """The 128 roots y3 of det (18) at the model's own pose, from a circle (computed once per Solver):
-        the start points of the "c" method's roots at any other pose (warm=None)."""
+        """The 128 roots y3 of det (18) at the model's own pose, from a circle, and the 128 solutions there
+        (computed once per Solver): the start points of the "c" method at any other pose (warm=None): the
+        solutions start the homotopy, the roots the eliminant's Ehrlich-Aberth (its fallback)."""
         if self._seed is None:
             pose, _ = nearest_pose(np.array(self.m.metadata["pose"], dtype=float).reshape(4, 4))
-            p, q = self.eliminant_pq(rotate_k(self.m.biquadratic_coefficients(pose), self.offsets))
+            kr = rotate_k(self.m.biquadratic_coefficients(pose), self.offsets)
+            p, q = self.eliminant_pq(kr)
             circle = np.exp(1j * (2 * np.pi * np.arange(128) / 128 + 0.4))
             self._seed, _, _ = self.k.eliminant_roots(p, q, circle, 300)
+            z, _ = self.k.recover_all(kr, self._seed)
+            if len(z) == 128:
+                self._seed_z = (kr, z)
         return self._seed
 
     def solve(self, T, warm=None) -> Result:
         """Every solution at pose T.  Result.seconds: wall time of this call (pose projection included,
         loading and compiling the model not, nor the one-time seed_roots()).  warm (method "c"): a Result of a
-        nearby pose (its 128 solutions are continued by Newton on (4); if a path fails or two meet, its
-        roots y3 start the eliminant's roots), or 128 roots y3 (default start: seed_roots())."""
+        nearby pose (its 128 solutions are continued by Newton on (4), from the secant through the two poses
+        before when the Result has one; if a path fails or two meet, the homotopy from that pose; should that
+        lose paths, its roots y3 start the eliminant's roots), or 128 roots y3 (start of the eliminant's
+        roots).  Cold (warm None): the homotopy from the model pose's solutions (seed_roots()), the
+        eliminant from the seed roots when that loses paths."""
         if self.method == "c" and warm is None:
             self.seed_roots()
         t0 = time.perf_counter()
@@ -211,29 +239,54 @@ class Solver:
         stats: dict = {}
         found = None
         if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
-            found, ok = self.k.continue_all(kr, warm.stats["z"])     # the 128 paths, one Newton each
-            kr0 = warm.stats.get("kr")
-            for parts in ((2, 4) if not ok and kr0 is not None else ()):
-                # a path failed or two met: the same homotopy in smaller steps of the k_ij (linear in
-                # between: the biquadratic form is kept), before falling back to the eliminant
-                z = warm.stats["z"]
-                for j in range(1, parts + 1):
-                    z, ok = self.k.continue_all(kr0 + (kr - kr0) * (j / parts), z)
-                    if not ok:
-                        break
-                if ok:
-                    found = z
-                    stats["continuation_parts"] = parts
-                    break
+            z1, kr0 = warm.stats["z"], warm.stats.get("kr")
+            found, ok = None, False
+            tc = time.perf_counter()
+            before = warm.stats.get("before")
+            if before is not None and kr0 is not None:
+                # predictor: the secant through the two previous poses' solutions, scaled by how far the
+                # k_ij moved along it (a trajectory's next pose is mostly its last step again)
+                kb, zb = before
+                d = kr0 - kb
+                dd = float(np.vdot(d, d))
+                a = float(np.vdot(d, kr - kr0)) / dd if dd > 0 else 0.0
+                if 0.0 < a < 4.0:
+                    found, ok = self.k.continue_all(kr, z1 + a * (z1 - zb))
+            if not ok:
+                found, ok = self.k.continue_all(kr, z1)     # the 128 paths, one Newton each
+            stats["continue_s"] = time.perf_counter() - tc
             if ok:
                 stats["start"] = "continued"
+                if kr0 is not None:
+                    stats["before"] = (kr0, z1)
+            elif kr0 is not None:
+                # a path failed or two met: the homotopy from the previous pose (short paths)
+                found, stats["homotopy"] = self.k.homotopy(kr0, z1, kr)
+                ok = len(found) == 128
+                stats["start"] = "homotopy"
+                if ok:
+                    stats["before"] = (kr0, z1)       # row for row: no path was dropped
+            if ok:
                 t1 = t2 = time.perf_counter()
-                y3 = warm.stats["roots"]                 # the roots are not recomputed: only a count here
+                y3 = found[:, 5]                 # the roots of the eliminant, from the solutions
                 stats["roots"] = y3
                 finite = np.isfinite(y3)
                 t3 = time.perf_counter()
             else:
                 found = None
+        elif self.method == "c" and warm is None and self.homotopy and self._seed_z is not None:
+            # cold: the parameter homotopy from the model pose's 128 solutions (no eliminant)
+            t1 = time.perf_counter()
+            found, stats["homotopy"] = self.k.homotopy(*self._seed_z, kr)
+            t2 = time.perf_counter()
+            if len(found) == 128:
+                stats["start"] = "homotopy"
+                y3 = found[:, 5]
+                stats["roots"] = y3
+                finite = np.isfinite(y3)
+                t3 = t2
+            else:
+                found = None                     # not generic (or paths lost): the eliminant
         if found is not None:
             pass
         elif self.method == "c":
@@ -273,11 +326,11 @@ class Solver:
             start = self.k.refine_roots(M, raw) if self.method == "reference" else raw
             found = self._recover(kr, start, raw, M, stats)
             t3 = time.perf_counter()
-        sols = self._solutions(kr, pose, found, y3, distinct=stats.get("start") == "continued")
+        sols, real = self._solutions(kr, pose, found, y3, distinct=stats.get("start") in ("continued", "homotopy"))
+        sorted_real = real if self.method == "c" else None   # _finish (c) gives them sorted
         if len(found) == 128 and len(sols) == 128:
             stats["z"] = found                  # for a warm start of the next pose (solve(T, warm=result))
             stats["kr"] = kr
-        real = [s for s in sols if s.is_real]
         degenerate, message = False, ""
         # 128 distinct solutions prove the list complete (the Bezout bound).  Anything else (fewer; more,
         # i.e. rounding noise of an eliminant that vanishes identically; roots that never converge) is
@@ -321,11 +374,14 @@ class Solver:
                 sols = sols + extra
             real = real + extra
         t4 = time.perf_counter()
-        real = sorted(real, key=lambda s: tuple(np.round(s.angles, 9)))
+        if real and sorted_real is not real:    # sorted by the angles rounded to 1e-9 (stable, lexicographic)
+            order = np.lexsort(np.round(np.array([s.angles for s in real]), 9).T[::-1])
+            real = [real[i] for i in order.tolist()]
         # complex_count: roots of the eliminant det (18), i.e. solutions counted with multiplicity,
         # those at infinity included (infinite eigenvalues)
+        msum = len(sols) if len(sols) == 128 else sum(s.multiplicity for s in sols)   # 128: all simple
         stats.update({"finite_eigenvalues": int(finite.sum()), "distinct": len(sols),
-                      "multiplicity_sum": sum(s.multiplicity for s in sols), "method": self.method,
+                      "multiplicity_sum": msum, "method": self.method,
                       "stages_s": {"elimination": t1 - t0, "roots": t2 - t1, "recovery": t3 - t2,
                                    "real_polish": t4 - t3}})
         seconds = time.perf_counter() - t0
@@ -428,16 +484,19 @@ class Solver:
         return found
 
     def _solutions(self, kr, pose, found, y3, distinct=False):
-        """Solutions from the rows found (rotated half-angles); distinct: the rows are known to be distinct
-        (the C continuation checked), so the de-duplication is skipped."""
-        angles = 2 * np.arctan(found) + self.offsets
-        keep = np.arange(len(angles)) if distinct else _distinct(angles)
-        sols = self._finish(pose, angles[keep])
+        """(solutions, the real ones) from the rows found (rotated half-angles); distinct: the rows are known
+        to be distinct (the C continuation checked), so the de-duplication is skipped."""
+        angles, near_real = self.k.angles(found, self.offsets)
+        keep = slice(None)
+        if not distinct:
+            keep = _distinct(angles)
+            angles, near_real = angles[keep], near_real[keep]
+        sols, real = self._finish(pose, angles, near_real)
         if sols and len(sols) < y3.size:
             rcond = reciprocal_condition(kr, found[keep])
             ys = np.tan((np.array([s.angles[5] for s in sols]) - self.offsets[5]) / 2)
             self._multiplicities(sols, rcond, ys, y3)
-        return sols
+        return sols, real
 
     def _polish(self, kr, z, tol=1e-9):
         """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""
@@ -458,42 +517,37 @@ class Solver:
             return merged[_distinct_z(merged, 1e-7)]
         return self._polish(kr, np.concatenate([found, more]))
 
-    def _finish(self, pose, angles):
-        """Solutions from distinct angle rows: the (near-)real ones polished by Newton on the original
-        distances (3) with the generated Jacobian (method c: in C, mg_vgt_polish; else NumPy, batched);
-        residual, lengths, feasibility."""
+    def _finish(self, pose, angles, near_real):
+        """(solutions, the real ones) from distinct angle rows (near_real: the rows within 1e-7 of real): the
+        near-real ones polished by Newton on the original distances (3) with the generated Jacobian (method
+        c: in C, mg_vgt_polish; else NumPy, batched); residual, lengths, feasibility."""
         if self.method != "c":
-            return self._finish_numpy(pose, angles)
-        n = len(angles)
-        sols: list = [None] * n
-        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
+            return self._finish_numpy(pose, angles, near_real)
+        nan = float("nan")
+        sols = [Solution(a, nan) for a in angles]
+        real = []
+        near_real = np.flatnonzero(near_real)
         if near_real.size:
             if self.nat is None:
                 self.nat = Native(self.m)
             r, lengths, resid = self.nat.polish(pose, angles[near_real].real, 6, 1e-13 * self.scale)
-            good = (np.isfinite(resid) & (resid < 1e-9)).tolist()
-            tiny = lengths < 1e-6 * self.scale
-            anytiny = tiny.any(axis=1).tolist()
-            rl, resl = list(r), resid.tolist()
-            for j, i in enumerate(near_real.tolist()):
-                if good[j]:
-                    s = Solution(rl[j], resl[j], lengths=lengths[j])
-                    if anytiny[j]:
-                        s.feasible = False
-                        names = ", ".join(f"l{t + 1}" for t in np.flatnonzero(tiny[j]))
-                        s.note = f"actuator(s) {names} of zero length (a middle triangle collapsed to a point)"
-                    sols[i] = s
-        nan = float("nan")
-        for i, a in enumerate(angles):
-            if sols[i] is None:
-                sols[i] = Solution(a, nan)
-        return sols
+            good = np.flatnonzero(np.isfinite(resid) & (resid < 1e-9)).tolist()
+            codes = ((lengths < 1e-6 * self.scale) @ (1 << np.arange(6))).tolist()   # zero-length actuators
+            resl, rows, lrows, idx = resid.tolist(), list(r), list(lengths), near_real.tolist()
+            if good:                            # sorted by the angles rounded to 1e-9 (stable, lexicographic)
+                good = [good[i] for i in np.lexsort(np.round(r[good], 9).T[::-1]).tolist()]
+            for j in good:
+                code = codes[j]
+                s = Solution(rows[j], resl[j], 1, lrows[j], not code, _ZERO_LENGTH_NOTES[code])
+                sols[idx[j]] = s
+                real.append(s)
+        return sols, real
 
-    def _finish_numpy(self, pose, angles):
+    def _finish_numpy(self, pose, angles, near_real):
         """_finish with the real polish in NumPy (methods fast and reference, as before the C polish)."""
         n = len(angles)
         sols: list = [None] * n
-        near_real = np.flatnonzero(np.max(np.abs(angles.imag), axis=1) < 1e-7) if n else np.zeros(0, int)
+        near_real = np.flatnonzero(near_real)
         if near_real.size:
             r = angles[near_real].real.copy()
             P = np.repeat(pose[None], r.shape[0], axis=0)
@@ -528,7 +582,7 @@ class Solver:
         for i in range(n):
             if sols[i] is None:
                 sols[i] = Solution(angles[i], float("nan"))
-        return sols
+        return sols, [s for s in sols if s.is_real]
 
     @staticmethod
     def _multiplicities(sols, rcond, ys, y3):

@@ -579,6 +579,70 @@ static void vgt_offload_hostile(void)
     }
 }
 
+static void vgt_all_solutions_hostile(void)
+{
+    static double k[54], p[17 * 17], q[25], y3[2 * MG_VGT_SOLUTIONS], z[2 * 6 * MG_VGT_SOLUTIONS],
+        z0[2 * 6 * MG_VGT_SOLUTIONS], ang[2 * 6 * MG_VGT_SOLUTIONS];
+    static int mask[MG_VGT_SOLUTIONS];
+    double off[6] = {0, 0, 0, 0, 0, 0};
+    mg_vgt_solve_report rep;
+    mg_vgt_homotopy_report hrep;
+    mg_roots_report rr;
+    int distinct, s;
+    size_t i;
+    fill(k, 54, 1.0);
+    fill(p, 17 * 17, 1.0);
+    fill(q, 25, 1.0);
+    fill(z0, 2 * 6 * MG_VGT_SOLUTIONS, 0.5);
+    for (i = 0; i < MG_VGT_SOLUTIONS; ++i) {   /* distinct starts on a circle */
+        y3[2 * i] = 2.0 * cos(0.049 * (double)i);
+        y3[2 * i + 1] = 2.0 * sin(0.049 * (double)i);
+    }
+    /* NULL arrays and options out of range are refused */
+    EXPECT(mg_vgt_solve_all(NULL, p, q, y3, 5, 1e-12, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, NULL, q, y3, 5, 1e-12, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, p, NULL, y3, 5, 1e-12, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, p, q, NULL, 5, 1e-12, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, p, q, y3, 5, 1e-12, NULL, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, p, q, y3, 0, 1e-12, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, p, q, y3, 5, NAN, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_all(k, p, q, y3, 5, -1.0, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_eliminant_roots(NULL, q, y3, 5, 1e-12, NULL, &rr) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_eliminant_roots(p, NULL, y3, 5, 1e-12, NULL, &rr) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_eliminant_roots(p, q, NULL, 5, 1e-12, NULL, NULL) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_recover_all(NULL, y3, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_recover_all(k, NULL, z, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_recover_all(k, y3, NULL, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_continue_all(NULL, 1, z0, 10, &distinct) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_continue_all(k, 1, NULL, 10, &distinct) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_continue_all(k, -1, z0, 10, &distinct) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_continue_all(k, MG_VGT_SOLUTIONS + 1, z0, 10, &distinct) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_homotopy(NULL, z0, k, z, &hrep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_homotopy(k, NULL, k, z, &hrep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_homotopy(k, z0, NULL, z, &hrep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_solve_homotopy(k, z0, k, NULL, &hrep) == MG_E_ARGUMENT);
+    mg_vgt_angles(-1, z0, off, ang, mask);
+    mg_vgt_angles(1, NULL, off, ang, mask);
+    mg_vgt_angles(1, z0, NULL, ang, mask);
+    mg_vgt_angles(1, z0, off, NULL, mask);
+    mg_vgt_angles(1, z0, off, ang, NULL);
+    /* hostile numbers: a documented status, never more than 128 solutions, the ones written finite */
+    for (i = 0; i < N_HOSTILE; ++i) {
+        fill(k, 54, hostile_values[i]);
+        fill(p, 17 * 17, hostile_values[i]);
+        s = mg_vgt_solve_all(k, p, q, y3, 5, 1e-12, z, &rep);
+        EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_INPUT);
+        EXPECT(rep.found >= 0 && rep.found <= MG_VGT_SOLUTIONS && all_finite(z, 2 * 6 * rep.found));
+        s = mg_vgt_solve_homotopy(k, z0, k, z, &hrep);
+        EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_INPUT);
+        EXPECT(hrep.found >= 0 && hrep.found <= MG_VGT_SOLUTIONS && all_finite(z, 2 * 6 * hrep.found));
+        fill(z, 2 * 6 * MG_VGT_SOLUTIONS, hostile_values[i]);
+        s = mg_vgt_continue_all(k, MG_VGT_SOLUTIONS, z, 10, &distinct);
+        EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_INPUT);
+        mg_vgt_angles(MG_VGT_SOLUTIONS, z, off, ang, mask);
+    }
+}
+
 /* ---- pinching --------------------------------------------------------------------------------------------- */
 
 static mg_pinching_model pm;
@@ -818,6 +882,7 @@ static const test_case cases[] = {
     {"vgt_track_hostile", vgt_track_hostile, 0},
     {"vgt_forward_hostile", vgt_forward_hostile, 0},
     {"vgt_offload_hostile", vgt_offload_hostile, 0},
+    {"vgt_all_solutions_hostile", vgt_all_solutions_hostile, 0},
     {"roots_hostile", roots_hostile, 0},
     {"pinching_rk4_t_end_inf", pinching_rk4_t_end_inf, 1},
     {"pinching_dopri_sample_dt_tiny", pinching_dopri_sample_dt_tiny, 1},

@@ -792,7 +792,9 @@ static double residual_fast(const double *k, const cx *v, const cx *F)
 }
 
 /* Newton on (4) with k from v (in/out), at most max_iter steps, until a step is below 1e-9 relative (|.|_1
- * per coordinate over 1 + |v_i|), or what it leaves, estimated from the last two steps, below 1e-14.
+ * per coordinate over 1 + |v_i|), or what it leaves, estimated from the last two steps, below 1e-14; or,
+ * after a first step below 1e-6 (well inside the quadratic basin: a good predictor), the relative residual
+ * there is below 1e-14 (the same level, as a backward error; saves the second Jacobian of most rows).
  * Gives up when a step is not finite or not shorter than 0.9 of the one before after the third.  Returns
  * the relative residual at the answer (residual_fast), +inf when it did not converge. */
 static double newton_row(const double *k, cx *v, int max_iter)
@@ -813,6 +815,12 @@ static double newton_row(const double *k, cx *v, int max_iter)
             biquad_values(k, v, F);
             return residual_fast(k, v, F);
         }
+        if (it == 0 && s <= 1e-6) {
+            biquad_values(k, v, F);
+            double r = residual_fast(k, v, F);
+            if (r <= 1e-14)
+                return r;
+        }
         prev = s;
     }
     return INFINITY;
@@ -825,7 +833,7 @@ int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *d
     for (int i = 0; i < 54; i++)
         if (!isfinite(k[i]))
             return MG_E_INPUT;
-    cx f[6 * MG_VGT_SOLUTIONS];
+    cx f[6 * MG_VGT_SOLUTIONS] = {{0.0, 0.0}};   /* only the first m rows are read; zeroed for -Wmaybe-uninitialized */
     int dup[MG_VGT_SOLUTIONS], ok = 1, m = 0;
     for (long t = 0; t < n; t++) {
         cx v[6];
@@ -1173,3 +1181,165 @@ void mg_vgt_angles(long n, const double *z, const double *offsets, double *angle
             near_real[t] = imax < 1e-7;          /* false for NaN too */
     }
 }
+
+/* --- One warm step in one call (see vgt_offload.h) ------------------------------------------------------ */
+
+/* kr = Ma^T K Mb per equation, M the Moebius matrix of tau = tan(offset / 2) (half_angle.py's rotate_k) */
+static void rotate_k(const double *k, const double *offsets, double *kr)
+{
+    double M[6][9];
+    for (int v = 0; v < 6; v++) {
+        double t = tan(0.5 * offsets[v]), m[9] = {1.0, 2 * t, t * t, -t, 1 - t * t, t, t * t, -2 * t, 1.0};
+        memcpy(M[v], m, sizeof m);
+    }
+    for (int e = 0; e < 6; e++) {
+        const double *K = k + 9 * e, *A = M[PAIR_A[e]], *B = M[PAIR_B[e]];
+        double T[9];
+        for (int r = 0; r < 3; r++)              /* T = Ma^T K */
+            for (int j = 0; j < 3; j++)
+                T[3 * r + j] = A[r] * K[j] + A[3 + r] * K[3 + j] + A[6 + r] * K[6 + j];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                kr[9 * e + 3 * r + c] = T[3 * r] * B[c] + T[3 * r + 1] * B[3 + c] + T[3 * r + 2] * B[6 + c];
+    }
+}
+
+/* the real parts of 2 atan z + offsets of row z[12] when every imaginary part is below 1e-7 (as
+ * mg_vgt_angles, which gives the same mask): 1, else 0 (stops at the first coordinate that is not) */
+static int near_real_row(const double *z, const double *offsets, double *angles)
+{
+    for (int i = 0; i < 6; i++) {
+        double a = z[2 * i], b = z[2 * i + 1], d = a * a + (1.0 - b) * (1.0 - b);
+        if (!(fabs(0.5 * log1p(4.0 * b / d)) < 1e-7))
+            return 0;
+        angles[i] = atan2(2.0 * a, (1.0 - b) * (1.0 + b) - a * a) + offsets[i];
+    }
+    return 1;
+}
+
+/* row a before row b in the order of numpy's lexsort on the angles rounded to 1e-9 (first column first) */
+static int rounded_less(const double *a, const double *b)
+{
+    for (int i = 0; i < 6; i++) {
+        double x = rint(a[i] * 1e9), y = rint(b[i] * 1e9);
+        if (x != y)
+            return x < y;
+    }
+    return 0;
+}
+
+/* z = the Lagrange extrapolation at t = a of the solutions of states s[0..n-1] at t[0..n-1] (n = 2, 3) */
+static void extrapolate(int n, const double *const *s, const double *t, double a, double *z)
+{
+    double w[3];
+    for (int j = 0; j < n; j++) {
+        w[j] = 1.0;
+        for (int l = 0; l < n; l++)
+            if (l != j)
+                w[j] *= (a - t[l]) / (t[j] - t[l]);
+    }
+    for (int i = 0; i < 12 * MG_VGT_SOLUTIONS; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < n; j++)
+            acc += w[j] * s[j][54 + i];
+        z[i] = acc;
+    }
+}
+
+int mg_vgt_warm_step(const mg_vgt_warm_model *wm, const double *pose, const double *prev, const double *before,
+                     const double *before2, double *state, double *real, int *info, mg_vgt_warm_report *report)
+{
+    if (!report)
+        return MG_E_ARGUMENT;
+    memset(report, 0, sizeof *report);
+    report->status = MG_E_ARGUMENT;
+    if (!wm || !wm->model || !wm->biquadratic_coefficients || !pose || !prev || !state || !real || !info ||
+        !(wm->scale > 0.0 && wm->scale < HUGE_VAL))
+        return MG_E_ARGUMENT;
+    report->status = MG_E_INPUT;
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(pose[i]))
+            return MG_E_INPUT;
+    for (int i = 0; i < 6; i++)
+        if (!isfinite(wm->offsets[i]))
+            return MG_E_INPUT;
+    if (!before)
+        before2 = NULL;
+    for (int i = 0; i < MG_VGT_STATE; i++)
+        if (!isfinite(prev[i]) || (before && !isfinite(before[i])) || (before2 && !isfinite(before2[i])))
+            return MG_E_INPUT;
+    double k[54], *kr = state, *z = state + 54;
+    if (wm->biquadratic_coefficients(pose, k)) {
+        report->status = MG_E_EVALUATION;
+        return MG_E_EVALUATION;
+    }
+    rotate_k(k, wm->offsets, kr);
+    const double *z0 = prev + 54;
+    int st = MG_E_NOT_CONVERGED;
+    if (before) {
+        /* predictors: the parabola through the three previous poses' solutions, else the secant through
+         * two, in a parameter t along the last step of k (t = 0: prev, -1: before), this pose at
+         * t = a = <dk, k - k_prev> / <dk, dk> (a trajectory's next step is mostly its last one again) */
+        double dd = 0.0, da = 0.0, dc = 0.0;
+        for (int i = 0; i < 54; i++) {
+            double d = prev[i] - before[i];
+            dd += d * d;
+            da += d * (kr[i] - prev[i]);
+            dc += before2 ? d * (before[i] - before2[i]) : 0.0;
+        }
+        double a = dd > 0.0 ? da / dd : 0.0, c = dd > 0.0 ? dc / dd : 0.0;
+        const double *s[3] = {prev, before, before2};
+        const double t[3] = {0.0, -1.0, -1.0 - c};
+        for (int n = before2 && c > 0.0 && c < 4.0 ? 3 : 2; n >= 2 && st != MG_OK && a > 0.0 && a < 4.0; n--) {
+            extrapolate(n, s, t, a, z);
+            st = mg_vgt_continue_all(kr, MG_VGT_SOLUTIONS, z, 6, NULL);
+            report->predicted = st == MG_OK ? n : 0;
+        }
+    }
+    if (st != MG_OK) {
+        memcpy(z, z0, 12 * MG_VGT_SOLUTIONS * sizeof(double));
+        st = mg_vgt_continue_all(kr, MG_VGT_SOLUTIONS, z, 6, NULL);
+    }
+    report->status = st;
+    if (st != MG_OK)
+        return st;
+    /* the near-real rows, polished on (3) in real[] (rows of 6 at first, spread to rows of 13 below) */
+    double q[6 * MG_VGT_SOLUTIONS], L[6 * MG_VGT_SOLUTIONS], res[MG_VGT_SOLUTIONS];
+    int row[MG_VGT_SOLUTIONS], n = 0;
+    for (int t = 0; t < MG_VGT_SOLUTIONS; t++) {
+        report->finite_y3 += isfinite(z[12 * t + 10]) && isfinite(z[12 * t + 11]);
+        if (near_real_row(z + 12 * t, wm->offsets, q + 6 * n))
+            row[n++] = t;
+    }
+    report->near_real = n;
+    if (n && mg_vgt_polish(wm->model, pose, n, q, L, res, 6, 1e-13 * wm->scale) != MG_OK)
+        n = 0;
+    int order[MG_VGT_SOLUTIONS], m = 0;
+    for (int j = 0; j < n; j++) {
+        if (!(res[j] < 1e-9))
+            continue;
+        int at = m++;                            /* stable insertion sort */
+        while (at > 0 && rounded_less(q + 6 * j, q + 6 * order[at - 1])) {
+            order[at] = order[at - 1];
+            at--;
+        }
+        order[at] = j;
+    }
+    for (int s = 0; s < m; s++) {
+        int j = order[s], code = 0;
+        double *out = real + MG_VGT_REAL_ROW * s;
+        for (int i = 0; i < 6; i++) {
+            out[i] = q[6 * j + i];
+            out[6 + i] = L[6 * j + i];
+            code |= (L[6 * j + i] < 1e-6 * wm->scale) << i;
+        }
+        out[12] = res[j];
+        info[2 * s] = row[j];
+        info[2 * s + 1] = code;
+    }
+    report->real = m;
+    return MG_OK;
+}
+
+/* the state layout of vgt_offload.h, checked at compile time */
+typedef char mg_vgt_state_size_check[MG_VGT_STATE == 54 + 12 * MG_VGT_SOLUTIONS ? 1 : -1];

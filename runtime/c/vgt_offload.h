@@ -8,6 +8,7 @@
 #define MG_VGT_OFFLOAD_H
 #include "mg_status.h"
 #include "roots.h"
+#include "vgt_track.h"
 
 #define MG_VGT_SOLUTIONS 128  /* the degree of (18): at most this many isolated solutions */
 /* cdef-begin */
@@ -102,6 +103,47 @@ int mg_vgt_recover_all(const double *k, const double *y3, double *z, mg_vgt_solv
  * MG_E_NOT_CONVERGED otherwise (a row failed, or two rows met: a path jumped; solve anew).  distinct (may
  * be NULL) out: distinct converged rows.  MG_E_ARGUMENT, MG_E_INPUT (non-finite k): nothing done. */
 int mg_vgt_continue_all(const double *k, long n, double *z, int max_iter, int *distinct);
+
+/* --- One warm step along a trajectory in one call: pose -> k, continuation, the real solutions polished ---
+ * The state of a pose is state[MG_VGT_STATE] = k[54] (rotated k_ij, as above) then z[2*6*128] (its 128
+ * distinct solutions, rotated half-angles).  Steps: k_ij of the pose by the generated kernel, rotated by the
+ * offsets (the Moebius change of variable of runtime/vgt/half_angle.py); the 128 solutions of prev continued
+ * (mg_vgt_continue_all, 6 steps) from a predictor first: with t a parameter along the last step of k (prev
+ * at t = 0, before at -1, before2 at -1 - <dk, k_before - k_before2> / <dk, dk>, dk = k_prev - k_before) and
+ * this pose at t = a = <dk, k - k_prev> / <dk, dk> in (0, 4), the parabola through the three previous
+ * solutions (before2 given, its t in (-5, -1)), then the secant through two (before given), then prev itself;
+ * the rows whose angles 2 atan z + offsets all have |imaginary part| < 1e-7 polished by Newton on (3)
+ * (mg_vgt_polish, 6 steps, tol 1e-13 scale); those ending with residual < 1e-9 are the real solutions,
+ * sorted lexicographically by their angles rounded to 1e-9 (stable). */
+enum { MG_VGT_STATE = 1590, MG_VGT_REAL_ROW = 13 };   /* 1590 = 54 + 12 * 128 */
+typedef int (*mg_vgt_k_fn)(const double *pose, double *k);   /* generated: pose[16] -> k[54] (eq 4) */
+typedef struct {
+    const mg_vgt_model *model;          /* constraint_residual, actuator_lengths (vgt_track.h) */
+    mg_vgt_k_fn biquadratic_coefficients;
+    double offsets[6];                  /* half-angle offsets psi1..3, theta1..3 [rad] */
+    double scale;                       /* the model's length scale: polish tol 1e-13 scale, zero length
+                                           below 1e-6 scale */
+} mg_vgt_warm_model;
+
+typedef struct {
+    int status;      /* MG_OK: 128 distinct solutions continued (state complete, real[] valid);
+                        MG_E_NOT_CONVERGED: a path failed or two met (state's k valid, z not: solve anew);
+                        MG_E_EVALUATION: the generated k failed; MG_E_ARGUMENT, MG_E_INPUT (non-finite pose,
+                        k or prev): nothing valid */
+    int predicted;   /* the predictor whose start converged: 3 parabola, 2 secant, 0 none (prev itself) */
+    int real;        /* real solutions written to real[] and info[] */
+    int near_real;   /* rows polished (near-real angles) */
+    int finite_y3;   /* rows of z with finite y3 */
+} mg_vgt_warm_report;
+
+/* pose[16] (a rotation part that is a rotation; row-major 4x4); prev[MG_VGT_STATE] the previous pose's
+ * state; before, before2 [MG_VGT_STATE] (may be NULL) the two before it; state[MG_VGT_STATE] out.  real[13*128] out:
+ * per real solution, in sorted order, angles[6] (psi1..3, theta1..3, wrapped to (-pi, pi]), lengths l1..l6
+ * [6], residual of (3) [1]; info[2*128] out: per real solution the row of z it came from, then the bit
+ * mask of its actuators shorter than 1e-6 scale (bit t: l_{t+1}; nonzero: infeasible).  report not NULL.
+ * Returns report->status. */
+int mg_vgt_warm_step(const mg_vgt_warm_model *wm, const double *pose, const double *prev, const double *before,
+                     const double *before2, double *state, double *real, int *info, mg_vgt_warm_report *report);
 
 /* --- Cold start without the eliminant: a parameter homotopy from the 128 solutions of another pose ------
  * H(z, t) = (1 - t) g F0(z) + t F1(z), F0, F1 the biquadratics (4) of k0, k1 (each equation scaled to

@@ -119,3 +119,46 @@ class Kernels:
                                          known.size, self._d(known) if known.size else self.ffi.NULL,
                                          self._d(counts) if counts.size else self.ffi.NULL, steps)
         return lam
+
+
+STATE = 54 + 12 * 128          # MG_VGT_STATE: k[54] (rotated k_ij), then z[128 x 6] complex as (re, im) pairs
+
+
+def state_of(kr, z):
+    """A pose's state for mg_vgt_warm_step: its rotated k_ij and 128 solutions packed in one array."""
+    return np.concatenate([np.asarray(kr, dtype=float).ravel(),
+                           np.ascontiguousarray(z, dtype=complex).view(float).ravel()])
+
+
+class WarmStep:
+    """mg_vgt_warm_step for one model: a warm step along a trajectory in one C call (pose -> k_ij, the
+    continuation of the previous pose's 128 solutions, the real ones polished on (3), sorted)."""
+
+    def __init__(self, m, offsets, scale):
+        from .. import native
+        from .controller import Native
+        self.ffi, self.lib = native.ffi, native.lib()
+        self.nat = Native(m)                 # owns the mg_vgt_model the step points to
+        wm = self.ffi.new("mg_vgt_warm_model *")
+        wm.model = self.nat.model
+        self._k_fn = self.ffi.cast("mg_vgt_k_fn", m.fnptr("biquadratic_coefficients"))
+        wm.biquadratic_coefficients = self._k_fn
+        wm.offsets = [float(a) for a in offsets]
+        wm.scale = float(scale)
+        self.wm = wm
+        self.rep = self.ffi.new("mg_vgt_warm_report *")
+        self._dt, self._it = self.ffi.typeof("double[]"), self.ffi.typeof("int[]")
+
+    def __call__(self, pose, prev, before=None, before2=None):
+        """(status, state, real rows (128 x 13: angles, lengths, residual), info (128 x 2: row of z, zero-length
+        mask), report) for pose (4x4, a rotation part that is one) from the previous pose's state and,
+        optionally, the two states before it (the predictors)."""
+        fb, d = self.ffi.from_buffer, self._dt
+        state = np.empty(STATE)
+        real = np.empty((128, 13))
+        info = np.empty((128, 2), np.intc)
+        st = self.lib.mg_vgt_warm_step(self.wm, fb(d, pose), fb(d, prev),
+                                       self.ffi.NULL if before is None else fb(d, before),
+                                       self.ffi.NULL if before2 is None else fb(d, before2),
+                                       fb(d, state), fb(d, real), fb(self._it, info), self.rep)
+        return st, state, real, info, self.rep

@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +44,7 @@ from .dedup import (_distinct, _distinct_unit, _distinct_z, _near, _new_rows, _u
 from .half_angle import OFFSETS, PAIRS, PREVIOUS_OFFSETS, _moebius, half_angles, rotate_k  # noqa: F401
 from .matrix_polynomial import (companion_roots, deflated_newton, det_bivariate, refine_roots,  # noqa: F401
                                 sylvester_18)
-from .offload import Kernels  # noqa: F401
+from .offload import Kernels, WarmStep, state_of  # noqa: F401
 from .reference_numpy import (NumpyKernels, back_substitute, newton_biquadratic,  # noqa: F401
                               reciprocal_condition, relative_residual)
 from .controller import Native  # noqa: F401
@@ -83,7 +84,7 @@ def _two_atan(z: np.ndarray) -> np.ndarray:
     return out
 
 
-_I3 = np.eye(3)
+_PREDICTORS = {0: "none", 2: "secant", 3: "parabola"}   # mg_vgt_warm_report.predicted
 # the note of a real solution with zero-length actuators, by the bit mask of those actuators (0: none)
 _ZERO_LENGTH_NOTES = [""] + [
     "actuator(s) " + ", ".join(f"l{t + 1}" for t in range(6) if code >> t & 1) +
@@ -94,10 +95,13 @@ def nearest_pose(T) -> tuple[np.ndarray, float]:
     """The pose with the rotation nearest (Frobenius, via SVD) to T's 3x3 block; and that distance."""
     T = np.asarray(T, dtype=float).reshape(4, 4)
     R0 = T[:3, :3]
-    (a, b, c), (d, e, f), (g, h, i) = R0.tolist()
-    if np.abs(R0.T @ R0 - _I3).max() < 1e-15 and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0:
+    (a, b, c, _), (d, e, f, _), (g, h, i, _) = T[:3].tolist()
+    # R0^T R0 - I entry by entry in floats (a warm step's budget is a few hundred microseconds)
+    if (max(abs(a * a + d * d + g * g - 1), abs(b * b + e * e + h * h - 1), abs(c * c + f * f + i * i - 1),
+            abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i)) < 1e-15
+            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0):
         out = T.copy()                      # a rotation already (to rounding): no SVD
-        out[3] = [0, 0, 0, 1]
+        out[3] = (0.0, 0.0, 0.0, 1.0)
         return out, 0.0
     U, _, Vt = np.linalg.svd(R0)
     D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
@@ -122,6 +126,67 @@ class Solution:
         return self.angles.dtype.kind != "c"
 
 
+class LazyList(Sequence):
+    """A list built on first use (len known before): the warm step's Result.solutions and Result.real, so a
+    step along a trajectory makes no Solution objects nobody reads.  Behaves as the list (len, indexing,
+    slicing, iteration, ==, +)."""
+
+    __slots__ = ("_n", "_build", "_list")
+
+    def __init__(self, n, build):
+        self._n, self._build, self._list = n, build, None
+
+    def _built(self) -> list:
+        if self._list is None:
+            self._list, self._build = self._build(), None
+        return self._list
+
+    def __len__(self):
+        return self._n
+
+    def __getitem__(self, i):
+        return self._built()[i]
+
+    def __iter__(self):
+        return iter(self._built())
+
+    def __eq__(self, other):
+        return list(self) == list(other) if isinstance(other, (list, tuple, Sequence)) else NotImplemented
+
+    def __add__(self, other):
+        return list(self) + list(other)
+
+    def __radd__(self, other):
+        return list(other) + list(self)
+
+    def __repr__(self):
+        return repr(self._built())
+
+
+class _WarmLists:
+    """The Solution lists of one warm step from its arrays (mg_vgt_warm_step's state, real rows, info)."""
+
+    __slots__ = ("z", "offsets", "kernels", "buf", "info", "real")
+
+    def __init__(self, z, offsets, kernels, buf, info):
+        self.z, self.offsets, self.kernels, self.buf, self.info, self.real = z, offsets, kernels, buf, info, None
+
+    def build_real(self) -> list:
+        if self.real is None:
+            b = self.buf
+            self.real = [Solution(a, r, 1, L, not code, _ZERO_LENGTH_NOTES[code]) for a, r, L, code in
+                         zip(list(b[:, :6]), b[:, 12].tolist(), list(b[:, 6:12]), self.info[:, 1].tolist())]
+        return self.real
+
+    def build_all(self) -> list:
+        angles, _ = self.kernels.angles(self.z, self.offsets)
+        nan = float("nan")
+        out = [Solution(a, nan) for a in angles]
+        for i, s in zip(self.info[:, 0].tolist(), self.build_real()):
+            out[i] = s
+        return out
+
+
 @dataclass
 class Result:
     pose: np.ndarray
@@ -133,6 +198,29 @@ class Result:
     stats: dict = field(default_factory=dict)
     degenerate: bool = False    # a positive-dimensional solution set (self-motion): see message
     message: str = ""           # what is unusual about this pose ("" for a generic one)
+    _real_rows: np.ndarray | None = field(default=None, repr=False, compare=False)   # warm step: (n, 13)
+
+    # the real solutions as arrays, in the order of real (a warm step has them so; else stacked)
+    @property
+    def real_angles(self) -> np.ndarray:
+        """(n, 6) psi1..3, theta1..3 [rad] of the real solutions."""
+        if self._real_rows is not None:
+            return self._real_rows[:, :6]
+        return np.array([s.angles for s in self.real], dtype=float).reshape(-1, 6)
+
+    @property
+    def real_lengths(self) -> np.ndarray:
+        """(n, 6) actuator lengths l1..l6 of the real solutions."""
+        if self._real_rows is not None:
+            return self._real_rows[:, 6:12]
+        return np.array([s.lengths for s in self.real], dtype=float).reshape(-1, 6)
+
+    @property
+    def real_residuals(self) -> np.ndarray:
+        """(n,) residual of (3) of each real solution [model length units]."""
+        if self._real_rows is not None:
+            return self._real_rows[:, 12]
+        return np.array([s.residual for s in self.real], dtype=float)
 
 
 class Solver:
@@ -166,6 +254,8 @@ class Solver:
         self.max_sweeps = 30                # Ehrlich-Aberth sweeps of the "c" method
         self.check_degenerate = True        # multistart Newton on (3) when the count is not 128
         self.nat = None                     # runtime/c/vgt_track.c (Newton on (3) of the real solutions)
+        self.fused = True                   # "c", warm from a Result: the whole step in one C call (_warm_step)
+        self._ws = None                     # its WarmStep, made on first use
         meta = self.m.metadata
         self.links = np.array(meta["middle_links"])
         self.scale = float(max(self.links.max(), max(h["radius"] for h in meta["hinges"].values())))
@@ -226,24 +316,35 @@ class Solver:
         eliminant from the seed roots when that loses paths."""
         if self.method == "c" and warm is None:
             self.seed_roots()
+        if self.method == "c" and warm is not None and self._ws is None and self.fused:
+            self._ws = WarmStep(self.m, self.offsets, self.scale)     # one-time, as seed_roots()
         t0 = time.perf_counter()
         T = np.asarray(T, dtype=float).reshape(4, 4)
-        if not np.all(np.isfinite(T)):
+        if not all(map(math.isfinite, T.ravel().tolist())):
             raise ValueError("the pose has a non-finite entry")
         pose, corr = nearest_pose(T)
         if corr > 1e-12:
             warnings.warn(f"the pose's rotation part is not a rotation (distance {corr:.3g} in Frobenius "
                           f"norm to the nearest one, used instead)", PoseWarning, stacklevel=2)
-        k = self.m.biquadratic_coefficients(pose)
-        kr = rotate_k(k, self.offsets)
         stats: dict = {}
         found = None
-        if self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128:
+        warm_c = self.method == "c" and isinstance(warm, Result) and len(warm.stats.get("z", ())) == 128
+        if warm_c and self.fused and warm.stats.get("kr") is not None:
+            res, kr = self._warm_step(pose, corr, warm, t0, stats)
+            if res is not None:
+                return res
+            continued = False                   # the C step's continuation failed: on to the homotopy
+        else:
+            kr = rotate_k(self.m.biquadratic_coefficients(pose), self.offsets)
+            continued = None
+        if warm_c:
             z1, kr0 = warm.stats["z"], warm.stats.get("kr")
             found, ok = None, False
             tc = time.perf_counter()
             before = warm.stats.get("before")
-            if before is not None and kr0 is not None:
+            if continued is False:
+                pass
+            elif before is not None and kr0 is not None:
                 # predictor: the secant through the two previous poses' solutions, scaled by how far the
                 # k_ij moved along it (a trajectory's next pose is mostly its last step again)
                 kb, zb = before
@@ -252,9 +353,9 @@ class Solver:
                 a = float(np.vdot(d, kr - kr0)) / dd if dd > 0 else 0.0
                 if 0.0 < a < 4.0:
                     found, ok = self.k.continue_all(kr, z1 + a * (z1 - zb))
-            if not ok:
+            if not ok and continued is None:
                 found, ok = self.k.continue_all(kr, z1)     # the 128 paths, one Newton each
-            stats["continue_s"] = time.perf_counter() - tc
+            stats["continue_s"] = stats.get("continue_s", 0.0) + time.perf_counter() - tc
             if ok:
                 stats["start"] = "continued"
                 if kr0 is not None:
@@ -387,6 +488,43 @@ class Solver:
         seconds = time.perf_counter() - t0
         return Result(pose, None if degenerate else int(y3.size), sols, real, seconds, corr, stats=stats,
                       degenerate=degenerate, message=message)
+
+    def _warm_step(self, pose, corr, warm, t0, stats):
+        """solve() warm from a Result in one C call (mg_vgt_warm_step: k_ij, continuation with a predictor
+        from the previous poses, the real solutions polished on (3) and sorted): (Result, rotated k), or (None,
+        rotated k) when a path failed or two met.  The result holds arrays (z, the real rows: real_angles, ...);
+        its Solution objects are built on first use of solutions or real."""
+        ws = warm.stats
+        prev = ws.get("state")
+        if prev is None:
+            prev = state_of(ws["kr"], ws["z"])
+        before = ws.get("before_state")
+        if before is None and ws.get("before") is not None:
+            before = state_of(*ws["before"])
+        tc = time.perf_counter()
+        before2 = ws.get("before2_state") if before is not None else None
+        st, state, buf, info, rep = self._ws(pose, prev, before, before2)
+        t2 = time.perf_counter()
+        stats["continue_s"] = t2 - tc
+        kr = state[:54].reshape(6, 9)
+        if st != 0:
+            if st != 5:                          # MG_E_NOT_CONVERGED is the only expected failure
+                raise RuntimeError(f"mg_vgt_warm_step failed with status {st}")
+            return None, kr.copy()
+        z = state[54:].view(complex).reshape(128, 6)
+        nr = rep.real
+        lists = _WarmLists(z, self.offsets, self.k, buf[:nr], info[:nr])
+        t4 = time.perf_counter()
+        stats.update({"start": "continued", "predictor": _PREDICTORS[rep.predicted], "near_real": rep.near_real,
+                      "before": (ws["kr"], ws["z"]), "before_state": prev, "before2_state": before, "state": state,
+                      "z": z, "kr": kr,
+                      "roots": z[:, 5], "finite_eigenvalues": rep.finite_y3, "distinct": 128,
+                      "multiplicity_sum": 128, "method": self.method,
+                      # the C step (k_ij, continuation, real polish) counted as recovery
+                      "stages_s": {"elimination": tc - t0, "roots": 0.0, "recovery": t2 - tc,
+                                   "real_polish": t4 - t2}})
+        return Result(pose, 128, LazyList(128, lists.build_all), LazyList(nr, lists.build_real),
+                      time.perf_counter() - t0, corr, stats=stats, _real_rows=buf[:nr]), kr
 
     def _verified(self, pose, angles, resid, note):
         """Solutions from real angle rows already verified on (3) (residual given)."""

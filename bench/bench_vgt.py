@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
 import sys
 import time
 import warnings
@@ -135,7 +136,7 @@ def main(argv=None) -> int:
     nw = 20 if args.quick else 60
     Tw0 = random_pose(rng)
     w_prev = cpath.solve(Tw0)
-    warm, w_start, w_cont, w_ok = [], [], [], True
+    warm, w_start, w_cont, w_pred, w_ok = [], [], [], [], True
     for i in range(1, nw + 1):
         T = Tw0.copy()
         c_, s_ = np.cos(2e-4 * i), np.sin(2e-4 * i)
@@ -145,8 +146,10 @@ def main(argv=None) -> int:
         warm.append(w_prev.seconds)
         w_start.append(w_prev.stats["start"])
         w_cont.append(w_prev.stats.get("continue_s", float("nan")))
-        if i % 10 == 0:
-            w_ok = w_ok and same_real(w_prev, fast.solve(T)) and len(w_prev.solutions) == 128
+        w_pred.append(w_prev.stats.get("predictor", "-"))
+        if i % 10 == 0:     # the lazily built lists of the warm step, checked
+            w_ok = (w_ok and same_real(w_prev, fast.solve(T)) and len(w_prev.solutions) == 128
+                    and len({tuple(np.round(np.exp(1j * s.angles), 7)) for s in w_prev.solutions}) == 128)
     t_warm = float(np.median(warm))
     t_cont = float(np.median(w_cont))
     eig_w = float(np.median(eig_w))
@@ -262,7 +265,8 @@ def main(argv=None) -> int:
           f"same real solutions as fast: {'yes' if e_agree else 'NO'}")
     print(f"warm-started along a trajectory: {t_warm * 1e3:8.2f} ms  median of {nw} steps (mean {t_warm_mean * 1e3:.2f} ms, "
           f"{t_warm / eig_w:4.3f} x eig = {eig_w * 1e3:.2f} ms timed among these steps); {continued}/{nw} continued "
-          f"by Newton alone (the C continuation in it: {t_cont * 1e3:.2f} ms = {t_cont / eig_w:.3f} x eig); "
+          f"by Newton alone (the one C call in it, k_ij + continuation + real polish: {t_cont * 1e3:.2f} ms = "
+          f"{t_cont / eig_w:.3f} x eig; predictors {dict(sorted(Counter(w_pred).items()))}); "
           f"same real solutions as "
           f"fast: {'yes' if w_ok else 'NO'}")
     print(f"tracking step (C)              : {step * 1e6:8.2f} us  ({step / kernel:5.1f} x one residual+Jacobian "

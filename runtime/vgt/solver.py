@@ -313,7 +313,10 @@ class Solver:
         before when the Result has one; if a path fails or two meet, the homotopy from that pose; should that
         lose paths, its roots y3 start the eliminant's roots), or 128 roots y3 (start of the eliminant's
         roots).  Cold (warm None): the homotopy from the model pose's solutions (seed_roots()), the
-        eliminant from the seed roots when that loses paths."""
+        eliminant from the seed roots when that loses paths.  A continued warm step is one C call
+        (mg_vgt_warm_step; fused = False: the separate kernels), predicting from up to three previous poses;
+        its Result holds arrays (stats z, kr; real_angles, real_lengths, real_residuals) and builds the
+        Solution objects of solutions and real on first use (LazyList)."""
         if self.method == "c" and warm is None:
             self.seed_roots()
         if self.method == "c" and warm is not None and self._ws is None and self.fused:

@@ -643,6 +643,46 @@ static void vgt_all_solutions_hostile(void)
     }
 }
 
+static void vgt_warm_step_hostile(void)
+{
+    static double prev[MG_VGT_STATE], state[MG_VGT_STATE], real[MG_VGT_REAL_ROW * MG_VGT_SOLUTIONS];
+    static int info[2 * MG_VGT_SOLUTIONS];
+    mg_vgt_model m = vgt_model();
+    mg_vgt_warm_model wm;
+    mg_vgt_warm_report rep;
+    double pose[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 60, 0, 0, 0, 1};
+    int s, r;
+    size_t i;
+    memset(&wm, 0, sizeof wm);
+    wm.model = &m;
+    wm.biquadratic_coefficients = xu2001_triple_octahedron_biquadratic_coefficients;
+    wm.scale = 10.0;
+    fill(prev, MG_VGT_STATE, 0.5);
+    /* NULLs are refused */
+    EXPECT(mg_vgt_warm_step(NULL, pose, prev, NULL, NULL, state, real, info, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_warm_step(&wm, NULL, prev, NULL, NULL, state, real, info, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_warm_step(&wm, pose, NULL, NULL, NULL, state, real, info, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_warm_step(&wm, pose, prev, NULL, NULL, NULL, real, info, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_warm_step(&wm, pose, prev, NULL, NULL, state, NULL, info, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_warm_step(&wm, pose, prev, NULL, NULL, state, real, NULL, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_vgt_warm_step(&wm, pose, prev, NULL, NULL, state, real, info, NULL) == MG_E_ARGUMENT);
+    /* a previous state that is no solution set, hostile poses and states: a documented status, real rows bounded
+       and finite */
+    for (i = 0; i < N_HOSTILE; ++i) {
+        for (r = 0; r < 2; ++r) {
+            double T[16];
+            memcpy(T, pose, sizeof T);
+            if (r) fill(T, 12, hostile_values[i]);
+            else fill(prev, MG_VGT_STATE, hostile_values[i]);
+            s = mg_vgt_warm_step(&wm, T, prev, prev, prev, state, real, info, &rep);
+            EXPECT(s == MG_OK || s == MG_E_NOT_CONVERGED || s == MG_E_INPUT || s == MG_E_EVALUATION ||
+                   s == MG_E_ARGUMENT);
+            if (s == MG_OK) EXPECT(rep.real >= 0 && rep.real <= MG_VGT_SOLUTIONS &&
+                                   all_finite(real, (long)MG_VGT_REAL_ROW * rep.real));
+        }
+    }
+}
+
 /* ---- pinching --------------------------------------------------------------------------------------------- */
 
 static mg_pinching_model pm;
@@ -883,6 +923,7 @@ static const test_case cases[] = {
     {"vgt_forward_hostile", vgt_forward_hostile, 0},
     {"vgt_offload_hostile", vgt_offload_hostile, 0},
     {"vgt_all_solutions_hostile", vgt_all_solutions_hostile, 0},
+    {"vgt_warm_step_hostile", vgt_warm_step_hostile, 0},
     {"roots_hostile", roots_hostile, 0},
     {"pinching_rk4_t_end_inf", pinching_rk4_t_end_inf, 1},
     {"pinching_dopri_sample_dt_tiny", pinching_dopri_sample_dt_tiny, 1},

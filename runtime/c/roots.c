@@ -135,77 +135,125 @@ int mg_roots_start_circle(int n, double center_re, double center_im, double radi
     return MG_OK;
 }
 
+/* p and p' of the polynomial c (degree n; complex pairs when cplx) at x by Horner, with the running bound
+ * sum |c_k| |x|^k; the reversed polynomial (for y = 1/x) when rev. Called with constant cplx, rev: specialised. */
 typedef struct {
-    int deg;
-    int cplx;                 /* 0: c[k] real; 1: c[2k], c[2k+1] = re, im */
-    int rounding_stop;        /* 1: a root stops once |p| is within Horner's rounding error bound */
-    const double *c;          /* c_0 .. c_deg, c_deg != 0, c_0 != 0 */
-} poly_ctx;
+    double pr, pi, dr, di, b;
+} horner_t;
 
-static void coef(const poly_ctx *P, int k, double *re, double *im)
+static inline horner_t horner(int n, const double *c, int cplx, int rev, double xr, double xi, double ax)
 {
-    if (P->cplx) {
-        *re = P->c[2 * k];
-        *im = P->c[2 * k + 1];
-    } else {
-        *re = P->c[k];
-        *im = 0.0;
+    horner_t h;
+    const int st = cplx ? 2 : 1, k0 = rev ? 0 : n, dk = rev ? 1 : -1;
+    double pr = c[st * k0], pi = cplx ? c[st * k0 + 1] : 0.0, dr = 0.0, di = 0.0;
+    double b = fabs(pr) + fabs(pi);
+    for (int t = 1, k = k0 + dk; t <= n; t++, k += dk) {
+        double cr = c[st * k], ci = cplx ? c[st * k + 1] : 0.0;
+        double u = dr * xr - di * xi + pr;
+        di = dr * xi + di * xr + pi;
+        dr = u;
+        u = pr * xr - pi * xi + cr;
+        pi = pr * xi + pi * xr + ci;
+        pr = u;
+        b = b * ax + fabs(cr) + fabs(ci);
     }
+    h.pr = pr; h.pi = pi; h.dr = dr; h.di = di; h.b = b;
+    return h;
 }
 
-static int poly_logderiv(void *vctx, double xr, double xi, double *g_re, double *g_im)
+/* g = p'/p of c (degree n) at x: 0 written, 1 x is a zero (exactly, or |p| within Horner's rounding error bound
+ * 2 n eps sum |c_k| |x|^k when rounding_stop: Higham, ch. 5; |re| + |im| for the moduli), 2 not finite. For
+ * |x| > 1 the reversed polynomial at y = 1/x (no overflow): g = y (n - y r'(y) / r(y)). */
+static int poly_g(int n, const double *c, int cplx, int rounding_stop, double xr, double xi, double *g_re,
+                  double *g_im)
 {
-    const poly_ctx *P = (const poly_ctx *)vctx;
-    const int n = P->deg;
-    double m2 = xr * xr + xi * xi, cr, ci;
-    /* rounding_stop: |p(x)| within Horner's rounding error bound, 2 n eps sum |c_k| |x|^k (Higham, ch. 5;
-     * |re| + |im| for the moduli): x is a zero to working precision and no step can improve it (a multiple zero
-     * would otherwise wander for max_iter) */
-    const double noise = P->rounding_stop ? 2.0 * n * 2.220446049250313e-16 : 0.0;
-    if (m2 <= 1.0) {                                    /* Horner for p and p' at x */
-        double pr, pi, dr = 0.0, di = 0.0, ax = sqrt(m2), b;
-        coef(P, n, &pr, &pi);
-        b = fabs(pr) + fabs(pi);
-        for (int k = n - 1; k >= 0; k--) {
-            double t = dr * xr - di * xi + pr;
-            di = dr * xi + di * xr + pi;
-            dr = t;
-            coef(P, k, &cr, &ci);
-            t = pr * xr - pi * xi + cr;
-            pi = pr * xi + pi * xr + ci;
-            pr = t;
-            b = b * ax + fabs(cr) + fabs(ci);
-        }
-        if ((pr == 0.0 && pi == 0.0) || pr * pr + pi * pi <= (noise * b) * (noise * b))
+    const double noise = rounding_stop ? 2.0 * n * 2.220446049250313e-16 : 0.0;
+    double m2 = xr * xr + xi * xi;
+    if (m2 <= 1.0) {
+        horner_t h = cplx ? horner(n, c, 1, 0, xr, xi, sqrt(m2)) : horner(n, c, 0, 0, xr, xi, sqrt(m2));
+        if ((h.pr == 0.0 && h.pi == 0.0) || h.pr * h.pr + h.pi * h.pi <= (noise * h.b) * (noise * h.b))
             return 1;
-        cdiv(dr, di, pr, pi, g_re, g_im);
+        cdiv(h.dr, h.di, h.pr, h.pi, g_re, g_im);
         return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
     }
-    /* |x| > 1: y = 1/x, r(y) = sum c_k y^(n-k), g = y (n - y r'(y) / r(y)) */
-    double yr = xr / m2, yi = -xi / m2;
-    double pr, pi, dr = 0.0, di = 0.0, ay = 1.0 / sqrt(m2), b;
-    coef(P, 0, &pr, &pi);
-    b = fabs(pr) + fabs(pi);
-    for (int k = 1; k <= n; k++) {
-        double t = dr * yr - di * yi + pr;
-        di = dr * yi + di * yr + pi;
-        dr = t;
-        coef(P, k, &cr, &ci);
-        t = pr * yr - pi * yi + cr;
-        pi = pr * yi + pi * yr + ci;
-        pr = t;
-        b = b * ay + fabs(cr) + fabs(ci);
-    }
-    if ((pr == 0.0 && pi == 0.0) || pr * pr + pi * pi <= (noise * b) * (noise * b))
+    double yr = xr / m2, yi = -xi / m2, qr, qi;
+    horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, 1.0 / sqrt(m2)) : horner(n, c, 0, 1, yr, yi, 1.0 / sqrt(m2));
+    if ((h.pr == 0.0 && h.pi == 0.0) || h.pr * h.pr + h.pi * h.pi <= (noise * h.b) * (noise * h.b))
         return 1;
-    double qr, qi;
-    cdiv(dr, di, pr, pi, &qr, &qi);                     /* r'/r */
-    double tr = yr * qr - yi * qi, ti = yr * qi + yi * qr;   /* y r'/r */
-    tr = n - tr;
-    ti = -ti;
+    cdiv(h.dr, h.di, h.pr, h.pi, &qr, &qi);             /* r'/r */
+    double tr = n - (yr * qr - yi * qi), ti = -(yr * qi + yi * qr);
     *g_re = yr * tr - yi * ti;
     *g_im = yr * ti + yi * tr;
     return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
+}
+
+/* mg_roots_aberth over a polynomial, its log-derivative inline (no callback; one reciprocal per pair term);
+ * mask NULL as there: every root evaluated each sweep, done once one sweep converges them all */
+static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, double *roots, int max_iter, double tol,
+                       int *mask, mg_roots_report *rep)
+{
+    mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
+    int done = 0;
+    if (mask)
+        for (int i = 0; i < n; i++)
+            mask[i] = 0;
+    for (int it = 0; it < max_iter && done < n; it++) {
+        double worst = 0.0;
+        int newly = 0;
+        r.iterations++;
+        for (int i = 0; i < n; i++) {
+            if (mask && mask[i])
+                continue;
+            double xr = roots[2 * i], xi = roots[2 * i + 1], gr, gi;
+            int s = poly_g(n, c, cplx, rounding_stop, xr, xi, &gr, &gi);
+            r.evaluations++;
+            if (s == 1) {
+                if (mask)
+                    mask[i] = 1;
+                newly++;
+                continue;
+            }
+            if (s != 0) {
+                r.failures++;
+                worst = INFINITY;
+                continue;
+            }
+            double sr = 0.0, si = 0.0;                  /* sum_j 1 / (x_i - x_j) */
+            for (int j = 0; j < n; j++) {
+                double dr = xr - roots[2 * j], di = xi - roots[2 * j + 1], d2 = dr * dr + di * di;
+                if (j != i && d2 > 0.0 && isfinite(d2)) {   /* coincident or overflowing: no term */
+                    double inv = 1.0 / d2;
+                    sr += dr * inv;
+                    si -= di * inv;
+                }
+            }
+            double stepr, stepi;
+            cdiv(1.0, 0.0, gr - sr, gi - si, &stepr, &stepi);
+            double st = sqrt(stepr * stepr + stepi * stepi);
+            if (!isfinite(st)) {
+                worst = INFINITY;
+                continue;
+            }
+            roots[2 * i] = xr - stepr;
+            roots[2 * i + 1] = xi - stepi;
+            double rel = st / (1.0 + sqrt(xr * xr + xi * xi));
+            if (rel <= tol) {
+                if (mask)
+                    mask[i] = 1;
+                newly++;
+            } else if (rel > worst) {
+                worst = rel;
+            }
+        }
+        r.max_step = worst;
+        done = mask ? done + newly : newly;
+    }
+    r.converged = done;
+    if (done == n)
+        r.max_step = 0.0;
+    r.status = done == n ? MG_OK : MG_E_NOT_CONVERGED;
+    *rep = r;
+    return r.status;
 }
 
 static double coef_abs(const double *c, int cplx, int k)
@@ -290,13 +338,8 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, dou
         placed += m;
         k = best;
     }
-    poly_ctx P;
-    P.deg = n;
-    P.cplx = cplx;
-    P.rounding_stop = rounding_stop;
-    P.c = cplx ? c + 2 * lo : c + lo;
-    int st = mg_roots_aberth(n, poly_logderiv, &P, z, max_iter, tol, converged_mask ? converged_mask + lo : 0,
-                             &r);
+    int st = poly_aberth(n, cplx ? c + 2 * lo : c + lo, cplx, rounding_stop, z, max_iter, tol,
+                         converged_mask ? converged_mask + lo : 0, &r);
     if (st == MG_E_ARGUMENT || st == MG_E_INPUT) {
         if (rep)
             *rep = r;

@@ -130,40 +130,89 @@ static void build_n(const work_t *W, double c, double s, double *N)
         }
 }
 
-/* det of the real 12 x 12 N (partial pivoting; N is overwritten); *ratio: smallest pivot / largest */
-static double det_real(double *N, double *ratio)
+/* N = [A 0; 0 A] with A = [X Y] (6 x 9, the second copy shifted by 3 columns). Partial pivoting on X's 3 columns
+ * (rows 6-11 are zero there), applied to both copies (det unchanged: the same unit-lower and permutation twice),
+ * leaves U = [U1 W] (3 x 9, U1 upper triangular) and the 9 x 9 rest on columns 3-11
+ *     M9 = [Z 0; U1 W; 0 Z]   (Z: 3 x 6, the eliminated rows of A),
+ * so det N = det U1 det M9 and N v = 0 iff M9 v[3..] = 0, v[0..2] = -U1^-1 W v[3..]: 9 x 9 work, not 12 x 12.
+ * Returns the smallest |U1 pivot| over the largest |A| entry (0: X rank deficient). */
+static double reduce_n(const work_t *W, double c, double s, double *U, double *M9, double *amax)
 {
-    double det = 1.0, pmin = HUGE_VAL, pmax = 0.0;
-    int r, c, k;
-    for (k = 0; k < 12; k++) {
+    double A[54], big = 0.0, pmin = HUGE_VAL;
+    int r, k, j;
+    for (k = 0; k < 54; k++) {
+        A[k] = W->S[0][k] + c * W->S[1][k] + s * W->S[2][k];
+        if (fabs(A[k]) > big) big = fabs(A[k]);
+    }
+    *amax = big;
+    for (k = 0; k < 3; k++) {
         int p = k;
-        double best = fabs(N[12 * k + k]), inv;
-        for (r = k + 1; r < 12; r++)
-            if (fabs(N[12 * r + k]) > best) { best = fabs(N[12 * r + k]); p = r; }
+        double best = fabs(A[9 * k + k]), inv;
+        for (r = k + 1; r < 6; r++)
+            if (fabs(A[9 * r + k]) > best) { best = fabs(A[9 * r + k]); p = r; }
+        if (best < pmin) pmin = best;
+        if (!(best > 0.0)) return 0.0;
+        if (p != k)
+            for (j = k; j < 9; j++) { double t = A[9 * k + j]; A[9 * k + j] = A[9 * p + j]; A[9 * p + j] = t; }
+        inv = 1.0 / A[9 * k + k];
+        for (r = k + 1; r < 6; r++) {
+            double f = A[9 * r + k] * inv;
+            A[9 * r + k] = 0.0;
+            if (f != 0.0)
+                for (j = k + 1; j < 9; j++) A[9 * r + j] -= f * A[9 * k + j];
+        }
+    }
+    memcpy(U, A, 27 * sizeof(double));
+    memset(M9, 0, 81 * sizeof(double));
+    for (r = 0; r < 3; r++)
+        for (j = 0; j < 6; j++) {
+            M9[9 * r + j] = A[9 * (3 + r) + 3 + j];
+            M9[9 * (6 + r) + 3 + j] = A[9 * (3 + r) + 3 + j];
+        }
+    for (r = 0; r < 3; r++)
+        for (j = 0; j < 9; j++) M9[9 * (3 + r) + j] = A[9 * r + j];
+    return big > 0.0 ? pmin / big : 0.0;
+}
+
+/* det N(theta) by reduce_n and partial pivoting on M9; *ratio: smallest pivot / largest */
+static double det_n(const work_t *W, double c, double s, double *ratio)
+{
+    double U[27], M[81], amax, det, pmin = HUGE_VAL, pmax = 0.0;
+    int r, j, k;
+    if (!(reduce_n(W, c, s, U, M, &amax) > 0.0)) { *ratio = 0.0; return 0.0; }
+    det = U[0] * U[10] * U[20];
+    for (k = 0; k < 3; k++) {
+        double a = fabs(U[10 * k]);
+        if (a < pmin) pmin = a;
+        if (a > pmax) pmax = a;
+    }
+    for (k = 0; k < 9; k++) {
+        int p = k;
+        double best = fabs(M[9 * k + k]), inv;
+        for (r = k + 1; r < 9; r++)
+            if (fabs(M[9 * r + k]) > best) { best = fabs(M[9 * r + k]); p = r; }
         if (best < pmin) pmin = best;
         if (best > pmax) pmax = best;
         if (!(best > 0.0)) { *ratio = 0.0; return 0.0; }
         if (p != k) {
-            for (c = k; c < 12; c++) { double t = N[12 * k + c]; N[12 * k + c] = N[12 * p + c]; N[12 * p + c] = t; }
+            for (j = k; j < 9; j++) { double t = M[9 * k + j]; M[9 * k + j] = M[9 * p + j]; M[9 * p + j] = t; }
             det = -det;
         }
-        det *= N[12 * k + k];
-        inv = 1.0 / N[12 * k + k];
-        for (r = k + 1; r < 12; r++) {
-            double f = N[12 * r + k] * inv;
+        det *= M[9 * k + k];
+        inv = 1.0 / M[9 * k + k];
+        for (r = k + 1; r < 9; r++) {
+            double f = M[9 * r + k] * inv;
             if (f == 0.0) continue;
-            for (c = k + 1; c < 12; c++) N[12 * r + c] -= f * N[12 * k + c];
+            for (j = k + 1; j < 9; j++) M[9 * r + j] -= f * M[9 * k + j];
         }
     }
     *ratio = pmax > 0.0 ? pmin / pmax : 0.0;
     return det;
 }
 
-/* Null vectors of the real 12 x 12 M by Gaussian elimination with complete pivoting. Returns 1 with the
- * monomial vector in v1, or 2 when the null space is two-dimensional (two solutions share the hidden angle: a
- * double root): then the two monomial vectors v1 + t v2 (rank-one structure x4^i x5^j: u_a u_c = u_b^2 along x4 or
- * x5, a quadratic in t) are returned in v1 and v2. */
-static int null_vectors(double *M, double *v1, double *v2, double dim2)
+/* Null space of the real 12 x 12 M by Gaussian elimination with complete pivoting (M overwritten): returns its
+ * dimension, 1 (v1) or 2 (v1, v2) when the 11th pivot is below dim2 times the first. */
+static int null_space12(double *M, double *v1, double *v2, double dim2)
 {
     int pr[12], pc[12], k, r, c, dim = 1, rank;
     double piv0 = 0.0;
@@ -195,7 +244,16 @@ static int null_vectors(double *M, double *v1, double *v2, double dim2)
             v[pc[k]] = piv != 0.0 ? -s / piv : 0.0;
         }
     }
-    if (dim == 2) {
+    return dim;
+}
+
+/* A two-dimensional null space (two solutions share the hidden angle: a double root) split into the two
+ * monomial vectors v1 + t v2 (rank-one structure x4^i x5^j: u_a u_c = u_b^2 along x4 or x5, a quadratic in t),
+ * returned in v1 and v2. */
+static void split_pair(double *v1, double *v2)
+{
+    int k;
+    {
         double bestw = -1.0, A = 0.0, B = 0.0, C = 0.0, n1 = 0.0, n2 = 0.0, disc, t1, t2, u[12];
         int i, j, d;
         for (k = 0; k < 12; k++) { n1 += v1[k] * v1[k]; n2 += v2[k] * v2[k]; }
@@ -226,6 +284,59 @@ static int null_vectors(double *M, double *v1, double *v2, double dim2)
             for (k = 0; k < 12; k++) v1[k] = v1[k] + t1 * v2[k];
         }
     }
+}
+
+/* Null vectors of N(theta): 1 (v1, the monomial vector) or 2 (two solutions share the hidden angle: a double
+ * root; split by split_pair) when the 11th complete pivot is below dim2 times the largest |N| entry. On M9
+ * (reduce_n) unless X is near rank deficient there (its partial pivots then amplify rounding): on N itself. */
+static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, double dim2)
+{
+    double U[27], M[81], amax;
+    int pc[9], k, r, j, dim = 1, rank;
+    if (!(reduce_n(W, c, s, U, M, &amax) > 1e-6)) {
+        build_n(W, c, s, W->M);
+        dim = null_space12(W->M, v1, v2, dim2);
+    } else {
+        for (k = 0; k < 9; k++) pc[k] = k;
+        for (k = 0; k < 8; k++) {       /* complete pivoting, physical swaps; pc: the column order */
+            int br = k, bc = k;
+            double best = -1.0;
+            for (r = k; r < 9; r++)
+                for (j = k; j < 9; j++)
+                    if (fabs(M[9 * r + j]) > best) { best = fabs(M[9 * r + j]); br = r; bc = j; }
+            if (br != k)
+                for (j = 0; j < 9; j++) { double t = M[9 * k + j]; M[9 * k + j] = M[9 * br + j]; M[9 * br + j] = t; }
+            if (bc != k) {
+                int t = pc[k]; pc[k] = pc[bc]; pc[bc] = t;
+                for (r = 0; r < 9; r++) { double u = M[9 * r + k]; M[9 * r + k] = M[9 * r + bc]; M[9 * r + bc] = u; }
+            }
+            if (k == 7 && best < dim2 * amax) { dim = 2; break; }
+            if (!(best > 0.0)) break;
+            for (r = k + 1; r < 9; r++) {
+                double f = M[9 * r + k] / M[9 * k + k];
+                if (f != 0.0)
+                    for (j = k; j < 9; j++) M[9 * r + j] -= f * M[9 * k + j];
+            }
+        }
+        rank = 9 - dim;
+        for (j = 0; j < dim; j++) {
+            double *v = j == 0 ? v1 : v2, w[9];
+            memset(w, 0, sizeof w);
+            w[rank + j] = 1.0;
+            for (k = rank - 1; k >= 0; k--) {
+                double t = 0.0, piv = M[9 * k + k];
+                for (r = k + 1; r < 9; r++) t += M[9 * k + r] * w[r];
+                w[k] = piv != 0.0 ? -t / piv : 0.0;
+            }
+            for (k = 0; k < 9; k++) v[3 + pc[k]] = w[k];
+            for (k = 2; k >= 0; k--) {  /* U1 v[0..2] = -W v[3..8] */
+                double t = 0.0;
+                for (r = k + 1; r < 9; r++) t += U[9 * k + r] * v[r];
+                v[k] = -t / U[10 * k];
+            }
+        }
+    }
+    if (dim == 2) split_pair(v1, v2);
     return dim;
 }
 
@@ -489,8 +600,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             cx z = tw[2 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
                zp1 = cx_make(z.re + 1.0, z.im);
             double det, ratio;
-            build_n(W, z.re, z.im, W->M);
-            det = det_real(W->M, &ratio);
+            det = det_n(W, z.re, z.im, &ratio);
             for (i = 0; i < 12 - kk; i++) f = cx_mul(f, z);
             for (i = 0; i < mm; i++) f = cx_div(f, zm1);
             for (i = 0; i < drop; i++) f = cx_div(f, zp1);
@@ -552,8 +662,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         for (k = 0; k < nroots; k++)
             if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 2e-3) cluster = 1;
         th[2] = atan2(z.im, z.re);
-        build_n(W, cos(th[2]), sin(th[2]), W->M);
-        nv = null_vectors(W->M, v, v2, cluster ? 1e-3 : 1e-7);
+        nv = null_vectors(W, cos(th[2]), sin(th[2]), v, v2, cluster ? 1e-3 : 1e-7);
         if (nv == 2) *flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
         for (vi = 0; vi < nv; vi++) {
         const double *u = vi == 0 ? v : v2;

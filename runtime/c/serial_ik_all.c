@@ -14,14 +14,13 @@
 #define MAXDEG 24
 #define MAXSAMP 28
 #define LAYOUT 15
+#define QW 36           /* row stride of [Q P 0] */
 
 typedef struct {
     double P[14 * NP];
     double Q[14 * 8];
     double layout[LAYOUT + 1];
-    double R[8 * 8];           /* Q = H [R; 0] */
-    double Hq[14 * 8];         /* Householder vectors (column j in rows j..13) */
-    double beta[8];
+    double QP[14 * QW];        /* [Q P 0] -> [R H^T P] (Q = H [R; 0]) */
     double S[3][6 * 9];        /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 */
     cx coef[MAXDEG + 1];
     double cand[MAXDEG][6];
@@ -47,6 +46,11 @@ static const signed char HALF[9][9] = {
 static double wrap(double a)
 {
     if (!isfinite(a)) return 0.0;
+    if (a <= MG_PI_ && a > -MG_PI_) return a;
+    if (fabs(a) < 3.0 * MG_PI_) {   /* exact as fmod's: a -+ 2 pi is exact there (Sterbenz) */
+        a += a > 0.0 ? -2.0 * MG_PI_ : 2.0 * MG_PI_;
+        if (a <= MG_PI_ && a > -MG_PI_) return a;
+    }
     a = fmod(a, 2.0 * MG_PI_);
     if (a > MG_PI_) a -= 2.0 * MG_PI_;
     if (a <= -MG_PI_) a += 2.0 * MG_PI_;
@@ -78,34 +82,34 @@ static void pose_parameters(const double *T, double *w)
     w[3] = ca; w[4] = sa; w[5] = cb; w[6] = sb; w[7] = cg; w[8] = sg;
 }
 
-/* Householder QR of Q (14 x 8) applied to P's 27 columns. */
+/* Householder QR of Q (14 x 8) applied to P's 27 columns, on [Q P 0] (QW columns: a multiple of the vector
+ * width, so the row sweeps vectorise). Each reflection sweeps every column: those left of j are zero in rows
+ * >= j but for rounding-level entries below R's diagonal, never read. Leaves R and H^T P in W->QP. */
 static void householder(work_t *W)
 {
     int j, i, c;
+    for (i = 0; i < 14; i++) {
+        for (c = 0; c < 8; c++) W->QP[QW * i + c] = W->Q[8 * i + c];
+        for (c = 0; c < NP; c++) W->QP[QW * i + 8 + c] = W->P[NP * i + c];
+        for (c = 8 + NP; c < QW; c++) W->QP[QW * i + c] = 0.0;
+    }
     for (j = 0; j < 8; j++) {
-        double norm = 0.0, alpha, vtv = 0.0;
-        for (i = j; i < 14; i++) norm += W->Q[8 * i + j] * W->Q[8 * i + j];
+        double norm = 0.0, alpha, vtv = 0.0, beta, v[14], sc[QW];
+        for (i = j; i < 14; i++) norm += W->QP[QW * i + j] * W->QP[QW * i + j];
         norm = sqrt(norm);
-        alpha = W->Q[8 * j + j] > 0 ? -norm : norm;
-        for (i = 0; i < 14; i++) W->Hq[8 * i + j] = i < j ? 0.0 : W->Q[8 * i + j];
-        W->Hq[8 * j + j] -= alpha;
-        for (i = j; i < 14; i++) vtv += W->Hq[8 * i + j] * W->Hq[8 * i + j];
-        W->beta[j] = vtv > 0.0 ? 2.0 / vtv : 0.0;
-        for (c = j; c < 8; c++) {
-            double s = 0.0;
-            for (i = j; i < 14; i++) s += W->Hq[8 * i + j] * W->Q[8 * i + c];
-            s *= W->beta[j];
-            for (i = j; i < 14; i++) W->Q[8 * i + c] -= s * W->Hq[8 * i + j];
-        }
-        for (c = 0; c < NP; c++) {
-            double s = 0.0;
-            for (i = j; i < 14; i++) s += W->Hq[8 * i + j] * W->P[NP * i + c];
-            s *= W->beta[j];
-            for (i = j; i < 14; i++) W->P[NP * i + c] -= s * W->Hq[8 * i + j];
+        alpha = W->QP[QW * j + j] > 0 ? -norm : norm;
+        for (i = j; i < 14; i++) v[i] = W->QP[QW * i + j];
+        v[j] -= alpha;
+        for (i = j; i < 14; i++) vtv += v[i] * v[i];
+        beta = vtv > 0.0 ? 2.0 / vtv : 0.0;
+        for (c = 0; c < QW; c++) sc[c] = 0.0;
+        for (i = j; i < 14; i++)
+            for (c = 0; c < QW; c++) sc[c] += v[i] * W->QP[QW * i + c];
+        for (i = j; i < 14; i++) {
+            double f = beta * v[i];
+            for (c = 0; c < QW; c++) W->QP[QW * i + c] -= f * sc[c];
         }
     }
-    for (i = 0; i < 8; i++)
-        for (c = 0; c < 8; c++) W->R[8 * i + c] = c < i ? 0.0 : W->Q[8 * i + c];
 }
 
 static cx cx_div(cx a, cx b)
@@ -340,8 +344,9 @@ static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, d
     return dim;
 }
 
-/* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs` */
-static double half_angle(const double *v, int di)
+/* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs`; *c, *s its cos and sin
+ * (rational in num, den: no trigonometric calls) */
+static double half_angle(const double *v, int di, double *c, double *s)
 {
     int i, j, best_i = 0;
     double best = -1.0;
@@ -352,8 +357,17 @@ static double half_angle(const double *v, int di)
         if (fabs(v[i]) + fabs(v[j]) > best) { best = fabs(v[i]) + fabs(v[j]); best_i = i; }
     }
     {
-        double den = v[best_i], num = v[best_i + di];
+        double den = v[best_i], num = v[best_i + di], h;
         if (den < 0) { den = -den; num = -num; }
+        h = den * den + num * num;
+        if (h > 0.0 && isfinite(h)) {
+            *c = (den - num) * (den + num) / h;
+            *s = 2.0 * num * den / h;
+        } else {
+            double a = 2.0 * atan2(num, den);
+            *c = cos(a);
+            *s = sin(a);
+        }
         return wrap(2.0 * atan2(num, den));
     }
 }
@@ -495,23 +509,23 @@ static void add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_r
 
 static void sort_by_seed(mg_serial_ik_all_result *res, const double *seed)
 {
+    double key[MG_SERIAL_IK_ALL_MAX];
     int a, b, i;
-    for (a = 1; a < res->count; a++)
-        for (b = a; b > 0; b--) {
-            double d0 = 0.0, d1 = 0.0;
-            for (i = 0; i < 6; i++) {
-                double s = seed ? seed[i] : 0.0, t0 = wrap(res->solutions[b - 1].q[i] - s),
-                       t1 = wrap(res->solutions[b].q[i] - s);
-                d0 += t0 * t0;
-                d1 += t1 * t1;
-            }
-            if (d1 < d0) {
-                mg_serial_ik_all_solution t = res->solutions[b];
-                res->solutions[b] = res->solutions[b - 1];
-                res->solutions[b - 1] = t;
-            } else {
-                break;
-            }
+    for (a = 0; a < res->count; a++) {
+        key[a] = 0.0;
+        for (i = 0; i < 6; i++) {
+            double t = wrap(res->solutions[a].q[i] - (seed ? seed[i] : 0.0));
+            key[a] += t * t;
+        }
+    }
+    for (a = 1; a < res->count; a++)   /* insertion sort: stable, ties keep their order */
+        for (b = a; b > 0 && key[b] < key[b - 1]; b--) {
+            mg_serial_ik_all_solution t = res->solutions[b];
+            double k = key[b];
+            res->solutions[b] = res->solutions[b - 1];
+            res->solutions[b - 1] = t;
+            key[b] = key[b - 1];
+            key[b - 1] = k;
         }
 }
 
@@ -529,18 +543,18 @@ static void scale_rows(work_t *W)
     }
 }
 
-/* Relative uncertainty radius of a computed root z of R (coefficients c[0..deg]), to first order: the rounding-level
+/* Relative uncertainty radius of a computed root z of R (coefficients c[0..deg], moduli cabs), to first order: the rounding-level
  * backward error eps * sum |c_k| |z|^k over |z R'(z)|, with safety factors. A cluster of roots (a near-multiple
  * root) has a small R' and a large radius: its members may be real although computed off the unit circle. */
-static double root_radius(const cx *c, int deg, cx z)
+static double root_radius(const cx *c, const double *cabs, int deg, cx z)
 {
     cx p = c[deg], d = cx_make(0.0, 0.0);
-    double az = cx_abs(z), bound = cx_abs(c[deg]), der;
+    double az = cx_abs(z), bound = cabs[deg], der;
     int k;
     for (k = deg - 1; k >= 0; k--) {
         d = cx_add(cx_mul(d, z), p);
         p = cx_add(cx_mul(p, z), c[k]);
-        bound = bound * az + cx_abs(c[k]);
+        bound = bound * az + cabs[k];
     }
     der = cx_abs(d) * (az > 0.0 ? az : 1.0);
     if (!(der > 0.0)) return HUGE_VAL;
@@ -579,7 +593,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         int t, k;
         for (t = 0; t < 3; t++)
             for (k = 0; k < 9; k++) {
-                double p = W->P[NP * (8 + r) + 9 * t + k];
+                double p = W->QP[QW * (8 + r) + 8 + 9 * t + k];
                 if (p == 0.0) continue;
                 for (c = 0; c < 9; c++)
                     if (HALF[k][c]) W->S[t][9 * r + c] += p * HALF[k][c];
@@ -593,9 +607,13 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     n = D + 1 + (drop > 0 ? (D + 1) % 2 : 0);   /* even when dividing by z + 1: no sample at z = -1 */
     {
         cx d[MAXSAMP], tw[2 * MAXSAMP];
-        double big = 0.0, hada = 0.0;
+        double big = 0.0, hada = 0.0, cabs[MAXDEG + 1];
         int j, lo, hi;
-        for (j = 0; j < 2 * n; j++) tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
+        for (j = 0; 2 * j <= n; j++) {  /* e^(i pi j / n): a quarter by sincos, the rest by symmetry */
+            tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
+            tw[n - j] = cx_make(-tw[j].re, tw[j].im);
+        }
+        for (j = 0; j < n; j++) tw[n + j] = cx_make(-tw[j].re, -tw[j].im);
         for (j = 0; j < n; j++) {
             cx z = tw[2 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
                zp1 = cx_make(z.re + 1.0, z.im);
@@ -615,7 +633,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                 acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
             }
             W->coef[j] = cx_scale(acc, 1.0 / n);
-            if (cx_abs(W->coef[j]) > big) big = cx_abs(W->coef[j]);
+            cabs[j] = cx_abs(W->coef[j]);
+            if (cabs[j] > big) big = cabs[j];
         }
         /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
          * largest stays at rounding level on every sample */
@@ -624,8 +643,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         } else {
             lo = 0;
             hi = D;
-            while (hi > 0 && cx_abs(W->coef[hi]) <= 1e-14 * big) hi--;
-            while (lo < hi && cx_abs(W->coef[lo]) <= 1e-14 * big) lo++;
+            while (hi > 0 && cabs[hi] <= 1e-14 * big) hi--;
+            while (lo < hi && cabs[lo] <= 1e-14 * big) lo++;
             if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
                 mg_roots_report rep;
                 double *zr = (double *)W->roots;
@@ -637,7 +656,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                     double off = fabs(cx_abs(W->roots[i]) - 1.0), rad, near = 2.0 * off + 2e-3;
                     int k, close = 0;
                     if (!cx_finite(W->roots[i]) || off > 0.5) continue;
-                    rad = root_radius(W->coef + lo, hi - lo, W->roots[i]);
+                    rad = root_radius(W->coef + lo, cabs + lo, hi - lo, W->roots[i]);
                     if ((off > 2e-3 && off <= rad) || (off <= 2e-3 && rad > 1e-4)) *hard = 1;
                     /* three or more roots in a small disc across the circle: a near-multiple root of order >= 3,
                      * beyond the first-order radius (off the circle by ~ the cluster's size; a lone complex
@@ -662,29 +681,28 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         for (k = 0; k < nroots; k++)
             if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 2e-3) cluster = 1;
         th[2] = atan2(z.im, z.re);
-        nv = null_vectors(W, cos(th[2]), sin(th[2]), v, v2, cluster ? 1e-3 : 1e-7);
+        c3 = cos(th[2]);
+        s3 = sin(th[2]);
+        nv = null_vectors(W, c3, s3, v, v2, cluster ? 1e-3 : 1e-7);
         if (nv == 2) *flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
         for (vi = 0; vi < nv; vi++) {
         const double *u = vi == 0 ? v : v2;
         int singular = 0;
-        th[3] = half_angle(u, 3);
-        th[4] = half_angle(u, 1);
-        {
-            double s4 = sin(th[3]), c4 = cos(th[3]), s5 = sin(th[4]), c5 = cos(th[4]);
-            X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
-            X1[4] = s4; X1[5] = c4; X1[6] = s5; X1[7] = c5; X1[8] = 1.0;
-        }
-        c3 = cos(th[2]); s3 = sin(th[2]);
+        double s4, c4, s5, c5;
+        th[3] = half_angle(u, 3, &c4, &s4);
+        th[4] = half_angle(u, 1, &c5, &s5);
+        X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
+        X1[4] = s4; X1[5] = c4; X1[6] = s5; X1[7] = c5; X1[8] = 1.0;
         for (r = 0; r < 8; r++) {
             double s = 0.0;
             for (k = 0; k < 9; k++)
-                s += (W->P[NP * r + k] + c3 * W->P[NP * r + 9 + k] + s3 * W->P[NP * r + 18 + k]) * X1[k];
+                s += (W->QP[QW * r + 8 + k] + c3 * W->QP[QW * r + 17 + k] + s3 * W->QP[QW * r + 26 + k]) * X1[k];
             y[r] = s;
         }
         for (r = 7; r >= 0; r--) {    /* R X2 = y */
             double s = y[r];
-            for (t = r + 1; t < 8; t++) s -= W->R[8 * r + t] * X2[t];
-            X2[r] = W->R[8 * r + r] != 0.0 ? s / W->R[8 * r + r] : 0.0;
+            for (t = r + 1; t < 8; t++) s -= W->QP[QW * r + t] * X2[t];
+            X2[r] = W->QP[QW * r + r] != 0.0 ? s / W->QP[QW * r + r] : 0.0;
         }
         th[0] = atan2(X2[4], X2[5]);
         th[1] = atan2(X2[6], X2[7]);

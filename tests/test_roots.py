@@ -118,3 +118,22 @@ def test_callback_interface_and_no_mask():
     st = lib.mg_roots_aberth(4, _logderiv_sin_like, ffi.NULL, _d(r), 50, 1e-14, ffi.NULL, rep)
     assert st == lib.MG_OK and rep.converged == 4 and rep.failures == 0 and rep.evaluations >= 4
     assert _match(np.array([1j, -1j, 2, -0.5]), r) < 1e-14
+
+
+def test_rounding_from_given_starts():
+    """mg_roots_poly_complex_rounding_from: Aberth from the caller's starts (here random, distinct) finds the same
+    roots as numpy; zero end coefficients and non-finite starts are refused."""
+    rng = np.random.default_rng(8)
+    for deg in (4, 16, 24):
+        c = np.ascontiguousarray(rng.normal(size=deg + 1) + 1j * rng.normal(size=deg + 1))
+        r = np.ascontiguousarray(rng.normal(size=deg) + 1j * rng.normal(size=deg))
+        rep = ffi.new("mg_roots_report *")
+        st = lib.mg_roots_poly_complex_rounding_from(deg, _d(c), _d(r), 100, 1e-14, ffi.NULL, rep)
+        assert st == lib.MG_OK and _match(np.roots(c[::-1]), r) < 1e-11 and _match(r, np.roots(c[::-1])) < 1e-11
+    rep = ffi.new("mg_roots_report *")
+    r = np.ones(3, complex) * [1, 2, 3]
+    assert lib.mg_roots_poly_complex_rounding_from(3, _d(np.array([0, 1, 1, 1], complex)), _d(r), 50, 1e-14,
+                                                   ffi.NULL, rep) == lib.MG_E_ARGUMENT
+    r[1] = np.nan
+    assert lib.mg_roots_poly_complex_rounding_from(3, _d(np.array([1, 1, 1, 1], complex)), _d(r), 50, 1e-14,
+                                                   ffi.NULL, rep) == lib.MG_E_INPUT

@@ -261,8 +261,9 @@ static double coef_abs(const double *c, int cplx, int k)
     return cplx ? hypot(c[2 * k], c[2 * k + 1]) : fabs(c[k]);
 }
 
-static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, double *roots, int max_iter,
-                      double tol, int *converged_mask, mg_roots_report *rep)
+/* starts: 1 when roots[] holds the caller's start points (c_0 and c_deg then nonzero) */
+static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int starts, double *roots,
+                      int max_iter, double tol, int *converged_mask, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     if (deg < 1 || deg > MG_ROOTS_MAX_N || !c || !roots || max_iter < 1 || max_iter > MG_ROOTS_MAX_ITER ||
@@ -279,6 +280,20 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, dou
             return MG_E_INPUT;
         }
     int hi = deg, lo = 0;
+    if (starts) {
+        if (coef_abs(c, cplx, 0) == 0.0 || coef_abs(c, cplx, deg) == 0.0) {
+            if (rep)
+                *rep = r;
+            return MG_E_ARGUMENT;
+        }
+        for (int k = 0; k < 2 * deg; k++)
+            if (!isfinite(roots[k])) {
+                r.status = MG_E_INPUT;
+                if (rep)
+                    *rep = r;
+                return MG_E_INPUT;
+            }
+    }
     while (hi >= 0 && coef_abs(c, cplx, hi) == 0.0)
         hi--;
     if (hi < 0) {
@@ -313,7 +328,7 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, dou
      * storage); an edge from k to k' of slope s puts k' - k starts on the circle of radius exp(-s) */
     double *z = roots + 2 * lo;
     int k = lo, placed = 0;
-    while (k < hi) {
+    while (!starts && k < hi) {
         int best = hi;
         double bs = -INFINITY, lk = log(coef_abs(c, cplx, k));
         for (int j = k + 1; j <= hi; j++) {
@@ -356,17 +371,23 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, dou
 int mg_roots_poly(int deg, const double *c, double *roots, int max_iter, double tol, int *converged_mask,
                   mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 0, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter, double tol,
                           int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int max_iter, double tol,
                                    int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 1, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 1, 0, roots, max_iter, tol, converged_mask, rep);
+}
+
+int mg_roots_poly_complex_rounding_from(int deg, const double *c, double *roots, int max_iter, double tol,
+                                        int *converged_mask, mg_roots_report *rep)
+{
+    return poly_solve(deg, c, 1, 1, 1, roots, max_iter, tol, converged_mask, rep);
 }

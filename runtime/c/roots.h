@@ -74,6 +74,11 @@ int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter,
  * within a few sweeps instead of running to max_iter. */
 int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int max_iter, double tol,
                                    int *converged_mask, mg_roots_report *rep);
+/* As mg_roots_poly_complex_rounding from the caller's start points: roots[2 deg] in, distinct and finite (e.g.
+ * placed from the polynomial's values on a circle the roots cluster about: fewer sweeps than Bini's starts),
+ * out the roots. c_0 and c_deg must be nonzero (else MG_E_ARGUMENT); a non-finite start: MG_E_INPUT. */
+int mg_roots_poly_complex_rounding_from(int deg, const double *c, double *roots, int max_iter, double tol,
+                                        int *converged_mask, mg_roots_report *rep);
 /* cdef-end */
 
 #endif

@@ -564,6 +564,49 @@ static double root_radius(const cx *c, const double *cabs, int deg, cx z)
     return 2048.0 * 2.220446049250313e-16 * bound / der;
 }
 
+/* Ehrlich-Aberth starts for the nd roots from R's samples d[j] = R(z_j), z_j = e^(i pi (2j + 1) / n) (D: R's
+ * degree): R is self-inversive, so u_j = z_j^(-D/2) R(z_j) are real multiples of one phase, h_j. A sign change of h
+ * between neighbours puts a start on the unit circle there (a real root), a local minimum of |h| without one a
+ * pair at radii 1.1 and 1 / 1.1 (a complex pair near the circle); the rest alternate between radii 1.6 and 1 / 1.6.
+ * All distinct. About a fifth fewer Aberth steps than Bini's starts on the Toz arm. */
+static void circle_starts(const cx *d, int n, int D, int nd, cx *z)
+{
+    double h[MAXSAMP], big = -1.0, step = 2.0 * MG_PI_ / n;
+    cx u[MAXSAMP], e = cx_make(cos(-MG_PI_ * D / (2.0 * n)), sin(-MG_PI_ * D / (2.0 * n))), b, ref;
+    int j, m = 0, rest, t;
+    b = cx_mul(e, e);
+    ref = cx_make(1.0, 0.0);
+    for (j = 0; j < n; j++) {
+        double a;
+        u[j] = cx_mul(d[j], e);
+        e = cx_mul(e, b);
+        a = cx_abs(u[j]);
+        if (a > big) { big = a; ref = u[j]; }
+    }
+    for (j = 0; j < n; j++) h[j] = u[j].re * ref.re + u[j].im * ref.im;
+    for (j = 0; j < n && m < nd; j++) {
+        double a = h[j], c = h[(j + 1) % n];
+        if (a == 0.0 || (a < 0.0) != (c < 0.0)) {
+            double ang = MG_PI_ * (2 * j + 1) / n + (a == 0.0 ? 0.0 : a / (a - c) * step);
+            if (a != 0.0 && c == 0.0) continue;      /* counted at the next sample */
+            z[m++] = cx_make(cos(ang), sin(ang));
+        }
+    }
+    for (j = 0; j < n && m + 2 <= nd; j++) {
+        double a = h[(j + n - 1) % n], c = h[j], f = h[(j + 1) % n];
+        if (fabs(c) < fabs(a) && fabs(c) < fabs(f) && (a < 0.0) == (c < 0.0) && (c < 0.0) == (f < 0.0) && c != 0.0) {
+            double ang = MG_PI_ * (2 * j + 1) / n, co = cos(ang), si = sin(ang);
+            z[m++] = cx_make(1.1 * co, 1.1 * si);
+            z[m++] = cx_make(co / 1.1, si / 1.1);
+        }
+    }
+    rest = nd - m;
+    for (t = 0; t < rest; t++) {
+        double ang = 2.0 * MG_PI_ * t / rest + 0.4, r = t % 2 ? 1.6 : 1.0 / 1.6;
+        z[m++] = cx_make(r * cos(ang), r * sin(ang));
+    }
+}
+
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
  * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
  * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
@@ -645,10 +688,15 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             hi = D;
             while (hi > 0 && cabs[hi] <= 1e-14 * big) hi--;
             while (lo < hi && cabs[lo] <= 1e-14 * big) lo++;
-            if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
+            if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h) */
                 mg_roots_report rep;
                 double *zr = (double *)W->roots;
-                int st = mg_roots_poly_complex_rounding(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
+                int st;
+                circle_starts(d, n, D, hi - lo, W->roots);
+                st = mg_roots_poly_complex_rounding_from(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
+                                                         mask, &rep);
+                if (st != MG_OK)   /* not converged from these starts (a stall): Bini's */
+                    st = mg_roots_poly_complex_rounding(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
                                                         mask, &rep);
                 if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
                 else *flags |= MG_IK_ALL_DROPPED;

@@ -132,8 +132,9 @@ def test_toz_complete_10000_poses():
         d = np.max(np.abs(wrapped(r.q[:, None, :] - r.q[None, :, :])), axis=2) + np.eye(r.count)
         assert d.min() > 1e-7
     assert worst <= FK_TOL
-    # the fallback splits are the exception, not the rule (measured: ~5 % of poses)
-    assert np.mean([r.fallback > 0 for r in results]) < 0.15
+    # the fallback splits are the exception, not the rule (measured: 2.6 % of poses; 12 % before the hardness test
+    # went by inclusion discs)
+    assert np.mean([r.fallback > 0 for r in results]) < 0.05
 
 
 def multistart(m, lm, T, starts, rng):

@@ -464,8 +464,33 @@ static int rigid(const double *T)
     return 1;
 }
 
-static void add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_result *res, const double *q,
-                         double pe, double oe)
+/* q wrapped to (-pi, pi] (w), stored as the representative q + 2 pi k within the limits nearest 0 where one is */
+static void store_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_solution *o, const double *w,
+                           double pe, double oe)
+{
+    int i, ok = 1;
+    for (i = 0; i < 6; i++) {
+        double v = w[i];
+        if (robot->lower && robot->upper) {
+            int k, in = 0;
+            double best = v;
+            for (k = -2; k <= 2; k++) {
+                double c = v + 2.0 * MG_PI_ * k;
+                if (c >= robot->lower[i] && c <= robot->upper[i] && (!in || fabs(c) < fabs(best))) { best = c; in = 1; }
+            }
+            if (!in) ok = 0;
+            v = best;
+        }
+        o->q[i] = v;
+    }
+    o->position_error = pe;
+    o->orientation_error = oe;
+    o->within_limits = ok;
+}
+
+/* adds q unless it is already there (then keeps the smaller residual); returns its index, -1 when full */
+static int add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_result *res, const double *q,
+                        double pe, double oe)
 {
     int i, s;
     double w[6];
@@ -474,37 +499,14 @@ static void add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_r
         double d = 0.0;
         for (i = 0; i < 6; i++) { double t = fabs(wrap(w[i] - res->solutions[s].q[i])); if (t > d) d = t; }
         if (d < 1e-7) {        /* the same solution: keep the smaller residual */
-            if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error) {
-                memcpy(res->solutions[s].q, w, sizeof w);
-                res->solutions[s].position_error = pe;
-                res->solutions[s].orientation_error = oe;
-            }
-            return;
+            if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error)
+                store_solution(robot, &res->solutions[s], w, pe, oe);
+            return s;
         }
     }
-    if (res->count >= MG_SERIAL_IK_ALL_MAX) return;
-    {
-        mg_serial_ik_all_solution *o = &res->solutions[res->count++];
-        int ok = 1;
-        for (i = 0; i < 6; i++) {
-            double v = w[i];
-            if (robot->lower && robot->upper) {
-                int k;
-                double best = v;
-                int in = 0;
-                for (k = -2; k <= 2; k++) {
-                    double c = v + 2.0 * MG_PI_ * k;
-                    if (c >= robot->lower[i] && c <= robot->upper[i] && (!in || fabs(c) < fabs(best))) { best = c; in = 1; }
-                }
-                if (!in) ok = 0;
-                v = best;
-            }
-            o->q[i] = v;
-        }
-        o->position_error = pe;
-        o->orientation_error = oe;
-        o->within_limits = ok;
-    }
+    if (res->count >= MG_SERIAL_IK_ALL_MAX) return -1;
+    store_solution(robot, &res->solutions[res->count], w, pe, oe);
+    return res->count++;
 }
 
 static void sort_by_seed(mg_serial_ik_all_result *res, const double *seed)
@@ -541,27 +543,6 @@ static void scale_rows(work_t *W)
             for (t = 0; t < 3; t++)
                 for (k = 0; k < 9; k++) W->S[t][9 * r + k] /= big;
     }
-}
-
-/* Relative uncertainty radius of a computed root z of R (coefficients c[0..deg], moduli cabs), to first order: the rounding-level
- * backward error eps * sum |c_k| |z|^k over |z R'(z)|, with safety factors. A cluster of roots (a near-multiple
- * root) has a small R' and a large radius: its members may be real although computed off the unit circle. */
-static double root_radius(const cx *c, const double *cabs, int deg, cx z)
-{
-    cx p = c[deg], d = cx_make(0.0, 0.0);
-    double az = cx_abs(z), bound = cabs[deg], der;
-    int k;
-    for (k = deg - 1; k >= 0; k--) {
-        d = cx_add(cx_mul(d, z), p);
-        p = cx_add(cx_mul(p, z), c[k]);
-        bound = bound * az + cabs[k];
-    }
-    der = cx_abs(d) * (az > 0.0 ? az : 1.0);
-    if (!(der > 0.0)) return HUGE_VAL;
-    /* 64 eps: the coefficients' error (DFT of LU determinants); x 32: the first-order radius underestimates a
-     * k-fold cluster's (~ (r d^(k-1))^(1/k) for a cluster of diameter d); set on 10^5 random Toz poses and 400
-     * with the hidden joint near 0 or pi (tests/test_ik_all.py) */
-    return 2048.0 * 2.220446049250313e-16 * bound / der;
 }
 
 /* Ehrlich-Aberth starts for the nd roots from R's samples d[j] = R(z_j), z_j = e^(i pi (2j + 1) / n) (D: R's
@@ -607,6 +588,40 @@ static void circle_starts(const cx *d, int n, int D, int nd, cx *z)
     }
 }
 
+/* Inclusion discs of the computed roots z[0..deg) of p = c[0..deg] (moduli cabs): every root of the exact
+ * polynomial is within rho_i = deg |W_i| of some z_i, W_i = p(z_i) / (c_deg prod_{j != i} (z_i - z_j)) the
+ * Weierstrass correction, and a connected component of m discs holds exactly m roots (Carstensen). |p(z_i)| is
+ * bounded by the computed value plus Horner's error plus err sum |z_i|^k, err bounding each coefficient's error.
+ * comp[i]: the component's smallest index. A cluster (a near-multiple root) gets large discs that merge, unlike
+ * a first-order radius. */
+static void inclusion_discs(const cx *c, const double *cabs, int deg, const cx *z, double err, double *rho,
+                            int *comp)
+{
+    int i, j, k;
+    for (i = 0; i < deg; i++) {
+        cx p = c[deg];
+        double az = cx_abs(z[i]), b = cabs[deg], g = 1.0, den = cabs[deg];
+        for (k = deg - 1; k >= 0; k--) {
+            p = cx_add(cx_mul(p, z[i]), c[k]);
+            b = b * az + cabs[k];
+            g = g * az + 1.0;
+        }
+        for (j = 0; j < deg; j++)
+            if (j != i) den *= cx_abs(cx_sub(z[i], z[j]));
+        rho[i] = den > 0.0 && isfinite(den) ?
+                 deg * (cx_abs(p) + 4.0 * deg * 2.220446049250313e-16 * b + err * g) / den : HUGE_VAL;
+        if (!(rho[i] < HUGE_VAL)) rho[i] = HUGE_VAL;
+        comp[i] = i;
+    }
+    for (i = 0; i < deg; i++)
+        for (j = i + 1; j < deg; j++)
+            if (comp[i] != comp[j] && cx_abs(cx_sub(z[i], z[j])) <= rho[i] + rho[j]) {
+                int from = comp[i] > comp[j] ? comp[i] : comp[j], to = comp[i] + comp[j] - from;
+                for (k = 0; k < deg; k++)
+                    if (comp[k] == from) comp[k] = to;
+            }
+}
+
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
  * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
  * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
@@ -616,6 +631,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
 {
     double w[9];
     int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0, mask[MAXDEG];
+    int comp[MAXDEG], csize[MAXDEG], ctouch[MAXDEG], coff[MAXDEG], found[MAXDEG];
+    double rho[MAXDEG], atol[MAXDEG];
     pose_parameters(T, w);
     if (coefficients(w, W->P, W->Q, W->layout) != 0) return MG_E_EVALUATION;
     for (i = 0; i < 6; i++) {
@@ -650,7 +667,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     n = D + 1 + (drop > 0 ? (D + 1) % 2 : 0);   /* even when dividing by z + 1: no sample at z = -1 */
     {
         cx d[MAXSAMP], tw[2 * MAXSAMP];
-        double big = 0.0, hada = 0.0, cabs[MAXDEG + 1];
+        double big = 0.0, hada = 0.0, cabs[MAXDEG + 1], ratios[MAXSAMP];
         int j, lo, hi;
         for (j = 0; 2 * j <= n; j++) {  /* e^(i pi j / n): a quarter by sincos, the rest by symmetry */
             tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
@@ -666,6 +683,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             for (i = 0; i < mm; i++) f = cx_div(f, zm1);
             for (i = 0; i < drop; i++) f = cx_div(f, zp1);
             d[j] = cx_scale(f, det);
+            ratios[j] = ratio;
             if (ratio > hada) hada = ratio;
         }
         for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (2k + 1) mod 2n]^* */
@@ -700,19 +718,31 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                                                         mask, &rep);
                 if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
                 else *flags |= MG_IK_ALL_DROPPED;
-                for (i = 0; i < nroots; i++) {   /* is a root off the circle possibly real? */
-                    double off = fabs(cx_abs(W->roots[i]) - 1.0), rad, near = 2.0 * off + 2e-3;
-                    int k, close = 0;
-                    if (!cx_finite(W->roots[i]) || off > 0.5) continue;
-                    rad = root_radius(W->coef + lo, cabs + lo, hi - lo, W->roots[i]);
-                    if ((off > 2e-3 && off <= rad) || (off <= 2e-3 && rad > 1e-4)) *hard = 1;
-                    /* three or more roots in a small disc across the circle: a near-multiple root of order >= 3,
-                     * beyond the first-order radius (off the circle by ~ the cluster's size; a lone complex
-                     * pair is z, 1/conj(z), two roots) */
-                    if (off < 0.05)
-                        for (k = 0; k < nroots; k++)
-                            if (k != i && cx_abs(cx_sub(W->roots[k], W->roots[i])) < near) close++;
-                    if (close >= 2) *hard = 1;
+                if (nroots > 0) {   /* which roots may be real: the inclusion discs' components */
+                    /* the coefficients' error: each sample's, |det| times rounding over the LU's pivot ratio (the
+                     * determinant's relative condition), through the DFT, plus the coefficients dropped as zero */
+                    double err = 0.0;
+                    for (j = 0; j < n; j++) err += cx_abs(d[j]) / (ratios[j] > 1e-300 ? ratios[j] : 1e-300);
+                    err *= 64.0 * 2.220446049250313e-16 / n;
+                    for (j = 0; j <= D; j++)
+                        if ((j < lo || j > hi) && cabs[j] > err) err = cabs[j];
+                    inclusion_discs(W->coef + lo, cabs + lo, nroots, W->roots, err, rho, comp);
+                    for (i = 0; i < nroots; i++) { csize[i] = 0; ctouch[i] = 0; coff[i] = 0; }
+                    for (i = 0; i < nroots; i++) {
+                        double off = fabs(cx_abs(W->roots[i]) - 1.0);
+                        if (!cx_finite(W->roots[i]) || !(rho[i] < HUGE_VAL)) { *hard = 1; continue; }
+                        csize[comp[i]]++;
+                        if (off <= rho[i]) ctouch[comp[i]] = 1;
+                        if (off > 2e-3) coff[comp[i]] = 1;
+                    }
+                    for (i = 0; i < nroots; i++) {
+                        /* a component across the circle holding a root not tried (off it by more than 2e-3), or
+                         * three or more roots (a near-multiple root: the back-substitution cannot separate them) */
+                        int c = comp[i], k;
+                        if (ctouch[c] && (csize[c] >= 3 || coff[c])) *hard = 1;
+                        for (atol[i] = 1e-8, k = 0; k < nroots; k++)
+                            if (comp[k] == c) atol[i] += 2.0 * rho[k];
+                    }
                 }
             }
         }
@@ -721,6 +751,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         cx z = W->roots[i];
         double v[12], v2[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
         int k, t, nv, vi, cluster;
+        found[i] = 0;
         if (!cx_finite(z) || fabs(cx_abs(z) - 1.0) > 2e-3) continue;
         result->real_roots++;
         /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
@@ -760,14 +791,27 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         q[jn[5]] = atan2(cs[1], cs[0]);
         for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
         if (polish(robot, T, q, tol, &pe, &oe, &singular)) {
+            int at;
             if (singular) *flags |= MG_IK_ALL_SINGULAR;
-            add_solution(robot, result, q, pe, oe);
-        } else if (fabs(cx_abs(z) - 1.0) < 1e-6) {    /* a root on the unit circle that did not polish */
-            *flags |= MG_IK_ALL_DROPPED;
+            at = add_solution(robot, result, q, pe, oe);
+            /* a solution of this component's roots: its hidden angle within their discs */
+            if (at >= 0 && fabs(wrap(sg[2] * q[jn[2]] - th[2])) <= atol[i]) found[i] |= 1 << at;
         }
         }
     }
-    if (*flags & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED)) *hard = 1;
+    /* a component across the circle with m roots, all tried, holds real roots (by the symmetry z -> 1/conj(z) a
+     * lone root in it is real; a pair: two real solutions sharing nearly the angle, or a complex pair): fine when
+     * m distinct solutions came from it, else some may be lost (a root that did not polish: dropped) */
+    for (i = 0; i < nroots; i++) {
+        int c = comp[i], k, all = 0, bits = 0;
+        if (!cx_finite(W->roots[i]) || !ctouch[c] || coff[c] || csize[c] > 2 || c != i) continue;
+        for (k = 0; k < nroots; k++)
+            if (comp[k] == c) all |= found[k];
+        for (; all; all &= all - 1) bits++;
+        if (bits < csize[c]) *flags |= MG_IK_ALL_DROPPED;
+    }
+    if (*flags & MG_IK_ALL_DROPPED) *hard = 1;
+    if (!*hard) *flags &= ~MG_IK_ALL_REPEATED;   /* every pair resolved: not a hard pose */
     return MG_OK;
 }
 

@@ -11,9 +11,10 @@
  * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth (roots.h); per real root the null vector
  * of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one structure) -> the
  * two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the full FK (generated
- * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. A pose hard on the split (a root
- * that may be real by its rounding-level radius, three or more roots in a small disc across the unit circle, a
- * repeated or dropped root) is solved again on the fallback splits (`<model>_ik6r_coefficients_alt<i>`: other
+ * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. Which roots may be real: the
+ * components of their Weierstrass inclusion discs (radii from the samples' rounding over each LU's pivot ratio).
+ * A pose hard on the split (a component across the unit circle with a root not tried or three or more roots, or
+ * one whose m roots did not give m distinct solutions) is solved again on the fallback splits (`<model>_ik6r_coefficients_alt<i>`: other
  * hidden joints) in turn until one is not hard, the solutions merged; still hard: flagged MG_IK_ALL_REPEATED.
  *
  * Embeddable C99: the caller owns the workspace (MG_SERIAL_IK_ALL_WORK_DOUBLES doubles), no malloc, no mutable
@@ -33,14 +34,15 @@ enum {
 
 /* result->flags: hard poses reported plainly (several may be set) */
 enum {
-    MG_IK_ALL_REPEATED = 1,     /* a multiple root: M is (nearly) singular of corank >= 2 at a real root, two or
-                                 * more solutions share the hidden angle; both of a pair are recovered, a higher
-                                 * multiplicity may lose some */
+    MG_IK_ALL_REPEATED = 1,     /* a multiple root left unresolved: M is (nearly) singular of corank >= 2 at a
+                                 * real root, or a root cluster across the unit circle; some solutions sharing
+                                 * the hidden angle may be lost (a resolved pair is not flagged) */
     MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration (Jacobian rank < 6) */
     MG_IK_ALL_DEGENERATE = 8,   /* det M vanishes for every x at this pose: a continuum of solutions; the
                                  * solutions returned are a sample (Newton from the seed and from the roots
                                  * of a perturbed problem), not the set */
-    MG_IK_ALL_DROPPED = 16      /* a (near-)real root did not polish to a solution (reported, not returned) */
+    MG_IK_ALL_DROPPED = 16      /* a root that may be real did not polish to a distinct solution (reported, not
+                                 * returned) */
 };
 
 /* Generated kernels (see generated/<model>/<model>.h) */

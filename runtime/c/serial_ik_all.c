@@ -14,14 +14,13 @@
 #define MAXDEG 24
 #define MAXSAMP 28
 #define LAYOUT 15
+#define QW 36           /* row stride of [Q P 0] */
 
 typedef struct {
     double P[14 * NP];
     double Q[14 * 8];
     double layout[LAYOUT + 1];
-    double R[8 * 8];           /* Q = H [R; 0] */
-    double Hq[14 * 8];         /* Householder vectors (column j in rows j..13) */
-    double beta[8];
+    double QP[14 * QW];        /* [Q P 0] -> [R H^T P] (Q = H [R; 0]) */
     double S[3][6 * 9];        /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 */
     cx coef[MAXDEG + 1];
     double cand[MAXDEG][6];
@@ -47,6 +46,11 @@ static const signed char HALF[9][9] = {
 static double wrap(double a)
 {
     if (!isfinite(a)) return 0.0;
+    if (a <= MG_PI_ && a > -MG_PI_) return a;
+    if (fabs(a) < 3.0 * MG_PI_) {   /* exact as fmod's: a -+ 2 pi is exact there (Sterbenz) */
+        a += a > 0.0 ? -2.0 * MG_PI_ : 2.0 * MG_PI_;
+        if (a <= MG_PI_ && a > -MG_PI_) return a;
+    }
     a = fmod(a, 2.0 * MG_PI_);
     if (a > MG_PI_) a -= 2.0 * MG_PI_;
     if (a <= -MG_PI_) a += 2.0 * MG_PI_;
@@ -78,34 +82,34 @@ static void pose_parameters(const double *T, double *w)
     w[3] = ca; w[4] = sa; w[5] = cb; w[6] = sb; w[7] = cg; w[8] = sg;
 }
 
-/* Householder QR of Q (14 x 8) applied to P's 27 columns. */
+/* Householder QR of Q (14 x 8) applied to P's 27 columns, on [Q P 0] (QW columns: a multiple of the vector
+ * width, so the row sweeps vectorise). Each reflection sweeps every column: those left of j are zero in rows
+ * >= j but for rounding-level entries below R's diagonal, never read. Leaves R and H^T P in W->QP. */
 static void householder(work_t *W)
 {
     int j, i, c;
+    for (i = 0; i < 14; i++) {
+        for (c = 0; c < 8; c++) W->QP[QW * i + c] = W->Q[8 * i + c];
+        for (c = 0; c < NP; c++) W->QP[QW * i + 8 + c] = W->P[NP * i + c];
+        for (c = 8 + NP; c < QW; c++) W->QP[QW * i + c] = 0.0;
+    }
     for (j = 0; j < 8; j++) {
-        double norm = 0.0, alpha, vtv = 0.0;
-        for (i = j; i < 14; i++) norm += W->Q[8 * i + j] * W->Q[8 * i + j];
+        double norm = 0.0, alpha, vtv = 0.0, beta, v[14], sc[QW];
+        for (i = j; i < 14; i++) norm += W->QP[QW * i + j] * W->QP[QW * i + j];
         norm = sqrt(norm);
-        alpha = W->Q[8 * j + j] > 0 ? -norm : norm;
-        for (i = 0; i < 14; i++) W->Hq[8 * i + j] = i < j ? 0.0 : W->Q[8 * i + j];
-        W->Hq[8 * j + j] -= alpha;
-        for (i = j; i < 14; i++) vtv += W->Hq[8 * i + j] * W->Hq[8 * i + j];
-        W->beta[j] = vtv > 0.0 ? 2.0 / vtv : 0.0;
-        for (c = j; c < 8; c++) {
-            double s = 0.0;
-            for (i = j; i < 14; i++) s += W->Hq[8 * i + j] * W->Q[8 * i + c];
-            s *= W->beta[j];
-            for (i = j; i < 14; i++) W->Q[8 * i + c] -= s * W->Hq[8 * i + j];
-        }
-        for (c = 0; c < NP; c++) {
-            double s = 0.0;
-            for (i = j; i < 14; i++) s += W->Hq[8 * i + j] * W->P[NP * i + c];
-            s *= W->beta[j];
-            for (i = j; i < 14; i++) W->P[NP * i + c] -= s * W->Hq[8 * i + j];
+        alpha = W->QP[QW * j + j] > 0 ? -norm : norm;
+        for (i = j; i < 14; i++) v[i] = W->QP[QW * i + j];
+        v[j] -= alpha;
+        for (i = j; i < 14; i++) vtv += v[i] * v[i];
+        beta = vtv > 0.0 ? 2.0 / vtv : 0.0;
+        for (c = 0; c < QW; c++) sc[c] = 0.0;
+        for (i = j; i < 14; i++)
+            for (c = 0; c < QW; c++) sc[c] += v[i] * W->QP[QW * i + c];
+        for (i = j; i < 14; i++) {
+            double f = beta * v[i];
+            for (c = 0; c < QW; c++) W->QP[QW * i + c] -= f * sc[c];
         }
     }
-    for (i = 0; i < 8; i++)
-        for (c = 0; c < 8; c++) W->R[8 * i + c] = c < i ? 0.0 : W->Q[8 * i + c];
 }
 
 static cx cx_div(cx a, cx b)
@@ -130,40 +134,89 @@ static void build_n(const work_t *W, double c, double s, double *N)
         }
 }
 
-/* det of the real 12 x 12 N (partial pivoting; N is overwritten); *ratio: smallest pivot / largest */
-static double det_real(double *N, double *ratio)
+/* N = [A 0; 0 A] with A = [X Y] (6 x 9, the second copy shifted by 3 columns). Partial pivoting on X's 3 columns
+ * (rows 6-11 are zero there), applied to both copies (det unchanged: the same unit-lower and permutation twice),
+ * leaves U = [U1 W] (3 x 9, U1 upper triangular) and the 9 x 9 rest on columns 3-11
+ *     M9 = [Z 0; U1 W; 0 Z]   (Z: 3 x 6, the eliminated rows of A),
+ * so det N = det U1 det M9 and N v = 0 iff M9 v[3..] = 0, v[0..2] = -U1^-1 W v[3..]: 9 x 9 work, not 12 x 12.
+ * Returns the smallest |U1 pivot| over the largest |A| entry (0: X rank deficient). */
+static double reduce_n(const work_t *W, double c, double s, double *U, double *M9, double *amax)
 {
-    double det = 1.0, pmin = HUGE_VAL, pmax = 0.0;
-    int r, c, k;
-    for (k = 0; k < 12; k++) {
+    double A[54], big = 0.0, pmin = HUGE_VAL;
+    int r, k, j;
+    for (k = 0; k < 54; k++) {
+        A[k] = W->S[0][k] + c * W->S[1][k] + s * W->S[2][k];
+        if (fabs(A[k]) > big) big = fabs(A[k]);
+    }
+    *amax = big;
+    for (k = 0; k < 3; k++) {
         int p = k;
-        double best = fabs(N[12 * k + k]), inv;
-        for (r = k + 1; r < 12; r++)
-            if (fabs(N[12 * r + k]) > best) { best = fabs(N[12 * r + k]); p = r; }
+        double best = fabs(A[9 * k + k]), inv;
+        for (r = k + 1; r < 6; r++)
+            if (fabs(A[9 * r + k]) > best) { best = fabs(A[9 * r + k]); p = r; }
+        if (best < pmin) pmin = best;
+        if (!(best > 0.0)) return 0.0;
+        if (p != k)
+            for (j = k; j < 9; j++) { double t = A[9 * k + j]; A[9 * k + j] = A[9 * p + j]; A[9 * p + j] = t; }
+        inv = 1.0 / A[9 * k + k];
+        for (r = k + 1; r < 6; r++) {
+            double f = A[9 * r + k] * inv;
+            A[9 * r + k] = 0.0;
+            if (f != 0.0)
+                for (j = k + 1; j < 9; j++) A[9 * r + j] -= f * A[9 * k + j];
+        }
+    }
+    memcpy(U, A, 27 * sizeof(double));
+    memset(M9, 0, 81 * sizeof(double));
+    for (r = 0; r < 3; r++)
+        for (j = 0; j < 6; j++) {
+            M9[9 * r + j] = A[9 * (3 + r) + 3 + j];
+            M9[9 * (6 + r) + 3 + j] = A[9 * (3 + r) + 3 + j];
+        }
+    for (r = 0; r < 3; r++)
+        for (j = 0; j < 9; j++) M9[9 * (3 + r) + j] = A[9 * r + j];
+    return big > 0.0 ? pmin / big : 0.0;
+}
+
+/* det N(theta) by reduce_n and partial pivoting on M9; *ratio: smallest pivot / largest */
+static double det_n(const work_t *W, double c, double s, double *ratio)
+{
+    double U[27], M[81], amax, det, pmin = HUGE_VAL, pmax = 0.0;
+    int r, j, k;
+    if (!(reduce_n(W, c, s, U, M, &amax) > 0.0)) { *ratio = 0.0; return 0.0; }
+    det = U[0] * U[10] * U[20];
+    for (k = 0; k < 3; k++) {
+        double a = fabs(U[10 * k]);
+        if (a < pmin) pmin = a;
+        if (a > pmax) pmax = a;
+    }
+    for (k = 0; k < 9; k++) {
+        int p = k;
+        double best = fabs(M[9 * k + k]), inv;
+        for (r = k + 1; r < 9; r++)
+            if (fabs(M[9 * r + k]) > best) { best = fabs(M[9 * r + k]); p = r; }
         if (best < pmin) pmin = best;
         if (best > pmax) pmax = best;
         if (!(best > 0.0)) { *ratio = 0.0; return 0.0; }
         if (p != k) {
-            for (c = k; c < 12; c++) { double t = N[12 * k + c]; N[12 * k + c] = N[12 * p + c]; N[12 * p + c] = t; }
+            for (j = k; j < 9; j++) { double t = M[9 * k + j]; M[9 * k + j] = M[9 * p + j]; M[9 * p + j] = t; }
             det = -det;
         }
-        det *= N[12 * k + k];
-        inv = 1.0 / N[12 * k + k];
-        for (r = k + 1; r < 12; r++) {
-            double f = N[12 * r + k] * inv;
+        det *= M[9 * k + k];
+        inv = 1.0 / M[9 * k + k];
+        for (r = k + 1; r < 9; r++) {
+            double f = M[9 * r + k] * inv;
             if (f == 0.0) continue;
-            for (c = k + 1; c < 12; c++) N[12 * r + c] -= f * N[12 * k + c];
+            for (j = k + 1; j < 9; j++) M[9 * r + j] -= f * M[9 * k + j];
         }
     }
     *ratio = pmax > 0.0 ? pmin / pmax : 0.0;
     return det;
 }
 
-/* Null vectors of the real 12 x 12 M by Gaussian elimination with complete pivoting. Returns 1 with the
- * monomial vector in v1, or 2 when the null space is two-dimensional (two solutions share the hidden angle: a
- * double root): then the two monomial vectors v1 + t v2 (rank-one structure x4^i x5^j: u_a u_c = u_b^2 along x4 or
- * x5, a quadratic in t) are returned in v1 and v2. */
-static int null_vectors(double *M, double *v1, double *v2, double dim2)
+/* Null space of the real 12 x 12 M by Gaussian elimination with complete pivoting (M overwritten): returns its
+ * dimension, 1 (v1) or 2 (v1, v2) when the 11th pivot is below dim2 times the first. */
+static int null_space12(double *M, double *v1, double *v2, double dim2)
 {
     int pr[12], pc[12], k, r, c, dim = 1, rank;
     double piv0 = 0.0;
@@ -195,7 +248,16 @@ static int null_vectors(double *M, double *v1, double *v2, double dim2)
             v[pc[k]] = piv != 0.0 ? -s / piv : 0.0;
         }
     }
-    if (dim == 2) {
+    return dim;
+}
+
+/* A two-dimensional null space (two solutions share the hidden angle: a double root) split into the two
+ * monomial vectors v1 + t v2 (rank-one structure x4^i x5^j: u_a u_c = u_b^2 along x4 or x5, a quadratic in t),
+ * returned in v1 and v2. */
+static void split_pair(double *v1, double *v2)
+{
+    int k;
+    {
         double bestw = -1.0, A = 0.0, B = 0.0, C = 0.0, n1 = 0.0, n2 = 0.0, disc, t1, t2, u[12];
         int i, j, d;
         for (k = 0; k < 12; k++) { n1 += v1[k] * v1[k]; n2 += v2[k] * v2[k]; }
@@ -226,11 +288,65 @@ static int null_vectors(double *M, double *v1, double *v2, double dim2)
             for (k = 0; k < 12; k++) v1[k] = v1[k] + t1 * v2[k];
         }
     }
+}
+
+/* Null vectors of N(theta): 1 (v1, the monomial vector) or 2 (two solutions share the hidden angle: a double
+ * root; split by split_pair) when the 11th complete pivot is below dim2 times the largest |N| entry. On M9
+ * (reduce_n) unless X is near rank deficient there (its partial pivots then amplify rounding): on N itself. */
+static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, double dim2)
+{
+    double U[27], M[81], amax;
+    int pc[9], k, r, j, dim = 1, rank;
+    if (!(reduce_n(W, c, s, U, M, &amax) > 1e-6)) {
+        build_n(W, c, s, W->M);
+        dim = null_space12(W->M, v1, v2, dim2);
+    } else {
+        for (k = 0; k < 9; k++) pc[k] = k;
+        for (k = 0; k < 8; k++) {       /* complete pivoting, physical swaps; pc: the column order */
+            int br = k, bc = k;
+            double best = -1.0;
+            for (r = k; r < 9; r++)
+                for (j = k; j < 9; j++)
+                    if (fabs(M[9 * r + j]) > best) { best = fabs(M[9 * r + j]); br = r; bc = j; }
+            if (br != k)
+                for (j = 0; j < 9; j++) { double t = M[9 * k + j]; M[9 * k + j] = M[9 * br + j]; M[9 * br + j] = t; }
+            if (bc != k) {
+                int t = pc[k]; pc[k] = pc[bc]; pc[bc] = t;
+                for (r = 0; r < 9; r++) { double u = M[9 * r + k]; M[9 * r + k] = M[9 * r + bc]; M[9 * r + bc] = u; }
+            }
+            if (k == 7 && best < dim2 * amax) { dim = 2; break; }
+            if (!(best > 0.0)) break;
+            for (r = k + 1; r < 9; r++) {
+                double f = M[9 * r + k] / M[9 * k + k];
+                if (f != 0.0)
+                    for (j = k; j < 9; j++) M[9 * r + j] -= f * M[9 * k + j];
+            }
+        }
+        rank = 9 - dim;
+        for (j = 0; j < dim; j++) {
+            double *v = j == 0 ? v1 : v2, w[9];
+            memset(w, 0, sizeof w);
+            w[rank + j] = 1.0;
+            for (k = rank - 1; k >= 0; k--) {
+                double t = 0.0, piv = M[9 * k + k];
+                for (r = k + 1; r < 9; r++) t += M[9 * k + r] * w[r];
+                w[k] = piv != 0.0 ? -t / piv : 0.0;
+            }
+            for (k = 0; k < 9; k++) v[3 + pc[k]] = w[k];
+            for (k = 2; k >= 0; k--) {  /* U1 v[0..2] = -W v[3..8] */
+                double t = 0.0;
+                for (r = k + 1; r < 9; r++) t += U[9 * k + r] * v[r];
+                v[k] = -t / U[10 * k];
+            }
+        }
+    }
+    if (dim == 2) split_pair(v1, v2);
     return dim;
 }
 
-/* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs` */
-static double half_angle(const double *v, int di)
+/* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs`; *c, *s its cos and sin
+ * (rational in num, den: no trigonometric calls) */
+static double half_angle(const double *v, int di, double *c, double *s)
 {
     int i, j, best_i = 0;
     double best = -1.0;
@@ -241,8 +357,17 @@ static double half_angle(const double *v, int di)
         if (fabs(v[i]) + fabs(v[j]) > best) { best = fabs(v[i]) + fabs(v[j]); best_i = i; }
     }
     {
-        double den = v[best_i], num = v[best_i + di];
+        double den = v[best_i], num = v[best_i + di], h;
         if (den < 0) { den = -den; num = -num; }
+        h = den * den + num * num;
+        if (h > 0.0 && isfinite(h)) {
+            *c = (den - num) * (den + num) / h;
+            *s = 2.0 * num * den / h;
+        } else {
+            double a = 2.0 * atan2(num, den);
+            *c = cos(a);
+            *s = sin(a);
+        }
         return wrap(2.0 * atan2(num, den));
     }
 }
@@ -339,8 +464,33 @@ static int rigid(const double *T)
     return 1;
 }
 
-static void add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_result *res, const double *q,
-                         double pe, double oe)
+/* q wrapped to (-pi, pi] (w), stored as the representative q + 2 pi k within the limits nearest 0 where one is */
+static void store_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_solution *o, const double *w,
+                           double pe, double oe)
+{
+    int i, ok = 1;
+    for (i = 0; i < 6; i++) {
+        double v = w[i];
+        if (robot->lower && robot->upper) {
+            int k, in = 0;
+            double best = v;
+            for (k = -2; k <= 2; k++) {
+                double c = v + 2.0 * MG_PI_ * k;
+                if (c >= robot->lower[i] && c <= robot->upper[i] && (!in || fabs(c) < fabs(best))) { best = c; in = 1; }
+            }
+            if (!in) ok = 0;
+            v = best;
+        }
+        o->q[i] = v;
+    }
+    o->position_error = pe;
+    o->orientation_error = oe;
+    o->within_limits = ok;
+}
+
+/* adds q unless it is already there (then keeps the smaller residual); returns its index, -1 when full */
+static int add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_result *res, const double *q,
+                        double pe, double oe)
 {
     int i, s;
     double w[6];
@@ -349,58 +499,35 @@ static void add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_r
         double d = 0.0;
         for (i = 0; i < 6; i++) { double t = fabs(wrap(w[i] - res->solutions[s].q[i])); if (t > d) d = t; }
         if (d < 1e-7) {        /* the same solution: keep the smaller residual */
-            if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error) {
-                memcpy(res->solutions[s].q, w, sizeof w);
-                res->solutions[s].position_error = pe;
-                res->solutions[s].orientation_error = oe;
-            }
-            return;
+            if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error)
+                store_solution(robot, &res->solutions[s], w, pe, oe);
+            return s;
         }
     }
-    if (res->count >= MG_SERIAL_IK_ALL_MAX) return;
-    {
-        mg_serial_ik_all_solution *o = &res->solutions[res->count++];
-        int ok = 1;
-        for (i = 0; i < 6; i++) {
-            double v = w[i];
-            if (robot->lower && robot->upper) {
-                int k;
-                double best = v;
-                int in = 0;
-                for (k = -2; k <= 2; k++) {
-                    double c = v + 2.0 * MG_PI_ * k;
-                    if (c >= robot->lower[i] && c <= robot->upper[i] && (!in || fabs(c) < fabs(best))) { best = c; in = 1; }
-                }
-                if (!in) ok = 0;
-                v = best;
-            }
-            o->q[i] = v;
-        }
-        o->position_error = pe;
-        o->orientation_error = oe;
-        o->within_limits = ok;
-    }
+    if (res->count >= MG_SERIAL_IK_ALL_MAX) return -1;
+    store_solution(robot, &res->solutions[res->count], w, pe, oe);
+    return res->count++;
 }
 
 static void sort_by_seed(mg_serial_ik_all_result *res, const double *seed)
 {
+    double key[MG_SERIAL_IK_ALL_MAX];
     int a, b, i;
-    for (a = 1; a < res->count; a++)
-        for (b = a; b > 0; b--) {
-            double d0 = 0.0, d1 = 0.0;
-            for (i = 0; i < 6; i++) {
-                double s = seed ? seed[i] : 0.0, t0 = wrap(res->solutions[b - 1].q[i] - s),
-                       t1 = wrap(res->solutions[b].q[i] - s);
-                d0 += t0 * t0;
-                d1 += t1 * t1;
-            }
-            if (d1 < d0) {
-                mg_serial_ik_all_solution t = res->solutions[b];
-                res->solutions[b] = res->solutions[b - 1];
-                res->solutions[b - 1] = t;
-            } else {
-                break;
-            }
+    for (a = 0; a < res->count; a++) {
+        key[a] = 0.0;
+        for (i = 0; i < 6; i++) {
+            double t = wrap(res->solutions[a].q[i] - (seed ? seed[i] : 0.0));
+            key[a] += t * t;
+        }
+    }
+    for (a = 1; a < res->count; a++)   /* insertion sort: stable, ties keep their order */
+        for (b = a; b > 0 && key[b] < key[b - 1]; b--) {
+            mg_serial_ik_all_solution t = res->solutions[b];
+            double k = key[b];
+            res->solutions[b] = res->solutions[b - 1];
+            res->solutions[b - 1] = t;
+            key[b] = key[b - 1];
+            key[b - 1] = k;
         }
 }
 
@@ -418,25 +545,81 @@ static void scale_rows(work_t *W)
     }
 }
 
-/* Relative uncertainty radius of a computed root z of R (coefficients c[0..deg]), to first order: the rounding-level
- * backward error eps * sum |c_k| |z|^k over |z R'(z)|, with safety factors. A cluster of roots (a near-multiple
- * root) has a small R' and a large radius: its members may be real although computed off the unit circle. */
-static double root_radius(const cx *c, int deg, cx z)
+/* Ehrlich-Aberth starts for the nd roots from R's samples d[j] = R(z_j), z_j = e^(i pi (2j + 1) / n) (D: R's
+ * degree): R is self-inversive, so u_j = z_j^(-D/2) R(z_j) are real multiples of one phase, h_j. A sign change of h
+ * between neighbours puts a start on the unit circle there (a real root), a local minimum of |h| without one a
+ * pair at radii 1.1 and 1 / 1.1 (a complex pair near the circle); the rest alternate between radii 1.6 and 1 / 1.6.
+ * All distinct. About a fifth fewer Aberth steps than Bini's starts on the Toz arm. */
+static void circle_starts(const cx *d, int n, int D, int nd, cx *z)
 {
-    cx p = c[deg], d = cx_make(0.0, 0.0);
-    double az = cx_abs(z), bound = cx_abs(c[deg]), der;
-    int k;
-    for (k = deg - 1; k >= 0; k--) {
-        d = cx_add(cx_mul(d, z), p);
-        p = cx_add(cx_mul(p, z), c[k]);
-        bound = bound * az + cx_abs(c[k]);
+    double h[MAXSAMP], big = -1.0, step = 2.0 * MG_PI_ / n;
+    cx u[MAXSAMP], e = cx_make(cos(-MG_PI_ * D / (2.0 * n)), sin(-MG_PI_ * D / (2.0 * n))), b, ref;
+    int j, m = 0, rest, t;
+    b = cx_mul(e, e);
+    ref = cx_make(1.0, 0.0);
+    for (j = 0; j < n; j++) {
+        double a;
+        u[j] = cx_mul(d[j], e);
+        e = cx_mul(e, b);
+        a = cx_abs(u[j]);
+        if (a > big) { big = a; ref = u[j]; }
     }
-    der = cx_abs(d) * (az > 0.0 ? az : 1.0);
-    if (!(der > 0.0)) return HUGE_VAL;
-    /* 64 eps: the coefficients' error (DFT of LU determinants); x 32: the first-order radius underestimates a
-     * k-fold cluster's (~ (r d^(k-1))^(1/k) for a cluster of diameter d); set on 10^5 random Toz poses and 400
-     * with the hidden joint near 0 or pi (tests/test_ik_all.py) */
-    return 2048.0 * 2.220446049250313e-16 * bound / der;
+    for (j = 0; j < n; j++) h[j] = u[j].re * ref.re + u[j].im * ref.im;
+    for (j = 0; j < n && m < nd; j++) {
+        double a = h[j], c = h[(j + 1) % n];
+        if (a == 0.0 || (a < 0.0) != (c < 0.0)) {
+            double ang = MG_PI_ * (2 * j + 1) / n + (a == 0.0 ? 0.0 : a / (a - c) * step);
+            if (a != 0.0 && c == 0.0) continue;      /* counted at the next sample */
+            z[m++] = cx_make(cos(ang), sin(ang));
+        }
+    }
+    for (j = 0; j < n && m + 2 <= nd; j++) {
+        double a = h[(j + n - 1) % n], c = h[j], f = h[(j + 1) % n];
+        if (fabs(c) < fabs(a) && fabs(c) < fabs(f) && (a < 0.0) == (c < 0.0) && (c < 0.0) == (f < 0.0) && c != 0.0) {
+            double ang = MG_PI_ * (2 * j + 1) / n, co = cos(ang), si = sin(ang);
+            z[m++] = cx_make(1.1 * co, 1.1 * si);
+            z[m++] = cx_make(co / 1.1, si / 1.1);
+        }
+    }
+    rest = nd - m;
+    for (t = 0; t < rest; t++) {
+        double ang = 2.0 * MG_PI_ * t / rest + 0.4, r = t % 2 ? 1.6 : 1.0 / 1.6;
+        z[m++] = cx_make(r * cos(ang), r * sin(ang));
+    }
+}
+
+/* Inclusion discs of the computed roots z[0..deg) of p = c[0..deg] (moduli cabs): every root of the exact
+ * polynomial is within rho_i = deg |W_i| of some z_i, W_i = p(z_i) / (c_deg prod_{j != i} (z_i - z_j)) the
+ * Weierstrass correction, and a connected component of m discs holds exactly m roots (Carstensen). |p(z_i)| is
+ * bounded by the computed value plus Horner's error plus err sum |z_i|^k, err bounding each coefficient's error.
+ * comp[i]: the component's smallest index. A cluster (a near-multiple root) gets large discs that merge, unlike
+ * a first-order radius. */
+static void inclusion_discs(const cx *c, const double *cabs, int deg, const cx *z, double err, double *rho,
+                            int *comp)
+{
+    int i, j, k;
+    for (i = 0; i < deg; i++) {
+        cx p = c[deg];
+        double az = cx_abs(z[i]), b = cabs[deg], g = 1.0, den = cabs[deg];
+        for (k = deg - 1; k >= 0; k--) {
+            p = cx_add(cx_mul(p, z[i]), c[k]);
+            b = b * az + cabs[k];
+            g = g * az + 1.0;
+        }
+        for (j = 0; j < deg; j++)
+            if (j != i) den *= cx_abs(cx_sub(z[i], z[j]));
+        rho[i] = den > 0.0 && isfinite(den) ?
+                 deg * (cx_abs(p) + 4.0 * deg * 2.220446049250313e-16 * b + err * g) / den : HUGE_VAL;
+        if (!(rho[i] < HUGE_VAL)) rho[i] = HUGE_VAL;
+        comp[i] = i;
+    }
+    for (i = 0; i < deg; i++)
+        for (j = i + 1; j < deg; j++)
+            if (comp[i] != comp[j] && cx_abs(cx_sub(z[i], z[j])) <= rho[i] + rho[j]) {
+                int from = comp[i] > comp[j] ? comp[i] : comp[j], to = comp[i] + comp[j] - from;
+                for (k = 0; k < deg; k++)
+                    if (comp[k] == from) comp[k] = to;
+            }
 }
 
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
@@ -448,6 +631,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
 {
     double w[9];
     int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0, mask[MAXDEG];
+    int comp[MAXDEG], csize[MAXDEG], ctouch[MAXDEG], coff[MAXDEG], found[MAXDEG];
+    double rho[MAXDEG], atol[MAXDEG];
     pose_parameters(T, w);
     if (coefficients(w, W->P, W->Q, W->layout) != 0) return MG_E_EVALUATION;
     for (i = 0; i < 6; i++) {
@@ -468,7 +653,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         int t, k;
         for (t = 0; t < 3; t++)
             for (k = 0; k < 9; k++) {
-                double p = W->P[NP * (8 + r) + 9 * t + k];
+                double p = W->QP[QW * (8 + r) + 8 + 9 * t + k];
                 if (p == 0.0) continue;
                 for (c = 0; c < 9; c++)
                     if (HALF[k][c]) W->S[t][9 * r + c] += p * HALF[k][c];
@@ -482,19 +667,23 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     n = D + 1 + (drop > 0 ? (D + 1) % 2 : 0);   /* even when dividing by z + 1: no sample at z = -1 */
     {
         cx d[MAXSAMP], tw[2 * MAXSAMP];
-        double big = 0.0, hada = 0.0;
+        double big = 0.0, hada = 0.0, cabs[MAXDEG + 1], ratios[MAXSAMP];
         int j, lo, hi;
-        for (j = 0; j < 2 * n; j++) tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
+        for (j = 0; 2 * j <= n; j++) {  /* e^(i pi j / n): a quarter by sincos, the rest by symmetry */
+            tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
+            tw[n - j] = cx_make(-tw[j].re, tw[j].im);
+        }
+        for (j = 0; j < n; j++) tw[n + j] = cx_make(-tw[j].re, -tw[j].im);
         for (j = 0; j < n; j++) {
             cx z = tw[2 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
                zp1 = cx_make(z.re + 1.0, z.im);
             double det, ratio;
-            build_n(W, z.re, z.im, W->M);
-            det = det_real(W->M, &ratio);
+            det = det_n(W, z.re, z.im, &ratio);
             for (i = 0; i < 12 - kk; i++) f = cx_mul(f, z);
             for (i = 0; i < mm; i++) f = cx_div(f, zm1);
             for (i = 0; i < drop; i++) f = cx_div(f, zp1);
             d[j] = cx_scale(f, det);
+            ratios[j] = ratio;
             if (ratio > hada) hada = ratio;
         }
         for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (2k + 1) mod 2n]^* */
@@ -505,7 +694,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                 acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
             }
             W->coef[j] = cx_scale(acc, 1.0 / n);
-            if (cx_abs(W->coef[j]) > big) big = cx_abs(W->coef[j]);
+            cabs[j] = cx_abs(W->coef[j]);
+            if (cabs[j] > big) big = cabs[j];
         }
         /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
          * largest stays at rounding level on every sample */
@@ -514,28 +704,45 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         } else {
             lo = 0;
             hi = D;
-            while (hi > 0 && cx_abs(W->coef[hi]) <= 1e-14 * big) hi--;
-            while (lo < hi && cx_abs(W->coef[lo]) <= 1e-14 * big) lo++;
-            if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h; Bini's starts) */
+            while (hi > 0 && cabs[hi] <= 1e-14 * big) hi--;
+            while (lo < hi && cabs[lo] <= 1e-14 * big) lo++;
+            if (hi > lo) {   /* Ehrlich-Aberth, the runtime's shared solver (roots.h) */
                 mg_roots_report rep;
                 double *zr = (double *)W->roots;
-                int st = mg_roots_poly_complex_rounding(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
+                int st;
+                circle_starts(d, n, D, hi - lo, W->roots);
+                st = mg_roots_poly_complex_rounding_from(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
+                                                         mask, &rep);
+                if (st != MG_OK)   /* not converged from these starts (a stall): Bini's */
+                    st = mg_roots_poly_complex_rounding(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
                                                         mask, &rep);
                 if (st == MG_OK || st == MG_E_NOT_CONVERGED) nroots = hi - lo;
                 else *flags |= MG_IK_ALL_DROPPED;
-                for (i = 0; i < nroots; i++) {   /* is a root off the circle possibly real? */
-                    double off = fabs(cx_abs(W->roots[i]) - 1.0), rad, near = 2.0 * off + 2e-3;
-                    int k, close = 0;
-                    if (!cx_finite(W->roots[i]) || off > 0.5) continue;
-                    rad = root_radius(W->coef + lo, hi - lo, W->roots[i]);
-                    if ((off > 2e-3 && off <= rad) || (off <= 2e-3 && rad > 1e-4)) *hard = 1;
-                    /* three or more roots in a small disc across the circle: a near-multiple root of order >= 3,
-                     * beyond the first-order radius (off the circle by ~ the cluster's size; a lone complex
-                     * pair is z, 1/conj(z), two roots) */
-                    if (off < 0.05)
-                        for (k = 0; k < nroots; k++)
-                            if (k != i && cx_abs(cx_sub(W->roots[k], W->roots[i])) < near) close++;
-                    if (close >= 2) *hard = 1;
+                if (nroots > 0) {   /* which roots may be real: the inclusion discs' components */
+                    /* the coefficients' error: each sample's, |det| times rounding over the LU's pivot ratio (the
+                     * determinant's relative condition), through the DFT, plus the coefficients dropped as zero */
+                    double err = 0.0;
+                    for (j = 0; j < n; j++) err += cx_abs(d[j]) / (ratios[j] > 1e-300 ? ratios[j] : 1e-300);
+                    err *= 64.0 * 2.220446049250313e-16 / n;
+                    for (j = 0; j <= D; j++)
+                        if ((j < lo || j > hi) && cabs[j] > err) err = cabs[j];
+                    inclusion_discs(W->coef + lo, cabs + lo, nroots, W->roots, err, rho, comp);
+                    for (i = 0; i < nroots; i++) { csize[i] = 0; ctouch[i] = 0; coff[i] = 0; }
+                    for (i = 0; i < nroots; i++) {
+                        double off = fabs(cx_abs(W->roots[i]) - 1.0);
+                        if (!cx_finite(W->roots[i]) || !(rho[i] < HUGE_VAL)) { *hard = 1; continue; }
+                        csize[comp[i]]++;
+                        if (off <= rho[i]) ctouch[comp[i]] = 1;
+                        if (off > 2e-3) coff[comp[i]] = 1;
+                    }
+                    for (i = 0; i < nroots; i++) {
+                        /* a component across the circle holding a root not tried (off it by more than 2e-3), or
+                         * three or more roots (a near-multiple root: the back-substitution cannot separate them) */
+                        int c = comp[i], k;
+                        if (ctouch[c] && (csize[c] >= 3 || coff[c])) *hard = 1;
+                        for (atol[i] = 1e-8, k = 0; k < nroots; k++)
+                            if (comp[k] == c) atol[i] += 2.0 * rho[k];
+                    }
                 }
             }
         }
@@ -544,6 +751,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         cx z = W->roots[i];
         double v[12], v2[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
         int k, t, nv, vi, cluster;
+        found[i] = 0;
         if (!cx_finite(z) || fabs(cx_abs(z) - 1.0) > 2e-3) continue;
         result->real_roots++;
         /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
@@ -552,30 +760,28 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         for (k = 0; k < nroots; k++)
             if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 2e-3) cluster = 1;
         th[2] = atan2(z.im, z.re);
-        build_n(W, cos(th[2]), sin(th[2]), W->M);
-        nv = null_vectors(W->M, v, v2, cluster ? 1e-3 : 1e-7);
+        c3 = cos(th[2]);
+        s3 = sin(th[2]);
+        nv = null_vectors(W, c3, s3, v, v2, cluster ? 1e-3 : 1e-7);
         if (nv == 2) *flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
         for (vi = 0; vi < nv; vi++) {
         const double *u = vi == 0 ? v : v2;
         int singular = 0;
-        th[3] = half_angle(u, 3);
-        th[4] = half_angle(u, 1);
-        {
-            double s4 = sin(th[3]), c4 = cos(th[3]), s5 = sin(th[4]), c5 = cos(th[4]);
-            X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
-            X1[4] = s4; X1[5] = c4; X1[6] = s5; X1[7] = c5; X1[8] = 1.0;
-        }
-        c3 = cos(th[2]); s3 = sin(th[2]);
+        double s4, c4, s5, c5;
+        th[3] = half_angle(u, 3, &c4, &s4);
+        th[4] = half_angle(u, 1, &c5, &s5);
+        X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
+        X1[4] = s4; X1[5] = c4; X1[6] = s5; X1[7] = c5; X1[8] = 1.0;
         for (r = 0; r < 8; r++) {
             double s = 0.0;
             for (k = 0; k < 9; k++)
-                s += (W->P[NP * r + k] + c3 * W->P[NP * r + 9 + k] + s3 * W->P[NP * r + 18 + k]) * X1[k];
+                s += (W->QP[QW * r + 8 + k] + c3 * W->QP[QW * r + 17 + k] + s3 * W->QP[QW * r + 26 + k]) * X1[k];
             y[r] = s;
         }
         for (r = 7; r >= 0; r--) {    /* R X2 = y */
             double s = y[r];
-            for (t = r + 1; t < 8; t++) s -= W->R[8 * r + t] * X2[t];
-            X2[r] = W->R[8 * r + r] != 0.0 ? s / W->R[8 * r + r] : 0.0;
+            for (t = r + 1; t < 8; t++) s -= W->QP[QW * r + t] * X2[t];
+            X2[r] = W->QP[QW * r + r] != 0.0 ? s / W->QP[QW * r + r] : 0.0;
         }
         th[0] = atan2(X2[4], X2[5]);
         th[1] = atan2(X2[6], X2[7]);
@@ -585,14 +791,27 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         q[jn[5]] = atan2(cs[1], cs[0]);
         for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
         if (polish(robot, T, q, tol, &pe, &oe, &singular)) {
+            int at;
             if (singular) *flags |= MG_IK_ALL_SINGULAR;
-            add_solution(robot, result, q, pe, oe);
-        } else if (fabs(cx_abs(z) - 1.0) < 1e-6) {    /* a root on the unit circle that did not polish */
-            *flags |= MG_IK_ALL_DROPPED;
+            at = add_solution(robot, result, q, pe, oe);
+            /* a solution of this component's roots: its hidden angle within their discs */
+            if (at >= 0 && fabs(wrap(sg[2] * q[jn[2]] - th[2])) <= atol[i]) found[i] |= 1 << at;
         }
         }
     }
-    if (*flags & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED)) *hard = 1;
+    /* a component across the circle with m roots, all tried, holds real roots (by the symmetry z -> 1/conj(z) a
+     * lone root in it is real; a pair: two real solutions sharing nearly the angle, or a complex pair): fine when
+     * m distinct solutions came from it, else some may be lost (a root that did not polish: dropped) */
+    for (i = 0; i < nroots; i++) {
+        int c = comp[i], k, all = 0, bits = 0;
+        if (!cx_finite(W->roots[i]) || !ctouch[c] || coff[c] || csize[c] > 2 || c != i) continue;
+        for (k = 0; k < nroots; k++)
+            if (comp[k] == c) all |= found[k];
+        for (; all; all &= all - 1) bits++;
+        if (bits < csize[c]) *flags |= MG_IK_ALL_DROPPED;
+    }
+    if (*flags & MG_IK_ALL_DROPPED) *hard = 1;
+    if (!*hard) *flags &= ~MG_IK_ALL_REPEATED;   /* every pair resolved: not a hard pose */
     return MG_OK;
 }
 

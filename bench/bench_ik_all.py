@@ -150,10 +150,11 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
                 t0 = time.perf_counter()
                 sols = robot.get_ik(R.tolist(), T[:3, 3].tolist())
                 ts.append(time.perf_counter() - t0)
-                exact = [np.asarray(s[0]) for s in sols if s[1]] if sols and isinstance(sols[0], tuple) else \
+                # ik-geo gives (q, is_ls): is_ls True marks a least-squares (approximate) solution
+                exact = [np.asarray(s[0]) for s in sols if not s[1]] if sols and isinstance(sols[0], tuple) else \
                     [np.asarray(s) for s in sols]
                 found += contains(exact, q, 1e-5)
-                nsol += len(sols)
+                nsol += len(exact)
             row["ik_geo"] = {**stats(ts), "generating_found": found / len(ts), "mean_solutions": nsol / len(ts),
                              "ratio_to_ours_median": float(np.median(ts) / np.median(t_all))}
         except Exception as e:     # noqa: BLE001

@@ -61,9 +61,14 @@ $(foreach n,$(NAMES),$(eval $(call model_lib,$(n),generated)))
 $(foreach n,$(ZOO_NAMES),$(eval $(call model_lib,$(n),tests/generated)))
 libs: $(foreach n,$(NAMES) $(ZOO_NAMES),build/$(n)/lib$(n).so)
 
-build/libmechgen_runtime.so: $(RUNTIME_C) $(RUNTIME_H) runtime/cflags.txt
-	@mkdir -p build
-	$(CC) $(CFLAGS) $(SOFLAGS) -o $@ $(RUNTIME_C) -lm
+# one object per runtime source, so that make -j compiles them side by side (one cc call for all took 16 s)
+RUNTIME_O := $(patsubst runtime/c/%.c,build/runtime_obj/%.o,$(RUNTIME_C))
+build/runtime_obj/%.o: runtime/c/%.c $(RUNTIME_H) runtime/cflags.txt
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -fPIC -c -o $@ $<
+
+build/libmechgen_runtime.so: $(RUNTIME_O)
+	$(CC) $(CFLAGS) $(SOFLAGS) -o $@ $(RUNTIME_O) -lm
 
 regen: | $(STAMP)
 	$(VPY) -m derive $(MODELS) $(ZOO)

@@ -600,26 +600,32 @@ static void inclusion_discs(const cx *c, const double *cabs, int deg, const cx *
     int i, j, k;
     for (i = 0; i < deg; i++) {
         cx p = c[deg];
-        double az = cx_abs(z[i]), b = cabs[deg], g = 1.0, den = cabs[deg];
+        double az = cx_abs(z[i]), b = cabs[deg], g = 1.0, den2 = 1.0;
         for (k = deg - 1; k >= 0; k--) {
             p = cx_add(cx_mul(p, z[i]), c[k]);
             b = b * az + cabs[k];
             g = g * az + 1.0;
         }
-        for (j = 0; j < deg; j++)
-            if (j != i) den *= cx_abs(cx_sub(z[i], z[j]));
-        rho[i] = den > 0.0 && isfinite(den) ?
-                 deg * (cx_abs(p) + 4.0 * deg * 2.220446049250313e-16 * b + err * g) / den : HUGE_VAL;
+        for (j = 0; j < deg; j++)      /* squared moduli: one square root */
+            if (j != i) {
+                double dr = z[i].re - z[j].re, di = z[i].im - z[j].im;
+                den2 *= dr * dr + di * di;
+            }
+        rho[i] = den2 > 0.0 && isfinite(den2) ?
+                 deg * (cx_abs(p) + 4.0 * deg * 2.220446049250313e-16 * b + err * g) / (cabs[deg] * sqrt(den2)) :
+                 HUGE_VAL;
         if (!(rho[i] < HUGE_VAL)) rho[i] = HUGE_VAL;
         comp[i] = i;
     }
     for (i = 0; i < deg; i++)
-        for (j = i + 1; j < deg; j++)
-            if (comp[i] != comp[j] && cx_abs(cx_sub(z[i], z[j])) <= rho[i] + rho[j]) {
+        for (j = i + 1; j < deg; j++) {
+            double dr = z[i].re - z[j].re, di = z[i].im - z[j].im, r = rho[i] + rho[j];
+            if (comp[i] != comp[j] && dr * dr + di * di <= r * r) {
                 int from = comp[i] > comp[j] ? comp[i] : comp[j], to = comp[i] + comp[j] - from;
                 for (k = 0; k < deg; k++)
                     if (comp[k] == from) comp[k] = to;
             }
+        }
 }
 
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);

@@ -1,6 +1,6 @@
 """Sweeps on Dask (runtime/sweep): throughput and parallel efficiency, for two studies:
 the Toz arm's real-solution counts (the model's declared study: 10^5 random poses, all-solutions IK, chunks of
-10^4) and the truss workspace map (a pose grid, ~15 ms a pose, chunks of tens).
+10^4) and the truss workspace map (1600 poses of a grid, ~5 ms a pose, chunks of 200).
 
   - in-process (no Dask): the baseline, evaluations per second of the study code alone;
   - the machine's own ceiling: the chunks dealt alternately to two plain processes started together (no Dask),
@@ -40,8 +40,8 @@ def decl(model: str, study: str):
 STUDIES = {
     # name: (model, study, plan overrides (n or grid), main chunk, chunk sweep, unit)
     "counts": ("toz2017_offset_wrist", "solution_counts", {}, 10000, (1000, 2500, 25000), "poses"),
-    "truss": ("xu2001_triple_octahedron", "workspace", {"grid": ["x=-20:20:12", "y=-20:20:12"]}, 12,
-              (1, 4, 12, 36), "poses"),
+    "truss": ("xu2001_triple_octahedron", "workspace", {"grid": ["x=-20:20:40", "y=-20:20:40"]}, 200,
+              (25, 100, 800), "poses"),
 }
 
 

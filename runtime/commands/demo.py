@@ -55,7 +55,7 @@ def run(args) -> int:
         with contextlib.redirect_stdout(buf):
             code = main([*argv, "--json"])
         secs = time.perf_counter() - t0
-        stem = f"{argv[0]}_{argv[1]}" + (f"_{argv[2].lstrip('-')}" if argv[0] == "ik" else "")
+        stem = _stem(argv)
         text = buf.getvalue()
         (out / f"{stem}.json").write_text(text)
         status = {0: "ok", 1: "ran, did not succeed"}.get(code, f"failed (exit {code})")
@@ -71,6 +71,13 @@ def run(args) -> int:
     (out / "report.md").write_text("\n".join(report))
     print(f"report: {out / 'report.md'} ({len(plots)} plots)", file=sys.stderr)
     return 1 if failures else 0
+
+
+def _stem(argv) -> str:
+    """The JSON file name of a study: command and model, and for ik its mode flags (position, pose, all_pose,
+    all_random), so that no two studies write one file."""
+    flags = [a.lstrip("-") for a in argv[2:4] if a.startswith("--")] if argv[0] == "ik" else []
+    return "_".join([argv[0], argv[1], *flags])
 
 
 def _summary(obj):

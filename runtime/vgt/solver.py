@@ -74,16 +74,6 @@ def single_thread_blas() -> None:
                 break
 
 
-def _two_atan(z: np.ndarray) -> np.ndarray:
-    """2 arctan(z) (principal value, as np.arctan) by its real formulae, several times faster than the complex
-    arctan: Re = atan2(2a, 1 - a^2 - b^2), Im = ln((a^2 + (1 + b)^2) / (a^2 + (1 - b)^2)) / 2, z = a + ib."""
-    a, b = z.real, z.imag
-    a2 = a * a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.arctan2(2 * a, 1 - a2 - b * b) + 0.5j * np.log((a2 + (1 + b) ** 2) / (a2 + (1 - b) ** 2))
-    return out
-
-
 _PREDICTORS = {0: "none", 2: "secant", 3: "parabola"}   # mg_vgt_warm_report.predicted
 # the note of a real solution with zero-length actuators, by the bit mask of those actuators (0: none)
 _ZERO_LENGTH_NOTES = [""] + [

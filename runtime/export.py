@@ -29,7 +29,7 @@ TEMPLATE_DIR = ROOT / "runtime" / "export_files"
 
 # The runtime files each kind's solvers need (closure over their #includes), in link order.
 RUNTIME_FILES = {
-    "serial": ["mg_status", "mg_real", "rng", "serial_ik"],
+    "serial": ["mg_status", "mg_real", "rng", "serial_ik", "serial_ik_kernels"],
     "vgt": ["mg_status", "linalg", "vgt_track"],
     "pinching": ["mg_status", "linalg", "pinching_sim"],
 }

@@ -73,7 +73,8 @@ def test_headers_have_extern_c_and_no_cffi_markers(packages):
         for h in d.glob("*.h"):
             text = h.read_text()
             assert "cdef-begin" not in text and "cdef-end" not in text, h.name
-            if "(" in text and h.name not in ("mg_real.h",):   # headers that declare functions
+            # headers that declare functions (serial_ik_kernels.h defines serial_ik.c's static kernels)
+            if "(" in text and h.name not in ("mg_real.h", "serial_ik_kernels.h"):
                 assert 'extern "C"' in text, h.name
 
 

@@ -18,21 +18,13 @@
 #define MG_SERIAL_IK_DEFAULT_TOL 1e-11
 #endif
 
-/* GCC: inline the size-generic kernels into their fixed-size dispatch copies and unroll those loops fully
- * (MG_SERIAL_IK_UNROLL, serial_ik.h) */
+/* MG_SERIAL_IK_UNROLL (serial_ik.h): GCC force-inlines the fixed-size copies of the kernels and unrolls them */
 #ifndef MG_SERIAL_IK_UNROLL
 #ifdef __OPTIMIZE_SIZE__
 #define MG_SERIAL_IK_UNROLL 0
 #else
 #define MG_SERIAL_IK_UNROLL 1
 #endif
-#endif
-#if MG_SERIAL_IK_UNROLL && defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
-#define KERNEL static inline __attribute__((always_inline))
-#define UNROLL _Pragma("GCC unroll 16")
-#else
-#define KERNEL static inline
-#define UNROLL
 #endif
 
 typedef struct {
@@ -63,107 +55,6 @@ void mg_serial_ik_default_options(mg_serial_ik_options *o)
     o->damping = MG_R(1e-1);
     o->nearest = 1;
     o->restart_seed = 0;
-}
-
-/* ---- small linear algebra -------------------------------------------------------------------------------- */
-
-/* The small dense kernels below are written for any size; each has a dispatcher that calls it with the sizes of
- * the 6-joint pose (6 x 6) and position (3 x 6) problems as constants, so the compiler unrolls those copies. */
-
-/* Solve A x = b in place (b becomes x) for the symmetric positive definite m x m matrix A (lower triangle
- * used, overwritten) by an LDL^T factorisation: no square roots and one division per column. Returns 0 if A is
- * not positive definite. */
-KERNEL int ldlt_solve_m(mg_real *A, int m, mg_real *b)
-{
-    /* inv_d initialised: GCC cannot see that the unrolled loops only read what they wrote */
-    mg_real inv_d[MAXN] = {MG_R(0.0)}, ld[MAXN];
-    int i, j, k;
-    UNROLL for (j = 0; j < m; ++j) {
-        mg_real s = A[j * m + j];
-        UNROLL for (k = 0; k < j; ++k) {
-            ld[k] = A[j * m + k] * A[k * m + k];      /* L_jk D_k */
-            s -= A[j * m + k] * ld[k];
-        }
-        if (!(s > MG_R(0.0))) return 0;
-        A[j * m + j] = s;
-        inv_d[j] = MG_R(1.0) / s;
-        UNROLL for (i = j + 1; i < m; ++i) {
-            mg_real t = A[i * m + j];
-            UNROLL for (k = 0; k < j; ++k) t -= A[i * m + k] * ld[k];
-            A[i * m + j] = t * inv_d[j];
-        }
-    }
-    UNROLL for (i = 0; i < m; ++i)
-        UNROLL for (k = 0; k < i; ++k) b[i] -= A[i * m + k] * b[k];
-    UNROLL for (i = 0; i < m; ++i) b[i] *= inv_d[i];
-    UNROLL for (i = m - 1; i >= 0; --i)
-        UNROLL for (k = i + 1; k < m; ++k) b[i] -= A[k * m + i] * b[k];
-    return 1;
-}
-
-/* The normal matrix of J (m x n, row-major) on its smaller side: J J^T (m x m) if m <= n, else J^T J.
- * Lower triangle. */
-KERNEL int normal_matrix_mn(const mg_real *J, int m, int n, mg_real *G)
-{
-    int i, j, k;
-    if (m <= n) {
-        UNROLL for (i = 0; i < m; ++i)
-            UNROLL for (j = 0; j <= i; ++j) {
-                mg_real s = MG_R(0.0);
-                UNROLL for (k = 0; k < n; ++k) s += J[i * n + k] * J[j * n + k];
-                G[i * m + j] = s;
-            }
-        return m;
-    }
-    UNROLL for (i = 0; i < n; ++i)
-        UNROLL for (j = 0; j <= i; ++j) {
-            mg_real s = MG_R(0.0);
-            UNROLL for (k = 0; k < m; ++k) s += J[k * n + i] * J[k * n + j];
-            G[i * n + j] = s;
-        }
-    return n;
-}
-
-static int normal_matrix(const mg_real *J, int m, int n, mg_real *G)
-{
-    if (m == 6 && n == 6) return normal_matrix_mn(J, 6, 6, G);
-    if (m == 3 && n == 6) return normal_matrix_mn(J, 3, 6, G);
-    return normal_matrix_mn(J, m, n, G);
-}
-
-/* dq = argmin |J dq - r|^2 + lambda |dq|^2 for J (m x n) with G = normal_matrix(J).
- * Returns 0 if the system is not positive definite. */
-KERNEL int damped_step_mn(const mg_real *J, int m, int n, const mg_real *G, const mg_real *r, mg_real lambda,
-                                 mg_real *dq)
-{
-    mg_real A[MAXN * MAXN], b[MAXN];
-    int i, k, size = m <= n ? m : n;
-    UNROLL for (i = 0; i < size * size; ++i) A[i] = G[i];
-    UNROLL for (i = 0; i < size; ++i) A[i * size + i] += lambda;
-    if (m <= n) {
-        UNROLL for (i = 0; i < m; ++i) b[i] = r[i];
-        if (!ldlt_solve_m(A, m, b)) return 0;
-        UNROLL for (k = 0; k < n; ++k) {
-            mg_real s = MG_R(0.0);
-            UNROLL for (i = 0; i < m; ++i) s += J[i * n + k] * b[i];
-            dq[k] = s;
-        }
-    } else {
-        UNROLL for (i = 0; i < n; ++i) {
-            b[i] = MG_R(0.0);
-            UNROLL for (k = 0; k < m; ++k) b[i] += J[k * n + i] * r[k];
-        }
-        if (!ldlt_solve_m(A, n, b)) return 0;
-        UNROLL for (k = 0; k < n; ++k) dq[k] = b[k];
-    }
-    return 1;
-}
-
-static int damped_step(const mg_real *J, int m, int n, const mg_real *G, const mg_real *r, mg_real lambda, mg_real *dq)
-{
-    if (m == 6 && n == 6) return damped_step_mn(J, 6, 6, G, r, lambda, dq);
-    if (m == 3 && n == 6) return damped_step_mn(J, 3, 6, G, r, lambda, dq);
-    return damped_step_mn(J, m, n, G, r, lambda, dq);
 }
 
 static mg_real norm(const mg_real *v, int n)
@@ -290,54 +181,6 @@ static void weight_jacobian(const problem *pb, state *s)
     s->has_jacobian = 1;
 }
 
-/* Evaluate the residual at s->q (m = pb->dim rows, n = joints, passed as constants by the fixed-size callers), and
- * the Jacobian too when the robot has the fused kernel and want_jacobian is set. Returns 0, or 1 if the model
- * failed. */
-KERNEL int evaluate_mn(const problem *pb, state *s, int want_jacobian, const mg_real *T_known, int m, int n)
-{
-    mg_real Tq[16], E[9];
-    const mg_real *T = Tq;
-    int i, a;
-    s->has_jacobian = 0;
-    if (T_known || (want_jacobian && pb->robot->fk_pose_jacobian)) {
-        if (T_known) T = T_known;   /* the fused kernel already ran at s->q: T_known and the raw s->J */
-        else if (pb->robot->fk_pose_jacobian(s->q, Tq, s->J) != 0) return 1;
-        if (m == 6 && pb->scale != MG_R(1.0))
-            UNROLL for (i = 3 * n; i < 6 * n; ++i) s->J[i] *= pb->scale;
-        s->has_jacobian = 1;
-    } else if (pb->robot->fk_pose(s->q, Tq) != 0) {
-        return 1;
-    }
-    s->e[0] = pb->p_target[0] - T[3];
-    s->e[1] = pb->p_target[1] - T[7];
-    s->e[2] = pb->p_target[2] - T[11];
-    s->cost = MG_R(0.5) * (s->e[0] * s->e[0] + s->e[1] * s->e[1] + s->e[2] * s->e[2]);
-    s->position_error = MG_SQRT(MG_R(2.0) * s->cost);
-    s->orientation_error = MG_R(0.0);
-    if (m == 6) {
-        mg_real c;
-        UNROLL for (a = 0; a < 3; ++a) {   /* E = R_target R^T */
-            const mg_real *Rt = pb->R_target + 3 * a;
-            E[a * 3 + 0] = Rt[0] * T[0] + Rt[1] * T[1] + Rt[2] * T[2];
-            E[a * 3 + 1] = Rt[0] * T[4] + Rt[1] * T[5] + Rt[2] * T[6];
-            E[a * 3 + 2] = Rt[0] * T[8] + Rt[1] * T[9] + Rt[2] * T[10];
-        }
-        rotation_error(E, s->e + 3);
-        c = s->e[3] * s->e[3] + s->e[4] * s->e[4] + s->e[5] * s->e[5];
-        s->orientation_error = MG_SQRT(c);
-        s->e[3] *= pb->scale;
-        s->e[4] *= pb->scale;
-        s->e[5] *= pb->scale;
-        s->cost += MG_R(0.5) * pb->scale * pb->scale * c;
-    }
-    return !(s->cost < MG_REAL_HUGE);
-}
-
-static int evaluate(const problem *pb, state *s, int want_jacobian)
-{
-    return evaluate_mn(pb, s, want_jacobian, NULL, pb->dim, pb->robot->n);
-}
-
 /* Make s->J the weighted Jacobian of the residual's negative at s->q (rows 0..dim-1). For the orientation rows
  * this is J_omega, exact at a solution (d log(R_target R^T) = -Jr^-1(phi) J_omega dq and Jr^-1(0) = I); using
  * the exact Jr^-1 far from the solution did not reduce the iterations on the benchmark, so it is left out.
@@ -357,112 +200,57 @@ static int converged(const problem *pb, const mg_serial_ik_options *o, const sta
 
 /* ---- Levenberg-Marquardt ------------------------------------------------------------------------------------ */
 
-/* One attempt from s->q (already within limits, s evaluated). Returns 0 converged, 2 not converged, 3 model
- * failure; s holds the last accepted iterate. Trial points are evaluated with the fused kernel when the robot has
- * it, so an accepted trial brings its Jacobian along; two state buffers swap instead of being copied. */
-KERNEL int lm_attempt(const problem *pb, const mg_serial_ik_options *o, state *s, int *iterations, int m, int n)
-{
-    const mg_serial_ik_robot *r = pb->robot;
-    int it, i, j, size, status = MG_E_NOT_CONVERGED, stalled = 0;
-    mg_real G[MAXN * MAXN], Jc[6 * MAXN], g[MAXN], dq[MAXN], lambda = -MG_R(1.0), nu = MG_R(2.0), ratio = MG_R(1.0);
-    state other, *cur = s, *trial = &other, *swap;
+/* The dense kernels and the LM attempt (serial_ik_kernels.h), under MG_SERIAL_IK_UNROLL with GCC twice: K(x) =
+ * x_fixed, called with the sizes of the 6-joint pose (6 x 6) and position (3 x 6) problems as constants,
+ * force-inlined and fully unrolled; x_any, plain loops, for any other size. (The unroll pragma on the loops of
+ * copies with run-time sizes made the -O2 object 169 kB and its compile 12 s, against 26 kB and 2.5 s.)
+ * Otherwise once, as x_any, and FIXED(x) is that copy. */
+#if MG_SERIAL_IK_UNROLL && defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8
+#define KERNEL static inline __attribute__((always_inline))
+#define UNROLL _Pragma("GCC unroll 16")
+#define K(name) name##_fixed
+#include "serial_ik_kernels.h"
+#undef KERNEL
+#undef UNROLL
+#undef K
+#define FIXED(name) name##_fixed
+#define KERNEL static
+#else
+#define FIXED(name) name##_any
+#define KERNEL static inline
+#endif
+#define UNROLL
+#define K(name) name##_any
+#include "serial_ik_kernels.h"
+#undef KERNEL
+#undef UNROLL
+#undef K
 
-    if (converged(pb, o, s)) return 0;
-    /* max_iter accepted steps, and up to 4 max_iter while each step still halves the cost (slow but steady
-     * convergence, e.g. onto a singular configuration); STALL_STEPS steps in a row of less than 1 % end it */
-    for (it = 0; it < o->max_iter || (it < 4 * o->max_iter && ratio < MG_R(0.5)); ++it) {
-        const mg_real *J;
-        mg_real pred, Jdq, gain, gnorm = MG_R(0.0), diag = MG_R(0.0);
-        int accepted = 0, clipped = 0;
-        if (jacobian(pb, cur)) {
-            status = MG_E_EVALUATION;
-            break;
-        }
-        J = cur->J;
-        for (j = 0; j < n; ++j) {
-            g[j] = MG_R(0.0);
-            for (i = 0; i < m; ++i) g[j] += J[i * n + j] * cur->e[i];
-        }
-        for (j = 0; j < n; ++j) {   /* joints pressed against a limit leave the step */
-            if (pb->wraps[j]) continue;
-            if ((cur->q[j] >= r->upper[j] && g[j] > MG_R(0.0)) || (cur->q[j] <= r->lower[j] && g[j] < MG_R(0.0))) {
-                if (!clipped) {   /* a copy: cur->J stays the model's */
-                    for (i = 0; i < m * n; ++i) Jc[i] = J[i];
-                    J = Jc;
-                    clipped = 1;
-                }
-                for (i = 0; i < m; ++i) Jc[i * n + j] = MG_R(0.0);
-                g[j] = MG_R(0.0);
-            }
-        }
-        for (j = 0; j < n; ++j) gnorm += g[j] * g[j];
-        if (!(gnorm > MG_R(1e-30) * (cur->cost + MG_REAL_TINY))) break;   /* stationary point that is not a solution */
-        size = normal_matrix(J, m, n, G);
-        if (lambda < MG_R(0.0)) {
-            for (i = 0; i < size; ++i) diag += G[i * size + i];
-            lambda = o->damping * diag / (mg_real)size;
-        }
-        while (!accepted) {
-            ++*iterations;
-            if (!damped_step(J, m, n, G, cur->e, lambda, dq)) {
-                lambda = lambda * nu + MG_R(1e-12);
-                nu *= MG_R(2.0);
-                if (!(nu <= MG_R(1e15)) || *iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;   /* bounded */
-                continue;
-            }
-            for (j = 0; j < n; ++j) trial->q[j] = cur->q[j] + dq[j];
-            pred = MG_R(0.0);   /* the model's decrease g.dq - |J dq|^2 / 2, which is (g + lambda dq).dq / 2 for the LM step */
-            if (project(pb, trial->q)) {
-                difference(pb, trial->q, cur->q, dq);
-                for (j = 0; j < n; ++j) pred += g[j] * dq[j];
-                for (i = 0; i < m; ++i) {
-                    Jdq = MG_R(0.0);
-                    for (j = 0; j < n; ++j) Jdq += J[i * n + j] * dq[j];
-                    pred -= MG_R(0.5) * Jdq * Jdq;
-                }
-            } else {
-                for (j = 0; j < n; ++j) pred += MG_R(0.5) * (g[j] + lambda * dq[j]) * dq[j];
-            }
-            if (evaluate_mn(pb, trial, 1, NULL, m, n)) {
-                status = MG_E_EVALUATION;
-                goto done;
-            }
-            if (trial->cost < cur->cost) {
-                gain = pred > MG_R(0.0) ? (cur->cost - trial->cost) / pred : MG_R(1.0);
-                gain = MG_R(2.0) * gain - MG_R(1.0);
-                gain = MG_R(1.0) - gain * gain * gain;
-                lambda *= gain > MG_R(0.1) ? gain : MG_R(0.1);
-                nu = MG_R(2.0);
-                ratio = trial->cost / cur->cost;
-                stalled = ratio > STALL_RATIO ? stalled + 1 : 0;
-                swap = cur;
-                cur = trial;
-                trial = swap;
-                accepted = 1;
-                if (converged(pb, o, cur)) {
-                    status = MG_OK;
-                    goto done;
-                }
-                if (stalled >= STALL_STEPS) goto done;   /* a local minimum: restart sooner */
-            } else {
-                lambda *= nu;
-                nu *= MG_R(2.0);
-                if (norm(dq, n) < MG_R(1e-15) || nu > MG_R(1e15)) goto done;   /* no descent left */
-            }
-            if (*iterations > MG_SERIAL_IK_MAX_ITERATIONS) goto done;
-        }
-    }
-done:
-    if (cur != s) *s = *cur;
-    return status;
+static int normal_matrix(const mg_real *J, int m, int n, mg_real *G)
+{
+    if (m == 6 && n == 6) return FIXED(normal_matrix_mn)(J, 6, 6, G);
+    if (m == 3 && n == 6) return FIXED(normal_matrix_mn)(J, 3, 6, G);
+    return normal_matrix_mn_any(J, m, n, G);
+}
+
+static int damped_step(const mg_real *J, int m, int n, const mg_real *G, const mg_real *r, mg_real lambda, mg_real *dq)
+{
+    if (m == 6 && n == 6) return FIXED(damped_step_mn)(J, 6, 6, G, r, lambda, dq);
+    if (m == 3 && n == 6) return FIXED(damped_step_mn)(J, 3, 6, G, r, lambda, dq);
+    return damped_step_mn_any(J, m, n, G, r, lambda, dq);
+}
+
+static int evaluate(const problem *pb, state *s, int want_jacobian)
+{
+    return evaluate_mn_any(pb, s, want_jacobian, NULL, pb->dim, pb->robot->n);
 }
 
 static int levenberg_marquardt(const problem *pb, const mg_serial_ik_options *o, state *s, int *iterations)
 {
     int m = pb->dim, n = pb->robot->n;
-    if (m == 6 && n == 6) return lm_attempt(pb, o, s, iterations, 6, 6);
-    if (m == 3 && n == 6) return lm_attempt(pb, o, s, iterations, 3, 6);
-    return lm_attempt(pb, o, s, iterations, m, n);
+    if (m == 6 && n == 6) return FIXED(lm_attempt)(pb, o, s, iterations, 6, 6);
+    if (m == 3 && n == 6) return FIXED(lm_attempt)(pb, o, s, iterations, 3, 6);
+    return lm_attempt_any(pb, o, s, iterations, m, n);
 }
 
 /* One step on a position problem from cur: towards q_seed along the linearised solution manifold,
@@ -702,7 +490,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
         ++result->attempts;
         /* T_start (and the raw Jacobian orientation_scale left in s.J) only for the first attempt: a restart from
          * the seed (the table's candidate list holds it) finds s.J overwritten */
-        if (evaluate_mn(&pb, &s, 1, attempt == 0 && have_start ? T_start : NULL, dim, robot->n)) {
+        if (evaluate_mn_any(&pb, &s, 1, attempt == 0 && have_start ? T_start : NULL, dim, robot->n)) {
             status = MG_E_EVALUATION;
             continue;
         }
@@ -717,7 +505,7 @@ int mg_serial_ik_solve(const mg_serial_ik_robot *robot, const mg_serial_ik_optio
                     if (!isfinite(s.q[j])) s.q[j] = start[j];
                 }
                 project(&pb, s.q);
-                if (evaluate_mn(&pb, &s, 1, NULL, dim, robot->n)) {
+                if (evaluate_mn_any(&pb, &s, 1, NULL, dim, robot->n)) {
                     status = MG_E_EVALUATION;
                     continue;
                 }

@@ -25,7 +25,7 @@
 /* Embedded knobs (define before including, or on the command line):
  *   MG_SERIAL_IK_MAX_JOINTS  largest n accepted (default 16); the stack use of a solve grows as its square.
  *   MG_SERIAL_IK_UNROLL      1: force-inline the fixed-size 6-joint kernels and unroll their loops (GCC >= 8;
- *                            faster, several times the code); 0: plain loops. Default 1, but 0 under -Os
+ *                            faster, 1.6 times the code at -O2); 0: plain loops. Default 1, but 0 under -Os
  *                            (__OPTIMIZE_SIZE__).
  *   MG_REAL_FLOAT            single precision (mg_real.h): every mg_real below is a float. */
 #ifndef MG_SERIAL_IK_MAX_JOINTS

@@ -14,11 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from c_objects import SANITIZE, SANITIZED, compiled
+
 ROOT = Path(__file__).resolve().parent.parent
 C = ROOT / "runtime" / "c"
 GEN = ROOT / "generated"
 MODELS = ["toz2017_offset_wrist", "xu2001_triple_octahedron", "disc_pinching"]
-SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all"]
 TIMEOUT = 30   # seconds per case; a hang fails the case (every case takes well under a second)
 FUZZ_SECONDS = int(os.environ.get("MECHGEN_FUZZ_SECONDS", "5"))
 FUZZ_TARGETS = ["fuzz_generated", "fuzz_ik", "fuzz_vgt_track"]
@@ -36,35 +37,17 @@ def _includes():
     return [f"-I{C}"] + [f"-I{GEN / m}" for m in MODELS]
 
 
-_OBJECTS: dict[tuple, Path] = {}
-
-
-def _build(cc, out: Path, main: Path, extra=()):
-    """Everything at -O0 under the sanitizers (they check as much there, and an optimising sanitizer build of
-    the long straight-line generated code takes minutes). Objects are compiled once per test process and flag
-    set, and shared by the programs linked from them."""
-    flags = _compile_only(extra)
-    objects = []
-    for src in _sources():
-        key = (cc, tuple(flags), src)
-        if key not in _OBJECTS:
-            obj = out.parent / f"{len(_OBJECTS)}_{src.stem}.o"
-            _run_cc([cc, "-std=c99", "-O0", "-g", *flags, *_includes(), "-c", str(src), "-o", str(obj)])
-            _OBJECTS[key] = obj
-        objects.append(_OBJECTS[key])
-    _run_cc([cc, "-std=c99", "-O0", "-g", *extra, *_includes(), str(main), *map(str, objects), "-o", str(out), "-lm"])
-    return out
-
-
-def _compile_only(flags):
-    """libFuzzer's driver (its main) is linked once, with the harness: sources are compiled fuzzer-no-link."""
-    return [f.replace("-fsanitize=fuzzer,", "-fsanitize=fuzzer-no-link,") for f in flags]
-
-
-def _run_cc(cmd):
+def _build(cc, out: Path, main: Path, flags):
+    """Every source at -O0 under the sanitizers (tests/c_objects.py: compiled once per content, shared with the
+    other sanitizer tests), linked with ``main``. libFuzzer's driver (its main) is linked once, with the harness:
+    the sources are compiled fuzzer-no-link."""
+    objects = [compiled(cc, src, [f.replace("-fsanitize=fuzzer,", "-fsanitize=fuzzer-no-link,") for f in flags])
+               for src in _sources()]
+    cmd = [cc, *flags, *_includes(), str(main), *map(str, objects), "-o", str(out), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode:
         pytest.fail(f"build failed: {' '.join(cmd)}\n{res.stderr[-4000:]}")
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +60,7 @@ def harness(tmp_path_factory):
                            capture_output=True, text=True)
     if probe.returncode or subprocess.run([str(tmp / "probe")]).returncode:
         pytest.skip(f"{cc} has no working AddressSanitizer/UndefinedBehaviorSanitizer")
-    return _build(cc, tmp / "hostile", ROOT / "tests" / "c" / "hostile.c", ["-Wall", "-Wextra", *SANITIZE])
+    return _build(cc, tmp / "hostile", ROOT / "tests" / "c" / "hostile.c", SANITIZED)
 
 
 def _pinching_args():
@@ -135,7 +118,7 @@ def fuzz_dir(tmp_path_factory):
 @pytest.mark.parametrize("target", FUZZ_TARGETS)
 def test_fuzz_briefly(clang, target, fuzz_dir, tmp_path):
     exe = _build(clang, fuzz_dir / target, ROOT / "tests" / "c" / f"{target}.c",
-                 ["-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all"])
+                 ["-std=c99", "-O0", "-g", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all"])
     corpus = tmp_path / "corpus"
     corpus.mkdir()
     env = dict(os.environ, ASAN_OPTIONS="detect_leaks=0")

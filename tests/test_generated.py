@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+from c_objects import SANITIZED, compiled
 from conftest import ROOT
 
 GEN = ROOT / "generated"
@@ -95,10 +96,8 @@ def test_generated_c_under_address_and_undefined_sanitizers(name, tmp_path):
     main = tmp_path / "main.c"
     main.write_text("\n".join(lines) + "\n")
     exe = tmp_path / "a.out"
-    # -O0: an optimising sanitizer build of the long straight-line generated code takes minutes
-    subprocess.run([cc(), *STRICT, "-O0", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
-                    f"-I{GEN / name}", str(main), str(GEN / name / f"{name}.c"), "-o", str(exe), "-lm"],
-                   check=True)
+    obj = compiled(cc(), GEN / name / f"{name}.c")   # -O0 (tests/c_objects.py), shared with test_c_hostile.py
+    subprocess.run([cc(), *SANITIZED, f"-I{GEN / name}", str(main), str(obj), "-o", str(exe), "-lm"], check=True)
     res = subprocess.run([str(exe)], capture_output=True, text=True)
     # every function returns 0 here: the inputs are finite and small, so a status of 2 would be a wrong answer
     assert res.returncode == 0 and res.stdout.strip() == "ok 0", (res.stdout, res.stderr[-3000:])

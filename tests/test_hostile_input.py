@@ -252,21 +252,22 @@ def test_interrupted_derive_leaves_old_or_new(tmp_path):
         m2.write_text(_apply("a = 0.8", f"a = {0.8 + delay + 0.01}", model.read_text()))
         p = subprocess.Popen([sys.executable, "-m", "derive", "--out", str(out), str(m2)], cwd=ROOT,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        p.stdout.read(len("[1/1] deriving"))    # the derivation has started (the interpreter is up)
+        head = p.stdout.read(len("[1/1] deriving"))    # the derivation has started (the interpreter is up)
         time.sleep(delay)
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=300)
+        tail, err = p.communicate(timeout=300)
+        seen = f"delay {delay} s, exit {p.returncode}, stdout {head + tail!r}, stderr {err[-2000:]!r}"
         # -SIGINT: the signal came while the interpreter shut down, after the run (Python's finalisation puts the
         # default handler back); the folder must then be the new one
-        assert p.returncode in (0, 130, -signal.SIGINT), err
-        assert "Traceback" not in err, err
+        assert p.returncode in (0, 130, -signal.SIGINT), seen
+        assert "Traceback" not in err, seen
         if p.returncode == 130:
-            assert len(err.strip().splitlines()) == 1 and "interrupted" in err
+            assert len(err.strip().splitlines()) == 1 and "interrupted" in err, seen
         man = json.loads((out / name / f"{name}.json").read_text())
         state = man["content_sha256"]
         new = identify(m2)
-        assert state in (ident.digest, new.digest)
-        assert p.returncode != -signal.SIGINT or state == new.digest
+        assert state in (ident.digest, new.digest), seen
+        assert p.returncode != -signal.SIGINT or state == new.digest, seen
         assert current(out / name, name, state)
         ident = new if state == new.digest else ident
         assert not [q for q in out.iterdir() if q.name.startswith(f".{name}.new") or ".old-" in q.name]

@@ -282,26 +282,22 @@ def test_c_solvers_clean_under_sanitizers(tmp_path):
     and unreachable targets, and an ALO study that must give the shared library's answers digit for digit."""
     import shutil
     import subprocess
-    from runtime.build import CFLAGS
+    from c_objects import SANITIZED, compiled
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
         pytest.skip("no C compiler")
     s = Solver(runtime.load(TOZ))
     name, generated, root = s.model.name, s.model.directory / f"{s.model.name}.c", ROOT
-    flags = [f for f in CFLAGS if f not in ("-fPIC", "-shared", "-O2")] + [
-        "-O0", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all", f"-I{root / 'runtime/c'}",
-        f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position", f"-DJACOBIAN={name}_jacobian_geometric",
-        f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian"]
+    flags = [*SANITIZED, f"-I{root / 'runtime/c'}", f"-DFK_POSE={name}_fk_pose", f"-DFK_POSITION={name}_fk_position",
+             f"-DJACOBIAN={name}_jacobian_geometric", f"-DFK_POSE_JACOBIAN={name}_fk_pose_jacobian"]
     probe = subprocess.run([cc, *flags, "-x", "c", "-", "-o", str(tmp_path / "probe")],
                            input="int main(void){return 0;}", capture_output=True, text=True)
     if probe.returncode != 0:
         pytest.skip("the C compiler has no sanitizers")
-    # every source once, at -O0 (the sanitizers check as much there; -O1 takes five times as long), linked twice
+    # every source once, at -O0 (the sanitizers check as much there; -O1 takes five times as long; shared with
+    # the other sanitizer tests, tests/c_objects.py), linked twice
     sources = [root / "runtime/c" / f for f in ("serial_ik.c", "serial_alo_study.c", "alo.c", "rng.c", "mg_status.c")]
-    objects = []
-    for src in [*sources, generated]:
-        objects.append(str(tmp_path / f"{src.stem}.o"))
-        subprocess.run([cc, *flags, "-c", str(src), "-o", objects[-1]], check=True, capture_output=True)
+    objects = [str(compiled(cc, src)) for src in [*sources, generated]]
     env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=0"}
     for driver in ("bench/c/ik_timing.c", "tests/c/alo_check.c"):
         subprocess.run([cc, *flags, str(root / driver), *objects, "-o", str(tmp_path / Path(driver).stem), "-lm"],

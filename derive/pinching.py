@@ -266,13 +266,14 @@ class System:
 
 
 def _simplify_matrix(m: sp.Matrix) -> sp.Matrix:
-    return m.applyfunc(_trigsimp_by_coefficient)
+    memo: dict[sp.Expr, sp.Expr] = {}   # the trigonometric sums recur across entries: 70 calls, 19 distinct
+    return m.applyfunc(lambda e: _trigsimp_by_coefficient(e, memo))
 
 
-def _trigsimp_by_coefficient(e: sp.Expr) -> sp.Expr:
+def _trigsimp_by_coefficient(e: sp.Expr, memo: dict) -> sp.Expr:
     """trigsimp of the expanded entry, one monomial of the parameters (masses, lengths) at a time: the
     trigonometric sum multiplying each monomial is small, where trigsimp of the whole entry spends tens of
-    seconds factoring polynomials in all the parameters."""
+    seconds factoring polynomials in all the parameters. ``memo``: the sums already simplified."""
     if e == 0:
         return e
     groups: dict[sp.Expr, list[sp.Expr]] = {}
@@ -280,7 +281,13 @@ def _trigsimp_by_coefficient(e: sp.Expr) -> sp.Expr:
         factors = sp.Mul.make_args(term)
         inner = [f for f in factors if f.is_Number or f.has(sp.sin, sp.cos)]
         groups.setdefault(sp.Mul(*[f for f in factors if f not in inner]), []).append(sp.Mul(*inner))
-    return sp.Add(*[k * sp.trigsimp(sp.Add(*v)) for k, v in groups.items()])
+
+    def simplified(v):
+        key = sp.Add(*v)
+        if key not in memo:
+            memo[key] = sp.trigsimp(key)
+        return memo[key]
+    return sp.Add(*[k * simplified(v) for k, v in groups.items()])
 
 
 def derive(model: Model) -> Spec:

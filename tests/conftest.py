@@ -89,11 +89,13 @@ SHARED_SPECS = ("test_pinching_codegen.py", "test_pinching_derivation.py", "test
 # The groups that take longest (minutes under load), handed out first so that no long group starts last and
 # leaves the other worker idle at the end (longest-first scheduling); the others keep the files' order.
 LONGEST_FIRST = ("pinching_yoshida2010_pinching", "test_export.py", "pinching_disc_pinching", "test_c_hostile.py",
-                 "test_generated.py", "test_vgt_round2.py", "test_sweep.py")
+                 "c_fuzz", "test_generated.py", "test_vgt_round2.py", "test_sweep.py")
 
 
 def _group(item) -> str:
     name = item.path.name
+    if name == "test_c_hostile.py" and item.name.startswith("test_fuzz"):
+        return "c_fuzz"   # the libFuzzer runs (clang builds) beside the sanitizer harness (cc builds)
     if name in SHARED_SPECS:
         return "pinching_" + ("disc_pinching" if "disc_pinching" in item.nodeid else "yoshida2010_pinching")
     return name

@@ -245,6 +245,142 @@ def test_singular_pose_flagged():
     assert dp.max() <= FK_TOL and da.max() <= FK_TOL
 
 
+def test_degenerate_continuum_flagged():
+    """UR5 at q5 = 0 (joints 4 and 6 aligned: a continuum of q4 + q6): flagged degenerate, the sample solutions
+    exact. (PUMA 560 at q5 = 0 above: its split is not singular at every angle there; flagged singular.)"""
+    m = runtime.load("ur5")
+    q = np.array([0.4, -0.6, 0.5, 0.7, 0.0, -0.3])
+    T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+    r = AllSolver(m).solve(T, seed_q=q)
+    assert "degenerate" in r.flags and r.count >= 1, r.flags
+    dp, da = fk_residuals(m, r.q, T)
+    assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+
+
+def _rotation(axis, angle):
+    k = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _far_poses(m, reach, rng):
+    """Poses at 1.2 (between the workspace and the reach bound), 2, 10, 1e3 and 1e6 times the sampled reach, in
+    several directions, with the identity, a turn about z (the tool z axis along the base's) and random rotations."""
+    poses = []
+    for d in (1.2, 2.0, 10.0, 1e3, 1e6):
+        for k in range(4):
+            u = rng.normal(size=3)
+            T = np.eye(4)
+            T[:3, 3] = d * reach * u / np.linalg.norm(u)
+            if k == 1:
+                T[:3, :3] = _rotation([0, 0, 1], rng.uniform(-3, 3))
+            elif k > 1:
+                T[:3, :3] = _rotation(rng.normal(size=3), rng.uniform(0.1, 3))
+            poses.append(T)
+    return poses
+
+
+def _sampled_reach(m, n=20000):
+    P = np.asarray(m.fk_pose(random_configurations(m, n, seed=5))).reshape(-1, 4, 4)[:, :3, 3]
+    return float(np.linalg.norm(P, axis=1).max())
+
+
+@pytest.mark.parametrize("name", [TOZ, "puma560", "ur5", "kr5"])
+def test_far_poses_have_no_solution(name):
+    """Out of reach (the bug: 999 cm from the Toz base was reported degenerate, a continuum, with count 0): no
+    solution and no flag, at distances up to 1e6 times the reach, and within the reach bound too (1.2 times the
+    sampled reach is inside the bound of the solver's prefilter: solved, and found empty)."""
+    m = runtime.load(name)
+    s = AllSolver(m)
+    reach = _sampled_reach(m)
+    assert reach < s.reach < 1.6 * reach
+    lm = Solver(m)
+    for T in _far_poses(m, reach, np.random.default_rng(7)):
+        r = s.solve(T)
+        assert r.count == 0 and r.flags == [], (name, T[:3, 3], r.flags)
+        if np.linalg.norm(T[:3, 3]) < s.reach:
+            assert r.degree > 0                    # solved, not prefiltered
+            assert not lm.solve(pose=T).success
+
+
+def test_just_outside_the_workspace():
+    """A pose 1 % beyond the workspace boundary along a ray (the boundary found by bisection on the scale of a
+    reachable pose's position, orientation kept): no solution, no flag; 1 % inside: solutions, exact. Neither LM
+    from 20 random starts reaches the outer one."""
+    m = runtime.load(TOZ)
+    s = AllSolver(m)
+    lm = Solver(m)
+    rng = np.random.default_rng(3)
+    checked = 0
+    for q in random_configurations(m, 6, seed=21):
+        T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+
+        def scaled(f):
+            P = T.copy()
+            P[:3, 3] *= f
+            return P
+        lo, hi = 1.0, 4.0
+        if s.solve(scaled(hi)).count:
+            continue
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if s.solve(scaled(mid)).count else (lo, mid)
+        inside, outside = s.solve(scaled(lo * 0.99)), s.solve(scaled(hi * 1.01))
+        assert inside.count >= 1 and outside.count == 0 and outside.flags == [], outside.flags
+        dp, da = fk_residuals(m, inside.q, scaled(lo * 0.99))
+        assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+        assert not any(lm.solve(pose=scaled(hi * 1.01), seed_q=rng.uniform(-np.pi, np.pi, 6)).success
+                       for _ in range(20))
+        checked += 1
+    assert checked >= 4
+
+
+@pytest.mark.parametrize("name", [TOZ, "puma560", "ur5", "kr5"])
+def test_tool_z_along_base_z(name):
+    """Rotations about the base z axis make every split's M singular at every angle (no continuum: such a pose has
+    finitely many solutions). Once reported degenerate with one Newton sample; now the solutions of the pose
+    turned by 1e-3 rad, polished: each LM solution among them, no degenerate flag, counts even."""
+    m = runtime.load(name)
+    s, lm = AllSolver(m), Solver(m)
+    rng = np.random.default_rng(0)
+    reached = 0
+    for q in random_configurations(m, 30, seed=8):
+        T = np.eye(4)
+        T[:3, 3] = 0.7 * np.asarray(m.fk_pose(q)).reshape(4, 4)[:3, 3]
+        T[:3, :3] = _rotation([0, 0, 1], rng.uniform(-3, 3))
+        r = s.solve(T)
+        assert "degenerate" not in r.flags, r.flags
+        if r.count:
+            dp, da = fk_residuals(m, r.q, T)
+            assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+        if "repeated_root" not in r.flags:
+            assert r.count % 2 == 0, r.count
+        g = lm.solve(pose=T, seed_q=q)
+        if g.success:
+            reached += 1
+            assert r.count and np.min(np.max(np.abs(wrapped(r.q - g.q)), axis=1)) < 1e-6
+    assert reached >= 5
+
+
+def test_cli_no_solution_exit_1(tmp_path):
+    """`ik --all` of a pose without solution: exit 1, a one-line message, the JSON still printed (with the message);
+    `--poses` exits 0 once the batch ran, the pose's count 0 and its index in no_solution."""
+    far = "1,0,0,999,0,1,0,0,0,0,1,0,0,0,0,1"
+    res = run_cli("ik", TOZ, "--all", "--pose", far, "--json", check=1)
+    out = json.loads(res.stdout)
+    assert out["count"] == 0 and out["flags"] == [] and "no real solution" in out["message"]
+    assert "no real solution" in res.stderr and "out of reach" in res.stderr
+    res = run_cli("ik", TOZ, "--all", "--pose", far, check=1)
+    assert len(res.stdout.strip().splitlines()) == 1 and "no real solution" in res.stdout
+    m = runtime.load(TOZ)
+    T = np.asarray(m.fk_pose(np.array([0.2, -0.4, 0.9, 0.3, -1.2, 0.5]))).reshape(4, 4)
+    f = tmp_path / "poses.json"
+    f.write_text(json.dumps([T.tolist(), np.array(far.split(","), dtype=float).tolist()]))
+    out = json.loads(run_cli("ik", TOZ, "--poses", f, "--all", "--json", check=0).stdout)
+    assert out["results"][0]["count"] >= 1 and out["results"][1]["count"] == 0 and out["no_solution"] == [1]
+    assert "without a real solution" in run_cli("ik", TOZ, "--poses", f, "--all", check=0).stdout
+
+
 def test_bad_input():
     m = runtime.load(TOZ)
     s = AllSolver(m)

@@ -821,12 +821,122 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     return MG_OK;
 }
 
+/* The first split, then while the pose is hard or degenerate on every split solved so far the fallback splits
+ * (other hidden joints) in turn, their solutions joining result; a fallback that solves the pose without trouble
+ * clears the flags. Returns MG_OK or MG_E_EVALUATION; *flags: MG_IK_ALL_* of the set. */
+static int solve_splits(const mg_serial_ik_all_robot *robot, const double *T, double tol, work_t *W,
+                        mg_serial_ik_all_result *result, int *flags)
+{
+    int i, hard = 0, degree = 0;
+    *flags = 0;
+    if (solve_split(robot, robot->coefficients, robot->last_joint, T, tol, W, result, flags, &hard, &degree)
+        != MG_OK)
+        return MG_E_EVALUATION;
+    result->degree = degree;
+    for (i = 0; (hard || (*flags & MG_IK_ALL_DEGENERATE)) && i < robot->n_alt; i++) {
+        /* a split singular at every angle (degenerate) may be a property of the split at this pose, not a
+         * continuum (no other split is then): the next one is tried as for a hard pose */
+        int flags2 = 0, degree2 = 0;
+        hard = 0;
+        if (solve_split(robot, robot->coefficients_alt[i], robot->last_joint_alt[i], T, tol, W, result, &flags2,
+                        &hard, &degree2) != MG_OK) {
+            hard = 1;
+            continue;
+        }
+        if (!(flags2 & MG_IK_ALL_DEGENERATE)) {
+            if (!hard) *flags &= ~(MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED);
+            *flags &= ~MG_IK_ALL_DEGENERATE;
+        } else if (!(*flags & MG_IK_ALL_DEGENERATE)) {
+            flags2 &= ~MG_IK_ALL_DEGENERATE;    /* an earlier split did solve the pose: its solutions stand, */
+            hard = 1;                           /* as hard as they were */
+        }
+        *flags |= flags2;
+        result->fallback = i + 1;
+    }
+    /* still hard after every fallback (or with none): a near-multiple root whose solutions may be incomplete */
+    if (hard && !(*flags & MG_IK_ALL_DEGENERATE)) *flags |= MG_IK_ALL_REPEATED;
+    return MG_OK;
+}
+
+/* smallest over largest |pivot| of J's partially pivoted LU at q (0: exactly singular or not evaluable) */
+static double jacobian_ratio(const mg_serial_ik_all_robot *robot, const double *q)
+{
+    double T[16], J[36], pmin = HUGE_VAL, pmax = 0.0;
+    int k, r, j;
+    if (robot->fk_pose_jacobian(q, T, J) != 0) return 0.0;
+    for (k = 0; k < 6; k++) {
+        int p = k;
+        for (r = k + 1; r < 6; r++)
+            if (fabs(J[6 * r + k]) > fabs(J[6 * p + k])) p = r;
+        if (!(fabs(J[6 * p + k]) > 0.0)) return 0.0;
+        if (p != k)
+            for (j = k; j < 6; j++) { double t = J[6 * k + j]; J[6 * k + j] = J[6 * p + j]; J[6 * p + j] = t; }
+        if (fabs(J[7 * k]) < pmin) pmin = fabs(J[7 * k]);
+        if (fabs(J[7 * k]) > pmax) pmax = fabs(J[7 * k]);
+        for (r = k + 1; r < 6; r++) {
+            double f = J[6 * r + k] / J[7 * k];
+            for (j = k + 1; j < 6; j++) J[6 * r + j] -= f * J[6 * k + j];
+        }
+    }
+    return isfinite(pmin / pmax) ? pmin / pmax : 0.0;
+}
+
+/* The solutions of the pose turned slightly (by PERTURB rad about the first of two fixed generic axes in the tool
+ * frame whose pose is not degenerate too), polished onto T and added to result (*flags amended: its hard-pose
+ * flags, MG_IK_ALL_DEGENERATE cleared). For a pose degenerate on every split (det M = 0 at every angle): that is
+ * a continuum of solutions, or a property of the formulation at this pose (e.g. every split's M is singular when
+ * the tool's z axis is parallel to the base's, although such a pose has finitely many solutions). The turned pose
+ * is regular in either case: its solutions, polished, are T's (isolated solutions move by O(PERTURB)), or points
+ * of the continuum, where the Jacobian is rank deficient (relative pivot below 1e-6: Newton stops ~1e-10 off the
+ * continuum). Also for a pose still hard on every split (its multiple root split by the turn). Returns -1 when no
+ * turned pose could be solved either (nothing tells a continuum from none), 1 when a solution is on a
+ * continuum, else 0. */
+#define PERTURB 1e-3
+static int turned_pose(const mg_serial_ik_all_robot *robot, const double *T, double tol, work_t *W,
+                           mg_serial_ik_all_result *result, int *flags)
+{
+    static const double axes[2][3] = {{0.48, 0.6, 0.64}, {-0.64, 0.36, 0.68}};   /* unit vectors */
+    mg_serial_ik_all_result pr;
+    int a, i, k, continuum = 0, solved = 0;
+    for (a = 0; a < 2 && !solved; a++) {
+        const double *u = axes[a];
+        double c = cos(PERTURB), s = sin(PERTURB), v = 1.0 - c, Rp[9], Tp[16];
+        int f2 = 0;
+        Rp[0] = c + v * u[0] * u[0];        Rp[1] = v * u[0] * u[1] - s * u[2]; Rp[2] = v * u[0] * u[2] + s * u[1];
+        Rp[3] = v * u[0] * u[1] + s * u[2]; Rp[4] = c + v * u[1] * u[1];        Rp[5] = v * u[1] * u[2] - s * u[0];
+        Rp[6] = v * u[0] * u[2] - s * u[1]; Rp[7] = v * u[1] * u[2] + s * u[0]; Rp[8] = c + v * u[2] * u[2];
+        for (i = 0; i < 3; i++) {           /* Tp = T Rot(u, PERTURB): the tool frame turned */
+            for (k = 0; k < 3; k++)
+                Tp[4 * i + k] = T[4 * i] * Rp[k] + T[4 * i + 1] * Rp[3 + k] + T[4 * i + 2] * Rp[6 + k];
+            Tp[4 * i + 3] = T[4 * i + 3];
+        }
+        Tp[12] = Tp[13] = Tp[14] = 0.0;
+        Tp[15] = 1.0;
+        memset(&pr, 0, sizeof pr);
+        if (solve_splits(robot, Tp, tol, W, &pr, &f2) != MG_OK || (f2 & MG_IK_ALL_DEGENERATE)) continue;
+        solved = 1;
+        *flags = (*flags & ~MG_IK_ALL_DEGENERATE) | (f2 & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED));
+        if (result->real_roots == 0) result->real_roots = pr.real_roots;
+        if (pr.fallback > result->fallback) result->fallback = pr.fallback;
+        for (k = 0; k < pr.count; k++) {
+            double q[6], pe, oe;
+            int singular = 0;
+            memcpy(q, pr.solutions[k].q, sizeof q);
+            if (!polish(robot, T, q, tol, &pe, &oe, &singular)) { *flags |= MG_IK_ALL_DROPPED; continue; }
+            if (singular) *flags |= MG_IK_ALL_SINGULAR;
+            if (jacobian_ratio(robot, q) < 1e-6) continuum = 1;
+            add_solution(robot, result, q, pe, oe);
+        }
+    }
+    return solved ? continuum : -1;
+}
+
 int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
                            double *work, mg_serial_ik_all_result *result)
 {
     work_t *W = (work_t *)work;
     double tol;
-    int i, flags = 0, hard = 0, degree = 0;
+    int i, flags = 0;
     if (!result) return MG_E_ARGUMENT;
     memset(result, 0, sizeof *result);
     result->status = MG_E_ARGUMENT;
@@ -840,35 +950,28 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         for (i = 0; i < 6; i++)
             if (!isfinite(q_seed[i])) return MG_E_ARGUMENT;
     tol = robot->tol > 0.0 && isfinite(robot->tol) ? robot->tol : 1e-10;
-    result->status = MG_E_EVALUATION;
-    if (solve_split(robot, robot->coefficients, robot->last_joint, T, tol, W, result, &flags, &hard, &degree)
-        != MG_OK)
-        return MG_E_EVALUATION;
-    result->degree = degree;
-    for (i = 0; hard && i < robot->n_alt && !(flags & MG_IK_ALL_DEGENERATE); i++) {
-        /* a fallback split (another hidden joint): its solutions join the set; a pose it solves without
-         * trouble is no longer reported as hard */
-        int flags2 = 0, degree2 = 0;
-        hard = 0;
-        if (solve_split(robot, robot->coefficients_alt[i], robot->last_joint_alt[i], T, tol, W, result, &flags2,
-                        &hard, &degree2) != MG_OK) {
-            hard = 1;
-            continue;
-        }
-        if (!hard && !(flags2 & MG_IK_ALL_DEGENERATE)) flags &= ~(MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED);
-        flags |= flags2;
-        result->fallback = i + 1;
+    if (robot->reach > 0.0 && isfinite(robot->reach) && hypot(hypot(T[3], T[7]), T[11]) > robot->reach) {
+        result->status = MG_OK;             /* out of reach: no solution (the elimination is ill-conditioned
+                                             * there: M's condition grows with the distance's fourth power) */
+        return MG_OK;
     }
-    /* still hard after every fallback (or with none): a near-multiple root whose solutions may be incomplete */
-    if (hard && !(flags & MG_IK_ALL_DEGENERATE)) flags |= MG_IK_ALL_REPEATED;
-    result->flags |= flags;
+    result->status = MG_E_EVALUATION;
+    if (solve_splits(robot, T, tol, W, result, &flags) != MG_OK) return MG_E_EVALUATION;
+    if (flags & MG_IK_ALL_DEGENERATE) {
+        if (turned_pose(robot, T, tol, W, result, &flags) != 0) flags |= MG_IK_ALL_DEGENERATE;
+    } else if (flags & MG_IK_ALL_REPEATED) {
+        turned_pose(robot, T, tol, W, result, &flags);   /* more of the set; still flagged */
+        flags |= MG_IK_ALL_REPEATED;
+    }
     if (flags & MG_IK_ALL_DEGENERATE) {
         /* a sample: Newton from the seed */
         double q[6], pe, oe;
         int singular = 0;
         for (i = 0; i < 6; i++) q[i] = q_seed ? q_seed[i] : 0.0;
         if (polish(robot, T, q, tol, &pe, &oe, &singular)) add_solution(robot, result, q, pe, oe);
+        if (singular) flags |= MG_IK_ALL_SINGULAR;
     }
+    result->flags |= flags;
     sort_by_seed(result, q_seed);
     result->status = MG_OK;
     return MG_OK;

@@ -38,9 +38,13 @@ enum {
                                  * real root, or a root cluster across the unit circle; some solutions sharing
                                  * the hidden angle may be lost (a resolved pair is not flagged) */
     MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration (Jacobian rank < 6) */
-    MG_IK_ALL_DEGENERATE = 8,   /* det M vanishes for every x at this pose: a continuum of solutions; the
-                                 * solutions returned are a sample (Newton from the seed and from the roots
-                                 * of a perturbed problem), not the set */
+    MG_IK_ALL_DEGENERATE = 8,   /* a continuum of solutions: det M vanishes for every x at this pose on every
+                                 * split and a solution found has a rank-deficient Jacobian (or no perturbed
+                                 * pose could be solved either); the solutions returned are a sample (Newton
+                                 * from the seed and from the solutions of slightly rotated poses), not the
+                                 * set. (A split whose M is singular at every x although the pose has finitely
+                                 * many solutions, e.g. a tool z axis parallel to the base's, is no continuum:
+                                 * its solutions come from the rotated poses, polished, unflagged.) */
     MG_IK_ALL_DROPPED = 16      /* a root that may be real did not polish to a distinct solution (reported, not
                                  * returned) */
 };
@@ -61,6 +65,10 @@ typedef struct {
     int n_alt;                                /* 0..MG_SERIAL_IK_ALL_MAX_ALT fallback splits (other hidden joints; */
     mg_ik6r_coefficients_fn coefficients_alt[3];   /* <model>_ik6r_coefficients_alt<i>): while the pose is hard */
     mg_ik6r_last_joint_fn last_joint_alt[3];       /* on every split solved so far, the next is solved too */
+    double reach;                             /* > 0: an upper bound of |tool position| (model units) over every
+                                               * configuration, e.g. the sum of the chain's translation lengths
+                                               * (runtime/serial/ik_all.py); a pose farther has no solution:
+                                               * count 0, degree 0, nothing solved. <= 0 or not finite: unused */
 } mg_serial_ik_all_robot;
 
 typedef struct {

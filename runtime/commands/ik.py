@@ -5,13 +5,17 @@ Levenberg-Marquardt in C over the generated kinematics (default), or one run of 
 configuration and its residual are printed), 2 on malformed input.
 
 ``--all`` (6R arms, pose targets): every solution, from the Raghavan-Roth/Manocha-Canny elimination in C
-(runtime/c/serial_ik_all.c), sorted by distance to ``--seed-q``; exit 0 whenever the solve ran (``count`` 0 means
-the pose has no real solution), 1 if the C solver reported an error. ``--poses FILE`` (a JSON list of 4x4 poses)
-solves many poses in one process, with or without ``--all``, and adds ``results`` and ``median_seconds``.
+(runtime/c/serial_ik_all.c), sorted by distance to ``--seed-q``; exit 0 when the pose has a solution, 1 when it
+has none (``count`` 0: out of reach, or no real solution; a one-line message says so, and with ``--json`` the
+JSON, which then carries a ``message``, is still printed). ``--poses FILE`` (a JSON list of 4x4 poses) solves many
+poses in one process, with or without ``--all``, and adds ``results`` and ``median_seconds``; with ``--all`` it
+exits 0 once the batch ran (a pose without solution shows as its ``count`` 0 in ``results``, and in
+``no_solution``, the indices of those poses), with LM 0 only when every pose was reached.
 """
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 
@@ -174,8 +178,17 @@ def _emit_all(args, m, poses, seed_q, single: bool) -> int:
             from ..serial.ik_all import plot_solutions
             plot_solutions(m, r, poses[0], args.plot)
         out = {"model": m.name, "method": "all", **r.as_dict(), "units": m.manifest["units"]}
+        message = None
+        if r.count == 0:
+            message = (f"{m.name}: no real solution: the pose is out of reach or has none"
+                       + (f" (flags: {', '.join(r.flags)})" if r.flags else ""))
+            out["message"] = message
         if args.json:
             emit_json(out)
+            if message:
+                print(message, file=sys.stderr)
+        elif message:
+            print(message)
         else:
             unit = m.manifest["units"].get("length", "")
             flags = f" (flags: {', '.join(r.flags)})" if r.flags else ""
@@ -184,7 +197,7 @@ def _emit_all(args, m, poses, seed_q, single: bool) -> int:
                 lim = "" if r.within_limits[k] else "  outside limits"
                 print(f"  q = {np.array2string(r.q[k], precision=6, separator=', ')}  "
                       f"|dp| {r.position_error[k]:.1e} {unit}, |dR| {r.orientation_error[k]:.1e} rad{lim}")
-        return 0
+        return 0 if r.count else 1
     if args.plot:
         from ..serial.ik_all import plot_counts
         plot_counts(m, [r.count for r in results], args.plot)
@@ -197,6 +210,7 @@ def _emit_many(args, m, dicts, method, ok) -> int:
            "units": m.manifest["units"]}
     if method == "all":
         out["count_distribution"] = np.bincount([d["count"] for d in dicts], minlength=17).tolist()
+        out["no_solution"] = [k for k, d in enumerate(dicts) if d["count"] == 0]
     if args.json:
         emit_json(out)
     else:
@@ -204,6 +218,8 @@ def _emit_many(args, m, dicts, method, ok) -> int:
         vals = [d[key] for d in dicts]
         summary = (f"solutions per pose: min {min(vals)}, max {max(vals)}" if method == "all"
                    else f"reached {sum(vals)} of {len(vals)}")
+        if method == "all" and out["no_solution"]:
+            summary += f"; {len(out['no_solution'])} without a real solution (out of reach or none)"
         print(f"{m.name}: {len(dicts)} poses by {method}, median {med * 1e6:.1f} us a pose; {summary}")
     return 0 if ok else 1
 

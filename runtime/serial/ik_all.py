@@ -75,6 +75,8 @@ class AllSolver:
         self._robot.lower = _ptr(self.lower)
         self._robot.upper = _ptr(self.upper)
         self._robot.tol = float(tol)
+        self.reach = reach_bound(model)
+        self._robot.reach = self.reach
         # the fallback splits (other hidden joints) for poses hard on the first (derive/serial_ik6r.py)
         n_alt = min(len(info.get("alternates", [])), int(self.lib.MG_SERIAL_IK_ALL_MAX_ALT))
         self._robot.n_alt = n_alt
@@ -136,6 +138,31 @@ class AllSolver:
                                               _ptr(self._work), res)
         seconds = time.perf_counter() - t0
         return [self._convert(res[k], seconds / max(count, 1)) for k in range(count)], seconds
+
+
+def reach_bound(model) -> float:
+    """An upper bound of |tool position| over every configuration: the sum of the translation lengths of the link
+    transforms and the tool (rotations keep lengths: |t1 + R1 t2 + ...| <= |t1| + |t2| + ...). Each length must be
+    the same at two other configurations (a revolute joint's rotation on either side of a constant transform);
+    0.0 (no bound) otherwise. Poses farther are out of reach without solving (where the elimination is badly
+    conditioned: N's condition grows like the distance to the fourth power)."""
+    try:
+        lengths = []
+        for q in (np.zeros(6), np.linspace(0.7, -1.9, 6), np.linspace(-2.3, 2.9, 6)):
+            T, norms = np.eye(4), []
+            for i in range(6):
+                L = np.asarray(getattr(model, f"link_transform_{i + 1}")(q[i]), dtype=float).reshape(4, 4)
+                norms.append(np.linalg.norm(L[:3, 3]))
+                T = T @ L
+            F = np.asarray(model.fk_pose(q), dtype=float).reshape(4, 4)
+            norms.append(np.linalg.norm((np.linalg.inv(T) @ F)[:3, 3]))
+            lengths.append(norms)
+    except (AttributeError, ValueError, np.linalg.LinAlgError):
+        return 0.0
+    lengths = np.asarray(lengths)
+    if not np.all(np.isfinite(lengths)) or np.ptp(lengths, axis=0).max() > 1e-9 * (1.0 + lengths.max()):
+        return 0.0
+    return float(lengths[0].sum() * (1.0 + 1e-9))
 
 
 # ---- figures (house style of runtime/plots.py) -------------------------------------------------------------------

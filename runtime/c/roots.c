@@ -1,6 +1,7 @@
 /* Ehrlich-Aberth simultaneous root iteration over a log-derivative callback; see roots.h. */
 #include "roots.h"
 
+#include <float.h>
 #include <math.h>
 
 static const double TWO_PI = 6.28318530717958647692;
@@ -155,30 +156,55 @@ static inline horner_t horner(int n, const double *c, int cplx, int rev, double 
         u = pr * xr - pi * xi + cr;
         pi = pr * xi + pi * xr + ci;
         pr = u;
-        b = b * ax + fabs(cr) + fabs(ci);
+        if (ax >= 0.0)
+            b = b * ax + fabs(cr) + fabs(ci);
     }
     h.pr = pr; h.pi = pi; h.dr = dr; h.di = di; h.b = b;
     return h;
 }
 
+/* sum |c_k| |x|^k (|re| + |im| for the moduli) by Horner, in the reversed polynomial when rev */
+static double horner_bound(int n, const double *c, int cplx, int rev, double ax)
+{
+    const int st = cplx ? 2 : 1, k0 = rev ? 0 : n, dk = rev ? 1 : -1;
+    double b = fabs(c[st * k0]) + (cplx ? fabs(c[st * k0 + 1]) : 0.0);
+    for (int t = 1, k = k0 + dk; t <= n; t++, k += dk)
+        b = b * ax + fabs(c[st * k]) + (cplx ? fabs(c[st * k + 1]) : 0.0);
+    return b;
+}
+
+/* |p| within Horner's rounding bound noise * sum |c_k| |x|^k; bsum (sum |c_k|, the bound's value at |x| = 1,
+ * which it never exceeds for |x| <= 1 or in the reversed polynomial) decides most calls without that sum */
+static int within_rounding(int n, const double *c, int cplx, int rev, double ax, double noise, double bsum,
+                           double p2)
+{
+    double b;
+    if (!(noise > 0.0) || p2 > (noise * bsum) * (noise * bsum) * (1.0 + 1e-9))
+        return 0;
+    b = horner_bound(n, c, cplx, rev, ax);
+    return p2 <= (noise * b) * (noise * b);
+}
+
 /* g = p'/p of c (degree n) at x: 0 written, 1 x is a zero (exactly, or |p| within Horner's rounding error bound
  * 2 n eps sum |c_k| |x|^k when rounding_stop: Higham, ch. 5; |re| + |im| for the moduli), 2 not finite. For
  * |x| > 1 the reversed polynomial at y = 1/x (no overflow): g = y (n - y r'(y) / r(y)). */
-static int poly_g(int n, const double *c, int cplx, int rounding_stop, double xr, double xi, double *g_re,
-                  double *g_im)
+static int poly_g(int n, const double *c, int cplx, int rounding_stop, double bsum, double xr, double xi,
+                  double *g_re, double *g_im)
 {
     const double noise = rounding_stop ? 2.0 * n * 2.220446049250313e-16 : 0.0;
     double m2 = xr * xr + xi * xi;
     if (m2 <= 1.0) {
-        horner_t h = cplx ? horner(n, c, 1, 0, xr, xi, sqrt(m2)) : horner(n, c, 0, 0, xr, xi, sqrt(m2));
-        if ((h.pr == 0.0 && h.pi == 0.0) || h.pr * h.pr + h.pi * h.pi <= (noise * h.b) * (noise * h.b))
+        horner_t h = cplx ? horner(n, c, 1, 0, xr, xi, -1.0) : horner(n, c, 0, 0, xr, xi, -1.0);
+        if ((h.pr == 0.0 && h.pi == 0.0) ||
+            within_rounding(n, c, cplx, 0, sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
             return 1;
         cdiv(h.dr, h.di, h.pr, h.pi, g_re, g_im);
         return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
     }
     double yr = xr / m2, yi = -xi / m2, qr, qi;
-    horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, 1.0 / sqrt(m2)) : horner(n, c, 0, 1, yr, yi, 1.0 / sqrt(m2));
-    if ((h.pr == 0.0 && h.pi == 0.0) || h.pr * h.pr + h.pi * h.pi <= (noise * h.b) * (noise * h.b))
+    horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, -1.0) : horner(n, c, 0, 1, yr, yi, -1.0);
+    if ((h.pr == 0.0 && h.pi == 0.0) ||
+        within_rounding(n, c, cplx, 1, 1.0 / sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
         return 1;
     cdiv(h.dr, h.di, h.pr, h.pi, &qr, &qi);             /* r'/r */
     double tr = n - (yr * qr - yi * qi), ti = -(yr * qi + yi * qr);
@@ -194,6 +220,9 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     int done = 0;
+    double bsum = 0.0;
+    for (int k = 0; k <= n; k++)
+        bsum += cplx ? fabs(c[2 * k]) + fabs(c[2 * k + 1]) : fabs(c[k]);
     if (mask)
         for (int i = 0; i < n; i++)
             mask[i] = 0;
@@ -205,7 +234,7 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
             if (mask && mask[i])
                 continue;
             double xr = roots[2 * i], xi = roots[2 * i + 1], gr, gi;
-            int s = poly_g(n, c, cplx, rounding_stop, xr, xi, &gr, &gi);
+            int s = poly_g(n, c, cplx, rounding_stop, bsum, xr, xi, &gr, &gi);
             r.evaluations++;
             if (s == 1) {
                 if (mask)
@@ -221,11 +250,10 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
             double sr = 0.0, si = 0.0;                  /* sum_j 1 / (x_i - x_j) */
             for (int j = 0; j < n; j++) {
                 double dr = xr - roots[2 * j], di = xi - roots[2 * j + 1], d2 = dr * dr + di * di;
-                if (j != i && d2 > 0.0 && isfinite(d2)) {   /* coincident or overflowing: no term */
-                    double inv = 1.0 / d2;
-                    sr += dr * inv;
-                    si -= di * inv;
-                }
+                /* j == i (d2 == 0), coincident or overflowing: no term; a select, no branch */
+                double inv = d2 > 0.0 && d2 <= DBL_MAX ? 1.0 / d2 : 0.0;
+                sr += dr * inv;
+                si -= di * inv;
             }
             double stepr, stepi;
             cdiv(1.0, 0.0, gr - sr, gi - si, &stepr, &stepi);

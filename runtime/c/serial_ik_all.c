@@ -30,18 +30,32 @@ typedef struct {
 
 typedef char work_fits[(sizeof(work_t) <= sizeof(double) * MG_SERIAL_IK_ALL_WORK_DOUBLES) ? 1 : -1];
 
-/* X1 monomial k times (1 + x4^2)(1 + x5^2) as coefficients of x4^i x5^j (index 3 i + j), from derive */
-static const signed char HALF[9][9] = {
-    {0, 0, 0, 0, 4, 0, 0, 0, 0},     /* s4 s5 */
-    {0, 0, 0, 2, 0, -2, 0, 0, 0},    /* s4 c5 */
-    {0, 2, 0, 0, 0, 0, 0, -2, 0},    /* c4 s5 */
-    {1, 0, -1, 0, 0, 0, -1, 0, 1},   /* c4 c5 */
-    {0, 0, 0, 2, 0, 2, 0, 0, 0},     /* s4 */
-    {1, 0, 1, 0, 0, 0, -1, 0, -1},   /* c4 */
-    {0, 2, 0, 0, 0, 0, 0, 2, 0},     /* s5 */
-    {1, 0, -1, 0, 0, 0, 1, 0, -1},   /* c5 */
-    {1, 0, 1, 0, 0, 0, 1, 0, 1},     /* 1 */
-};
+/* HALF: X1 monomial k times (1 + x4^2)(1 + x5^2) as coefficients of x4^i x5^j (index 3 i + j), from derive
+ * (applied by half_map):
+ *   {0, 0, 0, 0, 4, 0, 0, 0, 0}  s4 s5
+ *   {0, 0, 0, 2, 0, -2, 0, 0, 0} s4 c5
+ *   {0, 2, 0, 0, 0, 0, 0, -2, 0} c4 s5
+ *   {1, 0, -1, 0, 0, 0, -1, 0, 1} c4 c5
+ *   {0, 0, 0, 2, 0, 2, 0, 0, 0}  s4
+ *   {1, 0, 1, 0, 0, 0, -1, 0, -1} c4
+ *   {0, 2, 0, 0, 0, 0, 0, 2, 0}  s5
+ *   {1, 0, -1, 0, 0, 0, 1, 0, -1} c5
+ *   {1, 0, 1, 0, 0, 0, 1, 0, 1}  1
+ */
+
+/* o = p HALF (p: a row over the 9 monomials of X1; o: over x4^i x5^j), summed in the order of HALF's rows */
+static void half_map(const double *p, double *o)
+{
+    o[0] = p[3] + p[5] + p[7] + p[8];
+    o[1] = 2.0 * (p[2] + p[6]);
+    o[2] = -p[3] + p[5] - p[7] + p[8];
+    o[3] = 2.0 * (p[1] + p[4]);
+    o[4] = 4.0 * p[0];
+    o[5] = 2.0 * (p[4] - p[1]);
+    o[6] = -p[3] - p[5] + p[7] + p[8];
+    o[7] = 2.0 * (p[6] - p[2]);
+    o[8] = p[3] - p[5] - p[7] + p[8];
+}
 
 static double wrap(double a)
 {
@@ -178,39 +192,61 @@ static double reduce_n(const work_t *W, double c, double s, double *U, double *M
     return big > 0.0 ? pmin / big : 0.0;
 }
 
-/* det N(theta) by reduce_n and partial pivoting on M9; *ratio: smallest pivot / largest */
+/* det N(theta): reduce_n's elimination and partial pivoting on M9, over row pointers (no row copies), the zero
+ * blocks skipped (rows 6-8 of M9 are zero on its first 3 columns, and stay there: the pivots of those columns
+ * come from rows 0-5); the same arithmetic as both. *ratio: smallest pivot / largest */
 static double det_n(const work_t *W, double c, double s, double *ratio)
 {
-    double U[27], M[81], amax, det, pmin = HUGE_VAL, pmax = 0.0;
+    double A[54], M[81], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
+    const double *S0 = W->S[0], *S1 = W->S[1], *S2 = W->S[2];
     int r, j, k;
-    if (!(reduce_n(W, c, s, U, M, &amax) > 0.0)) { *ratio = 0.0; return 0.0; }
-    det = U[0] * U[10] * U[20];
+    *ratio = 0.0;
+    for (k = 0; k < 54; k++) A[k] = S0[k] + c * S1[k] + s * S2[k];
+    for (r = 0; r < 6; r++) a[r] = A + 9 * r;
     for (k = 0; k < 3; k++) {
-        double a = fabs(U[10 * k]);
-        if (a < pmin) pmin = a;
-        if (a > pmax) pmax = a;
-    }
-    for (k = 0; k < 9; k++) {
         int p = k;
-        double best = fabs(M[9 * k + k]), inv;
-        for (r = k + 1; r < 9; r++)
-            if (fabs(M[9 * r + k]) > best) { best = fabs(M[9 * r + k]); p = r; }
+        double best = fabs(a[k][k]), inv, *t;
+        for (r = k + 1; r < 6; r++)
+            if (fabs(a[r][k]) > best) { best = fabs(a[r][k]); p = r; }
+        if (!(best > 0.0)) return 0.0;
         if (best < pmin) pmin = best;
         if (best > pmax) pmax = best;
-        if (!(best > 0.0)) { *ratio = 0.0; return 0.0; }
-        if (p != k) {
-            for (j = k; j < 9; j++) { double t = M[9 * k + j]; M[9 * k + j] = M[9 * p + j]; M[9 * p + j] = t; }
-            det = -det;
-        }
-        det *= M[9 * k + k];
-        inv = 1.0 / M[9 * k + k];
-        for (r = k + 1; r < 9; r++) {
-            double f = M[9 * r + k] * inv;
-            if (f == 0.0) continue;
-            for (j = k + 1; j < 9; j++) M[9 * r + j] -= f * M[9 * k + j];
+        t = a[k]; a[k] = a[p]; a[p] = t;
+        inv = 1.0 / a[k][k];
+        for (r = k + 1; r < 6; r++) {
+            double f = a[r][k] * inv;
+            a[r][k] = 0.0;
+            if (f != 0.0)
+                for (j = k + 1; j < 9; j++) a[r][j] -= f * a[k][j];
         }
     }
-    *ratio = pmax > 0.0 ? pmin / pmax : 0.0;
+    det = a[0][0] * a[1][1] * a[2][2];
+    for (r = 0; r < 3; r++) {       /* M9 = [Z 0; U1 W; 0 Z] */
+        double *z0 = M + 9 * r, *u = M + 9 * (3 + r), *z1 = M + 9 * (6 + r);
+        const double *zr = a[3 + r] + 3, *ur = a[r];
+        for (j = 0; j < 6; j++) { z0[j] = zr[j]; z1[3 + j] = zr[j]; }
+        for (j = 0; j < 3; j++) { z0[6 + j] = 0.0; z1[j] = 0.0; }
+        for (j = 0; j < 9; j++) u[j] = ur[j];
+    }
+    for (r = 0; r < 9; r++) m[r] = M + 9 * r;
+    for (k = 0; k < 9; k++) {
+        int p = k, last = k < 3 ? 6 : 9;
+        double best = fabs(m[k][k]), inv, *t;
+        for (r = k + 1; r < last; r++)
+            if (fabs(m[r][k]) > best) { best = fabs(m[r][k]); p = r; }
+        if (!(best > 0.0)) return 0.0;
+        if (best < pmin) pmin = best;
+        if (best > pmax) pmax = best;
+        if (p != k) { t = m[k]; m[k] = m[p]; m[p] = t; det = -det; }
+        det *= m[k][k];
+        inv = 1.0 / m[k][k];
+        for (r = k + 1; r < last; r++) {
+            double f = m[r][k] * inv;
+            if (f == 0.0) continue;
+            for (j = k + 1; j < 9; j++) m[r][j] -= f * m[k][j];
+        }
+    }
+    *ratio = pmin / pmax;
     return det;
 }
 
@@ -290,6 +326,39 @@ static void split_pair(double *v1, double *v2)
     }
 }
 
+/* The null vector w[9] (w[8] = 1) of M9 (reduce_n) by partial pivoting over row pointers (M9 kept), when each of
+ * its first 8 pivots is at least 1e-4 of the largest |N| entry amax: the first 8 columns are then clearly
+ * independent, the null space one-dimensional (complete pivoting, the rank-revealing path, would not find an 8th
+ * pivot below dim2 amax, dim2 <= 1e-5). Returns 0 (w unset) otherwise. */
+static int null_partial(const double *M9, double amax, double *w)
+{
+    double M[81], *m[9];
+    int r, j, k;
+    memcpy(M, M9, sizeof M);
+    for (r = 0; r < 9; r++) m[r] = M + 9 * r;
+    for (k = 0; k < 8; k++) {
+        int p = k, last = k < 3 ? 6 : 9;   /* rows 6-8 are zero on the first 3 columns (det_n) */
+        double best = fabs(m[k][k]), inv, *t;
+        for (r = k + 1; r < last; r++)
+            if (fabs(m[r][k]) > best) { best = fabs(m[r][k]); p = r; }
+        if (!(best >= 1e-4 * amax)) return 0;
+        t = m[k]; m[k] = m[p]; m[p] = t;
+        inv = 1.0 / m[k][k];
+        for (r = k + 1; r < last; r++) {
+            double f = m[r][k] * inv;
+            if (f == 0.0) continue;
+            for (j = k + 1; j < 9; j++) m[r][j] -= f * m[k][j];
+        }
+    }
+    w[8] = 1.0;
+    for (k = 7; k >= 0; k--) {
+        double t = 0.0;
+        for (j = k + 1; j < 9; j++) t += m[k][j] * w[j];
+        w[k] = -t / m[k][k];
+    }
+    return 1;
+}
+
 /* Null vectors of N(theta): 1 (v1, the monomial vector) or 2 (two solutions share the hidden angle: a double
  * root; split by split_pair) when the 11th complete pivot is below dim2 times the largest |N| entry. On M9
  * (reduce_n) unless X is near rank deficient there (its partial pivots then amplify rounding): on N itself. */
@@ -300,6 +369,12 @@ static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, d
     if (!(reduce_n(W, c, s, U, M, &amax) > 1e-6)) {
         build_n(W, c, s, W->M);
         dim = null_space12(W->M, v1, v2, dim2);
+    } else if (dim2 < 1e-5 && null_partial(M, amax, v1 + 3)) {
+        for (k = 2; k >= 0; k--) {      /* U1 v[0..2] = -W v[3..8] */
+            double t = 0.0;
+            for (r = k + 1; r < 9; r++) t += U[9 * k + r] * v1[r];
+            v1[k] = -t / U[10 * k];
+        }
     } else {
         for (k = 0; k < 9; k++) pc[k] = k;
         for (k = 0; k < 8; k++) {       /* complete pivoting, physical swaps; pc: the column order */
@@ -390,11 +465,54 @@ static void residual(const double *Tt, const double *T, double *e, double *pe, d
     *oe = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
 }
 
-/* Newton on the full pose; returns 1 if the residuals reach tol; *singular set if J is rank deficient */
+/* Partially pivoted LU of the 6 x 6 A (overwritten), solving A x = b in place (b may be NULL: the factorisation
+ * only), as mg_lu_solve; returns the smallest |pivot| over the largest |A| entry, 0 when it is at most 1e-14
+ * (rank deficient: b then partly eliminated) or A is not finite */
+static double lu6(double *A, double *b)
+{
+    double scale = 0.0, pmin = HUGE_VAL;
+    int i, j, k;
+    for (i = 0; i < 36; i++)
+        if (!(fabs(A[i]) <= scale)) scale = fabs(A[i]);   /* NaN: taken, then caught below */
+    if (!(scale > 0.0) || !isfinite(scale)) return 0.0;
+    for (k = 0; k < 6; k++) {
+        int p = k;
+        double a;
+        for (i = k + 1; i < 6; i++)
+            if (fabs(A[6 * i + k]) > fabs(A[6 * p + k])) p = i;
+        a = fabs(A[6 * p + k]);
+        if (!(a > 1e-14 * scale)) return 0.0;
+        if (a < pmin) pmin = a;
+        if (p != k) {
+            for (j = k; j < 6; j++) { double t = A[6 * k + j]; A[6 * k + j] = A[6 * p + j]; A[6 * p + j] = t; }
+            if (b) { double t = b[k]; b[k] = b[p]; b[p] = t; }
+        }
+        for (i = k + 1; i < 6; i++) {
+            double f = A[6 * i + k] / A[7 * k];
+            if (f == 0.0) continue;
+            for (j = k + 1; j < 6; j++) A[6 * i + j] -= f * A[6 * k + j];
+            if (b) b[i] -= f * b[k];
+        }
+    }
+    if (b) {
+        for (i = 5; i >= 0; i--) {
+            double t = b[i];
+            for (j = i + 1; j < 6; j++) t -= A[6 * i + j] * b[j];
+            b[i] = t / A[7 * i];
+        }
+        for (i = 0; i < 6; i++)
+            if (!isfinite(b[i])) return 0.0;
+    }
+    return pmin / scale;
+}
+
+/* Newton on the full pose; returns 1 if the residuals reach tol; *singular set if J is rank deficient (the
+ * partially pivoted LU's smallest pivot at most 1e-14 of the largest entry, at the solution; not re-factorised
+ * when the last step was below 1e-7 from a J whose pivots were above 1e-5 of it: J moved by ~1e-7 of its size) */
 static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double *q, double tol, double *pe,
                   double *oe, int *singular)
 {
-    double T[16], J[36], A[36], e[6], bestq[6], bestr = HUGE_VAL;
+    double T[16], J[36], A[36], e[6], bestq[6], bestr = HUGE_VAL, ratio = 0.0, step = HUGE_VAL;
     int it, i, k, done = 0;
     *pe = *oe = HUGE_VAL;
     for (it = 0; it < 12; it++) {
@@ -403,7 +521,8 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
         if (*pe + *oe < bestr) { bestr = *pe + *oe; memcpy(bestq, q, sizeof bestq); }
         if (*pe <= 0.1 * tol && *oe <= 0.1 * tol) { done = 1; break; }
         memcpy(A, J, sizeof A);
-        if (mg_lu_solve(6, A, e) != 0) {
+        ratio = lu6(A, e);
+        if (!(ratio > 0.0)) {
             /* damped least squares: (J^T J + lambda I) dq = J^T e */
             double N[36], g[6], tr = 0.0, r[6];
             *singular = 1;
@@ -425,11 +544,13 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
             if (mg_cholesky_solve(6, N, g) != 0) return 0;
             memcpy(e, g, sizeof g);
         }
+        step = 0.0;
         for (i = 0; i < 6; i++) {
             if (!isfinite(e[i])) return 0;
             if (e[i] > 0.5) e[i] = 0.5;       /* steps of at most ~30 degrees per joint */
             if (e[i] < -0.5) e[i] = -0.5;
             q[i] += e[i];
+            if (fabs(e[i]) > step) step = fabs(e[i]);
         }
     }
     if (!done) {            /* T, J, the residuals are those of q when the loop ended converged */
@@ -440,11 +561,11 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
         memcpy(q, bestq, sizeof bestq);
         if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
         residual(Tt, T, e, pe, oe);
+        done = 0;
     }
-    {   /* rank test of J at the solution: smallest pivot of a partially pivoted LU relative to the largest entry */
-        double B[36], b[6] = {0, 0, 0, 0, 0, 0};
-        memcpy(B, J, sizeof B);
-        if (mg_lu_solve(6, B, b) != 0) *singular = 1;
+    if (!(done && it > 0 && ratio > 1e-5 && step < 1e-7)) {   /* rank test of J at the solution */
+        memcpy(A, J, sizeof A);
+        if (!(lu6(A, NULL) > 0.0)) *singular = 1;
     }
     return *pe <= tol && *oe <= tol;
 }
@@ -636,7 +757,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                        mg_serial_ik_all_result *result, int *flags, int *hard, int *degree)
 {
     double w[9];
-    int jn[6], sg[6], D, kk, mm, drop, i, r, c, n, nroots = 0, mask[MAXDEG];
+    int jn[6], sg[6], D, kk, mm, drop, i, r, n, nroots = 0, mask[MAXDEG];
     int comp[MAXDEG], csize[MAXDEG], ctouch[MAXDEG], coff[MAXDEG], found[MAXDEG];
     double rho[MAXDEG], atol[MAXDEG];
     pose_parameters(T, w);
@@ -653,17 +774,10 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     drop = MAXDEG - D - 2 * kk - mm;   /* spurious roots at x = infinity (hidden angle pi) */
     *degree = D;
     householder(W);
-    /* S_t = rows 8..13 of H^T P_t times the half-angle map (25 of its 81 entries are nonzero) */
-    memset(W->S, 0, sizeof W->S);
+    /* S_t = rows 8..13 of H^T P_t times the half-angle map HALF (25 of its 81 entries are nonzero) */
     for (r = 0; r < 6; r++) {
-        int t, k;
-        for (t = 0; t < 3; t++)
-            for (k = 0; k < 9; k++) {
-                double p = W->QP[QW * (8 + r) + 8 + 9 * t + k];
-                if (p == 0.0) continue;
-                for (c = 0; c < 9; c++)
-                    if (HALF[k][c]) W->S[t][9 * r + c] += p * HALF[k][c];
-            }
+        int t;
+        for (t = 0; t < 3; t++) half_map(W->QP + QW * (8 + r) + 8 + 9 * t, W->S[t] + 9 * r);
     }
     scale_rows(W);
     /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
@@ -858,27 +972,12 @@ static int solve_splits(const mg_serial_ik_all_robot *robot, const double *T, do
     return MG_OK;
 }
 
-/* smallest over largest |pivot| of J's partially pivoted LU at q (0: exactly singular or not evaluable) */
+/* smallest |pivot| of J's partially pivoted LU at q over its largest entry (0: rank deficient or not evaluable) */
 static double jacobian_ratio(const mg_serial_ik_all_robot *robot, const double *q)
 {
-    double T[16], J[36], pmin = HUGE_VAL, pmax = 0.0;
-    int k, r, j;
+    double T[16], J[36];
     if (robot->fk_pose_jacobian(q, T, J) != 0) return 0.0;
-    for (k = 0; k < 6; k++) {
-        int p = k;
-        for (r = k + 1; r < 6; r++)
-            if (fabs(J[6 * r + k]) > fabs(J[6 * p + k])) p = r;
-        if (!(fabs(J[6 * p + k]) > 0.0)) return 0.0;
-        if (p != k)
-            for (j = k; j < 6; j++) { double t = J[6 * k + j]; J[6 * k + j] = J[6 * p + j]; J[6 * p + j] = t; }
-        if (fabs(J[7 * k]) < pmin) pmin = fabs(J[7 * k]);
-        if (fabs(J[7 * k]) > pmax) pmax = fabs(J[7 * k]);
-        for (r = k + 1; r < 6; r++) {
-            double f = J[6 * r + k] / J[7 * k];
-            for (j = k + 1; j < 6; j++) J[6 * r + j] -= f * J[6 * k + j];
-        }
-    }
-    return isfinite(pmin / pmax) ? pmin / pmax : 0.0;
+    return lu6(J, NULL);
 }
 
 /* The solutions of the pose turned slightly (by PERTURB rad about the first of two fixed generic axes in the tool

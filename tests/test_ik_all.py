@@ -381,6 +381,51 @@ def test_cli_no_solution_exit_1(tmp_path):
     assert "without a real solution" in run_cli("ik", TOZ, "--poses", f, "--all", check=0).stdout
 
 
+def _mirror_solve(c, z0, pair, max_iter=40, tol=1e-9):
+    from runtime import native
+    ffi, lib = native.ffi, native.lib()
+    c = np.ascontiguousarray(c, dtype=complex)
+    z = np.ascontiguousarray(z0, dtype=complex)
+    p = ffi.new("int[]", list(pair))
+    mask = ffi.new("int[]", len(z))
+    rep = ffi.new("mg_roots_report *")
+    st = lib.mg_roots_poly_complex_rounding_mirror(len(z), ffi.from_buffer("double[]", c), p,
+                                                   ffi.from_buffer("double[]", z), max_iter, tol, mask, rep)
+    return st, z, list(p), rep
+
+
+def test_roots_mirror_pairs():
+    """runtime/c/roots.c mg_roots_poly_complex_rounding_mirror (the Aberth of the self-inversive R here): pairs
+    about the unit circle iterated as one root each give numpy's roots; a pair started where two roots on the
+    circle are is split and still finds them; a malformed pair array or no mask is refused."""
+    from runtime import native
+    lib = native.lib()
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        real = np.exp(1j * rng.uniform(-np.pi, np.pi, 2 * rng.integers(1, 4)))
+        far = [r * np.exp(1j * a) for r, a in zip(rng.uniform(1.2, 3.0, 4), rng.uniform(-np.pi, np.pi, 4))]
+        roots = np.concatenate([real, far, [1 / np.conj(w) for w in far]])
+        c = np.poly(roots)[::-1] * np.exp(1j * rng.uniform(0, 2 * np.pi))
+        n = len(roots)
+        starts = list(real * np.exp(0.05j)) + [1.6 * np.exp(1j * (0.4 + 2 * np.pi * k / 4)) for k in range(4)]
+        starts += [s / abs(s) ** 2 for s in starts[len(real):]]
+        pair = [-1] * len(real) + [len(real) + 4 + k for k in range(4)] + [len(real) + k for k in range(4)]
+        st, z, _, rep = _mirror_solve(c, starts, pair)
+        assert st == lib.MG_OK, (trial, st)
+        err = np.max(np.min(np.abs(roots[:, None] - z[None, :]), axis=1) / (1 + np.abs(roots)))
+        assert err < 1e-9, (trial, err)
+        assert rep.evaluations < rep.iterations * n       # the paired roots were not evaluated
+    # two roots on the circle 0.1 apart, started as one mirror pair: split, both found
+    roots = np.array([np.exp(0.3j), np.exp(0.4j), 2.0 * np.exp(2j), 0.5 * np.exp(2j)])
+    c = np.poly(roots)[::-1]
+    st, z, pair, _ = _mirror_solve(c, [1.1 * np.exp(0.35j), np.exp(0.35j) / 1.1, 1.6 * np.exp(2.2j),
+                                       np.exp(2.2j) / 1.6], [1, 0, 3, 2], max_iter=100)
+    assert st == lib.MG_OK and pair[:2] == [-1, -1]
+    assert np.max(np.min(np.abs(roots[:, None] - z[None, :]), axis=1)) < 1e-9
+    for bad in ([1, 1, -1, -1], [1, -1, -1, -1], [4, -1, -1, -1], [-2, -1, -1, -1]):
+        assert _mirror_solve(c, [0.5, 1.5, 2j, -2j], bad)[0] == lib.MG_E_ARGUMENT
+
+
 def test_bad_input():
     m = runtime.load(TOZ)
     s = AllSolver(m)

@@ -213,10 +213,21 @@ static int poly_g(int n, const double *c, int cplx, int rounding_stop, double bs
     return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
 }
 
+/* root j := 1 / conj(root i) (its mirror image in the unit circle), when finite */
+static void mirror_root(double *roots, int i, int j)
+{
+    double xr = roots[2 * i], xi = roots[2 * i + 1], m2 = xr * xr + xi * xi;
+    if (m2 > 0.0 && isfinite(xr / m2) && isfinite(xi / m2)) {
+        roots[2 * j] = xr / m2;
+        roots[2 * j + 1] = xi / m2;
+    }
+}
+
 /* mg_roots_aberth over a polynomial, its log-derivative inline (no callback; one reciprocal per pair term);
- * mask NULL as there: every root evaluated each sweep, done once one sweep converges them all */
+ * mask NULL as there: every root evaluated each sweep, done once one sweep converges them all. pair (NULL, or
+ * with a mask): pair[i] = j > i makes root j the mirror 1 / conj of root i, kept so and not evaluated itself */
 static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, double *roots, int max_iter, double tol,
-                       int *mask, mg_roots_report *rep)
+                       int *mask, int *pair, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     int done = 0;
@@ -226,20 +237,34 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
     if (mask)
         for (int i = 0; i < n; i++)
             mask[i] = 0;
+    if (pair)
+        for (int i = 0; i < n; i++)
+            if (pair[i] > i)
+                mirror_root(roots, i, pair[i]);
     for (int it = 0; it < max_iter && done < n; it++) {
         double worst = 0.0;
         int newly = 0;
         r.iterations++;
         for (int i = 0; i < n; i++) {
-            if (mask && mask[i])
+            if ((mask && mask[i]) || (pair && pair[i] >= 0 && pair[i] < i))
                 continue;
+            int slave = pair && pair[i] > i ? pair[i] : -1;
             double xr = roots[2 * i], xi = roots[2 * i + 1], gr, gi;
+            if (slave >= 0 && fabs(xr * xr + xi * xi - 1.0) < 0.3) {
+                pair[i] = pair[slave] = -1;     /* near the circle: maybe two roots on it, not a pair */
+                slave = -1;
+            }
             int s = poly_g(n, c, cplx, rounding_stop, bsum, xr, xi, &gr, &gi);
             r.evaluations++;
             if (s == 1) {
                 if (mask)
                     mask[i] = 1;
                 newly++;
+                if (slave >= 0) {
+                    mirror_root(roots, i, slave);
+                    mask[slave] = 1;
+                    newly++;
+                }
                 continue;
             }
             if (s != 0) {
@@ -264,11 +289,19 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
             }
             roots[2 * i] = xr - stepr;
             roots[2 * i + 1] = xi - stepi;
+            if (slave >= 0)
+                mirror_root(roots, i, slave);
             double rel = st / (1.0 + sqrt(xr * xr + xi * xi));
-            if (rel <= tol) {
+            /* a pair (off the circle) stops one step earlier: its next step would be below tol (Aberth converges at
+             * least quadratically there), and its place only matters to the others' steps */
+            if (rel <= (slave >= 0 ? sqrt(tol) : tol)) {
                 if (mask)
                     mask[i] = 1;
                 newly++;
+                if (slave >= 0) {
+                    mask[slave] = 1;
+                    newly++;
+                }
             } else if (rel > worst) {
                 worst = rel;
             }
@@ -290,16 +323,22 @@ static double coef_abs(const double *c, int cplx, int k)
 }
 
 /* starts: 1 when roots[] holds the caller's start points (c_0 and c_deg then nonzero) */
-static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int starts, double *roots,
-                      int max_iter, double tol, int *converged_mask, mg_roots_report *rep)
+static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int starts, int *pair,
+                      double *roots, int max_iter, double tol, int *converged_mask, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     if (deg < 1 || deg > MG_ROOTS_MAX_N || !c || !roots || max_iter < 1 || max_iter > MG_ROOTS_MAX_ITER ||
-        !(tol > 0.0) || !isfinite(tol)) {
+        !(tol > 0.0) || !isfinite(tol) || (pair && (!starts || !converged_mask))) {
         if (rep)
             *rep = r;
         return MG_E_ARGUMENT;
     }
+    for (int k = 0; pair && k < deg; k++)
+        if (pair[k] < -1 || pair[k] >= deg || pair[k] == k || (pair[k] >= 0 && pair[pair[k]] != k)) {
+            if (rep)
+                *rep = r;
+            return MG_E_ARGUMENT;
+        }
     for (int k = 0; k <= (cplx ? 2 * deg + 1 : deg); k++)
         if (!isfinite(c[k])) {
             r.status = MG_E_INPUT;
@@ -382,7 +421,7 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int
         k = best;
     }
     int st = poly_aberth(n, cplx ? c + 2 * lo : c + lo, cplx, rounding_stop, z, max_iter, tol,
-                         converged_mask ? converged_mask + lo : 0, &r);
+                         converged_mask ? converged_mask + lo : 0, pair, &r);
     if (st == MG_E_ARGUMENT || st == MG_E_INPUT) {
         if (rep)
             *rep = r;
@@ -399,23 +438,35 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int
 int mg_roots_poly(int deg, const double *c, double *roots, int max_iter, double tol, int *converged_mask,
                   mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 0, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter, double tol,
                           int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 0, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int max_iter, double tol,
                                    int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 1, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 1, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex_rounding_from(int deg, const double *c, double *roots, int max_iter, double tol,
                                         int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 1, 1, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 1, 1, 0, roots, max_iter, tol, converged_mask, rep);
+}
+
+int mg_roots_poly_complex_rounding_mirror(int deg, const double *c, int *pair, double *roots, int max_iter,
+                                          double tol, int *converged_mask, mg_roots_report *rep)
+{
+    if (!pair || !converged_mask) {
+        mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
+        if (rep)
+            *rep = r;
+        return MG_E_ARGUMENT;
+    }
+    return poly_solve(deg, c, 1, 1, 1, pair, roots, max_iter, tol, converged_mask, rep);
 }

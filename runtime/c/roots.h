@@ -79,6 +79,17 @@ int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int 
  * out the roots. c_0 and c_deg must be nonzero (else MG_E_ARGUMENT); a non-finite start: MG_E_INPUT. */
 int mg_roots_poly_complex_rounding_from(int deg, const double *c, double *roots, int max_iter, double tol,
                                         int *converged_mask, mg_roots_report *rep);
+/* As mg_roots_poly_complex_rounding_from for a polynomial whose roots are symmetric about the unit circle (z a root
+ * iff 1 / conj(z) is: self-inversive, c_k = w conj(c_{deg-k}) with |w| = 1), some of them expected to pair off the
+ * circle: pair[deg] (not NULL; in and out) holds -1 for a root iterated on its own, or the index of its partner
+ * (pair[pair[i]] == i, pair[i] != i); of a pair only the lower index is evaluated, the other is kept at 1 / conj of
+ * it (half the work for those), converged at a step of sqrt(tol) (its next step would be below tol: Aberth
+ * converges at least quadratically there). A pair whose evaluated root comes within about 0.15 of the circle is split (both
+ * set to -1, iterated on their own from there: maybe two roots on the circle). A pair that has no mirror pair of
+ * roots to go to may still not converge: MG_E_NOT_CONVERGED (then solve again without pairs). converged_mask: not
+ * NULL. A malformed pair array, or NULL: MG_E_ARGUMENT. */
+int mg_roots_poly_complex_rounding_mirror(int deg, const double *c, int *pair, double *roots, int max_iter,
+                                          double tol, int *converged_mask, mg_roots_report *rep);
 /* cdef-end */
 
 #endif

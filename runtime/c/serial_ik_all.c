@@ -671,11 +671,12 @@ static void scale_rows(work_t *W)
  * between neighbours puts a start on the unit circle there (a real root), a local minimum of |h| without one a
  * pair at radii 1.1 and 1 / 1.1 (a complex pair near the circle); the rest alternate between radii 1.6 and 1 / 1.6.
  * All distinct. About a fifth fewer Aberth steps than Bini's starts on the Toz arm. */
-static void circle_starts(const cx *d, int n, int D, int nd, cx *z)
+static void circle_starts(const cx *d, int n, int D, int nd, cx *z, int *pair)
 {
     double h[MAXSAMP], big = -1.0, step = 2.0 * MG_PI_ / n;
     cx u[MAXSAMP], e = cx_make(cos(-MG_PI_ * D / (2.0 * n)), sin(-MG_PI_ * D / (2.0 * n))), b, ref;
     int j, m = 0, rest, t;
+    for (t = 0; pair && t < nd; t++) pair[t] = -1;
     b = cx_mul(e, e);
     ref = cx_make(1.0, 0.0);
     for (j = 0; j < n; j++) {
@@ -703,6 +704,17 @@ static void circle_starts(const cx *d, int n, int D, int nd, cx *z)
         }
     }
     rest = nd - m;
+    if (pair) {     /* the rest in mirror pairs (r, 1 / r at one angle), iterated as such (roots.h) */
+        for (t = 0; t + 1 < rest; t += 2) {
+            double ang = 2.0 * MG_PI_ * t / rest + 0.4, co = cos(ang), si = sin(ang);
+            pair[m] = m + 1;
+            pair[m + 1] = m;
+            z[m++] = cx_make(1.6 * co, 1.6 * si);
+            z[m++] = cx_make(co / 1.6, si / 1.6);
+        }
+        if (m < nd) z[m++] = cx_make(cos(0.4 - 1.0), sin(0.4 - 1.0));
+        return;
+    }
     for (t = 0; t < rest; t++) {
         double ang = 2.0 * MG_PI_ * t / rest + 0.4, r = t % 2 ? 1.6 : 1.0 / 1.6;
         z[m++] = cx_make(r * cos(ang), r * sin(ang));
@@ -830,9 +842,27 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                 mg_roots_report rep;
                 double *zr = (double *)W->roots;
                 int st;
-                circle_starts(d, n, D, hi - lo, W->roots);
-                st = mg_roots_poly_complex_rounding_from(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
-                                                         mask, &rep);
+                st = MG_E_NOT_CONVERGED;
+                if (lo == 0 && hi == D) {   /* R self-inversive: the far starts' roots iterated as mirror pairs */
+                    int pair[MAXDEG];
+                    circle_starts(d, n, D, D, W->roots, pair);
+                    st = mg_roots_poly_complex_rounding_mirror(D, (const double *)W->coef, pair, zr, 40, 1e-9,
+                                                               mask, &rep);
+                    /* a free root can stop (within rounding) at a root a pair holds: two iterates on one root,
+                     * another root missed; or a near-multiple root. Either way: solved again without pairs */
+                    for (i = 0; st == MG_OK && i < D; i++) {
+                        double zr0 = W->roots[i].re, zi0 = W->roots[i].im, lim = 2e-12 * (1.0 + zr0 * zr0 + zi0 * zi0);
+                        for (r = i + 1; r < D; r++) {
+                            double dr = zr0 - W->roots[r].re, di = zi0 - W->roots[r].im;
+                            if (dr * dr + di * di < lim) { st = MG_E_NOT_CONVERGED; break; }
+                        }
+                    }
+                }
+                if (st != MG_OK) {          /* not converged so (e.g. two real roots taken for a pair): without */
+                    circle_starts(d, n, D, hi - lo, W->roots, NULL);
+                    st = mg_roots_poly_complex_rounding_from(hi - lo, (const double *)(W->coef + lo), zr, 100,
+                                                             1e-11, mask, &rep);
+                }
                 if (st != MG_OK)   /* not converged from these starts (a stall): Bini's */
                     st = mg_roots_poly_complex_rounding(hi - lo, (const double *)(W->coef + lo), zr, 100, 1e-11,
                                                         mask, &rep);
@@ -877,11 +907,13 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
          * ~eps^(1/k)): its solutions may merge in the back-substitution; say so */
         cluster = 0;
-        for (k = 0; k < nroots; k++)
-            if (k != i && cx_abs(cx_sub(W->roots[k], z)) < 2e-3) cluster = 1;
+        for (k = 0; k < nroots; k++) {
+            double dr = W->roots[k].re - z.re, di = W->roots[k].im - z.im;
+            if (k != i && dr * dr + di * di < 4e-6) cluster = 1;
+        }
         th[2] = atan2(z.im, z.re);
-        c3 = cos(th[2]);
-        s3 = sin(th[2]);
+        c3 = z.re / cx_abs(z);          /* cos and sin of arg z: no trigonometric calls */
+        s3 = z.im / cx_abs(z);
         nv = null_vectors(W, c3, s3, v, v2, cluster ? 1e-3 : 1e-7);
         if (nv == 2) *flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
         for (vi = 0; vi < nv; vi++) {

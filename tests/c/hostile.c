@@ -22,6 +22,7 @@
 #include "roots.h"
 #include "serial_alo_study.h"
 #include "serial_ik.h"
+#include "serial_ik_all.h"
 #include "vgt_offload.h"
 #include "vgt_track.h"
 
@@ -900,6 +901,98 @@ typedef struct {
     int pinching;
 } test_case;
 
+/* ---- all-solutions IK (serial_ik_all.c) and its mirror-pair Aberth (roots.c) ------------------------------------ */
+
+static mg_serial_ik_all_robot toz_all_robot(void)
+{
+    mg_serial_ik_all_robot r;
+    memset(&r, 0, sizeof r);
+    r.coefficients = toz2017_offset_wrist_ik6r_coefficients;
+    r.last_joint = toz2017_offset_wrist_ik6r_last_joint;
+    r.fk_pose_jacobian = toz2017_offset_wrist_fk_pose_jacobian;
+    r.n_alt = 3;
+    r.coefficients_alt[0] = toz2017_offset_wrist_ik6r_coefficients_alt1;
+    r.coefficients_alt[1] = toz2017_offset_wrist_ik6r_coefficients_alt2;
+    r.coefficients_alt[2] = toz2017_offset_wrist_ik6r_coefficients_alt3;
+    r.last_joint_alt[0] = toz2017_offset_wrist_ik6r_last_joint_alt1;
+    r.last_joint_alt[1] = toz2017_offset_wrist_ik6r_last_joint_alt2;
+    r.last_joint_alt[2] = toz2017_offset_wrist_ik6r_last_joint_alt3;
+    return r;
+}
+
+static int ik_all_result_finite(const mg_serial_ik_all_result *res)
+{
+    int s;
+    if (res->count < 0 || res->count > MG_SERIAL_IK_ALL_MAX) return 0;
+    for (s = 0; s < res->count; ++s)
+        if (!all_finite(res->solutions[s].q, 6) || !isfinite(res->solutions[s].position_error) ||
+            !isfinite(res->solutions[s].orientation_error))
+            return 0;
+    return 1;
+}
+
+static void ik_all_hostile(void)
+{
+    static double work[MG_SERIAL_IK_ALL_WORK_DOUBLES];
+    mg_serial_ik_all_robot r = toz_all_robot();
+    mg_serial_ik_all_result res;
+    double T[16], p[3], U[16];
+    const double reach[] = {0.0, -1.0, NAN, INFINITY, 1e-300, 510.0};
+    const double far[] = {999.0, 1e6, 1e300, DBL_MAX};
+    size_t i, k;
+    int st;
+    reachable(p, T);
+    for (i = 0; i < sizeof reach / sizeof reach[0]; ++i) {
+        r.reach = reach[i];
+        EXPECT(mg_serial_ik_all_solve(&r, T, NULL, work, &res) == MG_OK && ik_all_result_finite(&res));
+        for (k = 0; k < sizeof far / sizeof far[0]; ++k) {     /* out of reach: no solution, nothing flagged */
+            memset(U, 0, sizeof U);
+            U[0] = U[5] = U[10] = U[15] = 1.0;
+            U[3] = far[k];
+            st = mg_serial_ik_all_solve(&r, U, NULL, work, &res);
+            /* without a reach bound the coefficients may overflow there: an evaluation error, said so */
+            EXPECT((st == MG_OK || (st == MG_E_EVALUATION && k >= 2)) && res.status == st &&
+                   ik_all_result_finite(&res));
+            EXPECT(k > 0 || reach[i] == 1e-300 || res.count == 0);
+            EXPECT(reach[i] != 510.0 || (res.count == 0 && res.flags == 0));
+        }
+    }
+    memcpy(U, T, sizeof U);
+    U[3] = NAN;
+    EXPECT(mg_serial_ik_all_solve(&r, U, NULL, work, &res) == MG_E_ARGUMENT && res.count == 0);
+    memcpy(U, T, sizeof U);
+    U[0] = 2.0;                                 /* not a rotation */
+    EXPECT(mg_serial_ik_all_solve(&r, U, NULL, work, &res) == MG_E_ARGUMENT);
+    EXPECT(mg_serial_ik_all_solve(&r, T, NULL, NULL, &res) == MG_E_ARGUMENT);
+    EXPECT(mg_serial_ik_all_solve(NULL, T, NULL, work, &res) == MG_E_ARGUMENT);
+    EXPECT(mg_serial_ik_all_solve(&r, T, NULL, work, NULL) == MG_E_ARGUMENT);
+    r.n_alt = 4;
+    EXPECT(mg_serial_ik_all_solve(&r, T, NULL, work, &res) == MG_E_ARGUMENT);
+    EXPECT(mg_serial_ik_all_solve_batch(&r, 1, T, NULL, 0, work, &res) == 0);
+}
+
+static void roots_mirror_hostile(void)
+{
+    double c[10] = {1, 0, 0, 0, 0, 0, 0, 0, 1, 0}, z[8] = {1.5, 0.1, 0.6, 0.05, -0.1, 1.2, 0.1, -0.9};
+    int mask[4], pair[4] = {1, 0, -1, -1};
+    const int bad[][4] = {{1, 1, -1, -1}, {4, -1, -1, -1}, {-2, -1, -1, -1}, {1, -1, -1, -1}, {0, -1, -1, -1}};
+    mg_roots_report rep;
+    size_t i;
+    int st = mg_roots_poly_complex_rounding_mirror(4, c, pair, z, 50, 1e-12, mask, &rep);
+    EXPECT((st == MG_OK || st == MG_E_NOT_CONVERGED) && all_finite(z, 8));
+    for (i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        memcpy(pair, bad[i], sizeof pair);
+        EXPECT(mg_roots_poly_complex_rounding_mirror(4, c, pair, z, 50, 1e-12, mask, &rep) == MG_E_ARGUMENT);
+    }
+    pair[0] = 1; pair[1] = 0; pair[2] = pair[3] = -1;
+    EXPECT(mg_roots_poly_complex_rounding_mirror(4, c, NULL, z, 50, 1e-12, mask, &rep) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_poly_complex_rounding_mirror(4, c, pair, z, 50, 1e-12, NULL, &rep) == MG_E_ARGUMENT);
+    c[0] = NAN;
+    EXPECT(mg_roots_poly_complex_rounding_mirror(4, c, pair, z, 50, 1e-12, mask, &rep) == MG_E_INPUT);
+    c[0] = 0.0;                                 /* c_0 = 0 with starts: refused */
+    EXPECT(mg_roots_poly_complex_rounding_mirror(4, c, pair, z, 50, 1e-12, mask, &rep) == MG_E_ARGUMENT);
+}
+
 static const test_case cases[] = {
     {"lu_negative_n", lu_negative_n, 0},
     {"linalg_null", linalg_null, 0},
@@ -925,6 +1018,8 @@ static const test_case cases[] = {
     {"vgt_all_solutions_hostile", vgt_all_solutions_hostile, 0},
     {"vgt_warm_step_hostile", vgt_warm_step_hostile, 0},
     {"roots_hostile", roots_hostile, 0},
+    {"roots_mirror_hostile", roots_mirror_hostile, 0},
+    {"ik_all_hostile", ik_all_hostile, 0},
     {"pinching_rk4_t_end_inf", pinching_rk4_t_end_inf, 1},
     {"pinching_dopri_sample_dt_tiny", pinching_dopri_sample_dt_tiny, 1},
     {"pinching_bad_arguments", pinching_bad_arguments, 1},

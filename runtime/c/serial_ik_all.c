@@ -109,6 +109,7 @@ static void householder(work_t *W)
     }
     for (j = 0; j < 8; j++) {
         double norm = 0.0, alpha, vtv = 0.0, beta, v[14], sc[QW];
+        const int c0 = j & ~1;          /* columns left of j are done (even: the sweeps stay aligned) */
         for (i = j; i < 14; i++) norm += W->QP[QW * i + j] * W->QP[QW * i + j];
         norm = sqrt(norm);
         alpha = W->QP[QW * j + j] > 0 ? -norm : norm;
@@ -116,12 +117,12 @@ static void householder(work_t *W)
         v[j] -= alpha;
         for (i = j; i < 14; i++) vtv += v[i] * v[i];
         beta = vtv > 0.0 ? 2.0 / vtv : 0.0;
-        for (c = 0; c < QW; c++) sc[c] = 0.0;
+        for (c = c0; c < QW; c++) sc[c] = 0.0;
         for (i = j; i < 14; i++)
-            for (c = 0; c < QW; c++) sc[c] += v[i] * W->QP[QW * i + c];
+            for (c = c0; c < QW; c++) sc[c] += v[i] * W->QP[QW * i + c];
         for (i = j; i < 14; i++) {
             double f = beta * v[i];
-            for (c = 0; c < QW; c++) W->QP[QW * i + c] -= f * sc[c];
+            for (c = c0; c < QW; c++) W->QP[QW * i + c] -= f * sc[c];
         }
     }
 }

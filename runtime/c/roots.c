@@ -1,6 +1,7 @@
 /* Ehrlich-Aberth simultaneous root iteration over a log-derivative callback; see roots.h. */
 #include "roots.h"
 
+#include <float.h>
 #include <math.h>
 
 static const double TWO_PI = 6.28318530717958647692;
@@ -155,30 +156,55 @@ static inline horner_t horner(int n, const double *c, int cplx, int rev, double 
         u = pr * xr - pi * xi + cr;
         pi = pr * xi + pi * xr + ci;
         pr = u;
-        b = b * ax + fabs(cr) + fabs(ci);
+        if (ax >= 0.0)
+            b = b * ax + fabs(cr) + fabs(ci);
     }
     h.pr = pr; h.pi = pi; h.dr = dr; h.di = di; h.b = b;
     return h;
 }
 
+/* sum |c_k| |x|^k (|re| + |im| for the moduli) by Horner, in the reversed polynomial when rev */
+static double horner_bound(int n, const double *c, int cplx, int rev, double ax)
+{
+    const int st = cplx ? 2 : 1, k0 = rev ? 0 : n, dk = rev ? 1 : -1;
+    double b = fabs(c[st * k0]) + (cplx ? fabs(c[st * k0 + 1]) : 0.0);
+    for (int t = 1, k = k0 + dk; t <= n; t++, k += dk)
+        b = b * ax + fabs(c[st * k]) + (cplx ? fabs(c[st * k + 1]) : 0.0);
+    return b;
+}
+
+/* |p| within Horner's rounding bound noise * sum |c_k| |x|^k; bsum (sum |c_k|, the bound's value at |x| = 1,
+ * which it never exceeds for |x| <= 1 or in the reversed polynomial) decides most calls without that sum */
+static int within_rounding(int n, const double *c, int cplx, int rev, double ax, double noise, double bsum,
+                           double p2)
+{
+    double b;
+    if (!(noise > 0.0) || p2 > (noise * bsum) * (noise * bsum) * (1.0 + 1e-9))
+        return 0;
+    b = horner_bound(n, c, cplx, rev, ax);
+    return p2 <= (noise * b) * (noise * b);
+}
+
 /* g = p'/p of c (degree n) at x: 0 written, 1 x is a zero (exactly, or |p| within Horner's rounding error bound
  * 2 n eps sum |c_k| |x|^k when rounding_stop: Higham, ch. 5; |re| + |im| for the moduli), 2 not finite. For
  * |x| > 1 the reversed polynomial at y = 1/x (no overflow): g = y (n - y r'(y) / r(y)). */
-static int poly_g(int n, const double *c, int cplx, int rounding_stop, double xr, double xi, double *g_re,
-                  double *g_im)
+static int poly_g(int n, const double *c, int cplx, int rounding_stop, double bsum, double xr, double xi,
+                  double *g_re, double *g_im)
 {
     const double noise = rounding_stop ? 2.0 * n * 2.220446049250313e-16 : 0.0;
     double m2 = xr * xr + xi * xi;
     if (m2 <= 1.0) {
-        horner_t h = cplx ? horner(n, c, 1, 0, xr, xi, sqrt(m2)) : horner(n, c, 0, 0, xr, xi, sqrt(m2));
-        if ((h.pr == 0.0 && h.pi == 0.0) || h.pr * h.pr + h.pi * h.pi <= (noise * h.b) * (noise * h.b))
+        horner_t h = cplx ? horner(n, c, 1, 0, xr, xi, -1.0) : horner(n, c, 0, 0, xr, xi, -1.0);
+        if ((h.pr == 0.0 && h.pi == 0.0) ||
+            within_rounding(n, c, cplx, 0, sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
             return 1;
         cdiv(h.dr, h.di, h.pr, h.pi, g_re, g_im);
         return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
     }
     double yr = xr / m2, yi = -xi / m2, qr, qi;
-    horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, 1.0 / sqrt(m2)) : horner(n, c, 0, 1, yr, yi, 1.0 / sqrt(m2));
-    if ((h.pr == 0.0 && h.pi == 0.0) || h.pr * h.pr + h.pi * h.pi <= (noise * h.b) * (noise * h.b))
+    horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, -1.0) : horner(n, c, 0, 1, yr, yi, -1.0);
+    if ((h.pr == 0.0 && h.pi == 0.0) ||
+        within_rounding(n, c, cplx, 1, 1.0 / sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
         return 1;
     cdiv(h.dr, h.di, h.pr, h.pi, &qr, &qi);             /* r'/r */
     double tr = n - (yr * qr - yi * qi), ti = -(yr * qi + yi * qr);
@@ -187,30 +213,58 @@ static int poly_g(int n, const double *c, int cplx, int rounding_stop, double xr
     return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
 }
 
+/* root j := 1 / conj(root i) (its mirror image in the unit circle), when finite */
+static void mirror_root(double *roots, int i, int j)
+{
+    double xr = roots[2 * i], xi = roots[2 * i + 1], m2 = xr * xr + xi * xi;
+    if (m2 > 0.0 && isfinite(xr / m2) && isfinite(xi / m2)) {
+        roots[2 * j] = xr / m2;
+        roots[2 * j + 1] = xi / m2;
+    }
+}
+
 /* mg_roots_aberth over a polynomial, its log-derivative inline (no callback; one reciprocal per pair term);
- * mask NULL as there: every root evaluated each sweep, done once one sweep converges them all */
+ * mask NULL as there: every root evaluated each sweep, done once one sweep converges them all. pair (NULL, or
+ * with a mask): pair[i] = j > i makes root j the mirror 1 / conj of root i, kept so and not evaluated itself */
 static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, double *roots, int max_iter, double tol,
-                       int *mask, mg_roots_report *rep)
+                       int *mask, int *pair, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     int done = 0;
+    double bsum = 0.0;
+    for (int k = 0; k <= n; k++)
+        bsum += cplx ? fabs(c[2 * k]) + fabs(c[2 * k + 1]) : fabs(c[k]);
     if (mask)
         for (int i = 0; i < n; i++)
             mask[i] = 0;
+    if (pair)
+        for (int i = 0; i < n; i++)
+            if (pair[i] > i)
+                mirror_root(roots, i, pair[i]);
     for (int it = 0; it < max_iter && done < n; it++) {
         double worst = 0.0;
         int newly = 0;
         r.iterations++;
         for (int i = 0; i < n; i++) {
-            if (mask && mask[i])
+            if ((mask && mask[i]) || (pair && pair[i] >= 0 && pair[i] < i))
                 continue;
+            int slave = pair && pair[i] > i ? pair[i] : -1;
             double xr = roots[2 * i], xi = roots[2 * i + 1], gr, gi;
-            int s = poly_g(n, c, cplx, rounding_stop, xr, xi, &gr, &gi);
+            if (slave >= 0 && fabs(xr * xr + xi * xi - 1.0) < 0.3) {
+                pair[i] = pair[slave] = -1;     /* near the circle: maybe two roots on it, not a pair */
+                slave = -1;
+            }
+            int s = poly_g(n, c, cplx, rounding_stop, bsum, xr, xi, &gr, &gi);
             r.evaluations++;
             if (s == 1) {
                 if (mask)
                     mask[i] = 1;
                 newly++;
+                if (slave >= 0) {
+                    mirror_root(roots, i, slave);
+                    mask[slave] = 1;
+                    newly++;
+                }
                 continue;
             }
             if (s != 0) {
@@ -221,11 +275,10 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
             double sr = 0.0, si = 0.0;                  /* sum_j 1 / (x_i - x_j) */
             for (int j = 0; j < n; j++) {
                 double dr = xr - roots[2 * j], di = xi - roots[2 * j + 1], d2 = dr * dr + di * di;
-                if (j != i && d2 > 0.0 && isfinite(d2)) {   /* coincident or overflowing: no term */
-                    double inv = 1.0 / d2;
-                    sr += dr * inv;
-                    si -= di * inv;
-                }
+                /* j == i (d2 == 0), coincident or overflowing: no term; a select, no branch */
+                double inv = d2 > 0.0 && d2 <= DBL_MAX ? 1.0 / d2 : 0.0;
+                sr += dr * inv;
+                si -= di * inv;
             }
             double stepr, stepi;
             cdiv(1.0, 0.0, gr - sr, gi - si, &stepr, &stepi);
@@ -236,11 +289,19 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
             }
             roots[2 * i] = xr - stepr;
             roots[2 * i + 1] = xi - stepi;
+            if (slave >= 0)
+                mirror_root(roots, i, slave);
             double rel = st / (1.0 + sqrt(xr * xr + xi * xi));
-            if (rel <= tol) {
+            /* a pair (off the circle) stops one step earlier: its next step would be below tol (Aberth converges at
+             * least quadratically there), and its place only matters to the others' steps */
+            if (rel <= (slave >= 0 ? sqrt(tol) : tol)) {
                 if (mask)
                     mask[i] = 1;
                 newly++;
+                if (slave >= 0) {
+                    mask[slave] = 1;
+                    newly++;
+                }
             } else if (rel > worst) {
                 worst = rel;
             }
@@ -262,16 +323,22 @@ static double coef_abs(const double *c, int cplx, int k)
 }
 
 /* starts: 1 when roots[] holds the caller's start points (c_0 and c_deg then nonzero) */
-static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int starts, double *roots,
-                      int max_iter, double tol, int *converged_mask, mg_roots_report *rep)
+static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int starts, int *pair,
+                      double *roots, int max_iter, double tol, int *converged_mask, mg_roots_report *rep)
 {
     mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
     if (deg < 1 || deg > MG_ROOTS_MAX_N || !c || !roots || max_iter < 1 || max_iter > MG_ROOTS_MAX_ITER ||
-        !(tol > 0.0) || !isfinite(tol)) {
+        !(tol > 0.0) || !isfinite(tol) || (pair && (!starts || !converged_mask))) {
         if (rep)
             *rep = r;
         return MG_E_ARGUMENT;
     }
+    for (int k = 0; pair && k < deg; k++)
+        if (pair[k] < -1 || pair[k] >= deg || pair[k] == k || (pair[k] >= 0 && pair[pair[k]] != k)) {
+            if (rep)
+                *rep = r;
+            return MG_E_ARGUMENT;
+        }
     for (int k = 0; k <= (cplx ? 2 * deg + 1 : deg); k++)
         if (!isfinite(c[k])) {
             r.status = MG_E_INPUT;
@@ -354,7 +421,7 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int
         k = best;
     }
     int st = poly_aberth(n, cplx ? c + 2 * lo : c + lo, cplx, rounding_stop, z, max_iter, tol,
-                         converged_mask ? converged_mask + lo : 0, &r);
+                         converged_mask ? converged_mask + lo : 0, pair, &r);
     if (st == MG_E_ARGUMENT || st == MG_E_INPUT) {
         if (rep)
             *rep = r;
@@ -371,23 +438,35 @@ static int poly_solve(int deg, const double *c, int cplx, int rounding_stop, int
 int mg_roots_poly(int deg, const double *c, double *roots, int max_iter, double tol, int *converged_mask,
                   mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 0, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex(int deg, const double *c, double *roots, int max_iter, double tol,
                           int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 0, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 0, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex_rounding(int deg, const double *c, double *roots, int max_iter, double tol,
                                    int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 1, 0, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 1, 0, 0, roots, max_iter, tol, converged_mask, rep);
 }
 
 int mg_roots_poly_complex_rounding_from(int deg, const double *c, double *roots, int max_iter, double tol,
                                         int *converged_mask, mg_roots_report *rep)
 {
-    return poly_solve(deg, c, 1, 1, 1, roots, max_iter, tol, converged_mask, rep);
+    return poly_solve(deg, c, 1, 1, 1, 0, roots, max_iter, tol, converged_mask, rep);
+}
+
+int mg_roots_poly_complex_rounding_mirror(int deg, const double *c, int *pair, double *roots, int max_iter,
+                                          double tol, int *converged_mask, mg_roots_report *rep)
+{
+    if (!pair || !converged_mask) {
+        mg_roots_report r = {MG_E_ARGUMENT, 0, 0, 0, 0, 0.0};
+        if (rep)
+            *rep = r;
+        return MG_E_ARGUMENT;
+    }
+    return poly_solve(deg, c, 1, 1, 1, pair, roots, max_iter, tol, converged_mask, rep);
 }

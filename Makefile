@@ -30,9 +30,10 @@ PYTEST_ARGS ?= -n 2 --dist loadgroup
 all: build/libmechgen_runtime.so models
 
 # uv installs the locked wheels in seconds where pip takes a minute or two; pip is the fallback without it.
-# --compile-bytecode as pip does: without .pyc files every process compiles SymPy afresh (6 s an import, not 2)
+# Bytecode: not all of site-packages (70 CPU-s, most of it the libraries' own tests) but what mechgen imports
+# (runtime/precompile.py, 20 s); without .pyc files every process compiles SymPy afresh (5 s an import, not 1)
 UV_PIN  := uv==0.9.0
-INSTALL = if [ -x $(VENV)/bin/uv ]; then $(VENV)/bin/uv pip install -q --compile-bytecode --python $(VPY) $(1); \
+INSTALL = if [ -x $(VENV)/bin/uv ]; then $(VENV)/bin/uv pip install -q --python $(VPY) $(1); \
           else $(VPY) -m pip install -q --disable-pip-version-check $(1); fi
 
 setup: $(STAMP)
@@ -44,6 +45,7 @@ $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 	@$(call INSTALL,-r requirements-test.lock -c requirements.lock) || \
 		echo "setup: the test-only peers (requirements-test.lock: Pinocchio) did not install; their tests skip"
 	@$(call INSTALL,--no-deps --no-build-isolation -e .)
+	@PYTHONDONTWRITEBYTECODE= $(VPY) -m runtime.precompile
 	@touch $@
 
 # derive what is stale by content, then compile each model's generated C (a sub-make sees new folders)

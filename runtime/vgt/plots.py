@@ -8,6 +8,16 @@ import numpy as np
 from ..plots import plt, save
 
 
+# fixed base and end-effector triangles, then the two actuated ones
+TRIANGLES = (("A1", "B1", "C1"), ("A4", "B4", "C4"), ("A2", "B2", "C2"), ("A3", "B3", "C3"))
+
+
+def _polyline(pieces) -> np.ndarray:
+    """Point lists joined into one (n, 3) array with a NaN row between pieces (matplotlib breaks the line there)."""
+    gap = np.full((1, 3), np.nan)
+    return np.vstack([row for piece in pieces for row in (np.asarray(piece, float), gap)][:-1])
+
+
 def draw(m, res, path: Path) -> Path:
     """One 3-D panel per real configuration: fixed triangles, actuated triangles (thick), links."""
     meta = m.metadata
@@ -27,13 +37,12 @@ def draw(m, res, path: Path) -> Path:
         pts = dict(fixed)
         pts.update(zip(("A2", "B2", "C2", "A3", "B3", "C3"), m.joint_positions(res.pose, s.angles)))
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
-        for names, style in ((("A1", "B1", "C1"), "k-"), (("A4", "B4", "C4"), "k-"),
-                             (("A2", "B2", "C2"), "r-"), (("A3", "B3", "C3"), "r-")):
-            loop = np.array([pts[p] for p in names + names[:1]])
-            ax.plot(*loop.T, style, lw=2)
-        for a, b in links:
-            seg = np.array([pts[a], pts[b]])
-            ax.plot(*seg.T, color="tab:blue", lw=0.8)
+        # one polyline per colour, pieces separated by NaN: 3 artists a panel instead of 22 (drawing is most of a
+        # 28-configuration figure's cost)
+        closed = [[pts[p] for p in names + names[:1]] for names in TRIANGLES]
+        ax.plot(*_polyline(closed[:2]).T, "k-", lw=2)
+        ax.plot(*_polyline(closed[2:]).T, "r-", lw=2)
+        ax.plot(*_polyline([[pts[a], pts[b]] for a, b in links]).T, color="tab:blue", lw=0.8)
         ax.set_title(f"#{i + 1}" + ("" if s.feasible else " (collapsed)"), fontsize=8)
         ax.set_xticks([]), ax.set_yticks([]), ax.set_zticks([])
     more = f" (first {n} of {len(res.real)})" if len(res.real) > n else ""

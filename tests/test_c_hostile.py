@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 C = ROOT / "runtime" / "c"
 GEN = ROOT / "generated"
 MODELS = ["toz2017_offset_wrist", "xu2001_triple_octahedron", "disc_pinching"]
+FUZZ_MODELS = MODELS[:2]   # the fuzz targets call no pinching model (its clang build would be 3 s of nothing)
 TIMEOUT = 30   # seconds per case; a hang fails the case (every case takes well under a second)
 FUZZ_SECONDS = int(os.environ.get("MECHGEN_FUZZ_SECONDS", "5"))
 FUZZ_TARGETS = ["fuzz_generated", "fuzz_ik", "fuzz_vgt_track"]
@@ -29,21 +30,21 @@ def _cc():
     return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
 
 
-def _sources():
-    return sorted(C.glob("*.c")) + [GEN / m / f"{m}.c" for m in MODELS]
+def _sources(models):
+    return sorted(C.glob("*.c")) + [GEN / m / f"{m}.c" for m in models]
 
 
-def _includes():
-    return [f"-I{C}"] + [f"-I{GEN / m}" for m in MODELS]
+def _includes(models):
+    return [f"-I{C}"] + [f"-I{GEN / m}" for m in models]
 
 
-def _build(cc, out: Path, main: Path, flags):
+def _build(cc, out: Path, main: Path, flags, models=MODELS):
     """Every source at -O0 under the sanitizers (tests/c_objects.py: compiled once per content, shared with the
     other sanitizer tests), linked with ``main``. libFuzzer's driver (its main) is linked once, with the harness:
     the sources are compiled fuzzer-no-link."""
     objects = [compiled(cc, src, [f.replace("-fsanitize=fuzzer,", "-fsanitize=fuzzer-no-link,") for f in flags])
-               for src in _sources()]
-    cmd = [cc, *flags, *_includes(), str(main), *map(str, objects), "-o", str(out), "-lm"]
+               for src in _sources(models)]
+    cmd = [cc, *flags, *_includes(models), str(main), *map(str, objects), "-o", str(out), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode:
         pytest.fail(f"build failed: {' '.join(cmd)}\n{res.stderr[-4000:]}")
@@ -118,7 +119,7 @@ def fuzz_dir(tmp_path_factory):
 @pytest.mark.parametrize("target", FUZZ_TARGETS)
 def test_fuzz_briefly(clang, target, fuzz_dir, tmp_path):
     exe = _build(clang, fuzz_dir / target, ROOT / "tests" / "c" / f"{target}.c",
-                 ["-std=c99", "-O0", "-g", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all"])
+                 ["-std=c99", "-O0", "-g", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all"], FUZZ_MODELS)
     corpus = tmp_path / "corpus"
     corpus.mkdir()
     env = dict(os.environ, ASAN_OPTIONS="detect_leaks=0")

@@ -16,9 +16,10 @@ CFLAGS ?= $(shell cat runtime/cflags.txt)
 SOFLAGS := -fPIC -shared
 MODELS := $(wildcard models/*.toml)
 # the test zoo's models with committed generated code (tests/generated/, the folder beside tests/models/); the
-# general 6R chains there take tens of minutes to derive and are left to `make test-long`
+# general 6R chains among them take 0.5-1.5 min each to derive, so the tests read them from there
 ZOO    := $(addprefix tests/models/,ik_test_arm7.toml ik_test_planar2.toml ik_test_rrp.toml ik_test_snake16.toml \
-            rp_arm.toml spiral_pinching.toml vgt_generic_check.toml)
+            rp_arm.toml spiral_pinching.toml vgt_generic_check.toml general6r_standard.toml general6r_modified.toml \
+            symmetric6r.toml)
 RUNTIME_C := $(wildcard runtime/c/*.c)
 RUNTIME_H := $(wildcard runtime/c/*.h)
 STAMP  := $(VENV)/.installed
@@ -90,7 +91,7 @@ test: fresh
 	@$(MAKE) --no-print-directory -j2 all
 	$(VPY) -m pytest -q $(PYTEST_ARGS)
 
-# the tests that need a derivation no other test needs (general 6R chains: tens of minutes; left out of make test)
+# the tests that need a derivation no other test needs (a pinching gain variant: a minute; left out of make test)
 test-long: all
 	$(VPY) -m pytest -q -m long_derivation
 

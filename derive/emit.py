@@ -116,6 +116,20 @@ def _env() -> jinja2.Environment:
     return env
 
 
+def _exact_double(r: sp.Rational) -> bool:
+    """Numerator and denominator exact in a double: p.0/q.0 is then the correctly rounded quotient, exactly as
+    the constant reads. Larger ones (the rational stand-ins of a general chain's constants: 100-digit integers)
+    are written as the nearest double instead: shorter by far, and one rounding where p.0/q.0 has three."""
+    return abs(r.p) <= 2 ** 53 and r.q <= 2 ** 53
+
+
+def _nearest(r: sp.Rational, suffix: str) -> str:
+    """The nearest double to r (Python's int / int is correctly rounded), written to round-trip; with the float
+    suffix, the nearest float's 9 digits."""
+    v = r.p / r.q
+    return (f"{v:.9g}" if suffix else repr(v)) + suffix
+
+
 class _CPrinter(C99CodePrinter):
     """C99 with exact-constant round trips, small integer powers as products, inputs as array elements.
     ``precision="float"``: f-suffixed constants rounded to float (9 digits) and the float functions (sinf, ...),
@@ -150,10 +164,12 @@ class _CPrinter(C99CodePrinter):
 
     def _print_Rational(self, expr):
         f = self._f
+        if not _exact_double(expr):
+            return f"({_nearest(expr, self._f)})"
         return f"({expr.p}.0{f}/{expr.q}.0{f})" if expr.q != 1 else f"{expr.p}.0{f}"
 
     def _print_Integer(self, expr):
-        return f"{int(expr)}.0{self._f}"
+        return f"{int(expr)}.0{self._f}" if _exact_double(expr) else f"({_nearest(expr, self._f)})"
 
 
 class _CasadiPrinter(PythonCodePrinter):
@@ -172,7 +188,7 @@ class _CasadiPrinter(PythonCodePrinter):
         return f"{self.parenthesize(expr.base, 100)}**{self.parenthesize(expr.exp, 100)}"
 
     def _print_Rational(self, expr):
-        return f"({expr.p}/{expr.q})"
+        return f"({expr.p}/{expr.q})" if _exact_double(expr) else f"({_nearest(expr, '')})"
 
     def _print_Pi(self, expr):
         return "ca.pi"

@@ -74,18 +74,49 @@ def canonical(convention: str, joints: list[dict], base: sp.Matrix, tool: sp.Mat
     return C
 
 
-def constant_pairs(C: list[sp.Matrix]):
-    """Replace cos/sin of numeric angles that SymPy keeps unevaluated by symbol pairs (exact identities again).
+# Digits to which an irrational constant transform is evaluated before it is rounded to doubles.
+RATIONAL_DIGITS = 30
 
-    Returns (C with symbols, [(c, s)], {symbol: value}) for the reduction and the back-substitution."""
-    angles = sorted({a.args[0] for M in C for e in M for a in e.atoms(sp.cos, sp.sin)}, key=sp.default_sort_key)
-    pairs, back, subs = [], {}, {}
-    for k, x in enumerate(angles):
-        c, s = sp.symbols(f"kc{k} ks{k}", real=True)
-        pairs.append((c, s))
-        back[c], back[s] = sp.cos(x), sp.sin(x)
-        subs[sp.cos(x)], subs[sp.sin(x)] = c, s
-    return [M.xreplace(subs) for M in C], pairs, back
+
+def _rational(x) -> sp.Rational:
+    """The double nearest to x, as an exact (binary) rational: 16 digits, the precision of the generated code,
+    and no longer (every digit more is carried through thousands of polynomial products)."""
+    return sp.Rational(float(sp.N(x, RATIONAL_DIGITS)))
+
+
+def rational_transform(M: sp.Matrix) -> sp.Matrix:
+    """M itself when every entry is rational; else an exactly rigid rational transform within ~1e-16 of it.
+
+    A generic twist or offset (1.76 rad, pi/7) leaves cos and sin irrational (SymPy keeps cos(44/25)
+    unevaluated, sin(pi/3) = sqrt(3)/2). The Raghavan–Roth degree cancellations need the rotation identities
+    exactly, and the ring arithmetic needs rational numbers: the rotation is replaced by the one of a rational
+    quaternion (R = rotation(q) / |q|^2, orthogonal exactly), the translation by rationals. Symbols for the
+    constants (with their s^2 + c^2 = 1 reductions) are exact too but make every equation a polynomial in up to
+    twelve more variables: tens of minutes for a general chain, where this takes seconds."""
+    if all(e.is_Rational for e in M):
+        return M
+    r = [[sp.N(M[i, j], RATIONAL_DIGITS) for j in range(3)] for i in range(3)]
+    # Shepperd: the quaternion from the largest of 1 + trace and the three diagonal forms (well conditioned)
+    forms = [1 + r[0][0] + r[1][1] + r[2][2], 1 + r[0][0] - r[1][1] - r[2][2], 1 - r[0][0] + r[1][1] - r[2][2],
+             1 - r[0][0] - r[1][1] + r[2][2]]
+    k = max(range(4), key=lambda m: float(forms[m]))
+    v = sp.sqrt(forms[k]) / 2
+    if k == 0:
+        quat = [v, (r[2][1] - r[1][2]) / (4 * v), (r[0][2] - r[2][0]) / (4 * v), (r[1][0] - r[0][1]) / (4 * v)]
+    else:
+        i, j, l = k - 1, k % 3, (k + 1) % 3
+        quat = [0, 0, 0, 0]
+        quat[0] = (r[l][j] - r[j][l]) / (4 * v)
+        quat[1 + i], quat[1 + j], quat[1 + l] = v, (r[j][i] + r[i][j]) / (4 * v), (r[l][i] + r[i][l]) / (4 * v)
+    a, b, c, d = (_rational(x) for x in quat)
+    n = a * a + b * b + c * c + d * d
+    Rq = sp.Matrix([[a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c)],
+                    [2 * (b * c + a * d), a * a - b * b + c * c - d * d, 2 * (c * d - a * b)],
+                    [2 * (b * d - a * c), 2 * (c * d + a * b), a * a - b * b - c * c + d * d]]) / n
+    out = sp.eye(4)
+    out[:3, :3] = Rq
+    out[:3, 3] = sp.Matrix([_rational(M[i, 3]) for i in range(3)])
+    return out
 
 
 def pose_symbols(scale=1):
@@ -168,8 +199,53 @@ def _rz_ring(c, s, one, zero):
     return [[c, -s, zero, zero], [s, c, zero, zero], [zero, zero, one, zero], [zero, zero, zero, one]]
 
 
+_SHAPES = (("P0", 9), ("Pc", 9), ("Ps", 9), ("Q", 8))
+
+
+class Equations:
+    """The 14 Raghavan–Roth equations of one split as the terms of P0, Pc, Ps, Q: {(row, col): [(rational,
+    exponents of ``tail``)]}; ``matrices()`` as SymPy matrices over the pose, ``evaluator()`` as floats."""
+
+    def __init__(self, J, terms, tail):
+        self.J, self.terms, self.tail = J, terms, list(tail)
+
+    def matrices(self):
+        def entry(name, i, j):
+            return sp.Add(*[sp.Mul(sp.Rational(c.numerator, c.denominator),
+                                   *[x**k for x, k in zip(self.tail, e) if k])
+                            for c, e in self.terms[name].get((i, j), ())])
+        return tuple(sp.Matrix(14, cols, lambda i, j, n=name: entry(n, i, j)) for name, cols in _SHAPES)
+
+    def evaluator(self):
+        """w (values of ``tail``) -> (P0, Pc, Ps, Q) as float arrays: what scoring a split on sample poses needs,
+        without printing and compiling the SymPy expressions (lambdify: seconds a split for a general chain)."""
+        parts = []
+        for name, cols in _SHAPES:
+            items = [(i * cols + j, float(c), e) for (i, j), ts in self.terms[name].items() for c, e in ts]
+            idx = np.array([t[0] for t in items], dtype=int)
+            coef = np.array([t[1] for t in items])
+            exps = np.array([t[2] for t in items], dtype=float).reshape(len(items), len(self.tail))
+            parts.append((cols, idx, coef, exps))
+
+        def evaluate(w):
+            w = np.asarray(w, dtype=float)
+            out = []
+            for cols, idx, coef, exps in parts:
+                v = np.zeros(14 * cols)
+                np.add.at(v, idx, coef * np.prod(w ** exps, axis=1))
+                out.append(v.reshape(14, cols))
+            return out
+        return evaluate
+
+
 def equations(C, T, direction, shift, extra_pairs=(), pose=()):
     """The 14 Raghavan–Roth equations of one split, as (J, P0, Pc, Ps, Q) (SymPy matrices over the pose)."""
+    eq = equation_terms(C, T, direction, shift, extra_pairs, pose)
+    return (eq.J, *eq.matrices())
+
+
+def equation_terms(C, T, direction, shift, extra_pairs=(), pose=()) -> Equations:
+    """The 14 Raghavan–Roth equations of one split (Equations: terms, symbolic and numeric views)."""
     J, L = loop(C, T, direction, shift)
     cs = [sp.symbols(f"c{m} s{m}", real=True) for m in range(1, 6)]
     consts = sorted({x for M in C for e in M for x in e.free_symbols}, key=sp.default_sort_key)
@@ -201,15 +277,12 @@ def equations(C, T, direction, shift, extra_pairs=(), pose=()):
     x1 = [(7, 9), (7, 8), (6, 9), (6, 8), (7,), (6,), (9,), (8,), ()]     # generator indices of X1's monomials
     x2 = [(1, 3), (1, 2), (0, 3), (0, 2), (1,), (0,), (3,), (2,)]
     nj = 10
-    P0, Pc, Ps = sp.zeros(14, 9), sp.zeros(14, 9), sp.zeros(14, 8 + 1)[:, :9]
-    Q = sp.zeros(14, 8)
+    terms = {name: {} for name, _ in _SHAPES}
     tail = K.symbols[nj:]
     for r in range(14):
         eq = left[r] - right[r]
         for monom, coeff in eq.terms():
             jm = monom[:nj]
-            rest = sp.Mul(sp.Rational(coeff.numerator, coeff.denominator),
-                          *[x**k for x, k in zip(tail, monom[nj:]) if k])
             if max(jm) > 1 or any(jm[2 * m] + jm[2 * m + 1] > 1 for m in range(5)):
                 raise ValueError(f"equation {r}: monomial {jm} is not multilinear")
             idx = tuple(i for i in range(nj) if jm[i])
@@ -218,13 +291,13 @@ def equations(C, T, direction, shift, extra_pairs=(), pose=()):
             if rhs and lhs:
                 raise ValueError(f"equation {r}: mixed monomial {jm}")
             if rhs:
-                Q[r, x2.index(rhs)] -= rest
+                terms["Q"].setdefault((r, x2.index(rhs)), []).append((-coeff, monom[nj:]))
             else:
                 hidden = [i for i in lhs if i in (4, 5)]
                 col = x1.index(tuple(i for i in lhs if i >= 6))
-                target = Pc if hidden == [4] else Ps if hidden == [5] else P0
-                target[r, col] += rest
-    return J, P0, Pc, Ps, Q
+                target = "Pc" if hidden == [4] else "Ps" if hidden == [5] else "P0"
+                terms[target].setdefault((r, col), []).append((coeff, monom[nj:]))
+    return Equations(J, terms, tail)
 
 
 # ---- the half-angle step and the 12x12 matrix polynomial (mirrors runtime/c/serial_ik_all.c) -------------------
@@ -305,7 +378,7 @@ ZERO_SCORE = 1e-12
 MAX_ALTERNATES = 3     # MG_SERIAL_IK_ALL_MAX_ALT in runtime/c/serial_ik_all.h
 
 
-def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
+def select_split(C_sym, T, pairs, pose, Cnum, samples=24):
     """Evaluate every split on seeded random poses; the best-conditioned non-degenerate one, with its structure,
     and the fallbacks: per other hidden joint its best split (best first; none near-degenerate).
 
@@ -326,9 +399,8 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
     report = []
     usable = []
     for d, k in SPLITS:
-        J, P0, Pc, Ps, Q = equations(C_sym, T, d, k, pairs, pose)
-        mats = [M.xreplace(back) for M in (P0, Pc, Ps, Q)]
-        f = sp.lambdify([pose], mats, "numpy")
+        eqs = equation_terms(C_sym, T, d, k, pairs, pose)
+        J, f = eqs.J, eqs.evaluator()
         gen, gap, qc, structs = [], [], [], []
         for q, x in zip(qs, xs):
             w = pose_parameters(fk(q))
@@ -355,7 +427,7 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
             entry.update(spurious_1px2=kk, spurious_x=mm, degree=top - 2 * kk - mm)
         report.append(entry)
         if score > 0:
-            usable.append((score, (d, k), J, (P0, Pc, Ps, Q), entry))
+            usable.append((score, (d, k), J, eqs, entry))
     usable.sort(key=lambda u: -u[0])
     best = usable[0] if usable else None
     # the fallbacks for poses hard on the best split (a root cluster in its hidden angle): per other hidden joint
@@ -368,13 +440,11 @@ def select_split(C_sym, T, pairs, pose, back, Cnum, samples=24):
     return best, alts, report
 
 
-def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
+def exact_structure(P0, Pc, Ps, Q, pose, pairs, seed=7, poses=2):
     """(k, m, degree, total) of det M(x) = (1 + x^2)^k x^m q(x), exactly (modulo a large prime), on ``poses`` random rational
     poses (ZYZ (cos, sin) pairs from rational half-angle tangents), the fewest factors seen (special poses only add).
 
-    Constant (cos, sin) pairs of generic twists are replaced by rational pairs within 1e-3 of their values (the
-    structure is generic); arms with exact twists (multiples of pi/2, pi/3 ...) are exact as they stand."""
-    from fractions import Fraction
+    The constant transforms are rational already (rational_transform)."""
     from sympy.polys.matrices import DomainMatrix
 
     rng = np.random.default_rng(seed)
@@ -390,10 +460,7 @@ def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
         for sym in pose[:3]:
             sub[sym] = sp.Rational(int(rng.integers(-40, 40)), 17)
         for c, s in pairs:
-            if c in pose:
-                t = sp.Rational(int(rng.integers(-30, 30)), int(rng.integers(1, 30)))
-            else:       # a constant pair: a rational pair near its value
-                t = sp.Rational(Fraction(float(sp.tan(sp.atan2(back[s], back[c]) / 2))).limit_denominator(1000))
+            t = sp.Rational(int(rng.integers(-30, 30)), int(rng.integers(1, 30)))
             sub[c], sub[s] = rational_pair(t)
         mats = [M.xreplace(sub) for M in (P0, Pc, Ps, Q)]
         # modular arithmetic (prime 2^31 - 1): degrees and factor multiplicities of the rational determinant,
@@ -454,14 +521,15 @@ def exact_structure(P0, Pc, Ps, Q, pose, pairs, back, seed=7, poses=2):
     return best
 
 
-def _split_functions(split, suffix, w, cpairs, ppairs, back, C_unscaled):
+def _split_functions(split, suffix, w, ppairs, C_unscaled):
     """``ik6r_coefficients<suffix>`` and ``ik6r_last_joint<suffix>`` of one split, and its manifest fields."""
-    score, (d, k), J, (P0, Pc, Ps, Q), chosen = split
-    exact = exact_structure(P0, Pc, Ps, Q, w, cpairs + ppairs, back)
+    score, (d, k), J, eqs, chosen = split
+    P0, Pc, Ps, Q = eqs.matrices()
+    exact = exact_structure(P0, Pc, Ps, Q, w, ppairs)
     if exact is not None:   # exact arithmetic overrides the numerical estimate of the structure
         chosen.update(spurious_1px2=exact[0], spurious_x=exact[1], degree=exact[2], exact=True)
-    P = sp.Matrix.hstack(P0, Pc, Ps).xreplace(back)
-    Qm = Q.xreplace(back)
+    P = sp.Matrix.hstack(P0, Pc, Ps)
+    Qm = Q
     layout = [j for j, _ in J] + [s for _, s in J] + [chosen["degree"], chosen["spurious_1px2"],
                                                        chosen["spurious_x"]]
     fields = dict(direction=d, shift=k, joints=[j + 1 for j, _ in J], signs=[s for _, s in J],
@@ -507,20 +575,20 @@ def derive_functions(convention, joints, base, tool):
     every split is degenerate (then there is no
     all-solutions path: the CLI says so)."""
     ell = length_scale(joints, base, tool)
-    C_sym, cpairs, back = constant_pairs(canonical(convention, joints, base, tool, ell))
+    C_sym = [rational_transform(M) for M in canonical(convention, joints, base, tool, ell)]
     C_unscaled = canonical(convention, joints, base, tool)
     Cnum = [np.array(sp.N(M), dtype=float) for M in C_unscaled]
     w, ppairs, T = pose_symbols(ell)
-    best, alts, report = select_split(C_sym, T, cpairs + ppairs, w, back, Cnum)
+    best, alts, report = select_split(C_sym, T, ppairs, w, Cnum)
     entry = {"splits": report}
     if best is None:
         entry["status"] = "degenerate: every split gives a matrix polynomial singular for all x"
         return [], entry
-    functions, fields = _split_functions(best, "", w, cpairs, ppairs, back, C_unscaled)
+    functions, fields = _split_functions(best, "", w, ppairs, C_unscaled)
     entry.update(status="ok", length_scale=float(ell), **fields)
     entry["alternates"] = []
     for i, alt in enumerate(alts):
-        extra, alt_fields = _split_functions(alt, f"_alt{i + 1}", w, cpairs, ppairs, back, C_unscaled)
+        extra, alt_fields = _split_functions(alt, f"_alt{i + 1}", w, ppairs, C_unscaled)
         functions += extra
         entry["alternates"].append(alt_fields)
     return functions, entry

@@ -17,10 +17,9 @@ from runtime.serial.ik_all import AllSolver
 from conftest import ROOT, run_cli
 
 TOZ = "toz2017_offset_wrist"
-# the test-only arms are derived on first use (tens of minutes for a general chain on this machine): marked
-# long_derivation, which `make test` leaves out and `make test-long` runs
+# the test-only arms, written only as model files (their generated code is committed in tests/generated/)
 ARMS = [TOZ, "puma560", "ur5", "kr5"] + [
-    pytest.param(str(ROOT / f"tests/models/{n}.toml"), marks=pytest.mark.long_derivation, id=n)
+    pytest.param(str(ROOT / f"tests/models/{n}.toml"), id=n)
     for n in ("general6r_standard", "general6r_modified", "symmetric6r")]
 N_POSES = 1000
 FK_TOL = 1e-10
@@ -189,24 +188,23 @@ def test_exact_degree_toz():
     conv, joints, base, tool, _ = serial.read_chain(model)
     info = runtime.load(TOZ).metadata["ik_all"]
     ell = K.length_scale(joints, base, tool)
-    C, cp, back = K.constant_pairs(K.canonical(conv, joints, base, tool, ell))
+    C = [K.rational_transform(M) for M in K.canonical(conv, joints, base, tool, ell)]
     w, pp, T = K.pose_symbols(ell)
-    J, P0, Pc, Ps, Q = K.equations(C, T, info["direction"], info["shift"], cp + pp, w)
-    k, mpow, degree, total = K.exact_structure(P0, Pc, Ps, Q, w, cp + pp, back)
+    J, P0, Pc, Ps, Q = K.equations(C, T, info["direction"], info["shift"], pp, w)
+    k, mpow, degree, total = K.exact_structure(P0, Pc, Ps, Q, w, pp)
     assert (k, mpow, degree, total) == (4, 0, 16, 24)
 
 
 @pytest.mark.parametrize("name,degree", [("puma560", 8), ("ur5", 8), ("kr5", 8),
-                                         pytest.param("tests/models/general6r_standard.toml", 16,
-                                                      marks=pytest.mark.long_derivation)])
+                                         ("tests/models/general6r_standard.toml", 16),
+                                         ("tests/models/symmetric6r.toml", 16)])
 def test_exact_degree_special(name, degree):
     """Fewer where the geometry is special (Pieper arms, parallel axes), 16 for a general chain."""
     info = runtime.load(name if "/" not in name else str(ROOT / name)).metadata["ik_all"]
     assert info["degree"] == degree and info["splits"]
 
 
-@pytest.mark.parametrize("name", ["ur5", TOZ, pytest.param("tests/models/general6r_standard.toml",
-                                                               marks=pytest.mark.long_derivation)])
+@pytest.mark.parametrize("name", ["ur5", TOZ, "tests/models/general6r_standard.toml"])
 def test_theta_pi(name):
     """The hidden joint at exactly pi (z = e^(i theta) = -1: no half-angle at infinity in this formulation), and on the
     Toz arm also a non-hidden joint at pi. On the Toz arm the hidden joint (2) at pi is a structural multiple root

@@ -77,7 +77,7 @@ regen: | $(STAMP)
 	$(VPY) -m derive $(MODELS) $(ZOO)
 
 check-generated: | $(STAMP)
-	$(VPY) -m derive --check $(MODELS) $(ZOO)
+	$(VPY) -m derive --check --jobs 2 $(MODELS) $(ZOO)
 
 # fast staleness check by content hash and per-file digests (check-generated is the full proof)
 fresh: | $(STAMP)

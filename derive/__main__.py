@@ -7,6 +7,7 @@
     python -m derive --fresh              # fail unless generated/ is current by content hash (fast; make test)
     python -m derive --out DIR ...        # into DIR/<model>/ instead
     python -m derive --check              # regenerate into a temporary folder and diff with generated/
+    python -m derive --check --jobs 2     # two models at a time (one process each)
 
 Whether a model is current is decided by its content hash (runtime/freshness.py: the parsed model, the derive
 modules of its kind, the templates, the SymPy and CasADi versions), never by file times.
@@ -69,11 +70,24 @@ def _diff(a: Path, b: Path) -> list[str]:
     return lines
 
 
-def _check(models: list[Path], out: Path | None) -> int:
+def _generated(models: list[Path], dest: Path, jobs: int):
+    """(model file, generate()'s result) for each model, in the order they finish; ``jobs`` processes at a time.
+    A derivation is single-threaded SymPy: on a 2-core machine two side by side halve `make check-generated`."""
+    if jobs <= 1 or len(models) <= 1:
+        for p in models:
+            yield p, generate(p, dest)
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(generate, p, dest): p for p in models}
+        for f in as_completed(futures):
+            yield futures[f], f.result()
+
+
+def _check(models: list[Path], out: Path | None, jobs: int = 1) -> int:
     stale = []
     with tempfile.TemporaryDirectory() as tmp:
-        for p in models:
-            name, _, secs = generate(p, Path(tmp))
+        for p, (name, _, secs) in _generated(models, Path(tmp), jobs):
             dest = out_for(p, out) / name
             d = _diff(dest, Path(tmp) / name) if dest.is_dir() else [f"missing: {dest}"]
             print(f"[check] {name}: {'stale' if d else 'up to date'} ({secs:.1f} s)", flush=True)
@@ -108,13 +122,16 @@ def main(argv=None) -> int:
     mode.add_argument("--check", action="store_true", help="regenerate into a temporary folder and diff")
     mode.add_argument("--fresh", action="store_true", help="fail unless generated/ is current by content hash")
     mode.add_argument("--stale", action="store_true", help="derive only the models that are not current")
+    ap.add_argument("--jobs", type=int, default=1, metavar="N", help="with --check: N models at a time")
     args = ap.parse_args(argv)
+    if not 1 <= args.jobs <= 64:
+        ap.error("--jobs: expected a number from 1 to 64")
     models = [p.resolve() for p in args.models] or sorted((ROOT / "models").glob("*.toml"))
     try:
         if args.fresh:
             return _fresh(models, args.out)
         if args.check:
-            return _check(models, args.out)
+            return _check(models, args.out, args.jobs)
         todo = [p for p in models if not (args.stale and is_current(p, out_for(p, args.out)))]
         if args.stale and not todo:
             print(f"generated/ is current for all {len(models)} model(s): nothing to derive", flush=True)

@@ -35,8 +35,10 @@ def derive_file(path: Path):
 def generate(path: Path, out: Path) -> tuple[str, list[str], float]:
     """Derive one model file and write its generated files into ``out/<model>/`` (atomically)."""
     from . import emit
+    from .progress import report
     t0 = time.perf_counter()
     spec = derive_file(path)
+    report(f"emitting C99, CasADi and the manifest ({len(spec.functions)} functions)")
     written = emit.write(spec, out / spec.model)
     return spec.model, written, time.perf_counter() - t0
 

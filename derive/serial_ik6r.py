@@ -28,6 +28,7 @@ import sympy as sp
 import numpy as np
 
 from .dh import LINKS
+from .progress import report
 from .spec import Function, Input, Output
 
 X1_NAMES = ("s4s5", "s4c5", "c4s5", "c4c5", "s4", "c4", "s5", "c5", "1")
@@ -579,11 +580,14 @@ def derive_functions(convention, joints, base, tool):
     C_unscaled = canonical(convention, joints, base, tool)
     Cnum = [np.array(sp.N(M), dtype=float) for M in C_unscaled]
     w, ppairs, T = pose_symbols(ell)
-    best, alts, report = select_split(C_sym, T, ppairs, w, Cnum)
-    entry = {"splits": report}
+    report("all-solutions IK: the Raghavan-Roth equations of the 12 splits, scored on sample poses")
+    best, alts, scores = select_split(C_sym, T, ppairs, w, Cnum)
+    entry = {"splits": scores}
     if best is None:
         entry["status"] = "degenerate: every split gives a matrix polynomial singular for all x"
         return [], entry
+    report(f"all-solutions IK: exact structure and coefficient functions of the chosen split and {len(alts)} "
+           f"fallback(s)")
     functions, fields = _split_functions(best, "", w, ppairs, C_unscaled)
     entry.update(status="ok", length_scale=float(ell), **fields)
     entry["alternates"] = []

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import sys
 import threading
+import time
 import tomllib
 from pathlib import Path
 
@@ -86,12 +87,26 @@ def _generated_dir(model_file: Path) -> Path:
     try:
         from derive.__main__ import generate
         from derive.model import ModelError
+        from derive.progress import reporting
     except ImportError as e:   # pragma: no cover - an installation without the derivation's dependencies
         raise ModelFileError(f"{model_file}: no current generated code, and deriving needs {e.name}") from None
     shown = model_file.relative_to(ROOT) if model_file.is_relative_to(ROOT) else model_file
-    # the progress line only once the derivation is under way (a refused file gets its one error line alone)
-    progress = threading.Timer(0.5, lambda: print(f"deriving {shown} (no current generated code) ...",
-                                                  file=sys.stderr, flush=True))
+    # the progress line only once the derivation is under way (a refused file gets its one error line alone);
+    # once, before the first stage line, whichever comes first
+    lock, announced = threading.Lock(), []
+
+    def announce():
+        with lock:
+            if not announced:
+                announced.append(True)
+                print(f"deriving {shown} (no current generated code) ...", file=sys.stderr, flush=True)
+
+    def stage(text):
+        announce()
+        print(f"  [{time.perf_counter() - t0:5.1f} s] {text}", file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    progress = threading.Timer(0.5, announce)
     progress.daemon = True
     progress.start()
     try:
@@ -100,7 +115,8 @@ def _generated_dir(model_file: Path) -> Path:
             load_model(model_file, root=ROOT)
             raise ModelFileError(f"{shown}: expected a model file with string keys 'name' and 'kind'")
         out = _on_demand_dir(ident).parent
-        name, _, secs = generate(model_file, out)
+        with reporting(stage):   # its stages under the progress line (a general 6R chain takes minutes)
+            name, _, secs = generate(model_file, out)
     except ModelError as e:
         raise ModelFileError(str(e)) from None
     finally:

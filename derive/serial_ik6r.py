@@ -93,7 +93,7 @@ def rational_transform(M: sp.Matrix) -> sp.Matrix:
     exactly, and the ring arithmetic needs rational numbers: the rotation is replaced by the one of a rational
     quaternion (R = rotation(q) / |q|^2, orthogonal exactly), the translation by rationals. Symbols for the
     constants (with their s^2 + c^2 = 1 reductions) are exact too but make every equation a polynomial in up to
-    twelve more variables: tens of minutes for a general chain, where this takes seconds."""
+    twelve more variables: tens of minutes for a general chain, where this takes one or two."""
     if all(e.is_Rational for e in M):
         return M
     r = [[sp.N(M[i, j], RATIONAL_DIGITS) for j in range(3)] for i in range(3)]

@@ -2,6 +2,9 @@
 the same run, and against the peers that install from the package index: ssik (all solutions, Raghavan-Roth /
 subproblems), ik-geo (general 6R search) and roboticstoolbox-python (one solution, ikine_LM). Per-pose median and p99
 wall times of single calls, ratios to LM and to ours, completeness (the LM solution and ssik's solutions among ours).
+Both solvers are timed twice, alternately on each pose: through the Python API (each call's `seconds`: the C call
+with cffi's argument conversion, as a Python user sees it) and in C (bench/c/ik_all_timing.c: the solves alone, as
+a controller calling the generated code sees them; the interpreter's ~4 us a call is then in neither).
 
     .venv/bin/python bench/bench_ik_all.py [--poses N] [--peer-poses M] [--no-peer] [--json]
 """
@@ -12,6 +15,7 @@ import importlib
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -21,6 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import runtime  # noqa: E402
+from runtime.build import CFLAGS  # noqa: E402
 from runtime.serial.ik import Solver  # noqa: E402
 from runtime.serial.ik_all import AllSolver  # noqa: E402
 
@@ -75,6 +80,27 @@ def chain_transforms(m):
     return [np.array(sp.N(C), dtype=float) for C in serial_ik6r.canonical(conv, joints, base, tool)]
 
 
+def c_timing(m, alls, lm, Ts) -> dict:
+    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass."""
+    src = ROOT / "runtime" / "c"
+    flags = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        exe, inp, out = tmp / "ik_all_timing", tmp / "in.bin", tmp / "out.bin"
+        subprocess.run(["cc", *flags, f"-DMODEL={m.name}", f"-DN_ALT={int(alls._robot.n_alt)}", f"-I{src}",
+                        str(ROOT / "bench" / "c" / "ik_all_timing.c"),
+                        *(str(src / f) for f in ("serial_ik_all.c", "serial_ik.c", "roots.c", "linalg.c", "rng.c",
+                                                 "mg_status.c")),
+                        str(m.directory / f"{m.name}.c"), "-o", str(exe), "-lm"], check=True)
+        np.concatenate([alls.lower, alls.upper, lm.home, [alls.reach, 1e-10],
+                        np.asarray(Ts, dtype=float).ravel()]).astype(np.float64).tofile(inp)
+        subprocess.run([str(exe), str(len(Ts)), str(inp), str(out)], check=True)
+        r = np.fromfile(out).reshape(len(Ts), 4)
+    return {"all": stats(r[:, 0]), "lm": stats(r[:, 1]),
+            "ratio_all_to_lm_median": float(np.median(r[:, 0]) / np.median(r[:, 1])),
+            "mean_count": float(np.mean(r[:, 2])), "lm_success": float(np.mean(r[:, 3]))}
+
+
 def bench_arm(name, n_poses, n_peer, peers, seed=0):
     m = runtime.load(str(ROOT / name) if "/" in name else name)
     alls, lm = AllSolver(m), Solver(m)
@@ -99,6 +125,7 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
             lm_in += contains(r.q, l.q)
     batch, secs = alls.solve_batch(Ts)
     row = {"arm": Path(name).stem, "poses": n_poses, "all": stats(t_all), "lm": stats(t_lm),
+           "c": c_timing(m, alls, lm, Ts),
            "batch_mean_us": secs / n_poses * 1e6,
            "ratio_all_to_lm_median": float(np.median(t_all) / np.median(t_lm)),
            "generating_found": complete / n_poses, "lm_solution_found": lm_in / max(lm_ok, 1),
@@ -175,12 +202,15 @@ def main(argv=None):
     if args.json:
         print(json.dumps(rows, indent=1))
         return 0
-    print(f"{'arm':24s} {'all med':>8s} {'p99':>8s} {'LM med':>8s} {'all/LM':>7s} {'found':>6s} {'LM in':>6s}"
-          f" {'ssik med':>9s} {'ssik/all':>8s} {'ikgeo med':>9s} {'ikgeo/all':>9s}   [us]")
+    print("through Python (each call's seconds) and, in brackets, timed in C (the solves alone)")
+    print(f"{'arm':24s} {'all med':>8s} {'p99':>8s} {'LM med':>8s} {'all/LM':>7s} {'[all':>6s} {'LM':>5s}"
+          f" {'all/LM]':>7s} {'found':>6s} {'LM in':>6s} {'ssik med':>9s} {'ssik/all':>8s} {'ikgeo med':>9s}"
+          f" {'ikgeo/all':>9s}   [us]")
     for r in rows:
         s, g = r.get("ssik", {}), r.get("ik_geo", {})
         print(f"{r['arm']:24s} {r['all']['median_us']:8.1f} {r['all']['p99_us']:8.1f} {r['lm']['median_us']:8.1f} "
-              f"{r['ratio_all_to_lm_median']:7.2f} {r['generating_found']:6.3f} {r['lm_solution_found']:6.3f} "
+              f"{r['ratio_all_to_lm_median']:7.2f} {r['c']['all']['median_us']:6.1f} {r['c']['lm']['median_us']:5.1f} "
+              f"{r['c']['ratio_all_to_lm_median']:7.2f} {r['generating_found']:6.3f} {r['lm_solution_found']:6.3f} "
               f"{s.get('median_us', float('nan')):9.1f} {s.get('ratio_to_ours_median', float('nan')):8.1f} "
               f"{g.get('median_us', float('nan')):9.1f} {g.get('ratio_to_ours_median', float('nan')):9.1f}")
         for peer in ("ssik", "ik_geo"):

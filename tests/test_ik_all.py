@@ -424,6 +424,24 @@ def test_roots_mirror_pairs():
         assert _mirror_solve(c, [0.5, 1.5, 2j, -2j], bad)[0] == lib.MG_E_ARGUMENT
 
 
+def test_bench_c_timing_driver():
+    """bench/c/ik_all_timing.c (the benchmark's timing of both solvers in C) builds under the project's flags
+    (-Werror -pedantic) and solves as the Python API does: the same real-solution counts, LM converged."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_ik_all", ROOT / "bench" / "bench_ik_all.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    m = runtime.load("kr5")                                   # one fallback split: the driver's N_ALT path
+    alls, lm = AllSolver(m), Solver(m)
+    rng = np.random.default_rng(11)
+    lo, hi = np.asarray(m.metadata["limits"], dtype=float).T
+    Ts = np.asarray(m.fk_pose(rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi), (20, 6)))).reshape(-1, 4, 4)
+    r = bench.c_timing(m, alls, lm, Ts)
+    assert r["mean_count"] == np.mean([alls.solve(T).count for T in Ts])
+    assert r["lm_success"] == 1.0
+    assert 0 < r["all"]["median_us"] < 1e5 and 0 < r["lm"]["median_us"] < 1e5
+
+
 def test_bad_input():
     m = runtime.load(TOZ)
     s = AllSolver(m)

@@ -185,11 +185,13 @@ static int within_rounding(int n, const double *c, int cplx, int rev, double ax,
     return p2 <= (noise * b) * (noise * b);
 }
 
-/* g = p'/p of c (degree n) at x: 0 written, 1 x is a zero (exactly, or |p| within Horner's rounding error bound
- * 2 n eps sum |c_k| |x|^k when rounding_stop: Higham, ch. 5; |re| + |im| for the moduli), 2 not finite. For
- * |x| > 1 the reversed polynomial at y = 1/x (no overflow): g = y (n - y r'(y) / r(y)). */
-static int poly_g(int n, const double *c, int cplx, int rounding_stop, double bsum, double xr, double xi,
-                  double *g_re, double *g_im)
+/* p and p' of c (degree n) at x, as P and Dq with p'/p = Dq / P: for |x| <= 1 P = p(x), Dq = p'(x); for |x| > 1 the
+ * reversed polynomial r at y = 1/x (no overflow): P = r(y), Dq = y (n r(y) - y r'(y)), since p'/p = y (n - y r'/r).
+ * The Aberth step 1 / (p'/p - sum) is then P / (Dq - P sum): one complex division. Returns 0 (written), 1 (x is a
+ * zero: exactly, or |p| within Horner's rounding error bound 2 n eps sum |c_k| |x|^k when rounding_stop: Higham,
+ * ch. 5; |re| + |im| for the moduli), 2 (not finite). */
+static int poly_pd(int n, const double *c, int cplx, int rounding_stop, double bsum, double xr, double xi,
+                   double *P, double *Dq)
 {
     const double noise = rounding_stop ? 2.0 * n * 2.220446049250313e-16 : 0.0;
     double m2 = xr * xr + xi * xi;
@@ -198,19 +200,23 @@ static int poly_g(int n, const double *c, int cplx, int rounding_stop, double bs
         if ((h.pr == 0.0 && h.pi == 0.0) ||
             within_rounding(n, c, cplx, 0, sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
             return 1;
-        cdiv(h.dr, h.di, h.pr, h.pi, g_re, g_im);
-        return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
+        P[0] = h.pr;
+        P[1] = h.pi;
+        Dq[0] = h.dr;
+        Dq[1] = h.di;
+    } else {
+        double yr = xr / m2, yi = -xi / m2;
+        horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, -1.0) : horner(n, c, 0, 1, yr, yi, -1.0);
+        if ((h.pr == 0.0 && h.pi == 0.0) ||
+            within_rounding(n, c, cplx, 1, 1.0 / sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
+            return 1;
+        double tr = n * h.pr - (yr * h.dr - yi * h.di), ti = n * h.pi - (yr * h.di + yi * h.dr);   /* n r - y r' */
+        P[0] = h.pr;
+        P[1] = h.pi;
+        Dq[0] = yr * tr - yi * ti;
+        Dq[1] = yr * ti + yi * tr;
     }
-    double yr = xr / m2, yi = -xi / m2, qr, qi;
-    horner_t h = cplx ? horner(n, c, 1, 1, yr, yi, -1.0) : horner(n, c, 0, 1, yr, yi, -1.0);
-    if ((h.pr == 0.0 && h.pi == 0.0) ||
-        within_rounding(n, c, cplx, 1, 1.0 / sqrt(m2), noise, bsum, h.pr * h.pr + h.pi * h.pi))
-        return 1;
-    cdiv(h.dr, h.di, h.pr, h.pi, &qr, &qi);             /* r'/r */
-    double tr = n - (yr * qr - yi * qi), ti = -(yr * qi + yi * qr);
-    *g_re = yr * tr - yi * ti;
-    *g_im = yr * ti + yi * tr;
-    return isfinite(*g_re) && isfinite(*g_im) ? 0 : 2;
+    return isfinite(P[0]) && isfinite(P[1]) && isfinite(Dq[0]) && isfinite(Dq[1]) ? 0 : 2;
 }
 
 /* root j := 1 / conj(root i) (its mirror image in the unit circle), when finite */
@@ -249,12 +255,12 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
             if ((mask && mask[i]) || (pair && pair[i] >= 0 && pair[i] < i))
                 continue;
             int slave = pair && pair[i] > i ? pair[i] : -1;
-            double xr = roots[2 * i], xi = roots[2 * i + 1], gr, gi;
+            double xr = roots[2 * i], xi = roots[2 * i + 1], P[2], Dq[2];
             if (slave >= 0 && fabs(xr * xr + xi * xi - 1.0) < 0.3) {
                 pair[i] = pair[slave] = -1;     /* near the circle: maybe two roots on it, not a pair */
                 slave = -1;
             }
-            int s = poly_g(n, c, cplx, rounding_stop, bsum, xr, xi, &gr, &gi);
+            int s = poly_pd(n, c, cplx, rounding_stop, bsum, xr, xi, P, Dq);
             r.evaluations++;
             if (s == 1) {
                 if (mask)
@@ -280,8 +286,8 @@ static int poly_aberth(int n, const double *c, int cplx, int rounding_stop, doub
                 sr += dr * inv;
                 si -= di * inv;
             }
-            double stepr, stepi;
-            cdiv(1.0, 0.0, gr - sr, gi - si, &stepr, &stepi);
+            double stepr, stepi;     /* P / (Dq - P sum) */
+            cdiv(P[0], P[1], Dq[0] - (P[0] * sr - P[1] * si), Dq[1] - (P[0] * si + P[1] * sr), &stepr, &stepi);
             double st = sqrt(stepr * stepr + stepi * stepi);
             if (!isfinite(st)) {
                 worst = INFINITY;

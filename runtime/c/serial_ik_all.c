@@ -15,13 +15,14 @@
 #define MAXSAMP 28
 #define LAYOUT 15
 #define QW 36           /* row stride of [Q P 0] */
+#define RW 10           /* row stride of S and of the 6 x 9, 9 x 9 eliminations (9 columns and a zero pad) */
 
 typedef struct {
     double P[14 * NP];
     double Q[14 * 8];
     double layout[LAYOUT + 1];
     double QP[14 * QW];        /* [Q P 0] -> [R H^T P] (Q = H [R; 0]) */
-    double S[3][6 * 9];        /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 */
+    double S[3][6 * RW];       /* the 6 eliminated equations, half-angle basis, for 1, cos, sin of J3 (pad 0) */
     cx coef[MAXDEG + 1];
     double cand[MAXDEG][6];
     cx roots[MAXDEG];          /* (re, im) pairs for roots.h */
@@ -142,11 +143,68 @@ static void build_n(const work_t *W, double c, double s, double *N)
     memset(N, 0, 144 * sizeof(double));
     for (r = 0; r < 6; r++)
         for (k = 0; k < 9; k++) {
-            int i = 9 * r + k;
+            int i = RW * r + k;
             double v = W->S[0][i] + c * W->S[1][i] + s * W->S[2][i];
             N[12 * r + k] = v;
             N[12 * (r + 6) + k + 3] = v;
         }
+}
+
+/* y -= f x on the columns right of the pivot column (from = pivot + 1; the pad column RW - 1 is not touched) */
+static void row_update(double *restrict y, const double *restrict x, double f, int from)
+{
+    int j;
+    for (j = from; j < 9; j++) y[j] -= f * x[j];
+}
+
+/* A = S0 + c Sc + s Ss (6 x 9, stride RW, pad 0) and partial pivoting on its first 3 columns (X) over the row
+ * pointers a: a[0..2] = [U1 W] (U1 upper triangular, exact zeros below), a[3..5] the eliminated rows (Z on columns
+ * 3-8). *amax (nullable): the largest |A| entry; *pmin, *pmax: the smallest and largest |pivot| so far. Returns 0
+ * when a pivot is zero (X rank deficient), else 1. Shared by det_n and reduce_n: the same arithmetic in both. */
+static int eliminate_x(const work_t *W, double c, double s, double *A, double **a, double *amax, double *pmin,
+                       double *pmax)
+{
+    const double *S0 = W->S[0], *S1 = W->S[1], *S2 = W->S[2];
+    int r, j, k;
+    for (j = 0; j < 6 * RW; j++) A[j] = S0[j] + c * S1[j] + s * S2[j];
+    for (r = 0; r < 6; r++) a[r] = A + RW * r;
+    if (amax) {
+        double big = 0.0;
+        for (j = 0; j < 6 * RW; j++)
+            if (fabs(A[j]) > big) big = fabs(A[j]);
+        *amax = big;
+    }
+    for (k = 0; k < 3; k++) {
+        int p = k;
+        double best = fabs(a[k][k]), inv, *t;
+        for (r = k + 1; r < 6; r++)
+            if (fabs(a[r][k]) > best) { best = fabs(a[r][k]); p = r; }
+        if (!(best > 0.0)) return 0;
+        if (best < *pmin) *pmin = best;
+        if (best > *pmax) *pmax = best;
+        t = a[k]; a[k] = a[p]; a[p] = t;
+        inv = 1.0 / a[k][k];
+        for (r = k + 1; r < 6; r++) {
+            double f = a[r][k] * inv;
+            if (f != 0.0) row_update(a[r], a[k], f, k + 1);
+            a[r][k] = 0.0;
+        }
+    }
+    return 1;
+}
+
+/* M9 = [Z 0; U1 W; 0 Z] (9 x 9, stride RW) from eliminate_x's rows a */
+static void build_m9(double *const *a, double *M)
+{
+    int r, j;
+    for (r = 0; r < 3; r++) {
+        double *z0 = M + RW * r, *u = M + RW * (3 + r), *z1 = M + RW * (6 + r);
+        const double *zr = a[3 + r] + 3, *ur = a[r];
+        for (j = 0; j < 6; j++) { z0[j] = zr[j]; z1[3 + j] = zr[j]; }
+        for (j = 0; j < 3; j++) { z0[6 + j] = 0.0; z1[j] = 0.0; }
+        for (j = 0; j < 9; j++) u[j] = ur[j];
+        z0[9] = u[9] = z1[9] = 0.0;
+    }
 }
 
 /* N = [A 0; 0 A] with A = [X Y] (6 x 9, the second copy shifted by 3 columns). Partial pivoting on X's 3 columns
@@ -154,82 +212,30 @@ static void build_n(const work_t *W, double c, double s, double *N)
  * leaves U = [U1 W] (3 x 9, U1 upper triangular) and the 9 x 9 rest on columns 3-11
  *     M9 = [Z 0; U1 W; 0 Z]   (Z: 3 x 6, the eliminated rows of A),
  * so det N = det U1 det M9 and N v = 0 iff M9 v[3..] = 0, v[0..2] = -U1^-1 W v[3..]: 9 x 9 work, not 12 x 12.
- * Returns the smallest |U1 pivot| over the largest |A| entry (0: X rank deficient). */
+ * U (3 x 9) and M9 (9 x 9) in stride RW. Returns the smallest |U1 pivot| over the largest |A| entry (0: X rank
+ * deficient). */
 static double reduce_n(const work_t *W, double c, double s, double *U, double *M9, double *amax)
 {
-    double A[54], big = 0.0, pmin = HUGE_VAL;
-    int r, k, j;
-    for (k = 0; k < 54; k++) {
-        A[k] = W->S[0][k] + c * W->S[1][k] + s * W->S[2][k];
-        if (fabs(A[k]) > big) big = fabs(A[k]);
-    }
-    *amax = big;
-    for (k = 0; k < 3; k++) {
-        int p = k;
-        double best = fabs(A[9 * k + k]), inv;
-        for (r = k + 1; r < 6; r++)
-            if (fabs(A[9 * r + k]) > best) { best = fabs(A[9 * r + k]); p = r; }
-        if (best < pmin) pmin = best;
-        if (!(best > 0.0)) return 0.0;
-        if (p != k)
-            for (j = k; j < 9; j++) { double t = A[9 * k + j]; A[9 * k + j] = A[9 * p + j]; A[9 * p + j] = t; }
-        inv = 1.0 / A[9 * k + k];
-        for (r = k + 1; r < 6; r++) {
-            double f = A[9 * r + k] * inv;
-            A[9 * r + k] = 0.0;
-            if (f != 0.0)
-                for (j = k + 1; j < 9; j++) A[9 * r + j] -= f * A[9 * k + j];
-        }
-    }
-    memcpy(U, A, 27 * sizeof(double));
-    memset(M9, 0, 81 * sizeof(double));
-    for (r = 0; r < 3; r++)
-        for (j = 0; j < 6; j++) {
-            M9[9 * r + j] = A[9 * (3 + r) + 3 + j];
-            M9[9 * (6 + r) + 3 + j] = A[9 * (3 + r) + 3 + j];
-        }
-    for (r = 0; r < 3; r++)
-        for (j = 0; j < 9; j++) M9[9 * (3 + r) + j] = A[9 * r + j];
-    return big > 0.0 ? pmin / big : 0.0;
+    double A[6 * RW], *a[6], pmin = HUGE_VAL, pmax = 0.0;
+    int r;
+    if (!eliminate_x(W, c, s, A, a, amax, &pmin, &pmax)) return 0.0;
+    for (r = 0; r < 3; r++) memcpy(U + RW * r, a[r], RW * sizeof(double));
+    build_m9(a, M9);
+    return *amax > 0.0 ? pmin / *amax : 0.0;
 }
 
 /* det N(theta): reduce_n's elimination and partial pivoting on M9, over row pointers (no row copies), the zero
  * blocks skipped (rows 6-8 of M9 are zero on its first 3 columns, and stay there: the pivots of those columns
- * come from rows 0-5); the same arithmetic as both. *ratio: smallest pivot / largest */
+ * come from rows 0-5). *ratio: smallest pivot / largest */
 static double det_n(const work_t *W, double c, double s, double *ratio)
 {
-    double A[54], M[81], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
-    const double *S0 = W->S[0], *S1 = W->S[1], *S2 = W->S[2];
-    int r, j, k;
+    double A[6 * RW], M[9 * RW], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
+    int r, k;
     *ratio = 0.0;
-    for (k = 0; k < 54; k++) A[k] = S0[k] + c * S1[k] + s * S2[k];
-    for (r = 0; r < 6; r++) a[r] = A + 9 * r;
-    for (k = 0; k < 3; k++) {
-        int p = k;
-        double best = fabs(a[k][k]), inv, *t;
-        for (r = k + 1; r < 6; r++)
-            if (fabs(a[r][k]) > best) { best = fabs(a[r][k]); p = r; }
-        if (!(best > 0.0)) return 0.0;
-        if (best < pmin) pmin = best;
-        if (best > pmax) pmax = best;
-        t = a[k]; a[k] = a[p]; a[p] = t;
-        inv = 1.0 / a[k][k];
-        for (r = k + 1; r < 6; r++) {
-            double f = a[r][k] * inv;
-            a[r][k] = 0.0;
-            if (f != 0.0)
-                for (j = k + 1; j < 9; j++) a[r][j] -= f * a[k][j];
-        }
-    }
+    if (!eliminate_x(W, c, s, A, a, NULL, &pmin, &pmax)) return 0.0;
     det = a[0][0] * a[1][1] * a[2][2];
-    for (r = 0; r < 3; r++) {       /* M9 = [Z 0; U1 W; 0 Z] */
-        double *z0 = M + 9 * r, *u = M + 9 * (3 + r), *z1 = M + 9 * (6 + r);
-        const double *zr = a[3 + r] + 3, *ur = a[r];
-        for (j = 0; j < 6; j++) { z0[j] = zr[j]; z1[3 + j] = zr[j]; }
-        for (j = 0; j < 3; j++) { z0[6 + j] = 0.0; z1[j] = 0.0; }
-        for (j = 0; j < 9; j++) u[j] = ur[j];
-    }
-    for (r = 0; r < 9; r++) m[r] = M + 9 * r;
+    build_m9(a, M);
+    for (r = 0; r < 9; r++) m[r] = M + RW * r;
     for (k = 0; k < 9; k++) {
         int p = k, last = k < 3 ? 6 : 9;
         double best = fabs(m[k][k]), inv, *t;
@@ -243,8 +249,7 @@ static double det_n(const work_t *W, double c, double s, double *ratio)
         inv = 1.0 / m[k][k];
         for (r = k + 1; r < last; r++) {
             double f = m[r][k] * inv;
-            if (f == 0.0) continue;
-            for (j = k + 1; j < 9; j++) m[r][j] -= f * m[k][j];
+            if (f != 0.0) row_update(m[r], m[k], f, k + 1);
         }
     }
     *ratio = pmin / pmax;
@@ -333,10 +338,10 @@ static void split_pair(double *v1, double *v2)
  * pivot below dim2 amax, dim2 <= 1e-5). Returns 0 (w unset) otherwise. */
 static int null_partial(const double *M9, double amax, double *w)
 {
-    double M[81], *m[9];
+    double M[9 * RW], *m[9];
     int r, j, k;
     memcpy(M, M9, sizeof M);
-    for (r = 0; r < 9; r++) m[r] = M + 9 * r;
+    for (r = 0; r < 9; r++) m[r] = M + RW * r;
     for (k = 0; k < 8; k++) {
         int p = k, last = k < 3 ? 6 : 9;   /* rows 6-8 are zero on the first 3 columns (det_n) */
         double best = fabs(m[k][k]), inv, *t;
@@ -347,8 +352,7 @@ static int null_partial(const double *M9, double amax, double *w)
         inv = 1.0 / m[k][k];
         for (r = k + 1; r < last; r++) {
             double f = m[r][k] * inv;
-            if (f == 0.0) continue;
-            for (j = k + 1; j < 9; j++) m[r][j] -= f * m[k][j];
+            if (f != 0.0) row_update(m[r], m[k], f, k + 1);
         }
     }
     w[8] = 1.0;
@@ -365,7 +369,7 @@ static int null_partial(const double *M9, double amax, double *w)
  * (reduce_n) unless X is near rank deficient there (its partial pivots then amplify rounding): on N itself. */
 static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, double dim2)
 {
-    double U[27], M[81], amax;
+    double U[3 * RW], M[9 * RW], amax;
     int pc[9], k, r, j, dim = 1, rank;
     if (!(reduce_n(W, c, s, U, M, &amax) > 1e-6)) {
         build_n(W, c, s, W->M);
@@ -373,8 +377,8 @@ static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, d
     } else if (dim2 < 1e-5 && null_partial(M, amax, v1 + 3)) {
         for (k = 2; k >= 0; k--) {      /* U1 v[0..2] = -W v[3..8] */
             double t = 0.0;
-            for (r = k + 1; r < 9; r++) t += U[9 * k + r] * v1[r];
-            v1[k] = -t / U[10 * k];
+            for (r = k + 1; r < 9; r++) t += U[RW * k + r] * v1[r];
+            v1[k] = -t / U[(RW + 1) * k];
         }
     } else {
         for (k = 0; k < 9; k++) pc[k] = k;
@@ -383,19 +387,27 @@ static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, d
             double best = -1.0;
             for (r = k; r < 9; r++)
                 for (j = k; j < 9; j++)
-                    if (fabs(M[9 * r + j]) > best) { best = fabs(M[9 * r + j]); br = r; bc = j; }
+                    if (fabs(M[RW * r + j]) > best) { best = fabs(M[RW * r + j]); br = r; bc = j; }
             if (br != k)
-                for (j = 0; j < 9; j++) { double t = M[9 * k + j]; M[9 * k + j] = M[9 * br + j]; M[9 * br + j] = t; }
+                for (j = 0; j < 9; j++) {
+                    double t = M[RW * k + j];
+                    M[RW * k + j] = M[RW * br + j];
+                    M[RW * br + j] = t;
+                }
             if (bc != k) {
                 int t = pc[k]; pc[k] = pc[bc]; pc[bc] = t;
-                for (r = 0; r < 9; r++) { double u = M[9 * r + k]; M[9 * r + k] = M[9 * r + bc]; M[9 * r + bc] = u; }
+                for (r = 0; r < 9; r++) {
+                    double u = M[RW * r + k];
+                    M[RW * r + k] = M[RW * r + bc];
+                    M[RW * r + bc] = u;
+                }
             }
             if (k == 7 && best < dim2 * amax) { dim = 2; break; }
             if (!(best > 0.0)) break;
             for (r = k + 1; r < 9; r++) {
-                double f = M[9 * r + k] / M[9 * k + k];
+                double f = M[RW * r + k] / M[RW * k + k];
                 if (f != 0.0)
-                    for (j = k; j < 9; j++) M[9 * r + j] -= f * M[9 * k + j];
+                    for (j = k; j < 9; j++) M[RW * r + j] -= f * M[RW * k + j];
             }
         }
         rank = 9 - dim;
@@ -404,15 +416,15 @@ static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, d
             memset(w, 0, sizeof w);
             w[rank + j] = 1.0;
             for (k = rank - 1; k >= 0; k--) {
-                double t = 0.0, piv = M[9 * k + k];
-                for (r = k + 1; r < 9; r++) t += M[9 * k + r] * w[r];
+                double t = 0.0, piv = M[RW * k + k];
+                for (r = k + 1; r < 9; r++) t += M[RW * k + r] * w[r];
                 w[k] = piv != 0.0 ? -t / piv : 0.0;
             }
             for (k = 0; k < 9; k++) v[3 + pc[k]] = w[k];
             for (k = 2; k >= 0; k--) {  /* U1 v[0..2] = -W v[3..8] */
                 double t = 0.0;
-                for (r = k + 1; r < 9; r++) t += U[9 * k + r] * v[r];
-                v[k] = -t / U[10 * k];
+                for (r = k + 1; r < 9; r++) t += U[RW * k + r] * v[r];
+                v[k] = -t / U[(RW + 1) * k];
             }
         }
     }
@@ -660,10 +672,10 @@ static void scale_rows(work_t *W)
     for (r = 0; r < 6; r++) {
         double big = 0.0;
         for (t = 0; t < 3; t++)
-            for (k = 0; k < 9; k++) if (fabs(W->S[t][9 * r + k]) > big) big = fabs(W->S[t][9 * r + k]);
+            for (k = 0; k < 9; k++) if (fabs(W->S[t][RW * r + k]) > big) big = fabs(W->S[t][RW * r + k]);
         if (big > 0.0)
             for (t = 0; t < 3; t++)
-                for (k = 0; k < 9; k++) W->S[t][9 * r + k] /= big;
+                for (k = 0; k < 9; k++) W->S[t][RW * r + k] /= big;
     }
 }
 
@@ -790,7 +802,10 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     /* S_t = rows 8..13 of H^T P_t times the half-angle map HALF (25 of its 81 entries are nonzero) */
     for (r = 0; r < 6; r++) {
         int t;
-        for (t = 0; t < 3; t++) half_map(W->QP + QW * (8 + r) + 8 + 9 * t, W->S[t] + 9 * r);
+        for (t = 0; t < 3; t++) {
+            half_map(W->QP + QW * (8 + r) + 8 + 9 * t, W->S[t] + RW * r);
+            W->S[t][RW * r + 9] = 0.0;
+        }
     }
     scale_rows(W);
     /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
@@ -821,10 +836,13 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         }
         for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (2k + 1) mod 2n]^* */
             cx acc = cx_make(0.0, 0.0);
-            int k;
+            int k, at = j % (2 * n);     /* j (2k + 1) mod 2n, stepped by 2j (mod 2n) */
+            const int step = (2 * j) % (2 * n);
             for (k = 0; k < n; k++) {
-                cx e = tw[(j * (2 * k + 1)) % (2 * n)];
+                cx e = tw[at];
                 acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
+                at += step;
+                if (at >= 2 * n) at -= 2 * n;
             }
             W->coef[j] = cx_scale(acc, 1.0 / n);
             cabs[j] = cx_abs(W->coef[j]);

@@ -26,6 +26,8 @@ STAMP  := $(VENV)/.installed
 NAMES   = $(notdir $(wildcard generated/*))
 ZOO_NAMES = $(notdir $(wildcard tests/generated/*))
 PYTEST_ARGS ?= -n 2 --dist loadgroup
+# derivations side by side (one process each; SymPy is single-threaded): make's stale derivation, regen, the check
+DERIVE_JOBS ?= 2
 
 .PHONY: all setup models libs regen check-generated fresh demo test test-long bench clean
 all: build/libmechgen_runtime.so models
@@ -51,7 +53,7 @@ $(STAMP): requirements.lock requirements-test.lock pyproject.toml
 
 # derive what is stale by content, then compile each model's generated C (a sub-make sees new folders)
 models: | $(STAMP)
-	@$(VPY) -m derive --stale $(MODELS) $(ZOO)
+	@$(VPY) -m derive --stale --jobs $(DERIVE_JOBS) $(MODELS) $(ZOO)
 	@$(MAKE) --no-print-directory libs
 
 # a model's library from its committed code ($(2): generated or tests/generated), where the loader looks for it
@@ -74,10 +76,10 @@ build/libmechgen_runtime.so: $(RUNTIME_O)
 	$(CC) $(CFLAGS) $(SOFLAGS) -o $@ $(RUNTIME_O) -lm
 
 regen: | $(STAMP)
-	$(VPY) -m derive $(MODELS) $(ZOO)
+	$(VPY) -m derive --jobs $(DERIVE_JOBS) $(MODELS) $(ZOO)
 
 check-generated: | $(STAMP)
-	$(VPY) -m derive --check --jobs 2 $(MODELS) $(ZOO)
+	$(VPY) -m derive --check --jobs $(DERIVE_JOBS) $(MODELS) $(ZOO)
 
 # fast staleness check by content hash and per-file digests (check-generated is the full proof)
 fresh: | $(STAMP)

@@ -7,7 +7,7 @@
     python -m derive --fresh              # fail unless generated/ is current by content hash (fast; make test)
     python -m derive --out DIR ...        # into DIR/<model>/ instead
     python -m derive --check              # regenerate into a temporary folder and diff with generated/
-    python -m derive --check --jobs 2     # two models at a time (one process each)
+    python -m derive --check --jobs 2     # two models at a time (one process each; also for deriving, --stale)
 
 Whether a model is current is decided by its content hash (runtime/freshness.py: the parsed model, the derive
 modules of its kind, the templates, the SymPy and CasADi versions), never by file times.
@@ -72,16 +72,17 @@ def _diff(a: Path, b: Path) -> list[str]:
     return lines
 
 
-def _generated(models: list[Path], dest: Path, jobs: int):
-    """(model file, generate()'s result) for each model, in the order they finish; ``jobs`` processes at a time.
-    A derivation is single-threaded SymPy: on a 2-core machine two side by side halve `make check-generated`."""
+def _generated(models: list[Path], dest_of, jobs: int):
+    """(model file, generate()'s result) for each model, in the order they finish, each written into
+    ``dest_of(model file)``; ``jobs`` processes at a time. A derivation is single-threaded SymPy: on a 2-core machine
+    two side by side halve `make check-generated` and a regeneration."""
     if jobs <= 1 or len(models) <= 1:
         for p in models:
-            yield p, generate(p, dest)
+            yield p, generate(p, dest_of(p))
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(generate, p, dest): p for p in models}
+        futures = {pool.submit(generate, p, dest_of(p)): p for p in models}
         for f in as_completed(futures):
             yield futures[f], f.result()
 
@@ -89,7 +90,7 @@ def _generated(models: list[Path], dest: Path, jobs: int):
 def _check(models: list[Path], out: Path | None, jobs: int = 1) -> int:
     stale = []
     with tempfile.TemporaryDirectory() as tmp:
-        for p, (name, _, secs) in _generated(models, Path(tmp), jobs):
+        for p, (name, _, secs) in _generated(models, lambda _p: Path(tmp), jobs):
             dest = out_for(p, out) / name
             d = _diff(dest, Path(tmp) / name) if dest.is_dir() else [f"missing: {dest}"]
             print(f"[check] {name}: {'stale' if d else 'up to date'} ({secs:.1f} s)", flush=True)
@@ -124,7 +125,7 @@ def main(argv=None) -> int:
     mode.add_argument("--check", action="store_true", help="regenerate into a temporary folder and diff")
     mode.add_argument("--fresh", action="store_true", help="fail unless generated/ is current by content hash")
     mode.add_argument("--stale", action="store_true", help="derive only the models that are not current")
-    ap.add_argument("--jobs", type=int, default=1, metavar="N", help="with --check: N models at a time")
+    ap.add_argument("--jobs", type=int, default=1, metavar="N", help="N models at a time (one process each)")
     args = ap.parse_args(argv)
     if not 1 <= args.jobs <= 64:
         ap.error("--jobs: expected a number from 1 to 64")
@@ -137,6 +138,13 @@ def main(argv=None) -> int:
         todo = [p for p in models if not (args.stale and is_current(p, out_for(p, args.out)))]
         if args.stale and not todo:
             print(f"generated/ is current for all {len(models)} model(s): nothing to derive", flush=True)
+        if args.jobs > 1 and len(todo) > 1:      # side by side: a line as each one finishes
+            print(f"deriving {len(todo)} models, {args.jobs} at a time: {', '.join(p.name for p in todo)}",
+                  flush=True)
+            for i, (p, (name, written, secs)) in enumerate(
+                    _generated(todo, lambda p: out_for(p, args.out), args.jobs), 1):
+                print(f"[{i}/{len(todo)}] {p.name}: {len(written)} file(s) rewritten in {secs:.1f} s", flush=True)
+            return 0
         for i, p in enumerate(todo, 1):
             print(f"[{i}/{len(todo)}] deriving {p.name} ...", end=" ", flush=True)
             name, written, secs = generate(p, out_for(p, args.out))

@@ -360,6 +360,36 @@ def test_tool_z_along_base_z(name):
     assert reached >= 5
 
 
+@pytest.mark.parametrize("name", [TOZ, "puma560", "ur5", "kr5"])
+def test_tool_pointing_down(name):
+    """The tool's z axis pointing straight down (a common pick pose; every split is hard there on KR5: once
+    flagged `repeated_root` on every such pose although its solutions were complete): the solution set equals a
+    300-start LM search's, and a pose is flagged only when the solver cannot vouch for it; on KR5 none is (the
+    pose turned both ways by 1e-3 rad gives the same polished set)."""
+    m = runtime.load(name)
+    s = AllSolver(m)
+    lm = Solver(m, lower=np.full(6, -4 * np.pi), upper=np.full(6, 4 * np.pi))
+    rng = np.random.default_rng(4)
+    flagged = 0
+    for q in random_configurations(m, 6, seed=9):
+        T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+        T[:3, :3] = _rotation([0, 0, 1], rng.uniform(-np.pi, np.pi)) @ np.diag([1.0, -1.0, -1.0])
+        r = s.solve(T)
+        found = multistart(m, lm, T, 300, rng)
+        mine = [wrapped(x) for x in r.q]
+        for x in found:
+            assert any(np.max(np.abs(wrapped(x - y))) < 1e-6 for y in mine), (name, x, r.flags)
+        if r.count:
+            dp, da = fk_residuals(m, r.q, T)
+            assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+        if r.flags:
+            flagged += 1
+        else:
+            assert r.count == len(found), (name, r.count, len(found))
+    if name == "kr5":
+        assert flagged == 0
+
+
 def test_cli_no_solution_exit_1(tmp_path):
     """`ik --all` of a pose without solution: exit 1, a one-line message, the JSON still printed (with the message);
     `--poses` exits 0 once the batch ran, the pose's count 0 and its index in no_solution."""

@@ -1031,6 +1031,58 @@ static double jacobian_ratio(const mg_serial_ik_all_robot *robot, const double *
     return lu6(J, NULL);
 }
 
+/* The solutions of T turned by `angle` about the unit vector u of the tool frame (Tp = T Rot(u, angle)), polished
+ * onto T and added to result (*flags amended by the turned pose's hard-pose flags). Returns -1 when the turned pose
+ * is degenerate too or not solvable, else the number of its solutions. *reached: a bit per solution of result a
+ * solution of the turned pose polished to; *clean: the turned pose was not hard and each of its solutions polished
+ * to a distinct non-singular solution of T; *continuum: one polished to a point where the Jacobian's relative
+ * pivot is below 1e-6 (a continuum, or a singular solution). */
+static int turn_once(const mg_serial_ik_all_robot *robot, const double *T, double tol, work_t *W,
+                     mg_serial_ik_all_result *result, int *flags, const double *u, double angle, unsigned *reached,
+                     int *clean, int *continuum)
+{
+    mg_serial_ik_all_result pr;
+    double c = cos(angle), s = sin(angle), v = 1.0 - c, Rp[9], Tp[16];
+    int i, k, f2 = 0;
+    Rp[0] = c + v * u[0] * u[0];        Rp[1] = v * u[0] * u[1] - s * u[2]; Rp[2] = v * u[0] * u[2] + s * u[1];
+    Rp[3] = v * u[0] * u[1] + s * u[2]; Rp[4] = c + v * u[1] * u[1];        Rp[5] = v * u[1] * u[2] - s * u[0];
+    Rp[6] = v * u[0] * u[2] - s * u[1]; Rp[7] = v * u[1] * u[2] + s * u[0]; Rp[8] = c + v * u[2] * u[2];
+    for (i = 0; i < 3; i++) {           /* Tp = T Rot(u, angle): the tool frame turned */
+        for (k = 0; k < 3; k++)
+            Tp[4 * i + k] = T[4 * i] * Rp[k] + T[4 * i + 1] * Rp[3 + k] + T[4 * i + 2] * Rp[6 + k];
+        Tp[4 * i + 3] = T[4 * i + 3];
+    }
+    Tp[12] = Tp[13] = Tp[14] = 0.0;
+    Tp[15] = 1.0;
+    *reached = 0;
+    *clean = 0;
+    memset(&pr, 0, sizeof pr);
+    if (solve_splits(robot, Tp, tol, W, &pr, &f2) != MG_OK || (f2 & MG_IK_ALL_DEGENERATE)) return -1;
+    *clean = !(f2 & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED));
+    *flags = (*flags & ~MG_IK_ALL_DEGENERATE) | (f2 & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED));
+    if (result->real_roots == 0) result->real_roots = pr.real_roots;
+    if (pr.fallback > result->fallback) result->fallback = pr.fallback;
+    for (k = 0; k < pr.count; k++) {
+        double q[6], pe, oe;
+        int singular = 0, at;
+        memcpy(q, pr.solutions[k].q, sizeof q);
+        if (!polish(robot, T, q, tol, &pe, &oe, &singular)) {
+            *flags |= MG_IK_ALL_DROPPED;
+            *clean = 0;
+            continue;
+        }
+        if (singular) *flags |= MG_IK_ALL_SINGULAR;
+        if (jacobian_ratio(robot, q) < 1e-6) {
+            *continuum = 1;
+            *clean = 0;
+        }
+        at = add_solution(robot, result, q, pe, oe);
+        if (at < 0 || (*reached >> at) & 1u || singular) *clean = 0;   /* full, two onto one, or singular */
+        if (at >= 0) *reached |= 1u << at;
+    }
+    return pr.count;
+}
+
 /* The solutions of the pose turned slightly (by PERTURB rad about the first of two fixed generic axes in the tool
  * frame whose pose is not degenerate too), polished onto T and added to result (*flags amended: its hard-pose
  * flags, MG_IK_ALL_DEGENERATE cleared). For a pose degenerate on every split (det M = 0 at every angle): that is
@@ -1038,47 +1090,30 @@ static double jacobian_ratio(const mg_serial_ik_all_robot *robot, const double *
  * the tool's z axis is parallel to the base's, although such a pose has finitely many solutions). The turned pose
  * is regular in either case: its solutions, polished, are T's (isolated solutions move by O(PERTURB)), or points
  * of the continuum, where the Jacobian is rank deficient (relative pivot below 1e-6: Newton stops ~1e-10 off the
- * continuum). Also for a pose still hard on every split (its multiple root split by the turn). Returns -1 when no
- * turned pose could be solved either (nothing tells a continuum from none), 1 when a solution is on a
- * continuum, else 0. */
+ * continuum). Also for a pose still hard on every split (its multiple root split by the turn): then (both) the
+ * pose is turned both ways, by +PERTURB and -PERTURB about the same axis, and *explained is set when the two
+ * turned poses were not hard, have as many solutions, and each polished onto the same solutions of T, all of
+ * them, distinct and non-singular (T's own included): a pair of T's solutions about to merge (a fold within
+ * PERTURB) would be real on one side and complex on the other, or polish onto one. Returns -1 when no turned pose
+ * could be solved either (nothing tells a continuum from none), 1 when a solution is on a continuum, else 0. */
 #define PERTURB 1e-3
 static int turned_pose(const mg_serial_ik_all_robot *robot, const double *T, double tol, work_t *W,
-                           mg_serial_ik_all_result *result, int *flags)
+                       mg_serial_ik_all_result *result, int *flags, int both, int *explained)
 {
     static const double axes[2][3] = {{0.48, 0.6, 0.64}, {-0.64, 0.36, 0.68}};   /* unit vectors */
-    mg_serial_ik_all_result pr;
-    int a, i, k, continuum = 0, solved = 0;
-    for (a = 0; a < 2 && !solved; a++) {
-        const double *u = axes[a];
-        double c = cos(PERTURB), s = sin(PERTURB), v = 1.0 - c, Rp[9], Tp[16];
-        int f2 = 0;
-        Rp[0] = c + v * u[0] * u[0];        Rp[1] = v * u[0] * u[1] - s * u[2]; Rp[2] = v * u[0] * u[2] + s * u[1];
-        Rp[3] = v * u[0] * u[1] + s * u[2]; Rp[4] = c + v * u[1] * u[1];        Rp[5] = v * u[1] * u[2] - s * u[0];
-        Rp[6] = v * u[0] * u[2] - s * u[1]; Rp[7] = v * u[1] * u[2] + s * u[0]; Rp[8] = c + v * u[2] * u[2];
-        for (i = 0; i < 3; i++) {           /* Tp = T Rot(u, PERTURB): the tool frame turned */
-            for (k = 0; k < 3; k++)
-                Tp[4 * i + k] = T[4 * i] * Rp[k] + T[4 * i + 1] * Rp[3 + k] + T[4 * i + 2] * Rp[6 + k];
-            Tp[4 * i + 3] = T[4 * i + 3];
+    int a, continuum = 0;
+    *explained = 0;
+    for (a = 0; a < 2; a++) {
+        unsigned r1, r2;
+        int c1, c2, n1, n2;
+        if ((n1 = turn_once(robot, T, tol, W, result, flags, axes[a], PERTURB, &r1, &c1, &continuum)) < 0) continue;
+        if (both && c1) {       /* the other way round, unless the first already cannot explain the set */
+            n2 = turn_once(robot, T, tol, W, result, flags, axes[a], -PERTURB, &r2, &c2, &continuum);
+            *explained = n2 == n1 && c2 && r1 == r2 && r1 == (1u << result->count) - 1u;
         }
-        Tp[12] = Tp[13] = Tp[14] = 0.0;
-        Tp[15] = 1.0;
-        memset(&pr, 0, sizeof pr);
-        if (solve_splits(robot, Tp, tol, W, &pr, &f2) != MG_OK || (f2 & MG_IK_ALL_DEGENERATE)) continue;
-        solved = 1;
-        *flags = (*flags & ~MG_IK_ALL_DEGENERATE) | (f2 & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED));
-        if (result->real_roots == 0) result->real_roots = pr.real_roots;
-        if (pr.fallback > result->fallback) result->fallback = pr.fallback;
-        for (k = 0; k < pr.count; k++) {
-            double q[6], pe, oe;
-            int singular = 0;
-            memcpy(q, pr.solutions[k].q, sizeof q);
-            if (!polish(robot, T, q, tol, &pe, &oe, &singular)) { *flags |= MG_IK_ALL_DROPPED; continue; }
-            if (singular) *flags |= MG_IK_ALL_SINGULAR;
-            if (jacobian_ratio(robot, q) < 1e-6) continuum = 1;
-            add_solution(robot, result, q, pe, oe);
-        }
+        return continuum;
     }
-    return solved ? continuum : -1;
+    return -1;
 }
 
 int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
@@ -1108,10 +1143,13 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
     result->status = MG_E_EVALUATION;
     if (solve_splits(robot, T, tol, W, result, &flags) != MG_OK) return MG_E_EVALUATION;
     if (flags & MG_IK_ALL_DEGENERATE) {
-        if (turned_pose(robot, T, tol, W, result, &flags) != 0) flags |= MG_IK_ALL_DEGENERATE;
-    } else if (flags & MG_IK_ALL_REPEATED) {
-        turned_pose(robot, T, tol, W, result, &flags);   /* more of the set; still flagged */
-        flags |= MG_IK_ALL_REPEATED;
+        int explained;
+        if (turned_pose(robot, T, tol, W, result, &flags, 0, &explained) != 0) flags |= MG_IK_ALL_DEGENERATE;
+    } else if (flags & MG_IK_ALL_REPEATED) {   /* more of the set; flagged unless both turns explain it */
+        int explained;
+        turned_pose(robot, T, tol, W, result, &flags, 1, &explained);
+        if (explained) flags &= ~(MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED);
+        else flags |= MG_IK_ALL_REPEATED;
     }
     if (flags & MG_IK_ALL_DEGENERATE) {
         /* a sample: Newton from the seed */

@@ -8,14 +8,17 @@
  * z^(12-k) with z = e^(i theta) and divided by the spurious factors the derivation identified exactly ((z - 1)^m for
  * x^m, (z + 1)^drop for roots at x = infinity; (1 + x^2)^k is the trigonometric degree 12 - k), an inverse DFT
  * (orthogonal, well conditioned) gives the degree-D polynomial R(z) whose roots on the unit circle are the real
- * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth (roots.h); per real root the null vector
- * of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one structure) -> the
- * two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the full FK (generated
- * fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. Which roots may be real: the
- * components of their Weierstrass inclusion discs (radii from the samples' rounding over each LU's pivot ratio).
- * A pose hard on the split (a component across the unit circle with a root not tried or three or more roots, or
- * one whose m roots did not give m distinct solutions) is solved again on the fallback splits (`<model>_ik6r_coefficients_alt<i>`: other
- * hidden joints) in turn until one is not hard, the solutions merged; still hard: flagged MG_IK_ALL_REPEATED.
+ * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth (roots.h); per real root the
+ * null vector of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one
+ * structure) -> the two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the
+ * full FK (generated fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. Which roots may be
+ * real: the components of their Weierstrass inclusion discs (radii from the samples' rounding over each LU's pivot
+ * ratio). A pose hard on the split (a component across the unit circle with a root not tried or three or more
+ * roots, or one whose m roots did not give m distinct solutions) is solved again on the fallback splits
+ * (`<model>_ik6r_coefficients_alt<i>`: other hidden joints) in turn until one is not hard, the solutions merged.
+ * Still hard: the pose turned by +-1e-3 rad about one tool-frame axis, both solved and polished back; flagged
+ * MG_IK_ALL_REPEATED unless the two turned poses were not hard and polished onto the same set of distinct,
+ * non-singular solutions, T's own included.
  *
  * Embeddable C99: the caller owns the workspace (MG_SERIAL_IK_ALL_WORK_DOUBLES doubles), no malloc, no mutable
  * statics, libm only. Outputs are always finite. Units: the model's length unit, radians.
@@ -35,8 +38,9 @@ enum {
 /* result->flags: hard poses reported plainly (several may be set) */
 enum {
     MG_IK_ALL_REPEATED = 1,     /* a multiple root left unresolved: M is (nearly) singular of corank >= 2 at a
-                                 * real root, or a root cluster across the unit circle; some solutions sharing
-                                 * the hidden angle may be lost (a resolved pair is not flagged) */
+                                 * real root, or a root cluster across the unit circle, on every split, and the
+                                 * pose turned both ways does not explain the set; some solutions sharing the
+                                 * hidden angle may be lost (a resolved pair is not flagged) */
     MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration (Jacobian rank < 6) */
     MG_IK_ALL_DEGENERATE = 8,   /* a continuum of solutions: det M vanishes for every x at this pose on every
                                  * split and a solution found has a rank-deficient Jacobian (or no perturbed

@@ -243,6 +243,59 @@ def test_singular_pose_flagged():
     assert dp.max() <= FK_TOL and da.max() <= FK_TOL
 
 
+def _singular_configurations(m, count, seed):
+    """Configurations with det J = 0: q2 or q3 (alternately) of a random configuration bisected onto a sign change
+    of det J, to double precision (shoulder and elbow singularities, isolated: folds of the IK map)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        q = rng.uniform(-np.pi, np.pi, 6)
+        j = 1 + len(out) % 2
+
+        def det(x):
+            p = q.copy()
+            p[j] = x
+            return np.linalg.det(np.asarray(m.jacobian_geometric(p)).reshape(6, 6))
+        xs = np.linspace(-np.pi, np.pi, 73)
+        ds = [det(x) for x in xs]
+        k = next((i for i in range(72) if ds[i] * ds[i + 1] < 0), None)
+        if k is None:
+            continue
+        a, b = xs[k], xs[k + 1]
+        for _ in range(60):
+            c = 0.5 * (a + b)
+            a, b = (a, c) if det(a) * det(c) <= 0 else (c, b)
+        q[j] = 0.5 * (a + b)
+        out.append(q)
+    return out
+
+
+@pytest.mark.parametrize("name", [TOZ, "puma560", "ur5", "kr5"])
+def test_singular_configurations(name):
+    """At a singular configuration (an isolated one: a fold, where two solutions meet) the solution polishes to
+    points up to ~1e-4 apart, which were all returned (Toz: 40 of 40 such poses gave the double solution twice or
+    more, unflagged). Now: never two solutions within 2e-4, the pose flagged `singular` (or `degenerate`), every
+    solution exact, and the configuration itself among them on most poses that are not degenerate (a double
+    solution may be missed: the flag says so; measured 117 of 118 over 40 poses of each of Toz, PUMA, UR5)."""
+    m = runtime.load(name)
+    s = AllSolver(m)
+    tried = found = 0
+    for q in _singular_configurations(m, 10, seed=7):
+        T = np.asarray(m.fk_pose(q)).reshape(4, 4)
+        r = s.solve(T)
+        for u in range(r.count):
+            for v in range(u):
+                assert np.max(np.abs(wrapped(r.q[u] - r.q[v]))) >= 2e-4, (name, r.q[u], r.q[v], r.flags)
+        assert "singular" in r.flags or "degenerate" in r.flags, (name, q, r.flags)
+        if "degenerate" not in r.flags:
+            tried += 1
+            found += bool(r.count) and np.min(np.max(np.abs(wrapped(r.q - q)), axis=1)) < 1e-4
+        if r.count:
+            dp, da = fk_residuals(m, r.q, T)
+            assert dp.max() <= FK_TOL and da.max() <= FK_TOL
+    assert found >= 0.8 * tried, (name, found, tried)
+
+
 def test_degenerate_continuum_flagged():
     """UR5 at q5 = 0 (joints 4 and 6 aligned: a continuum of q4 + q6): flagged degenerate, the sample solutions
     exact. (PUMA 560 at q5 = 0 above: its split is not singular at every angle there; flagged singular.)"""

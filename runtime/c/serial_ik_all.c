@@ -519,9 +519,13 @@ static double lu6(double *A, double *b)
     return pmin / scale;
 }
 
-/* Newton on the full pose; returns 1 if the residuals reach tol; *singular set if J is rank deficient (the
- * partially pivoted LU's smallest pivot at most 1e-14 of the largest entry, at the solution; not re-factorised
- * when the last step was below 1e-7 from a J whose pivots were above 1e-5 of it: J moved by ~1e-7 of its size) */
+/* Newton on the full pose; returns 1 if the residuals reach tol; *singular set if J is singular within rounding
+ * at the solution (the partially pivoted LU's smallest pivot below SINGULAR_PIVOT of the largest entry; not
+ * re-factorised when the last step was below 1e-7 from a J whose pivots were above 1e-5 of it: J moved by ~1e-7 of
+ * its size). SINGULAR_PIVOT: at poses bisected onto a singularity (det J = 0 along q2 or q3) the solution there
+ * has a relative pivot of 4e-9 to 1e-7 (median; four arms), below 1e-6 on most; on 2000 random poses of each arm
+ * no solution has one below 1e-6, and the median of the smallest is 2e-3 (Toz) to 0.2. */
+#define SINGULAR_PIVOT 1e-6
 static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double *q, double tol, double *pe,
                   double *oe, int *singular)
 {
@@ -578,7 +582,7 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
     }
     if (!(done && it > 0 && ratio > 1e-5 && step < 1e-7)) {   /* rank test of J at the solution */
         memcpy(A, J, sizeof A);
-        if (!(lu6(A, NULL) > 0.0)) *singular = 1;
+        if (!(lu6(A, NULL) >= SINGULAR_PIVOT)) *singular = 1;
     }
     return *pe <= tol && *oe <= tol;
 }
@@ -1116,6 +1120,41 @@ static int turned_pose(const mg_serial_ik_all_robot *robot, const double *T, dou
     return -1;
 }
 
+/* At (or within rounding of) a singular configuration one solution can polish to two points up to ~1e-4 apart (Newton
+ * is slow along J's near-null direction), which the de-duplication (1e-7) keeps apart: a count one too high. At
+ * poses bisected onto det J = 0 (along q2 or q3; four arms, 315 poses) such pairs were 1e-7 to 1.2e-4 apart, the
+ * smaller relative LU pivot of J at them up to 1.1e-5, and FK at their midpoint met the pose to 4e-10 (orientation;
+ * 2e-11 in position): one solution. A pair of distinct solutions that close is near a fold, and its midpoint is
+ * not a solution (a random Toz pose: two solutions 1.7e-4 apart, pivot 3e-6, midpoint 1.5e-7 off). Two solutions
+ * closer than 2e-4, J near singular at one (pivot below 3e-5), their midpoint within 100 tol of the pose, are taken
+ * for one (the smaller residual kept) and the pose flagged MG_IK_ALL_SINGULAR. */
+static void merge_singular_pairs(const mg_serial_ik_all_robot *robot, const double *T, double tol,
+                                 mg_serial_ik_all_result *res, int *flags)
+{
+    int a, b, i;
+    for (a = 0; a < res->count; a++)
+        for (b = a + 1; b < res->count; b++) {
+            const double *qa = res->solutions[a].q, *qb = res->solutions[b].q;
+            double d = 0.0, qm[6], Tm[16], Jm[36], e[6], pe, oe;
+            for (i = 0; i < 6; i++) {
+                double t = fabs(wrap(qa[i] - qb[i]));
+                if (t > d) d = t;
+            }
+            if (!(d < 2e-4) || (jacobian_ratio(robot, qa) >= 3e-5 && jacobian_ratio(robot, qb) >= 3e-5)) continue;
+            for (i = 0; i < 6; i++) qm[i] = qa[i] + 0.5 * wrap(qb[i] - qa[i]);
+            if (robot->fk_pose_jacobian(qm, Tm, Jm) != 0) continue;
+            residual(T, Tm, e, &pe, &oe);
+            if (!(pe <= 100.0 * tol && oe <= 100.0 * tol)) continue;    /* two solutions near a fold */
+            *flags |= MG_IK_ALL_SINGULAR;
+            if (res->solutions[b].position_error + res->solutions[b].orientation_error <
+                res->solutions[a].position_error + res->solutions[a].orientation_error)
+                res->solutions[a] = res->solutions[b];
+            for (i = b + 1; i < res->count; i++) res->solutions[i - 1] = res->solutions[i];
+            res->count--;
+            b = a;      /* the kept one against the rest again */
+        }
+}
+
 int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T, const double *q_seed,
                            double *work, mg_serial_ik_all_result *result)
 {
@@ -1159,6 +1198,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         if (polish(robot, T, q, tol, &pe, &oe, &singular)) add_solution(robot, result, q, pe, oe);
         if (singular) flags |= MG_IK_ALL_SINGULAR;
     }
+    merge_singular_pairs(robot, T, tol, result, &flags);
     result->flags |= flags;
     sort_by_seed(result, q_seed);
     result->status = MG_OK;

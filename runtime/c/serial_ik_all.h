@@ -41,7 +41,9 @@ enum {
                                  * real root, or a root cluster across the unit circle, on every split, and the
                                  * pose turned both ways does not explain the set; some solutions sharing the
                                  * hidden angle may be lost (a resolved pair is not flagged) */
-    MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration (Jacobian rank < 6) */
+    MG_IK_ALL_SINGULAR = 2,     /* a solution is at a singular configuration within rounding (the Jacobian's
+                                 * relative LU pivot below 1e-6 there), or two polished points of one solution
+                                 * near one were merged: a double solution (a fold) may count once or be missed */
     MG_IK_ALL_DEGENERATE = 8,   /* a continuum of solutions: det M vanishes for every x at this pose on every
                                  * split and a solution found has a rank-deficient Jacobian (or no perturbed
                                  * pose could be solved either); the solutions returned are a sample (Newton

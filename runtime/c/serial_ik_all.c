@@ -1124,10 +1124,11 @@ static int turned_pose(const mg_serial_ik_all_robot *robot, const double *T, dou
  * is slow along J's near-null direction), which the de-duplication (1e-7) keeps apart: a count one too high. At
  * poses bisected onto det J = 0 (along q2 or q3; four arms, 315 poses) such pairs were 1e-7 to 1.2e-4 apart, the
  * smaller relative LU pivot of J at them up to 1.1e-5, and FK at their midpoint met the pose to 4e-10 (orientation;
- * 2e-11 in position): one solution. A pair of distinct solutions that close is near a fold, and its midpoint is
- * not a solution (a random Toz pose: two solutions 1.7e-4 apart, pivot 3e-6, midpoint 1.5e-7 off). Two solutions
- * closer than 2e-4, J near singular at one (pivot below 3e-5), their midpoint within 100 tol of the pose, are taken
- * for one (the smaller residual kept) and the pose flagged MG_IK_ALL_SINGULAR. */
+ * 2e-11 in position): one solution. Within 1e-9 of a fold (PUMA 560) two polished points 1e-6 apart, midpoint
+ * within 1.2e-11, beside genuine pairs 1.7e-4 apart whose midpoint is 8e-10 off. A pair of distinct solutions as
+ * close is near a fold (a random Toz pose: 1.7e-4 apart, pivot 3e-6, midpoint 1.5e-7 off). So two solutions
+ * closer than 2e-4 flag the pose MG_IK_ALL_SINGULAR, and are taken for one (the smaller residual kept) when FK at
+ * their midpoint meets the pose to tol, or to 100 tol with J near singular at one of them (pivot below 3e-5). */
 static void merge_singular_pairs(const mg_serial_ik_all_robot *robot, const double *T, double tol,
                                  mg_serial_ik_all_result *res, int *flags)
 {
@@ -1140,12 +1141,15 @@ static void merge_singular_pairs(const mg_serial_ik_all_robot *robot, const doub
                 double t = fabs(wrap(qa[i] - qb[i]));
                 if (t > d) d = t;
             }
-            if (!(d < 2e-4) || (jacobian_ratio(robot, qa) >= 3e-5 && jacobian_ratio(robot, qb) >= 3e-5)) continue;
+            if (!(d < 2e-4)) continue;
+            *flags |= MG_IK_ALL_SINGULAR;
             for (i = 0; i < 6; i++) qm[i] = qa[i] + 0.5 * wrap(qb[i] - qa[i]);
             if (robot->fk_pose_jacobian(qm, Tm, Jm) != 0) continue;
             residual(T, Tm, e, &pe, &oe);
-            if (!(pe <= 100.0 * tol && oe <= 100.0 * tol)) continue;    /* two solutions near a fold */
-            *flags |= MG_IK_ALL_SINGULAR;
+            if (!(pe <= tol && oe <= tol) &&
+                !(pe <= 100.0 * tol && oe <= 100.0 * tol &&
+                  (jacobian_ratio(robot, qa) < 3e-5 || jacobian_ratio(robot, qb) < 3e-5)))
+                continue;       /* two solutions near a fold */
             if (res->solutions[b].position_error + res->solutions[b].orientation_error <
                 res->solutions[a].position_error + res->solutions[a].orientation_error)
                 res->solutions[a] = res->solutions[b];

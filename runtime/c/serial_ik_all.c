@@ -1136,12 +1136,9 @@ static void merge_singular_pairs(const mg_serial_ik_all_robot *robot, const doub
     for (a = 0; a < res->count; a++)
         for (b = a + 1; b < res->count; b++) {
             const double *qa = res->solutions[a].q, *qb = res->solutions[b].q;
-            double d = 0.0, qm[6], Tm[16], Jm[36], e[6], pe, oe;
-            for (i = 0; i < 6; i++) {
-                double t = fabs(wrap(qa[i] - qb[i]));
-                if (t > d) d = t;
-            }
-            if (!(d < 2e-4)) continue;
+            double qm[6], Tm[16], Jm[36], e[6], pe, oe;
+            for (i = 0; i < 6 && fabs(wrap(qa[i] - qb[i])) < 2e-4; i++) {}
+            if (i < 6) continue;
             *flags |= MG_IK_ALL_SINGULAR;
             for (i = 0; i < 6; i++) qm[i] = qa[i] + 0.5 * wrap(qb[i] - qa[i]);
             if (robot->fk_pose_jacobian(qm, Tm, Jm) != 0) continue;

@@ -268,3 +268,38 @@ def test_forward_path_stays_on_the_tracked_assembly(model):
             assert np.abs(P - Tb).max() < 1e-7
             assert np.max(np.abs((qa - q[-1] + np.pi) % (2 * np.pi) - np.pi)) < 1e-7
     assert regular >= 10
+
+
+def test_fold_pose_reported_plainly(model):
+    """Lifting the paper pose straight up, the real solutions drop from 28 to 26 where two assemblies meet (a
+    fold of the forward kinematics). At the fold, bisected to 1e-12 mm, the meeting solution was listed twice
+    (2e-16 rad apart, no word said). Now: never two real solutions within 1e-7 rad, the solutions there noted
+    `singular configuration`, the message says `singular pose`; 1e-3 mm to either side, a generic pose."""
+    s = vgt.Solver(model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", vgt.PoseWarning)
+        P = np.array(s.solve(model.metadata["pose"]).pose)
+
+        def at(dz):
+            T = P.copy()
+            T[2, 3] += dz
+            return s.solve(T)
+        lo, hi = 0.0, 10.0
+        n_lo, n_hi = len(at(lo).real), len(at(hi).real)
+        assert n_lo > n_hi
+        for _ in range(44):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if len(at(mid).real) == n_lo else (lo, mid)
+        for dz in (lo, hi):
+            r = at(dz)
+            A = np.array([x.angles for x in r.real])
+            gaps = [np.max(np.abs((A[i] - A[j] + np.pi) % (2 * np.pi) - np.pi))
+                    for i in range(len(A)) for j in range(i)]
+            assert min(gaps) > 1e-7, (dz, min(gaps))
+            assert "singular pose" in r.message, (dz, r.message)
+            assert any("singular configuration" in x.note for x in r.real)
+            assert all(x.residual < 1e-9 for x in r.real)
+        for dz in (lo - 1e-3, hi + 1e-3):
+            r = at(dz)
+            assert r.message == "" and not any("singular" in x.note for x in r.real), (dz, r.message)
+        assert len(at(lo - 1e-3).real) - len(at(hi + 1e-3).real) == 2

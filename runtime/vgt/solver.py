@@ -177,6 +177,52 @@ class _WarmLists:
         return out
 
 
+SINGULAR_NOTE = 1e-5    # sigma_min / sigma_max of the Jacobian of (3) below which a real solution is noted singular
+
+
+_HASH = np.exp(1j * np.arange(1, 7)) / 6.0   # fixed weights: a scalar per solution for the close-pair search
+
+
+def _close_pairs(A: np.ndarray, near: float) -> list[tuple[int, int]]:
+    """Pairs (i, j), i < j, of rows of A (angles, rad) within ``near`` of each other in every angle (wrapped). A
+    scalar per row first, sum_k w_k exp(i A_k) (|w_k| = 1/6: rows that close differ by at most ``near`` in it), so
+    that a generic pose costs one n x n complex difference, not n x n x 6."""
+    if len(A) < 2:
+        return []
+    h = np.exp(1j * A) @ _HASH
+    if np.all(np.diff(np.sort(h.real)) > near):     # no two within near even in Re h: the usual case
+        return []
+    cand = np.argwhere(np.triu(np.abs(h[:, None] - h[None, :]) <= near, 1))
+    return [(int(i), int(j)) for i, j in cand
+            if np.max(np.abs((A[i] - A[j] + np.pi) % (2 * np.pi) - np.pi)) < near]
+
+
+def _merge_coincident_real(sols: list, real: list, same, near: float = 1e-4) -> tuple[list, list]:
+    """At a singular pose (a fold of the forward kinematics: two assemblies meet, the Jacobian of (3) singular)
+    two solutions that are distinct as complex rows (a conjugate pair about to turn real, or two real ones about
+    to meet) polish onto one real solution of (3), and Newton along the Jacobian's near-null direction leaves
+    their polished points up to ~1e-6 apart: one double solution listed twice. Real solutions within ``near`` rad
+    whose midpoint solves (3) too (``same``) are one, of the summed multiplicity, noted; two distinct solutions
+    that close are near a fold, and their midpoint is not a solution."""
+    if len(real) < 2:
+        return sols, real
+    A = np.array([s_.angles for s_ in real], dtype=float)
+    drop: set[int] = set()
+    for i, j in _close_pairs(A, near):
+        if i not in drop and j not in drop and same(A[i], A[j]):
+            drop.add(j)
+            real[i].multiplicity += real[j].multiplicity
+    if not drop:
+        return sols, real
+    for k, s_ in enumerate(real):
+        if k not in drop and s_.multiplicity > 1:
+            note = (f"a multiple solution (multiplicity {s_.multiplicity}): a singular pose, where assemblies "
+                    f"meet (singular Jacobian of (3))")
+            s_.note = f"{s_.note}; {note}" if s_.note else note
+    gone = {id(real[j]) for j in drop}
+    return [s_ for s_ in sols if id(s_) not in gone], [s_ for k, s_ in enumerate(real) if k not in drop]
+
+
 @dataclass
 class Result:
     pose: np.ndarray
@@ -454,9 +500,19 @@ class Solver:
                            f"configurations sampled along it and the isolated ones found by multistart Newton")
                 sols = extra
             else:
-                for pts, res in (a["isolated"], a["singular"]):
-                    new = [i for i in range(len(pts)) if known.size == 0 or
-                           np.min(np.max(np.abs((pts[i] - known + np.pi) % (2 * np.pi) - np.pi), axis=1)) > 1e-6]
+                same = self._same_solution(pose)
+                for pts, res, singular in (a["isolated"] + (False,), a["singular"] + (True,)):
+                    # not one found already: farther than 1e-6, and near one (1e-4) only if not the same solution
+                    # (a singular one, or the midpoint solving (3): Newton's points scatter along a near-null
+                    # direction at a multiple solution)
+                    new = []
+                    for i in range(len(pts)):
+                        d = (np.max(np.abs((pts[i] - known + np.pi) % (2 * np.pi) - np.pi), axis=1) if known.size
+                             else np.array([np.inf]))
+                        close = np.flatnonzero(d < 1e-4)
+                        if d.min() > 1e-6 and not (close.size and (singular or any(same(known[k], pts[i])
+                                                                                    for k in close))):
+                            new.append(i)
                     extra += self._verified(pose, pts[new], res[new], "found by multistart Newton on (3)")
                 if len(sols) > 128:
                     sols = [s for s in sols if s.is_real]
@@ -467,6 +523,8 @@ class Solver:
                                f"list is incomplete); real solutions cross-checked by multistart Newton on (3)")
                 sols = sols + extra
             real = real + extra
+        if real and not degenerate:
+            message = self._note_singular(pose, real, message)
         t4 = time.perf_counter()
         if real and sorted_real is not real:    # sorted by the angles rounded to 1e-9 (stable, lexicographic)
             order = np.lexsort(np.round(np.array([s.angles for s in real]), 9).T[::-1])
@@ -518,6 +576,48 @@ class Solver:
                                    "real_polish": t4 - t2}})
         return Result(pose, 128, LazyList(128, lists.build_all), LazyList(nr, lists.build_real),
                       time.perf_counter() - t0, corr, stats=stats, _real_rows=buf[:nr]), kr
+
+    def _note_singular(self, pose, real, message):
+        """Notes the real solutions at or next to a singular configuration (sigma_min / sigma_max of the Jacobian
+        of (3) below SINGULAR_NOTE: a fold of the forward kinematics, where two assemblies meet; at poses bisected
+        onto one, 1e-7) and says so in the message; returns the message. On 60 random poses near the paper's the
+        smallest ratio of a real solution was 5.6e-4 (median 6.5e-3): a generic pose gets no note. NaN ratios
+        (a Jacobian that is not finite) are noted too."""
+        A = np.array([s_.angles for s_ in real], dtype=float)
+        # only where a fold can be: a multiple solution, or two real ones within 1e-3 rad (the Jacobians of all
+        # 28 cost 0.2 ms, a tenth of a cold solve; 1e-3 mm from the fold above, the pair is 3.7e-3 apart and its
+        # ratio ~1e-4)
+        close = {k for pair in _close_pairs(A, 1e-3) for k in pair}
+        check = np.array([k for k, s_ in enumerate(real) if k in close or s_.multiplicity > 1], dtype=int)
+        if check.size == 0:
+            return message
+        _, J = self.m.constraint_residual(np.repeat(pose[None], check.size, axis=0), A[check])
+        sv = np.linalg.svd(J, compute_uv=False)
+        ratio = np.full(len(A), np.inf)
+        ratio[check] = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
+        near = np.flatnonzero(~(ratio >= SINGULAR_NOTE)).tolist()
+        for i in near:
+            note = (f"at or next to a singular configuration (sigma_min/sigma_max of the Jacobian of (3) "
+                    f"{ratio[i]:.1e}: assemblies meet here)")
+            real[i].note = f"{real[i].note}; {note}" if real[i].note else note
+        if not near:
+            return message
+        said = (f"singular pose: {len(near)} real solution(s) at or next to a singular configuration (a fold of "
+                f"the forward kinematics, where assemblies meet)")
+        return f"{message}; {said}" if message else said
+
+    def _same_solution(self, pose):
+        """(a, b) -> whether two nearby real solutions of (3) at pose are one: b polished by Newton to 1e-15 of the
+        scale (40 steps at most: at a double solution Newton halves the distance a step, where the real polish
+        and the multistart stop at 1e-9 anywhere along its near-null valley, 1e-5 to 4e-5 rad from it at a fold)
+        ends within 1e-6 rad of a."""
+        if self.nat is None:
+            self.nat = Native(self.m)
+
+        def same(a, b):
+            q, _, resid = self.nat.polish(pose, np.asarray(b, dtype=float)[None], 40, 1e-15 * self.scale)
+            return bool(np.max(np.abs((q[0] - a + np.pi) % (2 * np.pi) - np.pi)) < 1e-6)
+        return same
 
     def _verified(self, pose, angles, resid, note):
         """Solutions from real angle rows already verified on (3) (residual given)."""
@@ -627,7 +727,7 @@ class Solver:
             rcond = reciprocal_condition(kr, found[keep])
             ys = np.tan((np.array([s.angles[5] for s in sols]) - self.offsets[5]) / 2)
             self._multiplicities(sols, rcond, ys, y3)
-        return sols, real
+        return _merge_coincident_real(sols, real, self._same_solution(pose))
 
     def _polish(self, kr, z, tol=1e-9):
         """Newton on (4) from the rows of z; the distinct converged rows (relative residual < tol)."""

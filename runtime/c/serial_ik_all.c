@@ -524,10 +524,11 @@ static double lu6(double *A, double *b)
  * re-factorised when the last step was below 1e-7 from a J whose pivots were above 1e-5 of it: J moved by ~1e-7 of
  * its size). SINGULAR_PIVOT: at poses bisected onto a singularity (det J = 0 along q2 or q3) the solution there
  * has a relative pivot of 4e-9 to 1e-7 (median; four arms), below 1e-6 on most; on 2000 random poses of each arm
- * no solution has one below 1e-6, and the median of the smallest is 2e-3 (Toz) to 0.2. */
+ * no solution has one below 1e-6, and the median of the smallest is 2e-3 (Toz) to 0.2. *jratio (nullable): that
+ * pivot ratio at the solution (the last step's LU where it is not re-factorised). */
 #define SINGULAR_PIVOT 1e-6
 static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double *q, double tol, double *pe,
-                  double *oe, int *singular)
+                  double *oe, int *singular, double *jratio)
 {
     double T[16], J[36], A[36], e[6], bestq[6], bestr = HUGE_VAL, ratio = 0.0, step = HUGE_VAL;
     int it, i, k, done = 0;
@@ -582,8 +583,10 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
     }
     if (!(done && it > 0 && ratio > 1e-5 && step < 1e-7)) {   /* rank test of J at the solution */
         memcpy(A, J, sizeof A);
-        if (!(lu6(A, NULL) >= SINGULAR_PIVOT)) *singular = 1;
+        ratio = lu6(A, NULL);
+        if (!(ratio >= SINGULAR_PIVOT)) *singular = 1;
     }
+    if (jratio) *jratio = ratio;
     return *pe <= tol && *oe <= tol;
 }
 
@@ -965,7 +968,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         if (last_joint(q, T, cs) != 0) continue;
         q[jn[5]] = atan2(cs[1], cs[0]);
         for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
-        if (polish(robot, T, q, tol, &pe, &oe, &singular)) {
+        if (polish(robot, T, q, tol, &pe, &oe, &singular, NULL)) {
             int at;
             if (singular) *flags |= MG_IK_ALL_SINGULAR;
             at = add_solution(robot, result, q, pe, oe);
@@ -1067,16 +1070,16 @@ static int turn_once(const mg_serial_ik_all_robot *robot, const double *T, doubl
     if (result->real_roots == 0) result->real_roots = pr.real_roots;
     if (pr.fallback > result->fallback) result->fallback = pr.fallback;
     for (k = 0; k < pr.count; k++) {
-        double q[6], pe, oe;
+        double q[6], pe, oe, jr;
         int singular = 0, at;
         memcpy(q, pr.solutions[k].q, sizeof q);
-        if (!polish(robot, T, q, tol, &pe, &oe, &singular)) {
+        if (!polish(robot, T, q, tol, &pe, &oe, &singular, &jr)) {
             *flags |= MG_IK_ALL_DROPPED;
             *clean = 0;
             continue;
         }
         if (singular) *flags |= MG_IK_ALL_SINGULAR;
-        if (jacobian_ratio(robot, q) < 1e-6) {
+        if (!(jr >= 1e-6)) {           /* J's relative pivot at the solution (polish) */
             *continuum = 1;
             *clean = 0;
         }
@@ -1196,7 +1199,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         double q[6], pe, oe;
         int singular = 0;
         for (i = 0; i < 6; i++) q[i] = q_seed ? q_seed[i] : 0.0;
-        if (polish(robot, T, q, tol, &pe, &oe, &singular)) add_solution(robot, result, q, pe, oe);
+        if (polish(robot, T, q, tol, &pe, &oe, &singular, NULL)) add_solution(robot, result, q, pe, oe);
         if (singular) flags |= MG_IK_ALL_SINGULAR;
     }
     merge_singular_pairs(robot, T, tol, result, &flags);

@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 import runtime  # noqa: E402
 from runtime.build import CFLAGS  # noqa: E402
 from runtime.serial.ik import Solver  # noqa: E402
-from runtime.serial.ik_all import AllSolver  # noqa: E402
+from runtime.serial.ik_all import AllSolver, singular_configurations  # noqa: E402
 
 ARMS = ["toz2017_offset_wrist", "puma560", "ur5", "kr5", "tests/models/general6r_standard.toml"]
 
@@ -101,6 +101,34 @@ def c_timing(m, alls, lm, Ts) -> dict:
             "mean_count": float(np.mean(r[:, 2])), "lm_success": float(np.mean(r[:, 3]))}
 
 
+def hard_poses(m, alls, qs, Ts, t_all_median, n=100, n_singular=20) -> dict:
+    """The pick pose (the tool's z axis straight down, the positions of n benchmark poses, random yaw): flagged
+    poses and the median time against the random poses' in this run; and n_singular configurations bisected onto
+    det J = 0 (runtime.serial.ik_all.singular_configurations): flagged, two solutions within 2e-4 rad (a double
+    solution listed twice), the configuration itself among the solutions."""
+    rng = np.random.default_rng(4)
+    down, flagged = [], 0
+    for T in Ts[:n]:
+        a = rng.uniform(-np.pi, np.pi)
+        P = T.copy()
+        P[:3, :3] = [[np.cos(a), np.sin(a), 0], [np.sin(a), -np.cos(a), 0], [0, 0, -1.0]]
+        r = alls.solve(P)
+        down.append(r.seconds)
+        flagged += bool(r.flags)
+    sing = {"poses": 0, "flagged": 0, "pairs_within_2e-4": 0, "found": 0, "degenerate": 0}
+    for q in singular_configurations(m, n_singular, seed=7):
+        r = alls.solve(np.asarray(m.fk_pose(q)).reshape(4, 4))
+        sing["poses"] += 1
+        sing["flagged"] += bool(r.flags)
+        sing["degenerate"] += "degenerate" in r.flags
+        sing["pairs_within_2e-4"] += sum(np.max(np.abs(wrapped(r.q[u] - r.q[v]))) < 2e-4
+                                         for u in range(r.count) for v in range(u))
+        sing["found"] += bool(r.count) and contains(r.q, q, 1e-4)
+    return {"tool_down": {"poses": len(down), "flagged": flagged, **stats(down),
+                          "ratio_to_random_median": float(np.median(down) * 1e6 / t_all_median)},
+            "singular": sing}
+
+
 def bench_arm(name, n_poses, n_peer, peers, seed=0):
     m = runtime.load(str(ROOT / name) if "/" in name else name)
     alls, lm = AllSolver(m), Solver(m)
@@ -130,6 +158,7 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
            "ratio_all_to_lm_median": float(np.median(t_all) / np.median(t_lm)),
            "generating_found": complete / n_poses, "lm_solution_found": lm_in / max(lm_ok, 1),
            "counts": np.bincount(counts, minlength=17).tolist(), "degree": results[0].degree}
+    row["hard"] = hard_poses(m, alls, qs, Ts, row["all"]["median_us"])
     sub = slice(0, min(n_peer, n_poses))
     C = chain_transforms(m)
     if peers.get("ssik") is not None:
@@ -218,6 +247,11 @@ def main(argv=None):
                 print(f"    {peer}: " + ", ".join(f"{k}={v}" for k, v in r[peer].items()
                                                   if k not in ("median_us", "p99_us")))
         print(f"    real-solution counts 0..16: {r['counts']}")
+        d, g = r["hard"]["tool_down"], r["hard"]["singular"]
+        print(f"    tool pointing down: {d['flagged']}/{d['poses']} flagged, median {d['median_us']:.1f} us = "
+              f"{d['ratio_to_random_median']:.2f} x a random pose's; at det J = 0: {g['flagged']}/{g['poses']} "
+              f"flagged ({g['degenerate']} degenerate), {g['pairs_within_2e-4']} pairs of solutions within 2e-4, "
+              f"the configuration among the solutions on {g['found']}/{g['poses'] - g['degenerate']} not degenerate")
     return 0
 
 

@@ -12,7 +12,7 @@ import pytest
 
 import runtime
 from runtime.serial.ik import Solver
-from runtime.serial.ik_all import AllSolver
+from runtime.serial.ik_all import AllSolver, singular_configurations
 
 from conftest import ROOT, run_cli
 
@@ -243,33 +243,6 @@ def test_singular_pose_flagged():
     assert dp.max() <= FK_TOL and da.max() <= FK_TOL
 
 
-def _singular_configurations(m, count, seed):
-    """Configurations with det J = 0: q2 or q3 (alternately) of a random configuration bisected onto a sign change
-    of det J, to double precision (shoulder and elbow singularities, isolated: folds of the IK map)."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < count:
-        q = rng.uniform(-np.pi, np.pi, 6)
-        j = 1 + len(out) % 2
-
-        def det(x):
-            p = q.copy()
-            p[j] = x
-            return np.linalg.det(np.asarray(m.jacobian_geometric(p)).reshape(6, 6))
-        xs = np.linspace(-np.pi, np.pi, 73)
-        ds = [det(x) for x in xs]
-        k = next((i for i in range(72) if ds[i] * ds[i + 1] < 0), None)
-        if k is None:
-            continue
-        a, b = xs[k], xs[k + 1]
-        for _ in range(60):
-            c = 0.5 * (a + b)
-            a, b = (a, c) if det(a) * det(c) <= 0 else (c, b)
-        q[j] = 0.5 * (a + b)
-        out.append(q)
-    return out
-
-
 @pytest.mark.parametrize("name", [TOZ, "puma560", "ur5", "kr5"])
 def test_singular_configurations(name):
     """At a singular configuration (an isolated one: a fold, where two solutions meet) the solution polishes to
@@ -280,7 +253,7 @@ def test_singular_configurations(name):
     m = runtime.load(name)
     s = AllSolver(m)
     tried = found = 0
-    for q in _singular_configurations(m, 10, seed=7):
+    for q in singular_configurations(m, 10, seed=7):
         T = np.asarray(m.fk_pose(q)).reshape(4, 4)
         r = s.solve(T)
         for u in range(r.count):

@@ -165,6 +165,37 @@ def reach_bound(model) -> float:
     return float(lengths[0].sum() * (1.0 + 1e-9))
 
 
+def singular_configurations(m, count, seed):
+    """``count`` configurations with det J = 0: q2 or q3 (alternately) of a seeded random configuration bisected
+    onto a sign change of det J, to double precision (shoulder and elbow singularities; isolated ones are folds of
+    the IK map, where two solutions meet): the hard poses of tests/test_ik_all.py and bench/bench_ik_all.py. At
+    most 100 count tries."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(100 * count):     # fewer when det J seldom changes sign along q2, q3 (never a hang)
+        if len(out) == count:
+            break
+        q = rng.uniform(-np.pi, np.pi, 6)
+        j = 1 + len(out) % 2
+
+        def det(x):
+            p = q.copy()
+            p[j] = x
+            return np.linalg.det(np.asarray(m.jacobian_geometric(p)).reshape(6, 6))
+        xs = np.linspace(-np.pi, np.pi, 73)
+        ds = [det(x) for x in xs]
+        k = next((i for i in range(72) if ds[i] * ds[i + 1] < 0), None)
+        if k is None:
+            continue
+        a, b = xs[k], xs[k + 1]
+        for _ in range(60):
+            c = 0.5 * (a + b)
+            a, b = (a, c) if det(a) * det(c) <= 0 else (c, b)
+        q[j] = 0.5 * (a + b)
+        out.append(q)
+    return out
+
+
 # ---- figures (house style of runtime/plots.py) -------------------------------------------------------------------
 def _frames(model, q):
     """Joint-frame origins of the arm at q (link transforms), then the tool origin."""

@@ -81,7 +81,8 @@ def chain_transforms(m):
 
 
 def c_timing(m, alls, lm, Ts) -> dict:
-    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass."""
+    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass, and the
+    all-solutions solver with every_root (every root by Ehrlich-Aberth: the route before the certified real roots)."""
     src = ROOT / "runtime" / "c"
     flags = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
     with tempfile.TemporaryDirectory() as tmp:
@@ -95,10 +96,12 @@ def c_timing(m, alls, lm, Ts) -> dict:
         np.concatenate([alls.lower, alls.upper, lm.home, [alls.reach, 1e-10],
                         np.asarray(Ts, dtype=float).ravel()]).astype(np.float64).tofile(inp)
         subprocess.run([str(exe), str(len(Ts)), str(inp), str(out)], check=True)
-        r = np.fromfile(out).reshape(len(Ts), 4)
-    return {"all": stats(r[:, 0]), "lm": stats(r[:, 1]),
+        r = np.fromfile(out).reshape(len(Ts), 6)
+    return {"all": stats(r[:, 0]), "lm": stats(r[:, 1]), "every_root": stats(r[:, 4]),
             "ratio_all_to_lm_median": float(np.median(r[:, 0]) / np.median(r[:, 1])),
-            "mean_count": float(np.mean(r[:, 2])), "lm_success": float(np.mean(r[:, 3]))}
+            "ratio_all_to_every_root_median": float(np.median(r[:, 0]) / np.median(r[:, 4])),
+            "mean_count": float(np.mean(r[:, 2])), "lm_success": float(np.mean(r[:, 3])),
+            "every_root_same_counts": bool(np.all(r[:, 2] == r[:, 5]))}
 
 
 def hard_poses(m, alls, qs, Ts, t_all_median, n=100, n_singular=20) -> dict:
@@ -157,7 +160,8 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
            "batch_mean_us": secs / n_poses * 1e6,
            "ratio_all_to_lm_median": float(np.median(t_all) / np.median(t_lm)),
            "generating_found": complete / n_poses, "lm_solution_found": lm_in / max(lm_ok, 1),
-           "counts": np.bincount(counts, minlength=17).tolist(), "degree": results[0].degree}
+           "counts": np.bincount(counts, minlength=17).tolist(), "degree": results[0].degree,
+           "certified_share": sum(r.certified for r in results) / sum(1 + r.fallback for r in results)}
     row["hard"] = hard_poses(m, alls, qs, Ts, row["all"]["median_us"])
     sub = slice(0, min(n_peer, n_poses))
     C = chain_transforms(m)
@@ -247,6 +251,11 @@ def main(argv=None):
                 print(f"    {peer}: " + ", ".join(f"{k}={v}" for k, v in r[peer].items()
                                                   if k not in ("median_us", "p99_us")))
         print(f"    real-solution counts 0..16: {r['counts']}")
+        c = r["c"]
+        print(f"    real roots certified directly on {r['certified_share']:.1%} of splits; in C, every root by "
+              f"Aberth (the previous route) {c['every_root']['median_us']:.1f} us: ours "
+              f"{c['ratio_all_to_every_root_median']:.2f} x that, counts "
+              f"{'the same' if c['every_root_same_counts'] else 'DIFFERENT'}")
         d, g = r["hard"]["tool_down"], r["hard"]["singular"]
         print(f"    tool pointing down: {d['flagged']}/{d['poses']} flagged, median {d['median_us']:.1f} us = "
               f"{d['ratio_to_random_median']:.2f} x a random pose's; at det J = 0: {g['flagged']}/{g['poses']} "

@@ -163,6 +163,29 @@ def test_equals_dense_multistart(arm):
         assert len(found) == r.count
 
 
+def test_certified_real_roots_equal_every_root(arm):
+    """The certified real-root path (mg_roots_trig_real: real roots alone) gives the solution sets, flags apart from
+    the pose it certifies cleaner, that every root by Ehrlich-Aberth gives (every_root=True), on 400 poses; and it is
+    the path taken on most splits."""
+    m, s = arm
+    every = AllSolver(m, every_root=True)
+    qs = random_configurations(m, 400, seed=23)
+    Ts = np.asarray(m.fk_pose(qs)).reshape(-1, 4, 4)
+    mine, _ = s.solve_batch(Ts)
+    ref, _ = every.solve_batch(Ts)
+    splits = certified = flag_changes = 0
+    for r, e in zip(mine, ref):
+        assert r.count == e.count
+        for x in e.q:
+            assert np.min(np.max(np.abs(wrapped(r.q - x)), axis=1)) < 1e-8
+        assert e.certified == 0
+        certified += r.certified
+        splits += 1 + r.fallback
+        flag_changes += r.flags != e.flags
+    assert flag_changes <= 2
+    assert certified >= 0.75 * splits, (certified, splits)
+
+
 def test_toz_count_distribution():
     """Toz arm: real-solution counts over 1000 random poses are even, at most 12 here, and spread over 2..12."""
     m = runtime.load(TOZ)
@@ -494,8 +517,8 @@ def test_bench_c_timing_driver():
     Ts = np.asarray(m.fk_pose(rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi), (20, 6)))).reshape(-1, 4, 4)
     r = bench.c_timing(m, alls, lm, Ts)
     assert r["mean_count"] == np.mean([alls.solve(T).count for T in Ts])
-    assert r["lm_success"] == 1.0
-    assert 0 < r["all"]["median_us"] < 1e5 and 0 < r["lm"]["median_us"] < 1e5
+    assert r["lm_success"] == 1.0 and r["every_root_same_counts"]
+    assert 0 < r["all"]["median_us"] < 1e5 and 0 < r["lm"]["median_us"] < 1e5 and 0 < r["every_root"]["median_us"] < 1e5
 
 
 def test_bad_input():

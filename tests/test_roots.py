@@ -137,3 +137,99 @@ def test_rounding_from_given_starts():
     r[1] = np.nan
     assert lib.mg_roots_poly_complex_rounding_from(3, _d(np.array([1, 1, 1, 1], complex)), _d(r), 50, 1e-14,
                                                    ffi.NULL, rep) == lib.MG_E_INPUT
+
+
+# ---- mg_roots_trig_real: certified real zeros of a real trigonometric polynomial ----------------------------------
+
+def trig_zeros(a, b, err=0.0):
+    """(status, zeros in (-pi, pi], error bounds) of h = a0 + sum a_k cos kt + b_k sin kt."""
+    a, b = np.ascontiguousarray(a, float), np.ascontiguousarray(b, float)
+    K = a.size - 1
+    work = np.empty(int(lib.MG_ROOTS_TRIG_WORK_DOUBLES))
+    cs, rad, count = np.empty(4 * K), np.empty(2 * K), ffi.new("int *")
+    st = lib.mg_roots_trig_real(K, _d(a), _d(b), err, _d(work), _d(cs), _d(rad), count)
+    n = count[0]
+    assert np.all(np.isfinite(cs[:2 * n])) and np.allclose(np.hypot(cs[0:2 * n:2], cs[1:2 * n:2]), 1, atol=1e-14)
+    return st, np.arctan2(cs[1:2 * n:2], cs[0:2 * n:2]), rad[:n]
+
+
+def numpy_unit_zeros(a, b):
+    """The roots of z^K h(z) = sum_m g_m z^(m + K) on the unit circle (numpy.roots, LAPACK), as angles, and the
+    distance of every root to the circle."""
+    K = len(a) - 1
+    g = np.zeros(2 * K + 1, complex)
+    g[K] = a[0]
+    for k in range(1, K + 1):
+        g[K + k], g[K - k] = (a[k] - 1j * b[k]) / 2, (a[k] + 1j * b[k]) / 2
+    r = np.roots(g[::-1])
+    return np.angle(r[np.abs(np.abs(r) - 1) < 1e-7]), np.abs(np.abs(r) - 1)
+
+
+def _angle_match(x, y):
+    """Largest distance from an angle of x to the nearest of y (both sets, so also no angle twice)."""
+    d = lambda p, q: np.max(np.min(np.abs(np.angle(np.exp(1j * (p[:, None] - q[None, :])))), axis=1))
+    return max(d(x, y), d(y, x)) if len(x) or len(y) else 0.0
+
+
+def test_trig_zeros_match_numpy():
+    """Random trigonometric polynomials of degree 1..12: every certified set equals the unit-circle roots LAPACK
+    finds, each zero within its error bound; almost all certify (those that do not have a root near the circle)."""
+    rng = np.random.default_rng(5)
+    ok = 0
+    for t in range(400):
+        K = 1 + t % 12
+        a, b = rng.standard_normal(K + 1), rng.standard_normal(K + 1)
+        b[0] = 0.0
+        st, z, rad = trig_zeros(a, b, err=1e-13)
+        ref, off = numpy_unit_zeros(a, b)
+        if st != lib.MG_OK:
+            assert st == lib.MG_E_NOT_CONVERGED
+            assert np.min(off) < 1e-2, (K, np.min(off))       # only near a root close to the circle
+            continue
+        ok += 1
+        assert len(z) == len(ref) and len(z) <= 2 * K
+        assert _angle_match(z, ref) < 1e-9
+        assert np.all(np.diff((z - 0.3 + np.pi / 2) % (2 * np.pi)) > 0)   # ascending from 0.3 - pi/2
+        assert np.all(rad < 1e-6) and np.all(rad >= 5e-12)
+    assert ok >= 380
+
+
+def test_trig_zeros_special_angles_and_clusters():
+    K = 8
+    a, b = np.zeros(K + 1), np.zeros(K + 1)
+    a[1] = 1.0                                                # cos t: zeros at +-pi/2
+    st, z, _ = trig_zeros(a, b)
+    assert st == lib.MG_OK and _angle_match(z, np.array([np.pi / 2, -np.pi / 2])) < 1e-14
+    a[1], b[4] = 0.0, 1.0                                     # sin 4t: 0, pi/4, ..., 7 pi/4
+    st, z, _ = trig_zeros(a, b)
+    assert st == lib.MG_OK and _angle_match(z, np.pi / 4 * np.arange(8)) < 1e-14
+    # prod (cos t - cos t_i) of degree 12 with zeros 1e-3 apart: 24 zeros, wide magnitudes
+    ti = np.array([0.1, 0.101, 0.5, 1.0, 1.2, 1.6, 2.0, 2.4, 2.7, 2.9, 3.0, 3.1])
+    p = np.polynomial.chebyshev.chebfromroots(np.cos(ti))    # in cos t: Chebyshev T_k(cos t) = cos kt
+    st, z, rad = trig_zeros(p, np.zeros_like(p))
+    assert st == lib.MG_OK and len(z) == 24
+    assert _angle_match(z, np.r_[ti, -ti]) < 1e-9
+
+
+def test_trig_zeros_never_claimed_within_the_error_bound():
+    """cos t - (1 - d): two zeros at +-acos(1 - d) for d > 0, none for d < 0. Certified when |d| is clear of the
+    coefficients' error bound, refused (not guessed) when it is not: either answer is then possible."""
+    for d in (1e-6, -1e-6, 1e-9, -1e-9):
+        st, z, _ = trig_zeros([-(1 - d), 1.0], [0.0, 0.0], err=1e-14)
+        assert st == lib.MG_OK and len(z) == (2 if d > 0 else 0)
+        if d > 0:
+            assert _angle_match(z, np.array([1, -1]) * np.arccos(1 - d)) < 1e-9
+        st, z, _ = trig_zeros([-(1 - d), 1.0], [0.0, 0.0], err=10 * abs(d))
+        assert st == lib.MG_E_NOT_CONVERGED and len(z) == 0
+
+
+def test_trig_zeros_bad_arguments():
+    a, b = np.ones(4), np.zeros(4)
+    work, cs, rad, n = np.empty(int(lib.MG_ROOTS_TRIG_WORK_DOUBLES)), np.empty(64), np.empty(32), ffi.new("int *")
+    call = lambda K=3, a=a, b=b, err=0.0, w=_d(work): lib.mg_roots_trig_real(K, _d(a), _d(b), err, w, _d(cs), _d(rad), n)
+    assert call(K=0) == lib.MG_E_ARGUMENT and call(K=int(lib.MG_ROOTS_TRIG_MAX_K) + 1) == lib.MG_E_ARGUMENT
+    assert call(err=-1.0) == lib.MG_E_ARGUMENT and call(err=float("nan")) == lib.MG_E_ARGUMENT
+    assert call(w=ffi.NULL) == lib.MG_E_ARGUMENT
+    assert call(err=float("inf")) == lib.MG_E_INPUT
+    assert call(a=np.array([1.0, np.nan, 0, 0])) == lib.MG_E_INPUT
+    assert call(a=np.zeros(4)) == lib.MG_E_NOT_CONVERGED and n[0] == 0   # h = 0: zero everywhere

@@ -1,12 +1,15 @@
-/* Per-pose wall time of mg_serial_ik_all_solve (every solution) and of one mg_serial_ik_solve (LM, full pose, from
- * the home configuration), alternately on each pose as bench/bench_ik_all.py does through Python, but timed here in
- * C: the solves themselves, without the interpreter's call overhead (driver for bench/bench_ik_all.py).
+/* Per-pose wall time of mg_serial_ik_all_solve (every solution), of one mg_serial_ik_solve (LM, full pose, from
+ * the home configuration), and of mg_serial_ik_all_solve with every_root = 1 (every root by Ehrlich-Aberth: the
+ * route before the certified real roots), alternately on each pose as bench/bench_ik_all.py does through Python,
+ * but timed here in C: the solves themselves, without the interpreter's call overhead (driver for
+ * bench/bench_ik_all.py).
  *
  * Compiled with the model's generated C and runtime/c/{serial_ik_all,serial_ik,roots,linalg,rng,mg_status}.c, with
  * -DMODEL=<model> and -DN_ALT=<fallback splits, 0..3>.
  * Usage: ik_all_timing COUNT in.bin out.bin
  *   in.bin: lower[6] upper[6] home[6] reach tol poses[COUNT * 16]   (doubles)
- *   out.bin: per pose seconds_all, seconds_lm, count (all), success (LM)   (doubles)
+ *   out.bin: per pose seconds_all, seconds_lm, count (all), success (LM), seconds_every_root, count (every root)
+ *   (doubles)
  * Every pose is solved once untimed by both (warm-up), then timed one solve at a time.
  */
 #define _POSIX_C_SOURCE 199309L
@@ -53,7 +56,7 @@ int main(int argc, char **argv)
     int revolute[6] = {1, 1, 1, 1, 1, 1};
     long count, i;
     int pass;
-    mg_serial_ik_all_robot all = {0};
+    mg_serial_ik_all_robot all = {0}, every;
     mg_serial_ik_all_result res;
     mg_serial_ik_robot lm = {0};
     mg_serial_ik_options options;
@@ -65,7 +68,7 @@ int main(int argc, char **argv)
         return 2;
     }
     poses = malloc(sizeof(double) * 16 * (size_t)count);
-    out = malloc(sizeof(double) * 4 * (size_t)count);
+    out = malloc(sizeof(double) * 6 * (size_t)count);
     f = fopen(argv[2], "rb");
     if (!poses || !out || !f || fread(head, sizeof(double), 20, f) != 20 ||
         fread(poses, sizeof(double), 16 * (size_t)count, f) != 16 * (size_t)count) {
@@ -93,6 +96,8 @@ int main(int argc, char **argv)
     all.coefficients_alt[2] = FN(_ik6r_coefficients_alt3);
     all.last_joint_alt[2] = FN(_ik6r_last_joint_alt3);
 #endif
+    every = all;
+    every.every_root = 1;
     lm.n = 6;
     lm.fk_pose = FN(_fk_pose);
     lm.fk_position = FN(_fk_position);
@@ -105,18 +110,22 @@ int main(int argc, char **argv)
     for (pass = 0; pass < 2; ++pass)
         for (i = 0; i < count; ++i) {
             const double *T = poses + 16 * i;
-            double t0 = now(), t1, t2;
+            double t0 = now(), t1, t2, t3;
             mg_serial_ik_all_solve(&all, T, NULL, work, &res);
             t1 = now();
             mg_serial_ik_solve(&lm, &options, 6, T, head + 12, q, &lres);
             t2 = now();
-            out[4 * i] = t1 - t0;
-            out[4 * i + 1] = t2 - t1;
-            out[4 * i + 2] = res.status == MG_OK ? res.count : -1;
-            out[4 * i + 3] = lres.success;
+            out[6 * i] = t1 - t0;
+            out[6 * i + 1] = t2 - t1;
+            out[6 * i + 2] = res.status == MG_OK ? res.count : -1;
+            out[6 * i + 3] = lres.success;
+            mg_serial_ik_all_solve(&every, T, NULL, work, &res);
+            t3 = now();
+            out[6 * i + 4] = t3 - t2;
+            out[6 * i + 5] = res.status == MG_OK ? res.count : -1;
         }
     f = fopen(argv[3], "wb");
-    if (!f || fwrite(out, sizeof(double), 4 * (size_t)count, f) != 4 * (size_t)count) return 2;
+    if (!f || fwrite(out, sizeof(double), 6 * (size_t)count, f) != 6 * (size_t)count) return 2;
     fclose(f);
     return 0;
 }

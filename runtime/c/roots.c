@@ -1,4 +1,5 @@
-/* Ehrlich-Aberth simultaneous root iteration over a log-derivative callback; see roots.h. */
+/* Ehrlich-Aberth simultaneous root iteration over a log-derivative callback, and the real zeros of a trigonometric
+ * polynomial by Bernstein subdivision; see roots.h. */
 #include "roots.h"
 
 #include <float.h>
@@ -475,4 +476,215 @@ int mg_roots_poly_complex_rounding_mirror(int deg, const double *c, int *pair, d
         return MG_E_ARGUMENT;
     }
     return poly_solve(deg, c, 1, 1, 1, pair, roots, max_iter, tol, converged_mask, rep);
+}
+
+/* h and h' of the trigonometric polynomial (a, b; ka = k a_k, kb = k b_k) at the angle whose cosine and sine are c, s:
+ * cos k t, sin k t by the rotation recurrence (error ~ k eps) */
+static void trig_eval(int K, const double *a, const double *b, const double *ka, const double *kb, double c,
+                      double s, double *h, double *hd)
+{
+    double ck = c, sk = s, v = a[0] + a[1] * c + b[1] * s, d = kb[1] * c - ka[1] * s;
+    for (int k = 2; k <= K; k++) {
+        double t = ck * c - sk * s;
+        sk = sk * c + ck * s;
+        ck = t;
+        v += a[k] * ck + b[k] * sk;
+        d += kb[k] * ck - ka[k] * sk;
+    }
+    *h = v;
+    *hd = d;
+}
+
+/* cos and sin of t = 2 atan x + pi half (rational in x: no libm) */
+static void half_angle_point(double x, int half, double *c, double *s)
+{
+    double den = 1.0 + x * x;
+    *c = (1.0 - x) * (1.0 + x) / den;
+    *s = 2.0 * x / den;
+    if (half) { *c = -*c; *s = -*s; }
+}
+
+/* The zero of h in t = 2 atan x + pi half, x in (xl, xr), where h has exactly one zero and h(xl) < 0 iff neg_left:
+ * safeguarded Newton in x (a bisection when a step leaves the bracket) from the secant point x0, to a step below
+ * 5e-12. Writes the zero's cos, sin and |h'| there. */
+static void trig_refine(int K, const double *a, const double *b, const double *ka, const double *kb, int half,
+                        double xl, double xr, double x0, int neg_left, double *c, double *s, double *hd)
+{
+    double x = x0, h, d;
+    for (int it = 0; it < 100; it++) {
+        double xn;
+        if (!(x > xl && x < xr)) x = 0.5 * (xl + xr);
+        half_angle_point(x, half, c, s);
+        trig_eval(K, a, b, ka, kb, *c, *s, &h, &d);
+        *hd = fabs(d);
+        if (h == 0.0) return;
+        if ((h < 0.0) == neg_left) xl = x; else xr = x;
+        xn = x - h * (1.0 + x * x) / (2.0 * d);      /* dh/dx = h'(t) 2 / (1 + x^2) */
+        if (!(xn > xl && xn < xr)) xn = 0.5 * (xl + xr);
+        if (fabs(xn - x) < 5e-12 || xr - xl < 4.0 * DBL_EPSILON) {
+            if (xn != x) half_angle_point(xn, half, c, s);
+            return;
+        }
+        x = xn;
+    }
+}
+
+/* mg_roots_trig_real's workspace: kappa ((K + 1) rows) and the pieces' stack (DEPTH + 2 rows) of 2K + 1 */
+typedef char trig_work_fits[(MG_ROOTS_TRIG_MAX_K + MG_ROOTS_TRIG_DEPTH + 3) * (2 * MG_ROOTS_TRIG_MAX_K + 1) <=
+                            MG_ROOTS_TRIG_WORK_DOUBLES ? 1 : -1];
+
+/* T0 = 0.3 rad: mg_roots_trig_real's turn */
+#define COS_T0 0.95533648912560601964
+#define SIN_T0 0.29552020666133957511
+
+int mg_roots_trig_real(int K, const double *a, const double *b, double err, double *work, double *cs, double *rad,
+                       int *count)
+{
+    enum { MAXK = MG_ROOTS_TRIG_MAX_K, MAXD = 2 * MAXK, DEPTH = MG_ROOTS_TRIG_DEPTH };
+    typedef double row[MAXD + 1];
+    double ka[MAXK + 1], kb[MAXK + 1], ga[MAXK + 1], gb[MAXK + 1], binom[MAXD + 1], S = 0.0, Eh, E, E1, scale;
+    /* in work: kappa (below) and the pieces to do (a stack): p's Bernstein coefficients C on u in [U, U + Wd],
+     * their rounding bound SL, depth DP */
+    row *kappa = (row *)work, *C = kappa + MAXK + 1;
+    double U[DEPTH + 2], Wd[DEPTH + 2], SL[DEPTH + 2], even[MAXD + 1], odd[MAXD + 1], sl0 = 0.0;
+    int DP[DEPTH + 2], D = 2 * K, n = 0, pieces = 0;
+    if (count) *count = 0;
+    if (K < 1 || K > MAXK || !a || !b || !work || !cs || !rad || !count || !(err >= 0.0)) return MG_E_ARGUMENT;
+    /* h(t) = g(t - T0), g's coefficients a, b turned by k T0: the pieces' ends and midpoints then avoid t = 0, +-pi/2,
+     * pi, where symmetric problems put their zeros (a zero at a piece's end cannot be certified) */
+    for (int k = 0; k <= K; k++) {
+        double m = fabs(a[k]) + (k > 0 ? fabs(b[k]) : 0.0);
+        if (!isfinite(m)) return MG_E_INPUT;
+        S += m;
+    }
+    if (!isfinite(err)) return MG_E_INPUT;
+    {
+        double ck = 1.0, sk = 0.0;
+        ga[0] = a[0];
+        gb[0] = 0.0;
+        for (int k = 1; k <= K; k++) {   /* cos, sin of k T0 by the rotation recurrence (error ~ k eps) */
+            double t = ck * COS_T0 - sk * SIN_T0;
+            sk = sk * COS_T0 + ck * SIN_T0;
+            ck = t;
+            ga[k] = a[k] * ck + b[k] * sk;      /* a cos k(g + T0) + b sin k(g + T0) in cos k g, sin k g */
+            gb[k] = b[k] * ck - a[k] * sk;
+        }
+        for (int k = 0; k <= K; k++) {
+            ka[k] = k * ga[k];
+            kb[k] = k * gb[k];
+        }
+    }
+    a = ga;
+    b = gb;
+    if (!(S > 0.0)) return MG_E_NOT_CONVERGED;       /* h = 0: every angle */
+    /* Eh: the coefficients' errors summed, so |h_exact - h| <= Eh and |h_exact' - h'| <= K Eh at every t; E, E1:
+     * the same with the evaluation's rounding (the refined zeros' error bounds) */
+    Eh = (2 * K + 1) * err;
+    E = Eh + 8.0 * (K + 1) * (K + 1) * DBL_EPSILON * S;
+    E1 = K * E;
+    /* kappa[k][i]: the coefficient of y^i in (1 - y)^(K + k) (1 + y)^(K - k), integers (exact): from (1 - y^2)^K,
+     * times (1 - y) / (1 + y) per k (the division exact) */
+    for (int i = 0; i <= D; i++) kappa[0][i] = 0.0;
+    for (int j = 0, c = 1; j <= K; j++) {
+        kappa[0][2 * j] = (j % 2 ? -1.0 : 1.0) * c;
+        c = c * (K - j) / (j + 1);
+    }
+    for (int k = 1; k <= K; k++) {
+        double t[MAXD + 1], r = 0.0;
+        t[0] = kappa[k - 1][0];
+        for (int i = 1; i <= D; i++) t[i] = kappa[k - 1][i] - kappa[k - 1][i - 1];   /* times (1 - y) */
+        for (int i = 0; i <= D; i++) { r = t[i] - r; kappa[k][i] = r; }             /* over (1 + y) */
+    }
+    binom[0] = 1.0;
+    for (int i = 1; i <= D; i++) binom[i] = binom[i - 1] * (D - i + 1) / i;
+    scale = 1.0;
+    for (int k = 0; k < K; k++) scale *= 2.0;
+    /* The half t in [pi half - pi/2, pi half + pi/2]: x = tan((t - pi half) / 2) in [-1, 1], u = (x + 1) / 2, and
+     * p(u) = h(t) (1 + x^2)^K = sum_k Re(g_k z^k) (1 + x^2)^K (g_k = (a_k - i b_k) (-1)^(k half), z = (1 + i x) /
+     * (1 - i x)) has the Bernstein coefficients (degree 2K) 2^K / C(2K, i) sum_k Re(g_k (-i)^(k + i)) kappa[k][i].
+     * On a piece the exact p differs by at most M = Eh max (1 + x^2)^K, and its u-derivative by at most 8 K M
+     * (|dh/dt| <= K Eh, dt/dx = 2 / (1 + x^2), |x| <= 1): no zero when every coefficient is beyond M (p's range is
+     * in their hull), exactly one when the derivative's (w D differences, elevated to degree D) are beyond w 8 K M
+     * and the ends' values beyond M have opposite signs, none when they have one sign. SL: the coefficients'
+     * rounding, growing by 2 D eps max |c| per de Casteljau split. */
+    {   /* the even and odd k parts of the coefficients (g_k (-1)^k flips the odd ones for half 1), and the rounding */
+        double sl = 0.0;
+        for (int i = 0; i <= D; i++) {
+            double v[2] = {0.0, 0.0}, e = 0.0;
+            for (int k = 0; k <= K; k++) {
+                const double f = kappa[k][i], bk = k > 0 ? b[k] : 0.0;
+                const int m = (k + i) % 4;      /* Re((a - i b) (-i)^m): a, -b, -a, b */
+                v[k % 2] += (m == 0 ? a[k] : m == 1 ? -bk : m == 2 ? -a[k] : bk) * f;
+                e += (fabs(a[k]) + fabs(bk)) * fabs(f);
+            }
+            even[i] = scale * v[0] / binom[i];
+            odd[i] = scale * v[1] / binom[i];
+            e = 4.0 * (2 * K + 4) * DBL_EPSILON * scale * e / binom[i];   /* the sums' and the turn's rounding */
+            if (e > sl) sl = e;
+        }
+        SL[0] = sl;
+    }
+    for (int half = 0; half < 2; half++) {
+        int top = 1;
+        if (half == 0) sl0 = SL[0];
+        SL[0] = sl0;
+        U[0] = 0.0;
+        Wd[0] = 1.0;
+        DP[0] = 0;
+        for (int i = 0; i <= D; i++) C[0][i] = half ? even[i] - odd[i] : even[i] + odd[i];
+        while (top > 0) {
+            const int at = --top;
+            double *c = C[at], xl = 2.0 * U[at] - 1.0, xr = 2.0 * (U[at] + Wd[at]) - 1.0, w = Wd[at];
+            double x2 = xl * xl > xr * xr ? xl * xl : xr * xr, M = Eh, big = 0.0, lo = HUGE_VAL, hi = -HUGE_VAL;
+            double sl = SL[at], Md, dlo = HUGE_VAL, dhi = -HUGE_VAL;
+            for (int k = 0; k < K; k++) M *= 1.0 + x2;
+            for (int i = 0; i <= D; i++) {
+                if (c[i] < lo) lo = c[i];
+                if (c[i] > hi) hi = c[i];
+            }
+            if (lo > M + sl || hi < -(M + sl)) continue;           /* no zero */
+            big = hi > -lo ? hi : -lo;
+            Md = w * 8.0 * K * M + 2.0 * D * sl;
+            for (int i = 0; i <= D; i++) {
+                double d0 = i > 0 ? c[i] - c[i - 1] : 0.0, d1 = i < D ? c[i + 1] - c[i] : 0.0;
+                double e = D * ((double)i / D * d0 + (1.0 - (double)i / D) * d1);
+                if (e < dlo) dlo = e;
+                if (e > dhi) dhi = e;
+            }
+            if ((dlo > Md || dhi < -Md) && fabs(c[0]) > M + sl && fabs(c[D]) > M + sl) {   /* monotone */
+                double hd, x0, zc, zs;
+                if ((c[0] < 0.0) == (c[D] < 0.0)) continue;        /* one sign at both ends: no zero */
+                if (n >= 2 * K) return MG_E_NOT_CONVERGED;
+                x0 = xl + (xr - xl) * c[0] / (c[0] - c[D]);
+                trig_refine(K, a, b, ka, kb, half, xl, xr, x0, c[0] < 0.0, &zc, &zs, &hd);
+                cs[2 * n] = zc * COS_T0 - zs * SIN_T0;     /* t = g + T0 */
+                cs[2 * n + 1] = zs * COS_T0 + zc * SIN_T0;
+                rad[n] = E / (hd > 2.0 * E1 ? hd - E1 : E1) + 5e-12;
+                n++;
+                continue;
+            }
+            /* a near-multiple zero, or one at a piece's end; or h within its error bound of zero nearly everywhere
+             * (pieces: a budget, 48 K, ~10 times a typical call's) */
+            if (DP[at] >= DEPTH || ++pieces > 48 * K) return MG_E_NOT_CONVERGED;
+            {   /* de Casteljau at the midpoint: the right half in this slot, the left on top (ascending zeros) */
+                double t[MAXD + 1], *R = C[at], *L = C[at + 1], f = 1.0;
+                for (int i = 0; i <= D; i++) t[i] = c[i];
+                L[0] = t[0];
+                for (int r = 1; r <= D; r++) {      /* sums, scaled by 2^-r when stored (exact) */
+                    for (int i = 0; i <= D - r; i++) t[i] += t[i + 1];
+                    f *= 0.5;
+                    L[r] = f * t[0];
+                    R[D - r] = f * t[D - r];
+                }
+                U[at + 1] = U[at];
+                U[at] += 0.5 * w;
+                Wd[at] = Wd[at + 1] = 0.5 * w;
+                DP[at] = DP[at + 1] = DP[at] + 1;
+                SL[at] = SL[at + 1] = sl + 2.0 * D * DBL_EPSILON * big;
+                top = at + 2;
+            }
+        }
+    }
+    *count = n;
+    return MG_OK;
 }

@@ -1,4 +1,5 @@
-/* Small root solver shared by the runtime: Ehrlich-Aberth simultaneous iteration.
+/* Small root solvers shared by the runtime: Ehrlich-Aberth simultaneous iteration, and the certified real zeros of a
+ * real trigonometric polynomial (mg_roots_trig_real, at the end).
  *
  * mg_roots_aberth finds n simultaneous approximations to the zeros of any function f given only through its
  * logarithmic derivative g(x) = f'(x) / f(x), supplied by the caller as a callback (e.g. det'/det of a matrix
@@ -90,6 +91,27 @@ int mg_roots_poly_complex_rounding_from(int deg, const double *c, double *roots,
  * NULL. A malformed pair array, or NULL: MG_E_ARGUMENT. */
 int mg_roots_poly_complex_rounding_mirror(int deg, const double *c, int *pair, double *roots, int max_iter,
                                           double tol, int *converged_mask, mg_roots_report *rep);
+/* Bounds of mg_roots_trig_real: degree, subdivision depth, and its workspace (doubles). */
+enum { MG_ROOTS_TRIG_MAX_K = 12, MG_ROOTS_TRIG_DEPTH = 16, MG_ROOTS_TRIG_WORK_DOUBLES = 775 };
+/* The real zeros of the real trigonometric polynomial h(t) = a[0] + sum_{k=1..K} (a[k] cos k t + b[k] sin k t)
+ * (b[0] unused), certified simple and isolated against err >= 0, a bound on each coefficient's error: every h_exact
+ * with |a_exact[k] - a[k]|, |b_exact[k] - b[k]| <= err has exactly these real zeros, one within rad[i] of each, and
+ * no other.
+ * Method: on each half circle t in [c - pi/2, c + pi/2] (c = 0.3 and 0.3 + pi: the pieces' ends and first midpoints
+ * off 0, +-pi/2, pi, where symmetric problems put zeros), x = tan((t - c) / 2) in [-1, 1] and h (1 + x^2)^K is a
+ * polynomial of degree 2K in x, exactly. In Bernstein form it is bisected (de Casteljau) until each piece has no zero
+ * (every coefficient beyond the error bound: the range lies in their hull) or exactly one (the derivative's
+ * coefficients of one sign beyond its error bound, the ends' values of opposite signs), at most MG_ROOTS_TRIG_DEPTH
+ * levels and 48 K splits; a piece's zero is refined by safeguarded Newton on h. No libm call.
+ * work: MG_ROOTS_TRIG_WORK_DOUBLES doubles. cs[4K] out: (cos, sin) of each zero, ascending in t from 0.3 - pi/2.
+ * rad[2K] out: a bound on each one's distance (rad) to h_exact's zero (to first order, its value error over |h'|,
+ * plus Newton's last step, 5e-12). *count out: the number of zeros.
+ * Returns MG_OK; MG_E_NOT_CONVERGED when they cannot be certified so (a near-multiple zero: within the error bound of
+ * zero over a short interval; a zero within it of a piece's end; h = 0): *count 0, solve otherwise (e.g. for all
+ * roots of the polynomial, complex ones too); MG_E_ARGUMENT (K outside 1..MG_ROOTS_TRIG_MAX_K, a NULL pointer, err
+ * negative or NaN) or MG_E_INPUT (a non-finite coefficient or err). */
+int mg_roots_trig_real(int K, const double *a, const double *b, double err, double *work, double *cs, double *rad,
+                       int *count);
 /* cdef-end */
 
 #endif

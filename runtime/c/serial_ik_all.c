@@ -27,6 +27,7 @@ typedef struct {
     double cand[MAXDEG][6];
     cx roots[MAXDEG];          /* (re, im) pairs for roots.h */
     double M[144];
+    double trig[MG_ROOTS_TRIG_WORK_DOUBLES];   /* mg_roots_trig_real's */
 } work_t;
 
 typedef char work_fits[(sizeof(work_t) <= sizeof(double) * MG_SERIAL_IK_ALL_WORK_DOUBLES) ? 1 : -1];
@@ -150,21 +151,23 @@ static void build_n(const work_t *W, double c, double s, double *N)
         }
 }
 
-/* y -= f x on the columns right of the pivot column (from = pivot + 1; the pad column RW - 1 is not touched) */
-static void row_update(double *restrict y, const double *restrict x, double f, int from)
+/* y -= f x over the whole padded row: a fixed trip count, which the compiler vectorises (faster than starting right
+ * of the pivot). The columns at and left of the pivot get values no one reads (or, in eliminate_x, x is 0 there and
+ * the pivot column is zeroed after); the pad stays 0. */
+static void row_update(double *restrict y, const double *restrict x, double f)
 {
     int j;
-    for (j = from; j < 9; j++) y[j] -= f * x[j];
+    for (j = 0; j < RW; j++) y[j] -= f * x[j];
 }
 
 /* A = S0 + c Sc + s Ss (6 x 9, stride RW, pad 0) and partial pivoting on its first 3 columns (X) over the row
  * pointers a: a[0..2] = [U1 W] (U1 upper triangular, exact zeros below), a[3..5] the eliminated rows (Z on columns
  * 3-8). *amax (nullable): the largest |A| entry; *pmin, *pmax: the smallest and largest |pivot| so far. Returns 0
  * when a pivot is zero (X rank deficient), else 1. Shared by det_n and reduce_n: the same arithmetic in both. */
-static int eliminate_x(const work_t *W, double c, double s, double *A, double **a, double *amax, double *pmin,
+static int eliminate_x(const work_t *W, double c, double s, double *restrict A, double **a, double *amax, double *pmin,
                        double *pmax)
 {
-    const double *S0 = W->S[0], *S1 = W->S[1], *S2 = W->S[2];
+    const double *restrict S0 = W->S[0], *restrict S1 = W->S[1], *restrict S2 = W->S[2];
     int r, j, k;
     for (j = 0; j < 6 * RW; j++) A[j] = S0[j] + c * S1[j] + s * S2[j];
     for (r = 0; r < 6; r++) a[r] = A + RW * r;
@@ -186,7 +189,7 @@ static int eliminate_x(const work_t *W, double c, double s, double *A, double **
         inv = 1.0 / a[k][k];
         for (r = k + 1; r < 6; r++) {
             double f = a[r][k] * inv;
-            if (f != 0.0) row_update(a[r], a[k], f, k + 1);
+            if (f != 0.0) row_update(a[r], a[k], f);
             a[r][k] = 0.0;
         }
     }
@@ -249,7 +252,7 @@ static double det_n(const work_t *W, double c, double s, double *ratio)
         inv = 1.0 / m[k][k];
         for (r = k + 1; r < last; r++) {
             double f = m[r][k] * inv;
-            if (f != 0.0) row_update(m[r], m[k], f, k + 1);
+            if (f != 0.0) row_update(m[r], m[k], f);
         }
     }
     *ratio = pmin / pmax;
@@ -352,7 +355,7 @@ static int null_partial(const double *M9, double amax, double *w)
         inv = 1.0 / m[k][k];
         for (r = k + 1; r < last; r++) {
             double f = m[r][k] * inv;
-            if (f != 0.0) row_update(m[r], m[k], f, k + 1);
+            if (f != 0.0) row_update(m[r], m[k], f);
         }
     }
     w[8] = 1.0;
@@ -781,6 +784,53 @@ static void inclusion_discs(const cx *c, const double *cabs, int deg, const cx *
         }
 }
 
+/* A bound on each coefficient's error from the samples d[n]: |det| times rounding over each LU's pivot ratio (the
+ * determinant's relative condition), through the DFT */
+static double sample_error(const cx *d, const double *ratios, int n)
+{
+    double err = 0.0;
+    int j;
+    for (j = 0; j < n; j++) err += cx_abs(d[j]) / (ratios[j] > 1e-300 ? ratios[j] : 1e-300);
+    return err * 64.0 * 2.220446049250313e-16 / n;
+}
+
+/* The real roots of R (W->coef, degree D even, self-inversive: c_l = e^(2 i psi) conj(c_(D-l))) alone, the complex
+ * ones not computed: h(theta) = Re(e^(-i psi) e^(-i D theta / 2) R(e^(i theta))) is a real trigonometric polynomial
+ * of degree D / 2 (an error in psi only scales it, by cos(dpsi)), and mg_roots_trig_real certifies its real zeros
+ * against its coefficients' error: each a_k, b_k sums two of R's coefficients, so 2 err (err: sample_error, or the
+ * measured departure from self-inversion where larger), times 10 for margin. (Against R recomputed from samples in
+ * long double, the actual coefficient error was at most 0.053 err on 5203 Toz splits, median ~1e-2.) W->roots:
+ * e^(i theta) of each; rho[i]: its error bound (rad). Returns the number of real roots, or -1 when they cannot be
+ * certified simple and isolated (a near-multiple root, a complex pair near the circle): then every root, by Aberth,
+ * and the inclusion discs. */
+static int circle_real_roots(work_t *W, int D, double err, double *rho)
+{
+    const cx *c = W->coef;
+    double a[MAXDEG / 2 + 1], b[MAXDEG / 2 + 1], cs[2 * MAXDEG], asym = 0.0, pr = 0.0, pi = 0.0, pa, cp, sp;
+    int K = D / 2, k, count;
+    if (D % 2 != 0 || D < 2 || K > MG_ROOTS_TRIG_MAX_K) return -1;
+    for (k = 0; k <= D; k++) {         /* sum c_l c_(D-l): all of phase e^(2 i psi) */
+        pr += c[k].re * c[D - k].re - c[k].im * c[D - k].im;
+        pi += c[k].re * c[D - k].im + c[k].im * c[D - k].re;
+    }
+    pa = hypot(pr, pi);
+    if (!(pa > 0.0) || !isfinite(pa)) return -1;
+    pr /= pa;
+    pi /= pa;
+    if (pr > -0.5) { cp = sqrt(0.5 * (1.0 + pr)); sp = pi / (2.0 * cp); }   /* e^(i psi): half the angle */
+    else { sp = sqrt(0.5 * (1.0 - pr)); cp = pi / (2.0 * sp); }
+    for (k = 0; k <= K; k++) {         /* gamma_m = e^(-i psi) c_(m + K), m = +-k */
+        cx gp = cx_mul(c[K + k], cx_make(cp, -sp)), gm = cx_mul(c[K - k], cx_make(cp, -sp));
+        asym += k == 0 ? fabs(gp.im) : hypot(gp.re - gm.re, gp.im + gm.im);
+        a[k] = k == 0 ? gp.re : gp.re + gm.re;
+        b[k] = gm.im - gp.im;
+    }
+    if (asym > err) err = asym;
+    if (mg_roots_trig_real(K, a, b, 20.0 * err, W->trig, cs, rho, &count) != MG_OK) return -1;
+    for (k = 0; k < count; k++) W->roots[k] = cx_make(cs[2 * k], cs[2 * k + 1]);
+    return count;
+}
+
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
  * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
  * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
@@ -859,7 +909,17 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
          * largest stays at rounding level on every sample */
         if (!(hada > 1e-11)) {
             *flags |= MG_IK_ALL_DEGENERATE;
+        } else if (!robot->every_root && (nroots = circle_real_roots(W, D, sample_error(d, ratios, n), rho)) >= 0) {
+            result->certified++;
+            for (i = 0; i < nroots; i++) {   /* each a simple root on the circle, certified isolated */
+                comp[i] = i;
+                csize[i] = 1;
+                ctouch[i] = 1;
+                coff[i] = 0;
+                atol[i] = 1e-8 + 2.0 * rho[i];
+            }
         } else {
+            nroots = 0;
             lo = 0;
             hi = D;
             while (hi > 0 && cabs[hi] <= 1e-14 * big) hi--;
@@ -897,9 +957,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                 if (nroots > 0) {   /* which roots may be real: the inclusion discs' components */
                     /* the coefficients' error: each sample's, |det| times rounding over the LU's pivot ratio (the
                      * determinant's relative condition), through the DFT, plus the coefficients dropped as zero */
-                    double err = 0.0;
-                    for (j = 0; j < n; j++) err += cx_abs(d[j]) / (ratios[j] > 1e-300 ? ratios[j] : 1e-300);
-                    err *= 64.0 * 2.220446049250313e-16 / n;
+                    double err = sample_error(d, ratios, n);
                     for (j = 0; j <= D; j++)
                         if ((j < lo || j > hi) && cabs[j] > err) err = cabs[j];
                     inclusion_discs(W->coef + lo, cabs + lo, nroots, W->roots, err, rho, comp);
@@ -1069,6 +1127,7 @@ static int turn_once(const mg_serial_ik_all_robot *robot, const double *T, doubl
     *flags = (*flags & ~MG_IK_ALL_DEGENERATE) | (f2 & (MG_IK_ALL_REPEATED | MG_IK_ALL_DROPPED));
     if (result->real_roots == 0) result->real_roots = pr.real_roots;
     if (pr.fallback > result->fallback) result->fallback = pr.fallback;
+    result->certified += pr.certified;
     for (k = 0; k < pr.count; k++) {
         double q[6], pe, oe, jr;
         int singular = 0, at;

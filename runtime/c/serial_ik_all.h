@@ -8,7 +8,10 @@
  * z^(12-k) with z = e^(i theta) and divided by the spurious factors the derivation identified exactly ((z - 1)^m for
  * x^m, (z + 1)^drop for roots at x = infinity; (1 + x^2)^k is the trigonometric degree 12 - k), an inverse DFT
  * (orthogonal, well conditioned) gives the degree-D polynomial R(z) whose roots on the unit circle are the real
- * solutions (theta = arg z: a joint at pi is no special case); roots by Ehrlich-Aberth (roots.h); per real root the
+ * solutions (theta = arg z: a joint at pi is no special case); its real roots alone, certified simple and isolated by
+ * Bernstein subdivision of the real trigonometric polynomial e^(-i D theta / 2) R (mg_roots_trig_real, roots.h), or
+ * where that cannot certify them (a near-multiple root, a complex pair near the circle) all roots by Ehrlich-Aberth
+ * (roots.h), which are real then decided by inclusion discs (below); per real root the
  * null vector of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one
  * structure) -> the two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the
  * full FK (generated fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. Which roots may be
@@ -75,6 +78,8 @@ typedef struct {
                                                * configuration, e.g. the sum of the chain's translation lengths
                                                * (runtime/serial/ik_all.py); a pose farther has no solution:
                                                * count 0, degree 0, nothing solved. <= 0 or not finite: unused */
+    int every_root;                           /* 1: every root by Ehrlich-Aberth on every split, the certified
+                                               * real-root path off (a cross-check; slower) */
 } mg_serial_ik_all_robot;
 
 typedef struct {
@@ -92,6 +97,8 @@ typedef struct {
     int real_roots;              /* (near-)real roots tried */
     int fallback;                /* fallback splits solved: the pose was hard (a root cluster near the unit circle,
                                   * a repeated or dropped root) on the first split and on fallback - 1 others */
+    int certified;               /* splits solved whose real roots were certified directly (mg_roots_trig_real),
+                                  * the complex ones not computed; the others went through every root */
     mg_serial_ik_all_solution solutions[16];   /* sorted by distance to the seed (wrapped angles) */
 } mg_serial_ik_all_result;
 

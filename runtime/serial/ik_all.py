@@ -36,6 +36,7 @@ class AllResult:
     seconds: float                 # wall time of the C solve
     status: int = 0
     fallback: int = 0              # fallback splits solved (the pose was hard on the first split)
+    certified: int = 0             # splits whose real roots were certified directly (not through every root)
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -52,7 +53,9 @@ class AllResult:
 class AllSolver:
     """All IK solutions for one 6R model (its manifest must carry an ``ik_all`` entry with status ok)."""
 
-    def __init__(self, model, tol: float = 1e-10, lower=None, upper=None):
+    def __init__(self, model, tol: float = 1e-10, lower=None, upper=None, every_root: bool = False):
+        """every_root: every root of each split's univariate by Ehrlich-Aberth, the certified real-root path off (a
+        cross-check; slower)."""
         meta = model.metadata
         info = meta.get("ik_all")
         if model.manifest.get("kind") != "serial" or info is None:
@@ -77,6 +80,7 @@ class AllSolver:
         self._robot.tol = float(tol)
         self.reach = reach_bound(model)
         self._robot.reach = self.reach
+        self._robot.every_root = int(bool(every_root))
         # the fallback splits (other hidden joints) for poses hard on the first (derive/serial_ik6r.py)
         n_alt = min(len(info.get("alternates", [])), int(self.lib.MG_SERIAL_IK_ALL_MAX_ALT))
         self._robot.n_alt = n_alt
@@ -96,7 +100,7 @@ class AllSolver:
                          np.array([sol[k].orientation_error for k in range(n)]),
                          np.array([bool(sol[k].within_limits) for k in range(n)], dtype=bool),
                          [name for bit, name in FLAGS.items() if res.flags & bit], int(res.degree),
-                         int(res.real_roots), seconds, int(res.status), int(res.fallback))
+                         int(res.real_roots), seconds, int(res.status), int(res.fallback), int(res.certified))
 
     def _seed(self, seed_q):
         if seed_q is None:

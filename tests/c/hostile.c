@@ -993,6 +993,36 @@ static void roots_mirror_hostile(void)
     EXPECT(mg_roots_poly_complex_rounding_mirror(4, c, pair, z, 50, 1e-12, mask, &rep) == MG_E_ARGUMENT);
 }
 
+static void roots_trig_hostile(void)
+{
+    static double work[MG_ROOTS_TRIG_WORK_DOUBLES];
+    double a[MG_ROOTS_TRIG_MAX_K + 1], b[MG_ROOTS_TRIG_MAX_K + 1], cs[4 * MG_ROOTS_TRIG_MAX_K],
+        rad[2 * MG_ROOTS_TRIG_MAX_K];
+    const double errs[] = {0.0, 5e-324, 1e-300, 1.0, 1e300, DBL_MAX};
+    size_t i, j;
+    int n, st, K;
+    fill(a, MG_ROOTS_TRIG_MAX_K + 1, 1.0);
+    fill(b, MG_ROOTS_TRIG_MAX_K + 1, 0.5);
+    EXPECT(mg_roots_trig_real(0, a, b, 0.0, work, cs, rad, &n) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_trig_real(MG_ROOTS_TRIG_MAX_K + 1, a, b, 0.0, work, cs, rad, &n) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_trig_real(4, NULL, b, 0.0, work, cs, rad, &n) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_trig_real(4, a, b, 0.0, NULL, cs, rad, &n) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_trig_real(4, a, b, 0.0, work, cs, rad, NULL) == MG_E_ARGUMENT);
+    EXPECT(mg_roots_trig_real(4, a, b, NAN, work, cs, rad, &n) == MG_E_ARGUMENT && n == 0);
+    EXPECT(mg_roots_trig_real(4, a, b, INFINITY, work, cs, rad, &n) == MG_E_INPUT && n == 0);
+    for (K = 1; K <= MG_ROOTS_TRIG_MAX_K; K += 11)
+        for (i = 0; i < N_HOSTILE; ++i)
+            for (j = 0; j < sizeof errs / sizeof errs[0]; ++j) {
+                fill(a, K + 1, hostile_values[i]);
+                fill(b, K + 1, -hostile_values[N_HOSTILE - 1 - i]);
+                st = mg_roots_trig_real(K, a, b, errs[j], work, cs, rad, &n);
+                EXPECT((st == MG_OK || st == MG_E_NOT_CONVERGED || st == MG_E_INPUT) && n >= 0 && n <= 2 * K);
+                EXPECT(all_finite(cs, 2 * n) && all_finite(rad, n));
+                a[K] = NAN;
+                EXPECT(mg_roots_trig_real(K, a, b, errs[j], work, cs, rad, &n) == MG_E_INPUT && n == 0);
+            }
+}
+
 static const test_case cases[] = {
     {"lu_negative_n", lu_negative_n, 0},
     {"linalg_null", linalg_null, 0},
@@ -1019,6 +1049,7 @@ static const test_case cases[] = {
     {"vgt_warm_step_hostile", vgt_warm_step_hostile, 0},
     {"roots_hostile", roots_hostile, 0},
     {"roots_mirror_hostile", roots_mirror_hostile, 0},
+    {"roots_trig_hostile", roots_trig_hostile, 0},
     {"ik_all_hostile", ik_all_hostile, 0},
     {"pinching_rk4_t_end_inf", pinching_rk4_t_end_inf, 1},
     {"pinching_dopri_sample_dt_tiny", pinching_dopri_sample_dt_tiny, 1},

@@ -640,9 +640,8 @@ static int add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_re
     double w[6];
     for (i = 0; i < 6; i++) w[i] = wrap(q[i]);
     for (s = 0; s < res->count; s++) {
-        double d = 0.0;
-        for (i = 0; i < 6; i++) { double t = fabs(wrap(w[i] - res->solutions[s].q[i])); if (t > d) d = t; }
-        if (d < 1e-7) {        /* the same solution: keep the smaller residual */
+        for (i = 0; i < 6 && fabs(wrap(w[i] - res->solutions[s].q[i])) < 1e-7; i++) {}
+        if (i == 6) {          /* the same solution (every joint within 1e-7): keep the smaller residual */
             if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error)
                 store_solution(robot, &res->solutions[s], w, pe, oe);
             return s;

@@ -1,6 +1,6 @@
 """All IK solutions of 6R arms (runtime/c/serial_ik_all.c) against one LM full-pose solve (runtime/c/serial_ik.c) in
 the same run, and against the peers that install from the package index: ssik (all solutions, Raghavan-Roth /
-subproblems), ik-geo (general 6R search) and roboticstoolbox-python (one solution, ikine_LM). Per-pose median and p99
+subproblems), ik-geo (general 6R search) and roboticstoolbox-python (one solution, its C++ ik_LM). Per-pose median and p99
 wall times of single calls, ratios to LM and to ours, completeness (the LM solution and ssik's solutions among ours).
 Both solvers are timed twice, alternately on each pose: through the Python API (each call's `seconds`: the C call
 with cffi's argument conversion, as a Python user sees it) and in C (bench/c/ik_all_timing.c: the solves alone, as
@@ -23,6 +23,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(1, str(ROOT / "bench"))    # bench_ik: the roboticstoolbox arm from a model file
 
 import runtime  # noqa: E402
 from runtime.build import CFLAGS  # noqa: E402
@@ -219,6 +220,26 @@ def bench_arm(name, n_poses, n_peer, peers, seed=0):
                              "ratio_to_ours_median": float(np.median(ts) / np.median(t_all))}
         except Exception as e:     # noqa: BLE001
             row["ik_geo"] = {"error": f"{type(e).__name__}: {e}"[:200]}
+    if peers.get("rtb") is not None:
+        try:   # one solution a pose (its C++ ik_LM from the home configuration), the arm built from the model file
+            from bench_ik import rtb_robot
+            ets = rtb_robot(peers["rtb"], lm).ets()
+            np.testing.assert_allclose(ets.eval(lm.home), m.fk_pose(lm.home), atol=1e-9)
+            for T in Ts[:5]:
+                ets.ik_LM(T, q0=lm.home, tol=1e-10)
+            ts, ok, among, worst = [], 0, 0, 0.0
+            for T, r in zip(Ts[sub], results[sub]):
+                t0 = time.perf_counter()
+                sol = ets.ik_LM(T, q0=lm.home, ilimit=30, slimit=100, tol=1e-10)
+                ts.append(time.perf_counter() - t0)
+                if sol.success:    # its tol bounds 0.5 |e|^2: the pose is met to ~1e-5, so 1e-4 rad here
+                    ok += 1
+                    among += contains(r.q, np.asarray(sol.q), 1e-4)
+                    worst = max(worst, float(np.abs(ets.eval(sol.q) - T).max()))
+            row["rtb"] = {**stats(ts), "success": ok / len(ts), "solution_among_ours": among / max(ok, 1),
+                          "largest_pose_error": worst, "ratio_to_ours_median": float(np.median(ts) / np.median(t_all))}
+        except Exception as e:     # noqa: BLE001
+            row["rtb"] = {"error": f"{type(e).__name__}: {e}"[:200]}
     return row
 
 
@@ -230,7 +251,8 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--arms", nargs="*", default=ARMS, help="model names or files (default: the five above)")
     args = ap.parse_args(argv)
-    peers = {} if args.no_peer else {"ssik": import_peer("ssik"), "ik_geo": import_peer("ik_geo")}
+    peers = {} if args.no_peer else {"ssik": import_peer("ssik"), "ik_geo": import_peer("ik_geo"),
+                                     "rtb": import_peer("roboticstoolbox")}
     rows = [bench_arm(a, args.poses, args.peer_poses, peers) for a in args.arms]
     if args.json:
         print(json.dumps(rows, indent=1))
@@ -238,15 +260,16 @@ def main(argv=None):
     print("through Python (each call's seconds) and, in brackets, timed in C (the solves alone)")
     print(f"{'arm':24s} {'all med':>8s} {'p99':>8s} {'LM med':>8s} {'all/LM':>7s} {'[all':>6s} {'LM':>5s}"
           f" {'all/LM]':>7s} {'found':>6s} {'LM in':>6s} {'ssik med':>9s} {'ssik/all':>8s} {'ikgeo med':>9s}"
-          f" {'ikgeo/all':>9s}   [us]")
+          f" {'ikgeo/all':>9s} {'rtb med':>8s} {'rtb/all':>7s}   [us]")
     for r in rows:
-        s, g = r.get("ssik", {}), r.get("ik_geo", {})
+        s, g, b = r.get("ssik", {}), r.get("ik_geo", {}), r.get("rtb", {})
         print(f"{r['arm']:24s} {r['all']['median_us']:8.1f} {r['all']['p99_us']:8.1f} {r['lm']['median_us']:8.1f} "
               f"{r['ratio_all_to_lm_median']:7.2f} {r['c']['all']['median_us']:6.1f} {r['c']['lm']['median_us']:5.1f} "
               f"{r['c']['ratio_all_to_lm_median']:7.2f} {r['generating_found']:6.3f} {r['lm_solution_found']:6.3f} "
               f"{s.get('median_us', float('nan')):9.1f} {s.get('ratio_to_ours_median', float('nan')):8.1f} "
-              f"{g.get('median_us', float('nan')):9.1f} {g.get('ratio_to_ours_median', float('nan')):9.1f}")
-        for peer in ("ssik", "ik_geo"):
+              f"{g.get('median_us', float('nan')):9.1f} {g.get('ratio_to_ours_median', float('nan')):9.1f} "
+              f"{b.get('median_us', float('nan')):8.1f} {b.get('ratio_to_ours_median', float('nan')):7.1f}")
+        for peer in ("ssik", "ik_geo", "rtb"):
             if peer in r:
                 print(f"    {peer}: " + ", ".join(f"{k}={v}" for k, v in r[peer].items()
                                                   if k not in ("median_us", "p99_us")))

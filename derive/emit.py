@@ -41,10 +41,12 @@ _FINITE_LIMIT = 1e300
 _FLOAT_LIMITS = (1e36, 1e30)
 
 
-def output_bound(exprs, limits=(_FINITE_LIMIT, 1e290)) -> float:
-    """An upper bound on |value| of every expression for all finite inputs (inf when none is known)."""
+def output_bound(exprs, limits=(_FINITE_LIMIT, 1e290), bounds=None) -> float:
+    """An upper bound on |value| of every expression for all finite inputs (inf when none is known); bounds: the
+    inputs' symbols whose magnitude is checked on entry (Input.bound), and that bound."""
     memo: dict = {}
     limit, add_limit = limits
+    bounds = bounds or {}
 
     def finite(e) -> bool:
         if e.is_Symbol:
@@ -63,6 +65,8 @@ def output_bound(exprs, limits=(_FINITE_LIMIT, 1e290)) -> float:
             return memo[e]
         if e.is_Number:
             b = abs(float(e))
+        elif e.is_Symbol:
+            b = bounds.get(e, float("inf"))
         elif isinstance(e, (sp.sin, sp.cos)):
             b = 1.0 if finite(e.args[0]) else float("inf")
         elif e.is_Add:
@@ -251,6 +255,7 @@ class Arg:
     unit: str
     doc: str
     is_input: bool
+    bound: float | None = None    # inputs: |x| <= bound checked on entry instead of finiteness
 
     @property
     def size(self):
@@ -260,7 +265,13 @@ class Arg:
     def doc_lines(self):
         shape = f" ({self.rows}x{self.cols})" if self.cols > 1 else ""
         unit = f" [{self.unit}]" if self.unit else ""
-        return wrap(f"{'in ' if self.is_input else 'out'} {self.name}[{self.size}]{shape}: {self.doc}{unit}", 92)
+        bound = f" (|each| <= {self.bound!r}, else MECHGEN_EINPUT)" if self.bound is not None else ""
+        return wrap(f"{'in ' if self.is_input else 'out'} {self.name}[{self.size}]{shape}: {self.doc}{unit}{bound}",
+                    92)
+
+    @property
+    def bound_text(self):
+        return repr(float(self.bound))
 
     @property
     def shape_text(self):
@@ -334,6 +345,10 @@ def _dependency_order(defs):
     return [defs[k] for k in order]
 
 
+def input_bounds(fn: Function) -> dict:
+    return {s: i.bound for i in fn.inputs if i.bound is not None for s in i.symbols}
+
+
 def _kernel(spec: Spec, fn: Function) -> Kernel:
     names = {}
     for inp in fn.inputs:
@@ -354,10 +369,10 @@ def _kernel(spec: Spec, fn: Function) -> Kernel:
         results.append(reduced[k:k + len(out)])
         k += len(out)
     ops = sum(sp.count_ops(e) for _, e in temps) + sum(sp.count_ops(e) for e in reduced)
-    bound = output_bound(allexprs)
+    bound = output_bound(allexprs, bounds=input_bounds(fn))
     return Kernel(
         name=fn.name, c_name=f"{spec.model}_{fn.name}", doc=fn.doc,
-        inputs=[Arg(a.name, *a.shape, a.unit, a.doc, True) for a in fn.inputs],
+        inputs=[Arg(a.name, *a.shape, a.unit, a.doc, True, a.bound) for a in fn.inputs],
         outputs=[Arg(a.name, *a.shape, a.unit, a.doc, False) for a in fn.outputs],
         temps=temps, results=results, ops=int(ops), check_outputs=bound > _FINITE_LIMIT,
         output_bound=bound, input_names=names)
@@ -457,7 +472,7 @@ def render_c(spec: Spec, precision: str = "double", kernels=None) -> dict[str, s
     kernels = kernels or [_kernel(spec, f) for f in spec.functions]
     if precision == "float":
         for k, fn in zip(kernels, spec.functions):
-            k.output_bound = output_bound([e for o in fn.outputs for e in o.expr], _FLOAT_LIMITS)
+            k.output_bound = output_bound([e for o in fn.outputs for e in o.expr], _FLOAT_LIMITS, input_bounds(fn))
             k.check_outputs = k.output_bound > _FLOAT_LIMITS[0]
     ctx = {"spec": spec, "kernels": kernels, "guard": f"MECHGEN_{spec.model.upper()}_H", "real": precision,
            "header": float_name(spec.model, "h") if precision == "float" else f"{spec.model}.h"}

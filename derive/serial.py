@@ -206,6 +206,10 @@ def derive(model: Model) -> Spec:
     if n == 6 and kinds == {"revolute"}:   # every IK solution: derive/serial_ik6r.py
         from .serial_ik6r import derive_functions
         extra, meta["ik_all"] = derive_functions(convention, joints, base, tool)
+        if extra:   # the polish's FK and Jacobian from (cos, sin), the same expressions
+            from .serial_ik6r import cs_kernel
+            fkj = next(f for f in functions if f.name == "fk_pose_jacobian")
+            extra.append(cs_kernel(fkj, q, "ik6r_fk_pose_jacobian_cs"))
         functions += extra
     notes = [f"{convention} DH table baked in ({'alpha_{i-1}, a_{i-1}' if convention == 'modified' else 'alpha_i, a_i'}, d_i, theta_i offset; q adds to theta (revolute) or d (prismatic)):"]
     for i, j in enumerate(joints):

@@ -566,7 +566,38 @@ def _split_functions(split, suffix, w, ppairs, C_unscaled):
          Input("T", Tin, "target pose, 4x4 row-major")),
         (Output("cs", sp.Matrix([Z[0, 0] + Z[1, 1], Z[1, 0] - Z[0, 1]]), "cos and sin times a positive factor"),),
         single=False)
-    return [f1, f2], fields
+    return [f1, f2, cs_kernel(f2, q, "ik6r_last_joint_cs" + suffix)], fields
+
+
+# |cos|, |sin| <= 1 up to the rounding of a normalisation (checked on entry): the outputs of FK are then bounded
+# and need no finiteness checks, as with sin and cos of angles
+CS_BOUND = 1.000000001
+
+
+def _cos_sin_inputs():
+    c = Input("c", sp.Matrix(sp.symbols("c1:7", real=True)), "cos q1..q6", bound=CS_BOUND)
+    s = Input("s", sp.Matrix(sp.symbols("s1:7", real=True)), "sin q1..q6", bound=CS_BOUND)
+    return c, s
+
+
+def cs_kernel(fn: Function, q: sp.Matrix, name: str) -> Function:
+    """``fn`` with the joints' cosines and sines in place of its input ``q`` (its other inputs after them): every
+    cos(q_i), sin(q_i) replaced, the same arithmetic otherwise (the all-solutions runtime's back-substitution has
+    them, a Newton step turns them: no trigonometric calls there)."""
+    c, s = _cos_sin_inputs()
+    rep = {sp.cos(q[i]): c.symbols[i] for i in range(6)} | {sp.sin(q[i]): s.symbols[i] for i in range(6)}
+    def in_cs(e):
+        r = e.xreplace(rep)
+        # a joint offset left inside a sine or cosine (cos(q1 + a), as in the Jacobian of a general chain): expanded
+        return r if not (r.free_symbols & set(q)) else sp.expand_trig(e).xreplace(rep)
+
+    outs = tuple(Output(o.name, o.expr.applyfunc(in_cs), o.doc, o.unit) for o in fn.outputs)
+    left = set().union(*(o.expr.free_symbols for o in outs)) & set(q)
+    if left:
+        raise ValueError(f"{fn.name}: the angles {sorted(map(str, left))} are used other than through cos and sin")
+    others = tuple(i for i in fn.inputs if i.name != "q")
+    return Function(name, f"{fn.name} from the joints' cosines and sines ({fn.doc})", (c, s) + others, outs,
+                    single=False)
 
 
 def derive_functions(convention, joints, base, tool):

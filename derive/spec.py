@@ -32,11 +32,16 @@ class Input:
     symbols: sp.ImmutableMatrix
     doc: str
     unit: str = ""
+    # |every element| <= bound, checked on entry instead of finiteness (the function returns MECHGEN_EINPUT
+    # otherwise); the emitter's output bound then holds for products of them (e.g. cosines and sines)
+    bound: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "symbols", _as_matrix(self.symbols))
         if not all(isinstance(s, sp.Symbol) for s in self.symbols):
             raise TypeError(f"input {self.name}: every element must be a Symbol")
+        if self.bound is not None and not (0 < self.bound < 1e100):
+            raise ValueError(f"input {self.name}: bound must be positive and finite")
 
     @property
     def shape(self) -> tuple[int, int]:

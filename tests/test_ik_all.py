@@ -163,6 +163,27 @@ def test_equals_dense_multistart(arm):
         assert len(found) == r.count
 
 
+def test_cos_sin_kernels_equal_the_angle_ones(arm):
+    """The generated ik6r_fk_pose_jacobian_cs and ik6r_last_joint_cs[_alt<i>] (the joints' cosines and sines in)
+    equal fk_pose_jacobian and ik6r_last_joint[_alt<i>] (angles in) on 200 random configurations; an input beyond
+    |1 + 1e-9| is refused, not evaluated."""
+    m, _ = arm
+    rng = np.random.default_rng(2)
+    q = rng.uniform(-np.pi, np.pi, (200, 6))
+    T, J = m.fk_pose_jacobian(q)
+    Tc, Jc = m.ik6r_fk_pose_jacobian_cs(np.cos(q), np.sin(q))
+    assert np.max(np.abs(Tc - T)) < 1e-12 * max(1.0, np.max(np.abs(T))) and np.max(np.abs(Jc - J)) < 1e-11 * np.max(np.abs(J))
+    names = ["ik6r_last_joint"] + [f"ik6r_last_joint_alt{i + 1}" for i in range(len(m.metadata["ik_all"]["alternates"]))]
+    for name in names:
+        cs = getattr(m, name)(q, T)
+        cc = getattr(m, name.replace("last_joint", "last_joint_cs"))(np.cos(q), np.sin(q), T)
+        assert np.max(np.abs(cc - cs)) < 1e-11 * np.max(np.abs(cs))
+    c = np.cos(q[0])
+    c[2] = 1.01
+    with pytest.raises(runtime.loader.EvaluationError):
+        m.ik6r_fk_pose_jacobian_cs(c, np.sin(q[0]))
+
+
 def test_certified_real_roots_equal_every_root(arm):
     """The certified real-root path (mg_roots_trig_real: real roots alone) gives the solution sets, flags apart from
     the pose it certifies cleaner, that every root by Ehrlich-Aberth gives (every_root=True), on 400 poses; and it is

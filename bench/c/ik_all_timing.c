@@ -30,17 +30,22 @@ int FN(_jacobian_geometric)(const double *q, double *J);
 int FN(_fk_pose_jacobian)(const double *q, double *T, double *J);
 int FN(_ik6r_coefficients)(const double *w, double *P, double *Q, double *layout);
 int FN(_ik6r_last_joint)(const double *q, const double *T, double *cs);
+int FN(_ik6r_fk_pose_jacobian_cs)(const double *c, const double *s, double *T, double *J);
+int FN(_ik6r_last_joint_cs)(const double *c, const double *s, const double *T, double *cs);
 #if N_ALT >= 1
 int FN(_ik6r_coefficients_alt1)(const double *w, double *P, double *Q, double *layout);
 int FN(_ik6r_last_joint_alt1)(const double *q, const double *T, double *cs);
+int FN(_ik6r_last_joint_cs_alt1)(const double *c, const double *s, const double *T, double *cs);
 #endif
 #if N_ALT >= 2
 int FN(_ik6r_coefficients_alt2)(const double *w, double *P, double *Q, double *layout);
 int FN(_ik6r_last_joint_alt2)(const double *q, const double *T, double *cs);
+int FN(_ik6r_last_joint_cs_alt2)(const double *c, const double *s, const double *T, double *cs);
 #endif
 #if N_ALT >= 3
 int FN(_ik6r_coefficients_alt3)(const double *w, double *P, double *Q, double *layout);
 int FN(_ik6r_last_joint_alt3)(const double *q, const double *T, double *cs);
+int FN(_ik6r_last_joint_cs_alt3)(const double *c, const double *s, const double *T, double *cs);
 #endif
 
 static double now(void)
@@ -79,6 +84,8 @@ int main(int argc, char **argv)
     all.coefficients = FN(_ik6r_coefficients);
     all.last_joint = FN(_ik6r_last_joint);
     all.fk_pose_jacobian = FN(_fk_pose_jacobian);
+    all.fk_pose_jacobian_cs = FN(_ik6r_fk_pose_jacobian_cs);
+    all.last_joint_cs = FN(_ik6r_last_joint_cs);
     all.lower = head;
     all.upper = head + 6;
     all.reach = head[18];
@@ -87,14 +94,17 @@ int main(int argc, char **argv)
 #if N_ALT >= 1
     all.coefficients_alt[0] = FN(_ik6r_coefficients_alt1);
     all.last_joint_alt[0] = FN(_ik6r_last_joint_alt1);
+    all.last_joint_cs_alt[0] = FN(_ik6r_last_joint_cs_alt1);
 #endif
 #if N_ALT >= 2
     all.coefficients_alt[1] = FN(_ik6r_coefficients_alt2);
     all.last_joint_alt[1] = FN(_ik6r_last_joint_alt2);
+    all.last_joint_cs_alt[1] = FN(_ik6r_last_joint_cs_alt2);
 #endif
 #if N_ALT >= 3
     all.coefficients_alt[2] = FN(_ik6r_coefficients_alt3);
     all.last_joint_alt[2] = FN(_ik6r_last_joint_alt3);
+    all.last_joint_cs_alt[2] = FN(_ik6r_last_joint_cs_alt3);
 #endif
     every = all;
     every.every_root = 1;

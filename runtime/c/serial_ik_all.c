@@ -530,16 +530,41 @@ static double lu6(double *A, double *b)
  * no solution has one below 1e-6, and the median of the smallest is 2e-3 (Toz) to 0.2. *jratio (nullable): that
  * pivot ratio at the solution (the last step's LU where it is not re-factorised). */
 #define SINGULAR_PIVOT 1e-6
-static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double *q, double tol, double *pe,
-                  double *oe, int *singular, double *jratio)
+/* (c, s) turned by e, |e| <= 0.5 (Taylor to e^14: within rounding), back onto the unit circle */
+static void turn_cs(double *c, double *s, double e)
 {
-    double T[16], J[36], A[36], e[6], bestq[6], bestr = HUGE_VAL, ratio = 0.0, step = HUGE_VAL;
+    double u = e * e, x, y, f;
+    double se = e * (1 - u / 6 * (1 - u / 20 * (1 - u / 42 * (1 - u / 72 * (1 - u / 110 * (1 - u / 156))))));
+    double ce = 1 - u / 2 * (1 - u / 12 * (1 - u / 30 * (1 - u / 56 * (1 - u / 90 * (1 - u / 132 * (1 - u / 182))))));
+    x = *c * ce - *s * se;
+    y = *s * ce + *c * se;
+    f = 1.5 - 0.5 * (x * x + y * y);
+    *c = x * f;
+    *s = y * f;
+}
+
+/* FK and J at q, from cs (cos q[0..5], then sin q[0..5]) when given (and the robot has the kernel) */
+static int fk_at(const mg_serial_ik_all_robot *robot, const double *q, const double *cs, double *T, double *J)
+{
+    if (cs) return robot->fk_pose_jacobian_cs(cs, cs + 6, T, J);
+    return robot->fk_pose_jacobian(q, T, J);
+}
+
+static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double *q, double *cs, double tol,
+                  double *pe, double *oe, int *singular, double *jratio)
+{
+    double T[16], J[36], A[36], e[6], bestq[6], bestcs[12], bestr = HUGE_VAL, ratio = 0.0, step = HUGE_VAL;
     int it, i, k, done = 0;
     *pe = *oe = HUGE_VAL;
+    if (!robot->fk_pose_jacobian_cs) cs = NULL;
     for (it = 0; it < 12; it++) {
-        if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+        if (fk_at(robot, q, cs, T, J) != 0) return 0;
         residual(Tt, T, e, pe, oe);
-        if (*pe + *oe < bestr) { bestr = *pe + *oe; memcpy(bestq, q, sizeof bestq); }
+        if (*pe + *oe < bestr) {
+            bestr = *pe + *oe;
+            memcpy(bestq, q, sizeof bestq);
+            if (cs) memcpy(bestcs, cs, sizeof bestcs);
+        }
         if (*pe <= 0.1 * tol && *oe <= 0.1 * tol) { done = 1; break; }
         memcpy(A, J, sizeof A);
         ratio = lu6(A, e);
@@ -571,16 +596,18 @@ static int polish(const mg_serial_ik_all_robot *robot, const double *Tt, double 
             if (e[i] > 0.5) e[i] = 0.5;       /* steps of at most ~30 degrees per joint */
             if (e[i] < -0.5) e[i] = -0.5;
             q[i] += e[i];
+            if (cs) turn_cs(cs + i, cs + 6 + i, e[i]);
             if (fabs(e[i]) > step) step = fabs(e[i]);
         }
     }
     if (!done) {            /* T, J, the residuals are those of q when the loop ended converged */
-        if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+        if (fk_at(robot, q, cs, T, J) != 0) return 0;
         residual(Tt, T, e, pe, oe);
     }
     if (!(*pe + *oe <= bestr)) {
         memcpy(q, bestq, sizeof bestq);
-        if (robot->fk_pose_jacobian(q, T, J) != 0) return 0;
+        if (cs) memcpy(cs, bestcs, sizeof bestcs);
+        if (fk_at(robot, q, cs, T, J) != 0) return 0;
         residual(Tt, T, e, pe, oe);
         done = 0;
     }
@@ -833,11 +860,27 @@ static int circle_real_roots(work_t *W, int D, double err, double *rho)
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
  * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
  * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
+/* atan2(y, x), and its cos and sin as x and y over their length (no trigonometric calls); 0 and (1, 0) when that
+ * length is 0 or not finite (x, y here are monomials of unit vectors: no overflow to guard against, as hypot does) */
+static double angle_cs(double x, double y, double *c, double *s)
+{
+    double h = sqrt(x * x + y * y);
+    if (!(h > 0.0) || !isfinite(h)) {
+        *c = 1.0;
+        *s = 0.0;
+        return 0.0;
+    }
+    *c = x / h;
+    *s = y / h;
+    return atan2(y, x);
+}
+
 static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients_fn coefficients,
-                       mg_ik6r_last_joint_fn last_joint, const double *T, double tol, work_t *W,
-                       mg_serial_ik_all_result *result, int *flags, int *hard, int *degree)
+                       mg_ik6r_last_joint_fn last_joint, mg_ik6r_last_joint_cs_fn last_joint_cs, const double *T,
+                       double tol, work_t *W, mg_serial_ik_all_result *result, int *flags, int *hard, int *degree)
 {
     double w[9];
+    const int use_cs = robot->fk_pose_jacobian_cs && last_joint_cs;
     int jn[6], sg[6], D, kk, mm, drop, i, r, n, nroots = 0, mask[MAXDEG];
     int comp[MAXDEG], csize[MAXDEG], ctouch[MAXDEG], coff[MAXDEG], found[MAXDEG];
     double rho[MAXDEG], atol[MAXDEG];
@@ -982,7 +1025,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     }
     for (i = 0; i < nroots; i++) {
         cx z = W->roots[i];
-        double v[12], v2[12], q[6], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
+        double v[12], v2[12], q[6], qcs[12], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
         int k, t, nv, vi, cluster;
         found[i] = 0;
         if (!cx_finite(z) || fabs(cx_abs(z) - 1.0) > 2e-3) continue;
@@ -1018,14 +1061,30 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             for (t = r + 1; t < 8; t++) s -= W->QP[QW * r + t] * X2[t];
             X2[r] = W->QP[QW * r + r] != 0.0 ? s / W->QP[QW * r + r] : 0.0;
         }
-        th[0] = atan2(X2[4], X2[5]);
-        th[1] = atan2(X2[6], X2[7]);
-        for (k = 0; k < 6; k++) q[k] = 0.0;
-        for (k = 0; k < 5; k++) q[jn[k]] = sg[k] * th[k];
-        if (last_joint(q, T, cs) != 0) continue;
-        q[jn[5]] = atan2(cs[1], cs[0]);
-        for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
-        if (polish(robot, T, q, tol, &pe, &oe, &singular, NULL)) {
+        if (use_cs) {   /* q and the joints' (cos, sin), consistent: the kernels take the latter */
+            double pc[5], ps[5];
+            th[0] = angle_cs(X2[5], X2[4], &pc[0], &ps[0]);
+            th[1] = angle_cs(X2[7], X2[6], &pc[1], &ps[1]);
+            pc[2] = c3; ps[2] = s3; pc[3] = c4; ps[3] = s4; pc[4] = c5; ps[4] = s5;
+            for (k = 0; k < 6; k++) { q[k] = 0.0; qcs[k] = 1.0; qcs[6 + k] = 0.0; }
+            for (k = 0; k < 5; k++)
+                if (isfinite(th[k]) && isfinite(pc[k]) && isfinite(ps[k])) {
+                    q[jn[k]] = sg[k] * th[k];
+                    qcs[jn[k]] = pc[k];
+                    qcs[6 + jn[k]] = sg[k] * ps[k];
+                }
+            if (last_joint_cs(qcs, qcs + 6, T, cs) != 0) continue;
+            q[jn[5]] = angle_cs(cs[0], cs[1], &qcs[jn[5]], &qcs[6 + jn[5]]);
+        } else {
+            th[0] = atan2(X2[4], X2[5]);
+            th[1] = atan2(X2[6], X2[7]);
+            for (k = 0; k < 6; k++) q[k] = 0.0;
+            for (k = 0; k < 5; k++) q[jn[k]] = sg[k] * th[k];
+            if (last_joint(q, T, cs) != 0) continue;
+            q[jn[5]] = atan2(cs[1], cs[0]);
+            for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
+        }
+        if (polish(robot, T, q, use_cs ? qcs : NULL, tol, &pe, &oe, &singular, NULL)) {
             int at;
             if (singular) *flags |= MG_IK_ALL_SINGULAR;
             at = add_solution(robot, result, q, pe, oe);
@@ -1058,7 +1117,8 @@ static int solve_splits(const mg_serial_ik_all_robot *robot, const double *T, do
 {
     int i, hard = 0, degree = 0;
     *flags = 0;
-    if (solve_split(robot, robot->coefficients, robot->last_joint, T, tol, W, result, flags, &hard, &degree)
+    if (solve_split(robot, robot->coefficients, robot->last_joint, robot->last_joint_cs, T, tol, W, result, flags,
+                    &hard, &degree)
         != MG_OK)
         return MG_E_EVALUATION;
     result->degree = degree;
@@ -1067,8 +1127,8 @@ static int solve_splits(const mg_serial_ik_all_robot *robot, const double *T, do
          * continuum (no other split is then): the next one is tried as for a hard pose */
         int flags2 = 0, degree2 = 0;
         hard = 0;
-        if (solve_split(robot, robot->coefficients_alt[i], robot->last_joint_alt[i], T, tol, W, result, &flags2,
-                        &hard, &degree2) != MG_OK) {
+        if (solve_split(robot, robot->coefficients_alt[i], robot->last_joint_alt[i], robot->last_joint_cs_alt[i], T,
+                        tol, W, result, &flags2, &hard, &degree2) != MG_OK) {
             hard = 1;
             continue;
         }
@@ -1131,7 +1191,7 @@ static int turn_once(const mg_serial_ik_all_robot *robot, const double *T, doubl
         double q[6], pe, oe, jr;
         int singular = 0, at;
         memcpy(q, pr.solutions[k].q, sizeof q);
-        if (!polish(robot, T, q, tol, &pe, &oe, &singular, &jr)) {
+        if (!polish(robot, T, q, NULL, tol, &pe, &oe, &singular, &jr)) {
             *flags |= MG_IK_ALL_DROPPED;
             *clean = 0;
             continue;
@@ -1257,7 +1317,7 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         double q[6], pe, oe;
         int singular = 0;
         for (i = 0; i < 6; i++) q[i] = q_seed ? q_seed[i] : 0.0;
-        if (polish(robot, T, q, tol, &pe, &oe, &singular, NULL)) add_solution(robot, result, q, pe, oe);
+        if (polish(robot, T, q, NULL, tol, &pe, &oe, &singular, NULL)) add_solution(robot, result, q, pe, oe);
         if (singular) flags |= MG_IK_ALL_SINGULAR;
     }
     merge_singular_pairs(robot, T, tol, result, &flags);

@@ -14,7 +14,8 @@
  * (roots.h), which are real then decided by inclusion discs (below); per real root the
  * null vector of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one
  * structure) -> the two other hidden-side joints, Q's QR -> two more, the last from the pose; Newton polish on the
- * full FK (generated fk_pose_jacobian); de-duplication, limits flag, sort by distance to a seed. Which roots may be
+ * full FK (generated fk_pose_jacobian, or its (cos, sin) form: the back-substitution gives the joints' cosines and
+ * sines, each step turns them); de-duplication, limits flag, sort by distance to a seed. Which roots may be
  * real: the components of their Weierstrass inclusion discs (radii from the samples' rounding over each LU's pivot
  * ratio). A pose hard on the split (a component across the unit circle with a root not tried or three or more
  * roots, or one whose m roots did not give m distinct solutions) is solved again on the fallback splits
@@ -62,6 +63,8 @@ enum {
 typedef int (*mg_ik6r_coefficients_fn)(const double *w, double *P, double *Q, double *layout);
 typedef int (*mg_ik6r_last_joint_fn)(const double *q, const double *T, double *cs);
 typedef int (*mg_ik6r_pose_jacobian_fn)(const double *q, double *T, double *J);
+typedef int (*mg_ik6r_pose_jacobian_cs_fn)(const double *c, const double *s, double *T, double *J);
+typedef int (*mg_ik6r_last_joint_cs_fn)(const double *c, const double *s, const double *T, double *cs);
 
 typedef struct {
     mg_ik6r_coefficients_fn coefficients;     /* required */
@@ -80,6 +83,12 @@ typedef struct {
                                                * count 0, degree 0, nothing solved. <= 0 or not finite: unused */
     int every_root;                           /* 1: every root by Ehrlich-Aberth on every split, the certified
                                                * real-root path off (a cross-check; slower) */
+    /* nullable (all together): the same kernels from the joints' cosines and sines (<model>_ik6r_fk_pose_jacobian_cs,
+     * <model>_ik6r_last_joint_cs[_alt<i>]): the back-substitution has them, a Newton step turns them; without
+     * them the angles go through libm's sin and cos in every kernel call (slower, the same solutions) */
+    mg_ik6r_pose_jacobian_cs_fn fk_pose_jacobian_cs;
+    mg_ik6r_last_joint_cs_fn last_joint_cs;
+    mg_ik6r_last_joint_cs_fn last_joint_cs_alt[3];
 } mg_serial_ik_all_robot;
 
 typedef struct {

@@ -81,6 +81,12 @@ class AllSolver:
         self.reach = reach_bound(model)
         self._robot.reach = self.reach
         self._robot.every_root = int(bool(every_root))
+        # the kernels from the joints' (cos, sin) where the model has them (code generated before they existed has not)
+        cs = ["ik6r_fk_pose_jacobian_cs", "ik6r_last_joint_cs"] + \
+             [f"ik6r_last_joint_cs_alt{i + 1}" for i in range(len(info.get("alternates", [])))]
+        if all(name in model.functions for name in cs):
+            self._robot.fk_pose_jacobian_cs = ffi.cast("mg_ik6r_pose_jacobian_cs_fn", model.fnptr(cs[0]))
+            self._robot.last_joint_cs = ffi.cast("mg_ik6r_last_joint_cs_fn", model.fnptr(cs[1]))
         # the fallback splits (other hidden joints) for poses hard on the first (derive/serial_ik6r.py)
         n_alt = min(len(info.get("alternates", [])), int(self.lib.MG_SERIAL_IK_ALL_MAX_ALT))
         self._robot.n_alt = n_alt
@@ -88,6 +94,9 @@ class AllSolver:
             self._robot.coefficients_alt[i] = ffi.cast("mg_ik6r_coefficients_fn",
                                                        model.fnptr(f"ik6r_coefficients_alt{i + 1}"))
             self._robot.last_joint_alt[i] = ffi.cast("mg_ik6r_last_joint_fn", model.fnptr(f"ik6r_last_joint_alt{i + 1}"))
+            if self._robot.fk_pose_jacobian_cs != ffi.NULL:
+                self._robot.last_joint_cs_alt[i] = ffi.cast("mg_ik6r_last_joint_cs_fn",
+                                                            model.fnptr(f"ik6r_last_joint_cs_alt{i + 1}"))
         self._work = np.zeros(int(self.lib.MG_SERIAL_IK_ALL_WORK_DOUBLES))
         self._res = ffi.new("mg_serial_ik_all_result *")
 

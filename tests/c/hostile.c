@@ -917,6 +917,11 @@ static mg_serial_ik_all_robot toz_all_robot(void)
     r.last_joint_alt[0] = toz2017_offset_wrist_ik6r_last_joint_alt1;
     r.last_joint_alt[1] = toz2017_offset_wrist_ik6r_last_joint_alt2;
     r.last_joint_alt[2] = toz2017_offset_wrist_ik6r_last_joint_alt3;
+    r.fk_pose_jacobian_cs = toz2017_offset_wrist_ik6r_fk_pose_jacobian_cs;
+    r.last_joint_cs = toz2017_offset_wrist_ik6r_last_joint_cs;
+    r.last_joint_cs_alt[0] = toz2017_offset_wrist_ik6r_last_joint_cs_alt1;
+    r.last_joint_cs_alt[1] = toz2017_offset_wrist_ik6r_last_joint_cs_alt2;
+    r.last_joint_cs_alt[2] = toz2017_offset_wrist_ik6r_last_joint_cs_alt3;
     return r;
 }
 

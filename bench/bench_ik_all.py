@@ -82,8 +82,9 @@ def chain_transforms(m):
 
 
 def c_timing(m, alls, lm, Ts) -> dict:
-    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass, and the
-    all-solutions solver with every_root (every root by Ehrlich-Aberth: the route before the certified real roots)."""
+    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass; and two
+    baselines of the all-solutions solver in the same pass: every_root (every root by Ehrlich-Aberth, not the
+    certified real roots) and the previous route (every_root and the angle kernels, not the (cos, sin) ones)."""
     src = ROOT / "runtime" / "c"
     flags = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
     with tempfile.TemporaryDirectory() as tmp:
@@ -97,12 +98,15 @@ def c_timing(m, alls, lm, Ts) -> dict:
         np.concatenate([alls.lower, alls.upper, lm.home, [alls.reach, 1e-10],
                         np.asarray(Ts, dtype=float).ravel()]).astype(np.float64).tofile(inp)
         subprocess.run([str(exe), str(len(Ts)), str(inp), str(out)], check=True)
-        r = np.fromfile(out).reshape(len(Ts), 6)
-    return {"all": stats(r[:, 0]), "lm": stats(r[:, 1]), "every_root": stats(r[:, 4]),
+        r = np.fromfile(out).reshape(len(Ts), 8)
+    return {"all": stats(r[:, 0]), "lm": stats(r[:, 1]), "every_root": stats(r[:, 4]), "previous": stats(r[:, 6]),
             "ratio_all_to_lm_median": float(np.median(r[:, 0]) / np.median(r[:, 1])),
             "ratio_all_to_every_root_median": float(np.median(r[:, 0]) / np.median(r[:, 4])),
+            "ratio_all_to_previous_median": float(np.median(r[:, 0]) / np.median(r[:, 6])),
+            "ratio_previous_to_lm_median": float(np.median(r[:, 6]) / np.median(r[:, 1])),
             "mean_count": float(np.mean(r[:, 2])), "lm_success": float(np.mean(r[:, 3])),
-            "every_root_same_counts": bool(np.all(r[:, 2] == r[:, 5]))}
+            "every_root_same_counts": bool(np.all(r[:, 2] == r[:, 5])),
+            "previous_same_counts": bool(np.all(r[:, 2] == r[:, 7]))}
 
 
 def hard_poses(m, alls, qs, Ts, t_all_median, n=100, n_singular=20) -> dict:
@@ -275,10 +279,12 @@ def main(argv=None):
                                                   if k not in ("median_us", "p99_us")))
         print(f"    real-solution counts 0..16: {r['counts']}")
         c = r["c"]
-        print(f"    real roots certified directly on {r['certified_share']:.1%} of splits; in C, every root by "
-              f"Aberth (the previous route) {c['every_root']['median_us']:.1f} us: ours "
-              f"{c['ratio_all_to_every_root_median']:.2f} x that, counts "
-              f"{'the same' if c['every_root_same_counts'] else 'DIFFERENT'}")
+        same = lambda ok: "the same" if ok else "DIFFERENT"
+        print(f"    real roots certified directly on {r['certified_share']:.1%} of splits; in C, ours against every "
+              f"root by Aberth {c['ratio_all_to_every_root_median']:.2f} x (counts {same(c['every_root_same_counts'])}),"
+              f" against the previous route (every root, angle kernels: {c['previous']['median_us']:.1f} us = "
+              f"{c['ratio_previous_to_lm_median']:.2f} x LM) {c['ratio_all_to_previous_median']:.2f} x (counts "
+              f"{same(c['previous_same_counts'])})")
         d, g = r["hard"]["tool_down"], r["hard"]["singular"]
         print(f"    tool pointing down: {d['flagged']}/{d['poses']} flagged, median {d['median_us']:.1f} us = "
               f"{d['ratio_to_random_median']:.2f} x a random pose's; at det J = 0: {g['flagged']}/{g['poses']} "

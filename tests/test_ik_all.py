@@ -538,7 +538,7 @@ def test_bench_c_timing_driver():
     Ts = np.asarray(m.fk_pose(rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi), (20, 6)))).reshape(-1, 4, 4)
     r = bench.c_timing(m, alls, lm, Ts)
     assert r["mean_count"] == np.mean([alls.solve(T).count for T in Ts])
-    assert r["lm_success"] == 1.0 and r["every_root_same_counts"]
+    assert r["lm_success"] == 1.0 and r["every_root_same_counts"] and r["previous_same_counts"]
     assert 0 < r["all"]["median_us"] < 1e5 and 0 < r["lm"]["median_us"] < 1e5 and 0 < r["every_root"]["median_us"] < 1e5
 
 

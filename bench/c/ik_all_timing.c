@@ -1,6 +1,7 @@
 /* Per-pose wall time of mg_serial_ik_all_solve (every solution), of one mg_serial_ik_solve (LM, full pose, from
- * the home configuration), and of mg_serial_ik_all_solve with every_root = 1 (every root by Ehrlich-Aberth: the
- * route before the certified real roots), alternately on each pose as bench/bench_ik_all.py does through Python,
+ * the home configuration), of mg_serial_ik_all_solve with every_root = 1 (every root by Ehrlich-Aberth instead of
+ * the certified real roots), and of the previous route (every_root = 1 and the angle kernels, not the (cos, sin)
+ * ones), alternately on each pose as bench/bench_ik_all.py does through Python,
  * but timed here in C: the solves themselves, without the interpreter's call overhead (driver for
  * bench/bench_ik_all.py).
  *
@@ -8,8 +9,8 @@
  * -DMODEL=<model> and -DN_ALT=<fallback splits, 0..3>.
  * Usage: ik_all_timing COUNT in.bin out.bin
  *   in.bin: lower[6] upper[6] home[6] reach tol poses[COUNT * 16]   (doubles)
- *   out.bin: per pose seconds_all, seconds_lm, count (all), success (LM), seconds_every_root, count (every root)
- *   (doubles)
+ *   out.bin: per pose seconds_all, seconds_lm, count (all), success (LM), seconds_every_root, count (every root),
+ *   seconds_previous, count (previous)   (doubles)
  * Every pose is solved once untimed by both (warm-up), then timed one solve at a time.
  */
 #define _POSIX_C_SOURCE 199309L
@@ -61,7 +62,7 @@ int main(int argc, char **argv)
     int revolute[6] = {1, 1, 1, 1, 1, 1};
     long count, i;
     int pass;
-    mg_serial_ik_all_robot all = {0}, every;
+    mg_serial_ik_all_robot all = {0}, every, previous;
     mg_serial_ik_all_result res;
     mg_serial_ik_robot lm = {0};
     mg_serial_ik_options options;
@@ -73,7 +74,7 @@ int main(int argc, char **argv)
         return 2;
     }
     poses = malloc(sizeof(double) * 16 * (size_t)count);
-    out = malloc(sizeof(double) * 6 * (size_t)count);
+    out = malloc(sizeof(double) * 8 * (size_t)count);
     f = fopen(argv[2], "rb");
     if (!poses || !out || !f || fread(head, sizeof(double), 20, f) != 20 ||
         fread(poses, sizeof(double), 16 * (size_t)count, f) != 16 * (size_t)count) {
@@ -108,6 +109,9 @@ int main(int argc, char **argv)
 #endif
     every = all;
     every.every_root = 1;
+    previous = every;
+    previous.fk_pose_jacobian_cs = NULL;
+    previous.last_joint_cs = NULL;
     lm.n = 6;
     lm.fk_pose = FN(_fk_pose);
     lm.fk_position = FN(_fk_position);
@@ -120,22 +124,26 @@ int main(int argc, char **argv)
     for (pass = 0; pass < 2; ++pass)
         for (i = 0; i < count; ++i) {
             const double *T = poses + 16 * i;
-            double t0 = now(), t1, t2, t3;
+            double t0 = now(), t1, t2, t3, t4;
             mg_serial_ik_all_solve(&all, T, NULL, work, &res);
             t1 = now();
             mg_serial_ik_solve(&lm, &options, 6, T, head + 12, q, &lres);
             t2 = now();
-            out[6 * i] = t1 - t0;
-            out[6 * i + 1] = t2 - t1;
-            out[6 * i + 2] = res.status == MG_OK ? res.count : -1;
-            out[6 * i + 3] = lres.success;
+            out[8 * i] = t1 - t0;
+            out[8 * i + 1] = t2 - t1;
+            out[8 * i + 2] = res.status == MG_OK ? res.count : -1;
+            out[8 * i + 3] = lres.success;
             mg_serial_ik_all_solve(&every, T, NULL, work, &res);
             t3 = now();
-            out[6 * i + 4] = t3 - t2;
-            out[6 * i + 5] = res.status == MG_OK ? res.count : -1;
+            out[8 * i + 4] = t3 - t2;
+            out[8 * i + 5] = res.status == MG_OK ? res.count : -1;
+            mg_serial_ik_all_solve(&previous, T, NULL, work, &res);
+            t4 = now();
+            out[8 * i + 6] = t4 - t3;
+            out[8 * i + 7] = res.status == MG_OK ? res.count : -1;
         }
     f = fopen(argv[3], "wb");
-    if (!f || fwrite(out, sizeof(double), 6 * (size_t)count, f) != 6 * (size_t)count) return 2;
+    if (!f || fwrite(out, sizeof(double), 8 * (size_t)count, f) != 8 * (size_t)count) return 2;
     fclose(f);
     return 0;
 }

@@ -1061,7 +1061,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             for (t = r + 1; t < 8; t++) s -= W->QP[QW * r + t] * X2[t];
             X2[r] = W->QP[QW * r + r] != 0.0 ? s / W->QP[QW * r + r] : 0.0;
         }
-        if (use_cs) {   /* q and the joints' (cos, sin), consistent: the kernels take the latter */
+        {   /* q and the joints' (cos, sin), consistent (a joint not finite: 0 and (1, 0)); the kernels take either */
             double pc[5], ps[5];
             th[0] = angle_cs(X2[5], X2[4], &pc[0], &ps[0]);
             th[1] = angle_cs(X2[7], X2[6], &pc[1], &ps[1]);
@@ -1073,16 +1073,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                     qcs[jn[k]] = pc[k];
                     qcs[6 + jn[k]] = sg[k] * ps[k];
                 }
-            if (last_joint_cs(qcs, qcs + 6, T, cs) != 0) continue;
+            if ((use_cs ? last_joint_cs(qcs, qcs + 6, T, cs) : last_joint(q, T, cs)) != 0) continue;
             q[jn[5]] = angle_cs(cs[0], cs[1], &qcs[jn[5]], &qcs[6 + jn[5]]);
-        } else {
-            th[0] = atan2(X2[4], X2[5]);
-            th[1] = atan2(X2[6], X2[7]);
-            for (k = 0; k < 6; k++) q[k] = 0.0;
-            for (k = 0; k < 5; k++) q[jn[k]] = sg[k] * th[k];
-            if (last_joint(q, T, cs) != 0) continue;
-            q[jn[5]] = atan2(cs[1], cs[0]);
-            for (k = 0; k < 6; k++) if (!isfinite(q[k])) q[k] = 0.0;
         }
         if (polish(robot, T, q, use_cs ? qcs : NULL, tol, &pe, &oe, &singular, NULL)) {
             int at;

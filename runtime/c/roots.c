@@ -518,7 +518,11 @@ static void trig_refine(int K, const double *a, const double *b, const double *k
         trig_eval(K, a, b, ka, kb, *c, *s, &h, &d);
         *hd = fabs(d);
         if (h == 0.0) return;
-        if ((h < 0.0) == neg_left) xl = x; else xr = x;
+        {   /* the bracket's side: branch-free, the sign is data */
+            const int left = (h < 0.0) == neg_left;
+            xl = left ? x : xl;
+            xr = left ? xr : x;
+        }
         xn = x - h * (1.0 + x * x) / (2.0 * d);      /* dh/dx = h'(t) 2 / (1 + x^2) */
         if (!(xn > xl && xn < xr)) xn = 0.5 * (xl + xr);
         if (fabs(xn - x) < 5e-12 || xr - xl < 4.0 * DBL_EPSILON) {
@@ -542,7 +546,8 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
 {
     enum { MAXK = MG_ROOTS_TRIG_MAX_K, MAXD = 2 * MAXK, DEPTH = MG_ROOTS_TRIG_DEPTH };
     typedef double row[MAXD + 1];
-    double ka[MAXK + 1], kb[MAXK + 1], ga[MAXK + 1], gb[MAXK + 1], binom[MAXD + 1], S = 0.0, Eh, E, E1, scale;
+    double ka[MAXK + 1], kb[MAXK + 1], ga[MAXK + 1], gb[MAXK + 1], binom[MAXD + 1], S = 0.0, Eh, E, E1, Ec = 0.0;
+    double scale;
     /* in work: kappa (below) and the pieces to do (a stack): p's Bernstein coefficients C on u in [U, U + Wd],
      * their rounding bound SL, depth DP */
     row *kappa = (row *)work, *C = kappa + MAXK + 1;
@@ -605,20 +610,26 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
      * On a piece the exact p differs by at most M = Eh max (1 + x^2)^K, and its u-derivative by at most 8 K M
      * (|dh/dt| <= K Eh, dt/dx = 2 / (1 + x^2), |x| <= 1): no zero when every coefficient is beyond M (p's range is
      * in their hull), exactly one when the derivative's (w D differences, elevated to degree D) are beyond w 8 K M
-     * and the ends' values beyond M have opposite signs, none when they have one sign. SL: the coefficients'
-     * rounding, growing by 2 D eps max |c| per de Casteljau split. */
+     * and the ends' values beyond M have opposite signs, none when they have one sign. Descartes' rule in Bernstein
+     * form (p's zeros in a piece: its coefficients' sign changes, or fewer by an even number) needs each
+     * coefficient's own error: at most Ec, the first piece's (its coefficients are linear in the turned a_k, b_k,
+     * each off by at most sqrt 2 err), on every piece (de Casteljau's coefficients are convex combinations). No sign
+     * change, every coefficient beyond Ec: no zero; one: exactly one (a third fewer pieces on the Toz arm than the
+     * derivative's test alone). SL: the coefficients' rounding, growing by 2 D eps max |c| per de Casteljau split. */
     {   /* the even and odd k parts of the coefficients (g_k (-1)^k flips the odd ones for half 1), and the rounding */
         double sl = 0.0;
         for (int i = 0; i <= D; i++) {
-            double v[2] = {0.0, 0.0}, e = 0.0;
+            double v[2] = {0.0, 0.0}, e = 0.0, ec = 0.0;
             for (int k = 0; k <= K; k++) {
                 const double f = kappa[k][i], bk = k > 0 ? b[k] : 0.0;
                 const int m = (k + i) % 4;      /* Re((a - i b) (-i)^m): a, -b, -a, b */
                 v[k % 2] += (m == 0 ? a[k] : m == 1 ? -bk : m == 2 ? -a[k] : bk) * f;
                 e += (fabs(a[k]) + fabs(bk)) * fabs(f);
+                ec += (k > 0 ? 2.0 : 1.0) * err * fabs(f);   /* a_k, b_k each off by err */
             }
             even[i] = scale * v[0] / binom[i];
             odd[i] = scale * v[1] / binom[i];
+            if (scale * ec / binom[i] > Ec) Ec = scale * ec / binom[i];
             e = 4.0 * (2 * K + 4) * DBL_EPSILON * scale * e / binom[i];   /* the sums' and the turn's rounding */
             if (e > sl) sl = e;
         }
@@ -635,27 +646,51 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
         while (top > 0) {
             const int at = --top;
             double *c = C[at], xl = 2.0 * U[at] - 1.0, xr = 2.0 * (U[at] + Wd[at]) - 1.0, w = Wd[at];
-            double x2 = xl * xl > xr * xr ? xl * xl : xr * xr, M = Eh, big = 0.0, lo = HUGE_VAL, hi = -HUGE_VAL;
+            double x2 = xl * xl > xr * xr ? xl * xl : xr * xr, M = Eh, big, lo, hi;
             double sl = SL[at], Md, dlo = HUGE_VAL, dhi = -HUGE_VAL;
+            int var, chg = -1;
             for (int k = 0; k < K; k++) M *= 1.0 + x2;
-            for (int i = 0; i <= D; i++) {
-                if (c[i] < lo) lo = c[i];
-                if (c[i] > hi) hi = c[i];
+            {   /* the range, and Descartes' rule: as many zeros in the piece as the coefficients' sign changes, or
+                 * fewer by an even number, each coefficient within Ec + sl of the exact one's. Branch-free: the
+                 * signs are data, their branches mispredicted */
+                const double thr = Ec + sl;
+                int sure = fabs(c[0]) > thr;
+                var = 0;
+                lo = hi = c[0];
+                for (int i = 1; i <= D; i++) {
+                    const int flip = (c[i] < 0.0) != (c[i - 1] < 0.0);
+                    lo = c[i] < lo ? c[i] : lo;
+                    hi = c[i] > hi ? c[i] : hi;
+                    sure &= fabs(c[i]) > thr;
+                    var += flip;
+                    chg = flip ? i - 1 : chg;
+                }
+                if (lo > M + sl || hi < -(M + sl)) continue;           /* no zero */
+                big = hi > -lo ? hi : -lo;
+                if (!sure) var = -1;            /* a sign not certain */
+                if (var != 1) chg = -1;
+                if (var == 0) continue;
             }
-            if (lo > M + sl || hi < -(M + sl)) continue;           /* no zero */
-            big = hi > -lo ? hi : -lo;
-            Md = w * 8.0 * K * M + 2.0 * D * sl;
-            for (int i = 0; i <= D; i++) {
-                double d0 = i > 0 ? c[i] - c[i - 1] : 0.0, d1 = i < D ? c[i + 1] - c[i] : 0.0;
-                double e = D * ((double)i / D * d0 + (1.0 - (double)i / D) * d1);
-                if (e < dlo) dlo = e;
-                if (e > dhi) dhi = e;
+            if (var != 1) {
+                Md = w * 8.0 * K * M + 2.0 * D * sl;
+                for (int i = 0; i <= D; i++) {
+                    double d0 = i > 0 ? c[i] - c[i - 1] : 0.0, d1 = i < D ? c[i + 1] - c[i] : 0.0;
+                    double e = i * d0 + (D - i) * d1;      /* D (i / D d0 + (1 - i / D) d1) */
+                    dlo = e < dlo ? e : dlo;
+                    dhi = e > dhi ? e : dhi;
+                }
+                if ((dlo > Md || dhi < -Md) && fabs(c[0]) > M + sl && fabs(c[D]) > M + sl) {   /* monotone */
+                    if ((c[0] < 0.0) == (c[D] < 0.0)) continue;    /* one sign at both ends: no zero */
+                    var = 1;
+                }
             }
-            if ((dlo > Md || dhi < -Md) && fabs(c[0]) > M + sl && fabs(c[D]) > M + sl) {   /* monotone */
+            if (var == 1) {     /* exactly one zero */
                 double hd, x0, zc, zs;
-                if ((c[0] < 0.0) == (c[D] < 0.0)) continue;        /* one sign at both ends: no zero */
                 if (n >= 2 * K) return MG_E_NOT_CONVERGED;
-                x0 = xl + (xr - xl) * c[0] / (c[0] - c[D]);
+                if (chg >= 0)   /* where the control polygon crosses 0 (closer than the chord's: fewer Newton steps) */
+                    x0 = xl + (xr - xl) * (chg + c[chg] / (c[chg] - c[chg + 1])) / D;
+                else
+                    x0 = xl + (xr - xl) * c[0] / (c[0] - c[D]);
                 trig_refine(K, a, b, ka, kb, half, xl, xr, x0, c[0] < 0.0, &zc, &zs, &hd);
                 cs[2 * n] = zc * COS_T0 - zs * SIN_T0;     /* t = g + T0 */
                 cs[2 * n + 1] = zs * COS_T0 + zc * SIN_T0;

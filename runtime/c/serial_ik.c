@@ -158,7 +158,7 @@ static void difference(const problem *pb, const mg_real *a, const mg_real *b, mg
 /* Rotation vector of E (row-major 3x3 rotation): near the identity (angle < 0.03 rad) w = v asin|v| / |v| with
  * v = vee(E - E^T) / 2 = sin(angle) axis, by its series (exact to rounding there: the first term left out is
  * below 1e-16 relative), elsewhere mg_rotation_vector. */
-static void rotation_error(const mg_real *E, mg_real *w)
+void mg_rotation_error(const mg_real *E, mg_real *w)
 {
     mg_real v0 = MG_R(0.5) * (E[7] - E[5]), v1 = MG_R(0.5) * (E[2] - E[6]), v2 = MG_R(0.5) * (E[3] - E[1]);
     mg_real s2 = v0 * v0 + v1 * v1 + v2 * v2;

@@ -118,6 +118,10 @@ long mg_serial_ik_solve_batch(const mg_serial_ik_robot *robot, const mg_serial_i
  * rotation; w not finite). */
 int mg_rotation_vector(const mg_real *R, mg_real *w);
 
+/* The same of a rotation E[9] near enough to one (a residual: finite, as FK's): near the identity (angle below
+ * 0.03 rad) by a series in vee(E - E^T) / 2, without a square root or atan2; elsewhere mg_rotation_vector. */
+void mg_rotation_error(const mg_real *E, mg_real *w);
+
 /* cdef-end */
 
 #ifdef __cplusplus

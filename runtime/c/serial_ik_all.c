@@ -77,7 +77,7 @@ static double wrap(double a)
 static void pose_parameters(const double *T, double *w)
 {
     double R[9] = {T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]};
-    double h = hypot(R[2], R[5]), ca = 1.0, sa = 0.0, v[9], x[9], sb, cb, cg, sg, n;
+    double h = sqrt(R[2] * R[2] + R[5] * R[5]), ca = 1.0, sa = 0.0, v[9], x[9], sb, cb, cg, sg, n;
     int i, j;
     if (h > 0.0) { ca = R[2] / h; sa = R[5] / h; }
     for (j = 0; j < 3; j++) {           /* v = Rz(a)^T R */
@@ -85,48 +85,106 @@ static void pose_parameters(const double *T, double *w)
         v[3 + j] = -sa * R[j] + ca * R[3 + j];
         v[6 + j] = R[6 + j];
     }
-    sb = v[2]; cb = v[8]; n = hypot(sb, cb);
+    sb = v[2]; cb = v[8]; n = sqrt(sb * sb + cb * cb);
     if (n > 0.0) { sb /= n; cb /= n; } else { sb = 0.0; cb = 1.0; }
     for (j = 0; j < 3; j++) {           /* x = Ry(b)^T v */
         x[j] = cb * v[j] - sb * v[6 + j];
         x[3 + j] = v[3 + j];
         x[6 + j] = sb * v[j] + cb * v[6 + j];
     }
-    cg = x[0]; sg = x[3]; n = hypot(cg, sg);
+    cg = x[0]; sg = x[3]; n = sqrt(cg * cg + sg * sg);
     if (n > 0.0) { cg /= n; sg /= n; } else { cg = 1.0; sg = 0.0; }
     for (i = 0; i < 3; i++) w[i] = T[4 * i + 3];
     w[3] = ca; w[4] = sa; w[5] = cb; w[6] = sb; w[7] = cg; w[8] = sg;
 }
 
-/* Householder QR of Q (14 x 8) applied to P's 27 columns, on [Q P 0] (QW columns: a multiple of the vector
- * width, so the row sweeps vectorise). Each reflection sweeps every column: those left of j are zero in rows
- * >= j but for rounding-level entries below R's diagonal, never read. Leaves R and H^T P in W->QP. */
-static void householder(work_t *W)
+/* Householder reflections of the m x k block B (rows of stride QW: k columns of Q, then P's 27, zero pad), in place:
+ * R on its first k rows, H^T P below. The row sweeps run over the whole padded row (a fixed trip count, which
+ * vectorises); the columns left of j then hold rounding-level values below R's diagonal, never read. */
+static void householder_block(double *B, int m, int k)
 {
     int j, i, c;
+    for (j = 0; j < k; j++) {
+        double norm = 0.0, alpha, vtv = 0.0, beta, v[14], sc[QW];
+        const int c0 = j & ~1;          /* columns left of j are done (even: the sweeps stay aligned) */
+        for (i = j; i < m; i++) norm += B[QW * i + j] * B[QW * i + j];
+        norm = sqrt(norm);
+        alpha = B[QW * j + j] > 0 ? -norm : norm;
+        for (i = j; i < m; i++) v[i] = B[QW * i + j];
+        v[j] -= alpha;
+        for (i = j; i < m; i++) vtv += v[i] * v[i];
+        beta = vtv > 0.0 ? 2.0 / vtv : 0.0;
+        for (c = c0; c < QW; c++) sc[c] = 0.0;
+        for (i = j; i < m; i++)
+            for (c = c0; c < QW; c++) sc[c] += v[i] * B[QW * i + c];
+        for (i = j; i < m; i++) {
+            double f = beta * v[i];
+            for (c = c0; c < QW; c++) B[QW * i + c] -= f * sc[c];
+        }
+    }
+}
+
+/* QR of Q (14 x 8), applied to P's 27 columns: W->QP = [R H^T P] with R (8 x 8) upper triangular on rows 0-7 and
+ * the 6 eliminated equations (the left null space of Q times P) on rows 8-13. Q's rows fall apart into blocks by
+ * the columns they touch (the equations of p, l, p.p, ... each hold monomials of a few kinds; on the Toz arm
+ * 6 x 4, 4 x 2, 2 x 2 and two zero rows), found from its zeros here: each block is reduced on its own rows (a third
+ * of the dense sweeps). Orthogonal as the dense QR: only the null space's basis differs (det N by a constant).
+ * Row i of a block's R, pivot on its column cols[i], is row cols[i] of R: upper triangular in the natural order
+ * whatever the columns. A block with fewer rows than columns (Q rank deficient): the dense QR of the whole. */
+static void householder(work_t *W)
+{
+    int comp[8], first[14], rows[14], cols[8], r, c, b, i, j, nulls = 8, dense = 0;
+    double B[14 * QW];
+    for (c = 0; c < 8; c++) comp[c] = c;
+    for (r = 0; r < 14; r++) {          /* the columns each row touches, joined into components */
+        first[r] = -1;
+        for (c = 0; c < 8; c++)
+            if (W->Q[8 * r + c] != 0.0) {
+                if (first[r] < 0) first[r] = c;
+                else {
+                    int from = comp[c], to = comp[first[r]];
+                    if (from != to)
+                        for (j = 0; j < 8; j++)
+                            if (comp[j] == from) comp[j] = to;
+                }
+            }
+    }
+    for (r = 0; r < 14 * QW; r++) W->QP[r] = 0.0;
+    for (b = 0; b < 8 && !dense; b++) {
+        int m = 0, k = 0;
+        for (c = 0; c < 8; c++)
+            if (comp[c] == b) cols[k++] = c;
+        if (k == 0) continue;
+        for (r = 0; r < 14; r++)
+            if (first[r] >= 0 && comp[first[r]] == b) rows[m++] = r;
+        if (m < k) { dense = 1; break; }
+        for (i = 0; i < m; i++) {
+            double *o = B + QW * i;
+            for (j = 0; j < k; j++) o[j] = W->Q[8 * rows[i] + cols[j]];
+            for (j = 0; j < NP; j++) o[k + j] = W->P[NP * rows[i] + j];
+            for (j = k + NP; j < QW; j++) o[j] = 0.0;
+        }
+        householder_block(B, m, k);
+        for (i = 0; i < m; i++) {
+            double *o = W->QP + QW * (i < k ? cols[i] : nulls++);
+            for (j = i; j < k && i < k; j++) o[cols[j]] = B[QW * i + j];
+            for (j = 0; j < NP; j++) o[8 + j] = B[QW * i + k + j];
+        }
+    }
+    if (!dense) {
+        for (r = 0; r < 14; r++)        /* rows touching no column: equations already free of X2 */
+            if (first[r] < 0) {
+                for (j = 0; j < NP; j++) W->QP[QW * nulls + 8 + j] = W->P[NP * r + j];
+                nulls++;
+            }
+        return;
+    }
     for (i = 0; i < 14; i++) {
         for (c = 0; c < 8; c++) W->QP[QW * i + c] = W->Q[8 * i + c];
         for (c = 0; c < NP; c++) W->QP[QW * i + 8 + c] = W->P[NP * i + c];
         for (c = 8 + NP; c < QW; c++) W->QP[QW * i + c] = 0.0;
     }
-    for (j = 0; j < 8; j++) {
-        double norm = 0.0, alpha, vtv = 0.0, beta, v[14], sc[QW];
-        const int c0 = j & ~1;          /* columns left of j are done (even: the sweeps stay aligned) */
-        for (i = j; i < 14; i++) norm += W->QP[QW * i + j] * W->QP[QW * i + j];
-        norm = sqrt(norm);
-        alpha = W->QP[QW * j + j] > 0 ? -norm : norm;
-        for (i = j; i < 14; i++) v[i] = W->QP[QW * i + j];
-        v[j] -= alpha;
-        for (i = j; i < 14; i++) vtv += v[i] * v[i];
-        beta = vtv > 0.0 ? 2.0 / vtv : 0.0;
-        for (c = c0; c < QW; c++) sc[c] = 0.0;
-        for (i = j; i < 14; i++)
-            for (c = c0; c < QW; c++) sc[c] += v[i] * W->QP[QW * i + c];
-        for (i = j; i < 14; i++) {
-            double f = beta * v[i];
-            for (c = c0; c < QW; c++) W->QP[QW * i + c] -= f * sc[c];
-        }
-    }
+    householder_block(W->QP, 14, 8);
 }
 
 static cx cx_div(cx a, cx b)
@@ -153,11 +211,28 @@ static void build_n(const work_t *W, double c, double s, double *N)
 
 /* y -= f x over the whole padded row: a fixed trip count, which the compiler vectorises (faster than starting right
  * of the pivot). The columns at and left of the pivot get values no one reads (or, in eliminate_x, x is 0 there and
- * the pivot column is zeroed after); the pad stays 0. */
+ * the pivot column is zeroed after); the pad stays 0. Not skipped when f is 0: a data-dependent branch costs more
+ * than the update. */
 static void row_update(double *restrict y, const double *restrict x, double f)
 {
     int j;
     for (j = 0; j < RW; j++) y[j] -= f * x[j];
+}
+
+/* The row r in k..last-1 with the largest |m[r][k]| (the first of equals), *best that value: branch-free selects
+ * (the comparisons are data-dependent, their branches mispredicted more often than not) */
+static int pivot_row(double *const *m, int k, int last, double *best)
+{
+    int p = k, r;
+    double b = fabs(m[k][k]);
+    for (r = k + 1; r < last; r++) {
+        const double v = fabs(m[r][k]);
+        const int gt = v > b;
+        p = gt ? r : p;
+        b = gt ? v : b;
+    }
+    *best = b;
+    return p;
 }
 
 /* A = S0 + c Sc + s Ss (6 x 9, stride RW, pad 0) and partial pivoting on its first 3 columns (X) over the row
@@ -173,23 +248,19 @@ static int eliminate_x(const work_t *W, double c, double s, double *restrict A, 
     for (r = 0; r < 6; r++) a[r] = A + RW * r;
     if (amax) {
         double big = 0.0;
-        for (j = 0; j < 6 * RW; j++)
-            if (fabs(A[j]) > big) big = fabs(A[j]);
+        for (j = 0; j < 6 * RW; j++) big = fabs(A[j]) > big ? fabs(A[j]) : big;
         *amax = big;
     }
     for (k = 0; k < 3; k++) {
-        int p = k;
-        double best = fabs(a[k][k]), inv, *t;
-        for (r = k + 1; r < 6; r++)
-            if (fabs(a[r][k]) > best) { best = fabs(a[r][k]); p = r; }
+        double best, inv, *t;
+        const int p = pivot_row(a, k, 6, &best);
         if (!(best > 0.0)) return 0;
-        if (best < *pmin) *pmin = best;
-        if (best > *pmax) *pmax = best;
+        *pmin = best < *pmin ? best : *pmin;
+        *pmax = best > *pmax ? best : *pmax;
         t = a[k]; a[k] = a[p]; a[p] = t;
         inv = 1.0 / a[k][k];
         for (r = k + 1; r < 6; r++) {
-            double f = a[r][k] * inv;
-            if (f != 0.0) row_update(a[r], a[k], f);
+            row_update(a[r], a[k], a[r][k] * inv);
             a[r][k] = 0.0;
         }
     }
@@ -240,20 +311,17 @@ static double det_n(const work_t *W, double c, double s, double *ratio)
     build_m9(a, M);
     for (r = 0; r < 9; r++) m[r] = M + RW * r;
     for (k = 0; k < 9; k++) {
-        int p = k, last = k < 3 ? 6 : 9;
-        double best = fabs(m[k][k]), inv, *t;
-        for (r = k + 1; r < last; r++)
-            if (fabs(m[r][k]) > best) { best = fabs(m[r][k]); p = r; }
+        const int last = k < 3 ? 6 : 9;
+        double best, inv, *t;
+        const int p = pivot_row(m, k, last, &best);
         if (!(best > 0.0)) return 0.0;
-        if (best < pmin) pmin = best;
-        if (best > pmax) pmax = best;
-        if (p != k) { t = m[k]; m[k] = m[p]; m[p] = t; det = -det; }
+        pmin = best < pmin ? best : pmin;
+        pmax = best > pmax ? best : pmax;
+        t = m[k]; m[k] = m[p]; m[p] = t;
+        det = p != k ? -det : det;
         det *= m[k][k];
         inv = 1.0 / m[k][k];
-        for (r = k + 1; r < last; r++) {
-            double f = m[r][k] * inv;
-            if (f != 0.0) row_update(m[r], m[k], f);
-        }
+        for (r = k + 1; r < last; r++) row_update(m[r], m[k], m[r][k] * inv);
     }
     *ratio = pmin / pmax;
     return det;
@@ -346,17 +414,13 @@ static int null_partial(const double *M9, double amax, double *w)
     memcpy(M, M9, sizeof M);
     for (r = 0; r < 9; r++) m[r] = M + RW * r;
     for (k = 0; k < 8; k++) {
-        int p = k, last = k < 3 ? 6 : 9;   /* rows 6-8 are zero on the first 3 columns (det_n) */
-        double best = fabs(m[k][k]), inv, *t;
-        for (r = k + 1; r < last; r++)
-            if (fabs(m[r][k]) > best) { best = fabs(m[r][k]); p = r; }
+        const int last = k < 3 ? 6 : 9;    /* rows 6-8 are zero on the first 3 columns (det_n) */
+        double best, inv, *t;
+        const int p = pivot_row(m, k, last, &best);
         if (!(best >= 1e-4 * amax)) return 0;
         t = m[k]; m[k] = m[p]; m[p] = t;
         inv = 1.0 / m[k][k];
-        for (r = k + 1; r < last; r++) {
-            double f = m[r][k] * inv;
-            if (f != 0.0) row_update(m[r], m[k], f);
-        }
+        for (r = k + 1; r < last; r++) row_update(m[r], m[k], m[r][k] * inv);
     }
     w[8] = 1.0;
     for (k = 7; k >= 0; k--) {
@@ -445,7 +509,12 @@ static double half_angle(const double *v, int di, double *c, double *s)
         int a = i / 3, b = i % 3;
         if ((di == 3 && a >= 3) || (di == 1 && b >= 2)) continue;
         j = i + di;
-        if (fabs(v[i]) + fabs(v[j]) > best) { best = fabs(v[i]) + fabs(v[j]); best_i = i; }
+        {   /* branch-free select: the comparison is data */
+            const double m = fabs(v[i]) + fabs(v[j]);
+            const int gt = m > best;
+            best_i = gt ? i : best_i;
+            best = gt ? m : best;
+        }
     }
     {
         double den = v[best_i], num = v[best_i + di], h;
@@ -475,7 +544,7 @@ static void residual(const double *Tt, const double *T, double *e, double *pe, d
             for (k = 0; k < 3; k++) s += Tt[4 * i + k] * T[4 * j + k];
             Rd[3 * i + j] = s;
         }
-    mg_rotation_vector(Rd, w);
+    mg_rotation_error(Rd, w);
     for (i = 0; i < 3; i++) e[3 + i] = w[i];
     *pe = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
     *oe = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
@@ -488,24 +557,28 @@ static double lu6(double *A, double *b)
 {
     double scale = 0.0, pmin = HUGE_VAL;
     int i, j, k;
-    for (i = 0; i < 36; i++)
-        if (!(fabs(A[i]) <= scale)) scale = fabs(A[i]);   /* NaN: taken, then caught below */
+    for (i = 0; i < 36; i++) scale = !(fabs(A[i]) <= scale) ? fabs(A[i]) : scale;   /* NaN: taken, caught below */
     if (!(scale > 0.0) || !isfinite(scale)) return 0.0;
     for (k = 0; k < 6; k++) {
         int p = k;
         double a;
-        for (i = k + 1; i < 6; i++)
-            if (fabs(A[6 * i + k]) > fabs(A[6 * p + k])) p = i;
-        a = fabs(A[6 * p + k]);
-        if (!(a > 1e-14 * scale)) return 0.0;
-        if (a < pmin) pmin = a;
-        if (p != k) {
-            for (j = k; j < 6; j++) { double t = A[6 * k + j]; A[6 * k + j] = A[6 * p + j]; A[6 * p + j] = t; }
-            if (b) { double t = b[k]; b[k] = b[p]; b[p] = t; }
+        a = fabs(A[7 * k]);
+        for (i = k + 1; i < 6; i++) {   /* branch-free select: the comparison is data */
+            const double v = fabs(A[6 * i + k]);
+            const int gt = v > a;
+            p = gt ? i : p;
+            a = gt ? v : a;
         }
+        if (!(a > 1e-14 * scale)) return 0.0;
+        pmin = a < pmin ? a : pmin;
+        for (j = k; j < 6; j++) {      /* swapped when p = k too: cheaper than a data-dependent branch */
+            double t = A[6 * k + j];
+            A[6 * k + j] = A[6 * p + j];
+            A[6 * p + j] = t;
+        }
+        if (b) { double t = b[k]; b[k] = b[p]; b[p] = t; }
         for (i = k + 1; i < 6; i++) {
-            double f = A[6 * i + k] / A[7 * k];
-            if (f == 0.0) continue;
+            const double f = A[6 * i + k] / A[7 * k];
             for (j = k + 1; j < 6; j++) A[6 * i + j] -= f * A[6 * k + j];
             if (b) b[i] -= f * b[k];
         }
@@ -645,9 +718,11 @@ static void store_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all
         if (robot->lower && robot->upper) {
             int k, in = 0;
             double best = v;
-            for (k = -2; k <= 2; k++) {
-                double c = v + 2.0 * MG_PI_ * k;
-                if (c >= robot->lower[i] && c <= robot->upper[i] && (!in || fabs(c) < fabs(best))) { best = c; in = 1; }
+            for (k = -2; k <= 2; k++) {     /* branch-free selects: the comparisons are data */
+                const double c = v + 2.0 * MG_PI_ * k;
+                const int take = (c >= robot->lower[i]) & (c <= robot->upper[i]) & (!in | (fabs(c) < fabs(best)));
+                best = take ? c : best;
+                in |= take;
             }
             if (!in) ok = 0;
             v = best;
@@ -667,7 +742,10 @@ static int add_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all_re
     double w[6];
     for (i = 0; i < 6; i++) w[i] = wrap(q[i]);
     for (s = 0; s < res->count; s++) {
-        for (i = 0; i < 6 && fabs(wrap(w[i] - res->solutions[s].q[i])) < 1e-7; i++) {}
+        for (i = 0; i < 6; i++) {   /* within 1e-7 modulo 2 pi: the stored q is w + 2 pi k, |k| <= 2 */
+            double d = fabs(w[i] - res->solutions[s].q[i]);
+            if (d >= 1e-7 && fabs(wrap(d)) >= 1e-7) break;
+        }
         if (i == 6) {          /* the same solution (every joint within 1e-7): keep the smaller residual */
             if (pe + oe < res->solutions[s].position_error + res->solutions[s].orientation_error)
                 store_solution(robot, &res->solutions[s], w, pe, oe);
@@ -708,14 +786,16 @@ static void scale_rows(work_t *W)
     for (r = 0; r < 6; r++) {
         double big = 0.0;
         for (t = 0; t < 3; t++)
-            for (k = 0; k < 9; k++) if (fabs(W->S[t][RW * r + k]) > big) big = fabs(W->S[t][RW * r + k]);
-        if (big > 0.0)
+            for (k = 0; k < 9; k++) big = fabs(W->S[t][RW * r + k]) > big ? fabs(W->S[t][RW * r + k]) : big;
+        if (big > 0.0) {
+            const double inv = 1.0 / big;
             for (t = 0; t < 3; t++)
-                for (k = 0; k < 9; k++) W->S[t][RW * r + k] /= big;
+                for (k = 0; k < 9; k++) W->S[t][RW * r + k] *= inv;
+        }
     }
 }
 
-/* Ehrlich-Aberth starts for the nd roots from R's samples d[j] = R(z_j), z_j = e^(i pi (2j + 1) / n) (D: R's
+/* Ehrlich-Aberth starts for the nd roots from R's samples d[j] = R(z_j), z_j = e^(i pi (4j + 1) / (2n)) (D: R's
  * degree): R is self-inversive, so u_j = z_j^(-D/2) R(z_j) are real multiples of one phase, h_j. A sign change of h
  * between neighbours puts a start on the unit circle there (a real root), a local minimum of |h| without one a
  * pair at radii 1.1 and 1 / 1.1 (a complex pair near the circle); the rest alternate between radii 1.6 and 1 / 1.6.
@@ -723,10 +803,10 @@ static void scale_rows(work_t *W)
 static void circle_starts(const cx *d, int n, int D, int nd, cx *z, int *pair)
 {
     double h[MAXSAMP], big = -1.0, step = 2.0 * MG_PI_ / n;
-    cx u[MAXSAMP], e = cx_make(cos(-MG_PI_ * D / (2.0 * n)), sin(-MG_PI_ * D / (2.0 * n))), b, ref;
+    cx u[MAXSAMP], e = cx_make(cos(-MG_PI_ * D / (4.0 * n)), sin(-MG_PI_ * D / (4.0 * n))), b, ref;
     int j, m = 0, rest, t;
     for (t = 0; pair && t < nd; t++) pair[t] = -1;
-    b = cx_mul(e, e);
+    b = cx_make(cos(-MG_PI_ * D / n), sin(-MG_PI_ * D / n));      /* z_(j+1)^(-D/2) / z_j^(-D/2) */
     ref = cx_make(1.0, 0.0);
     for (j = 0; j < n; j++) {
         double a;
@@ -739,7 +819,7 @@ static void circle_starts(const cx *d, int n, int D, int nd, cx *z, int *pair)
     for (j = 0; j < n && m < nd; j++) {
         double a = h[j], c = h[(j + 1) % n];
         if (a == 0.0 || (a < 0.0) != (c < 0.0)) {
-            double ang = MG_PI_ * (2 * j + 1) / n + (a == 0.0 ? 0.0 : a / (a - c) * step);
+            double ang = MG_PI_ * (4 * j + 1) / (2.0 * n) + (a == 0.0 ? 0.0 : a / (a - c) * step);
             if (a != 0.0 && c == 0.0) continue;      /* counted at the next sample */
             z[m++] = cx_make(cos(ang), sin(ang));
         }
@@ -747,7 +827,7 @@ static void circle_starts(const cx *d, int n, int D, int nd, cx *z, int *pair)
     for (j = 0; j < n && m + 2 <= nd; j++) {
         double a = h[(j + n - 1) % n], c = h[j], f = h[(j + 1) % n];
         if (fabs(c) < fabs(a) && fabs(c) < fabs(f) && (a < 0.0) == (c < 0.0) && (c < 0.0) == (f < 0.0) && c != 0.0) {
-            double ang = MG_PI_ * (2 * j + 1) / n, co = cos(ang), si = sin(ang);
+            double ang = MG_PI_ * (4 * j + 1) / (2.0 * n), co = cos(ang), si = sin(ang);
             z[m++] = cx_make(1.1 * co, 1.1 * si);
             z[m++] = cx_make(co / 1.1, si / 1.1);
         }
@@ -847,7 +927,7 @@ static int circle_real_roots(work_t *W, int D, double err, double *rho)
     else { sp = sqrt(0.5 * (1.0 - pr)); cp = pi / (2.0 * sp); }
     for (k = 0; k <= K; k++) {         /* gamma_m = e^(-i psi) c_(m + K), m = +-k */
         cx gp = cx_mul(c[K + k], cx_make(cp, -sp)), gm = cx_mul(c[K - k], cx_make(cp, -sp));
-        asym += k == 0 ? fabs(gp.im) : hypot(gp.re - gm.re, gp.im + gm.im);
+        asym += k == 0 ? fabs(gp.im) : fabs(gp.re - gm.re) + fabs(gp.im + gm.im);   /* >= the modulus */
         a[k] = k == 0 ? gp.re : gp.re + gm.re;
         b[k] = gm.im - gp.im;
     }
@@ -910,19 +990,24 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     /* P(z) = z^(12-k) det N(theta), z = e^(i theta): a polynomial of degree 24 - 2k with the spurious roots
      * z = 1 (m: x^m, hidden angle 0) and z = -1 (drop: x at infinity, angle pi); R = P / ((z-1)^m (z+1)^drop)
      * has degree D, its roots on the unit circle are the real solutions. Samples at real angles: real LU.
-     * Sample j at angle pi (2j + 1) / n and the DFT's twiddles are all multiples of pi / n: one table. */
-    n = D + 1 + (drop > 0 ? (D + 1) % 2 : 0);   /* even when dividing by z + 1: no sample at z = -1 */
+     * n = D + 1 samples, sample j at angle pi (4j + 1) / (2n): never 0 or pi (4j + 1 is odd), where R's
+     * divisors vanish; they and the DFT's twiddles are all multiples of pi / (2n): one table. */
+    n = D + 1;
     {
-        cx d[MAXSAMP], tw[2 * MAXSAMP];
+        cx d[MAXSAMP], tw[4 * MAXSAMP];
         double big = 0.0, hada = 0.0, cabs[MAXDEG + 1], ratios[MAXSAMP];
         int j, lo, hi;
-        for (j = 0; 2 * j <= n; j++) {  /* e^(i pi j / n): a quarter by sincos, the rest by symmetry */
-            tw[j] = cx_make(cos(MG_PI_ * j / n), sin(MG_PI_ * j / n));
-            tw[n - j] = cx_make(-tw[j].re, tw[j].im);
+        for (j = 0; 2 * j <= n; j++) {  /* e^(i pi j / (2n)): an eighth by sincos, the rest by symmetry */
+            tw[j] = cx_make(cos(MG_PI_ * j / (2 * n)), sin(MG_PI_ * j / (2 * n)));
+            tw[n - j] = cx_make(tw[j].im, tw[j].re);
         }
-        for (j = 0; j < n; j++) tw[n + j] = cx_make(-tw[j].re, -tw[j].im);
         for (j = 0; j < n; j++) {
-            cx z = tw[2 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
+            tw[n + j] = cx_make(-tw[j].im, tw[j].re);
+            tw[2 * n + j] = cx_make(-tw[j].re, -tw[j].im);
+            tw[3 * n + j] = cx_make(tw[j].im, -tw[j].re);
+        }
+        for (j = 0; j < n; j++) {
+            cx z = tw[4 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
                zp1 = cx_make(z.re + 1.0, z.im);
             double det, ratio;
             det = det_n(W, z.re, z.im, &ratio);
@@ -933,15 +1018,15 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             ratios[j] = ratio;
             if (ratio > hada) hada = ratio;
         }
-        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (2k + 1) mod 2n]^* */
+        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (4k + 1) mod 4n]^* */
             cx acc = cx_make(0.0, 0.0);
-            int k, at = j % (2 * n);     /* j (2k + 1) mod 2n, stepped by 2j (mod 2n) */
-            const int step = (2 * j) % (2 * n);
+            int k, at = j % (4 * n);     /* j (4k + 1) mod 4n, stepped by 4j (mod 4n) */
+            const int step = (4 * j) % (4 * n);
             for (k = 0; k < n; k++) {
                 cx e = tw[at];
                 acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
                 at += step;
-                if (at >= 2 * n) at -= 2 * n;
+                if (at >= 4 * n) at -= 4 * n;
             }
             W->coef[j] = cx_scale(acc, 1.0 / n);
             cabs[j] = cx_abs(W->coef[j]);

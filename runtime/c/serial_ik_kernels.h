@@ -116,7 +116,7 @@ KERNEL int K(evaluate_mn)(const problem *pb, state *s, int want_jacobian, const 
             E[a * 3 + 1] = Rt[0] * T[4] + Rt[1] * T[5] + Rt[2] * T[6];
             E[a * 3 + 2] = Rt[0] * T[8] + Rt[1] * T[9] + Rt[2] * T[10];
         }
-        rotation_error(E, s->e + 3);
+        mg_rotation_error(E, s->e + 3);
         c = s->e[3] * s->e[3] + s->e[4] * s->e[4] + s->e[5] * s->e[5];
         s->orientation_error = MG_SQRT(c);
         s->e[3] *= pb->scale;

@@ -625,13 +625,14 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
                 const int m = (k + i) % 4;      /* Re((a - i b) (-i)^m): a, -b, -a, b */
                 v[k % 2] += (m == 0 ? a[k] : m == 1 ? -bk : m == 2 ? -a[k] : bk) * f;
                 e += (fabs(a[k]) + fabs(bk)) * fabs(f);
-                ec += (k > 0 ? 2.0 : 1.0) * err * fabs(f);   /* a_k, b_k each off by err */
+                ec += (k > 0 ? 2.0 : 1.0) * err * fabs(f);   /* turned a_k, b_k: off by sqrt 2 err each */
             }
-            even[i] = scale * v[0] / binom[i];
-            odd[i] = scale * v[1] / binom[i];
-            if (scale * ec / binom[i] > Ec) Ec = scale * ec / binom[i];
-            e = 4.0 * (2 * K + 4) * DBL_EPSILON * scale * e / binom[i];   /* the sums' and the turn's rounding */
-            if (e > sl) sl = e;
+            const double sb = scale / binom[i];
+            even[i] = sb * v[0];
+            odd[i] = sb * v[1];
+            Ec = sb * ec > Ec ? sb * ec : Ec;
+            e = 4.0 * (2 * K + 4) * DBL_EPSILON * sb * e;   /* the sums' and the turn's rounding */
+            sl = e > sl ? e : sl;
         }
         SL[0] = sl;
     }

@@ -215,13 +215,18 @@ static void build_n(const work_t *W, double c, double s, double *N)
  * than the update. */
 static void row_update(double *restrict y, const double *restrict x, double f)
 {
-    int j;
-    for (j = 0; j < RW; j++) y[j] -= f * x[j];
+    /* RW = 10, written out: vectorised in pairs with no loop counter (a third fewer instructions than the loop) */
+    y[0] -= f * x[0]; y[1] -= f * x[1];
+    y[2] -= f * x[2]; y[3] -= f * x[3];
+    y[4] -= f * x[4]; y[5] -= f * x[5];
+    y[6] -= f * x[6]; y[7] -= f * x[7];
+    y[8] -= f * x[8]; y[9] -= f * x[9];
 }
+typedef char rw_is_ten[RW == 10 ? 1 : -1];   /* row_update's unrolling */
 
 /* The row r in k..last-1 with the largest |m[r][k]| (the first of equals), *best that value: branch-free selects
  * (the comparisons are data-dependent, their branches mispredicted more often than not) */
-static int pivot_row(double *const *m, int k, int last, double *best)
+static inline int pivot_row(double *const *m, int k, int last, double *best)
 {
     int p = k, r;
     double b = fabs(m[k][k]);
@@ -303,13 +308,19 @@ static double reduce_n(const work_t *W, double c, double s, double *U, double *M
  * come from rows 0-5). *ratio: smallest pivot / largest */
 static double det_n(const work_t *W, double c, double s, double *ratio)
 {
-    double A[6 * RW], M[9 * RW], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
-    int r, k;
+    double A[6 * RW], Z0[3 * RW], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
+    int r, k, j;
     *ratio = 0.0;
     if (!eliminate_x(W, c, s, A, a, NULL, &pmin, &pmax)) return 0.0;
     det = a[0][0] * a[1][1] * a[2][2];
-    build_m9(a, M);
-    for (r = 0; r < 9; r++) m[r] = M + RW * r;
+    for (r = 0; r < 3; r++) {   /* M9 (build_m9's) over row pointers: [U1 W] and [0 Z] are A's rows as they are */
+        double *z0 = Z0 + RW * r;
+        for (j = 0; j < 6; j++) z0[j] = a[3 + r][3 + j];
+        for (j = 6; j < RW; j++) z0[j] = 0.0;
+        m[r] = z0;
+        m[3 + r] = a[r];
+        m[6 + r] = a[3 + r];        /* zero on columns 0-2: eliminate_x zeroes them */
+    }
     for (k = 0; k < 9; k++) {
         const int last = k < 3 ? 6 : 9;
         double best, inv, *t;
@@ -716,11 +727,14 @@ static void store_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all
     for (i = 0; i < 6; i++) {
         double v = w[i];
         if (robot->lower && robot->upper) {
-            int k, in = 0;
+            const double lo = robot->lower[i], hi = robot->upper[i];
+            int k, in = (v >= lo) & (v <= hi);
             double best = v;
-            for (k = -2; k <= 2; k++) {     /* branch-free selects: the comparisons are data */
+            /* v itself when within (|v| <= pi: no other representative is nearer 0); else v + 2 pi k, |k| <= 2,
+             * nearest 0 within. Branch-free selects: the comparisons are data */
+            for (k = -2; k <= 2; k++) {
                 const double c = v + 2.0 * MG_PI_ * k;
-                const int take = (c >= robot->lower[i]) & (c <= robot->upper[i]) & (!in | (fabs(c) < fabs(best)));
+                const int take = (c >= lo) & (c <= hi) & (!in | (fabs(c) < fabs(best)));
                 best = take ? c : best;
                 in |= take;
             }
@@ -900,24 +914,30 @@ static double sample_error(const cx *d, const double *ratios, int n)
     return err * 64.0 * 2.220446049250313e-16 / n;
 }
 
-/* The real roots of R (W->coef, degree D even, self-inversive: c_l = e^(2 i psi) conj(c_(D-l))) alone, the complex
- * ones not computed: h(theta) = Re(e^(-i psi) e^(-i D theta / 2) R(e^(i theta))) is a real trigonometric polynomial
- * of degree D / 2 (an error in psi only scales it, by cos(dpsi)), and mg_roots_trig_real certifies its real zeros
- * against its coefficients' error: each a_k, b_k sums two of R's coefficients, so 2 err (err: sample_error, or the
- * measured departure from self-inversion where larger), times 10 for margin. (Against R recomputed from samples in
- * long double, the actual coefficient error was at most 0.053 err on 5203 Toz splits, median ~1e-2.) W->roots:
- * e^(i theta) of each; rho[i]: its error bound (rad). Returns the number of real roots, or -1 when they cannot be
- * certified simple and isolated (a near-multiple root, a complex pair near the circle): then every root, by Aberth,
- * and the inclusion discs. */
-static int circle_real_roots(work_t *W, int D, double err, double *rho)
+/* The real roots of R (degree D even, self-inversive: c_l = e^(2 i psi) conj(c_(D-l))) alone, the complex ones not
+ * computed: h(theta) = Re(e^(-i psi) e^(-i D theta / 2) R(e^(i theta))) is a real trigonometric polynomial of degree
+ * K = D / 2 (an error in psi only scales it, by cos(dpsi)), and mg_roots_trig_real certifies its real zeros against
+ * its coefficients' error. From R's n = D + 1 samples d[j] at theta_j = pi (4j + 1) / (2n) (twiddles tw: e^(i pi m /
+ * (2n))): u_j = e^(-i K theta_j) d[j] = e^(i psi) h(theta_j), so e^(2 i psi) is the phase of sum u_j^2, and h's
+ * coefficients are the real DFT of h_j = Re(e^(-i psi) u_j) (exact: 2K < n), no complex coefficients needed. Each
+ * a_k, b_k is off by at most 2 err (err: sample_error per R coefficient; or the measured departure from
+ * self-inversion, the imaginary parts Im(e^(-i psi) u_j) through the same DFT, where larger), times 10 for margin.
+ * (Against R recomputed from samples in long double, the actual coefficient error was at most 0.053 err on 5203
+ * Toz splits, median ~1e-2.) W->roots: e^(i theta) of each; rho[i]: its error bound (rad). Returns the number of
+ * real roots, or -1 when they cannot be certified simple and isolated (a near-multiple root, a complex pair near the
+ * circle): then every root, by Aberth, and the inclusion discs. */
+static int circle_real_roots(work_t *W, const cx *d, const cx *tw, int n, int D, double err, double *rho)
 {
-    const cx *c = W->coef;
-    double a[MAXDEG / 2 + 1], b[MAXDEG / 2 + 1], cs[2 * MAXDEG], asym = 0.0, pr = 0.0, pi = 0.0, pa, cp, sp;
-    int K = D / 2, k, count;
-    if (D % 2 != 0 || D < 2 || K > MG_ROOTS_TRIG_MAX_K) return -1;
-    for (k = 0; k <= D; k++) {         /* sum c_l c_(D-l): all of phase e^(2 i psi) */
-        pr += c[k].re * c[D - k].re - c[k].im * c[D - k].im;
-        pi += c[k].re * c[D - k].im + c[k].im * c[D - k].re;
+    double a[MAXDEG / 2 + 1], b[MAXDEG / 2 + 1], h[MAXSAMP], g[MAXSAMP], cs[2 * MAXDEG], asym = 0.0, pr = 0.0,
+        pi = 0.0, pa, cp, sp;
+    cx u[MAXSAMP];
+    int K = D / 2, k, j, count;
+    if (D % 2 != 0 || D < 2 || K > MG_ROOTS_TRIG_MAX_K || n != D + 1) return -1;
+    for (j = 0; j < n; j++) {          /* u_j, and sum u_j^2: of phase e^(2 i psi) */
+        const cx e = tw[(K * (4 * j + 1)) % (4 * n)];
+        u[j] = cx_mul(d[j], cx_make(e.re, -e.im));
+        pr += u[j].re * u[j].re - u[j].im * u[j].im;
+        pi += 2.0 * u[j].re * u[j].im;
     }
     pa = hypot(pr, pi);
     if (!(pa > 0.0) || !isfinite(pa)) return -1;
@@ -925,11 +945,25 @@ static int circle_real_roots(work_t *W, int D, double err, double *rho)
     pi /= pa;
     if (pr > -0.5) { cp = sqrt(0.5 * (1.0 + pr)); sp = pi / (2.0 * cp); }   /* e^(i psi): half the angle */
     else { sp = sqrt(0.5 * (1.0 - pr)); cp = pi / (2.0 * sp); }
-    for (k = 0; k <= K; k++) {         /* gamma_m = e^(-i psi) c_(m + K), m = +-k */
-        cx gp = cx_mul(c[K + k], cx_make(cp, -sp)), gm = cx_mul(c[K - k], cx_make(cp, -sp));
-        asym += k == 0 ? fabs(gp.im) : fabs(gp.re - gm.re) + fabs(gp.im + gm.im);   /* >= the modulus */
-        a[k] = k == 0 ? gp.re : gp.re + gm.re;
-        b[k] = gm.im - gp.im;
+    for (j = 0; j < n; j++) {          /* e^(-i psi) u_j = h_j + i g_j */
+        h[j] = cp * u[j].re + sp * u[j].im;
+        g[j] = cp * u[j].im - sp * u[j].re;
+    }
+    for (k = 0; k <= K; k++) {         /* a_k, b_k = (2 / n) sum h_j (cos, sin) k theta_j; a_0 with 1 / n */
+        double ac = 0.0, as = 0.0, gc = 0.0, gs = 0.0;
+        int at = k % (4 * n);          /* k (4j + 1) mod 4n, stepped by 4k */
+        const int step = (4 * k) % (4 * n);
+        for (j = 0; j < n; j++) {
+            ac += h[j] * tw[at].re;
+            as += h[j] * tw[at].im;
+            gc += g[j] * tw[at].re;
+            gs += g[j] * tw[at].im;
+            at += step;
+            if (at >= 4 * n) at -= 4 * n;
+        }
+        a[k] = (k == 0 ? 1.0 : 2.0) * ac / n;
+        b[k] = 2.0 * as / n;
+        asym += (k == 0 ? 1.0 : 2.0) * (fabs(gc) + (k == 0 ? 0.0 : fabs(gs))) / n;
     }
     if (asym > err) err = asym;
     if (mg_roots_trig_real(K, a, b, 20.0 * err, W->trig, cs, rho, &count) != MG_OK) return -1;
@@ -1018,25 +1052,12 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             ratios[j] = ratio;
             if (ratio > hada) hada = ratio;
         }
-        for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (4k + 1) mod 4n]^* */
-            cx acc = cx_make(0.0, 0.0);
-            int k, at = j % (4 * n);     /* j (4k + 1) mod 4n, stepped by 4j (mod 4n) */
-            const int step = (4 * j) % (4 * n);
-            for (k = 0; k < n; k++) {
-                cx e = tw[at];
-                acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
-                at += step;
-                if (at >= 4 * n) at -= 4 * n;
-            }
-            W->coef[j] = cx_scale(acc, 1.0 / n);
-            cabs[j] = cx_abs(W->coef[j]);
-            if (cabs[j] > big) big = cabs[j];
-        }
         /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
          * largest stays at rounding level on every sample */
         if (!(hada > 1e-11)) {
             *flags |= MG_IK_ALL_DEGENERATE;
-        } else if (!robot->every_root && (nroots = circle_real_roots(W, D, sample_error(d, ratios, n), rho)) >= 0) {
+        } else if (!robot->every_root &&
+                   (nroots = circle_real_roots(W, d, tw, n, D, sample_error(d, ratios, n), rho)) >= 0) {
             result->certified++;
             for (i = 0; i < nroots; i++) {   /* each a simple root on the circle, certified isolated */
                 comp[i] = i;
@@ -1046,6 +1067,20 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                 atol[i] = 1e-8 + 2.0 * rho[i];
             }
         } else {
+            for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (4k + 1) mod 4n]^* */
+                cx acc = cx_make(0.0, 0.0);
+                int k, at = j % (4 * n);     /* j (4k + 1) mod 4n, stepped by 4j (mod 4n) */
+                const int step = (4 * j) % (4 * n);
+                for (k = 0; k < n; k++) {
+                    cx e = tw[at];
+                    acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
+                    at += step;
+                    if (at >= 4 * n) at -= 4 * n;
+                }
+                W->coef[j] = cx_scale(acc, 1.0 / n);
+                cabs[j] = cx_abs(W->coef[j]);
+                if (cabs[j] > big) big = cabs[j];
+            }
             nroots = 0;
             lo = 0;
             hi = D;
@@ -1135,13 +1170,15 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         th[4] = half_angle(u, 1, &c5, &s5);
         X1[0] = s4 * s5; X1[1] = s4 * c5; X1[2] = c4 * s5; X1[3] = c4 * c5;
         X1[4] = s4; X1[5] = c4; X1[6] = s5; X1[7] = c5; X1[8] = 1.0;
-        for (r = 0; r < 8; r++) {
+        /* R X2 = y, rows 4-7 alone: J1, J2 need only X2[4..7] (s1, c1, s2, c2), which R's upper triangle
+         * leaves free of rows 0-3 */
+        for (r = 4; r < 8; r++) {
             double s = 0.0;
             for (k = 0; k < 9; k++)
                 s += (W->QP[QW * r + 8 + k] + c3 * W->QP[QW * r + 17 + k] + s3 * W->QP[QW * r + 26 + k]) * X1[k];
             y[r] = s;
         }
-        for (r = 7; r >= 0; r--) {    /* R X2 = y */
+        for (r = 7; r >= 4; r--) {
             double s = y[r];
             for (t = r + 1; t < 8; t++) s -= W->QP[QW * r + t] * X2[t];
             X2[r] = W->QP[QW * r + r] != 0.0 ? s / W->QP[QW * r + r] : 0.0;

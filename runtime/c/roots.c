@@ -703,11 +703,16 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
              * (pieces: a budget, 48 K, ~10 times a typical call's) */
             if (DP[at] >= DEPTH || ++pieces > 48 * K) return MG_E_NOT_CONVERGED;
             {   /* de Casteljau at the midpoint: the right half in this slot, the left on top (ascending zeros) */
-                double t[MAXD + 1], *R = C[at], *L = C[at + 1], f = 1.0;
+                double t[MAXD + 3], *R = C[at], *L = C[at + 1], f = 1.0;
                 for (int i = 0; i <= D; i++) t[i] = c[i];
+                t[D + 1] = t[D + 2] = 0.0;          /* the pairs' overrun: sums never stored */
                 L[0] = t[0];
-                for (int r = 1; r <= D; r++) {      /* sums, scaled by 2^-r when stored (exact) */
-                    for (int i = 0; i <= D - r; i++) t[i] += t[i + 1];
+                for (int r = 1; r <= D; r++) {      /* sums, scaled by 2^-r when stored (exact); in pairs, which
+                                                     * vectorise (both read before either is written) */
+                    for (int i = 0; i <= D - r; i += 2) {
+                        t[i] += t[i + 1];
+                        t[i + 1] += t[i + 2];
+                    }
                     f *= 0.5;
                     L[r] = f * t[0];
                     R[D - r] = f * t[D - r];

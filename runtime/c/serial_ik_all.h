@@ -2,14 +2,16 @@
  *
  * derive/serial_ik6r.py writes, per model, `<model>_ik6r_coefficients` (the 14 Raghavan-Roth equations
  * (P0 + Pc cos + Ps sin) X1 = Q X2 of the split it chose, as functions of the pose) and `<model>_ik6r_last_joint`.
- * This solver: Householder QR of Q (X2 eliminated: the 6 rows of its left null space, Manocha-Canny), half-angle
- * tangents of the two other hidden-side joints and the x4 multiple -> the 12 x 12 matrix N(theta) = S0 + Sc cos
- * theta + Ss sin theta of the hidden joint's angle; det N at n >= D + 1 equispaced real angles (real LU), times
+ * This solver: Householder QR of Q (X2 eliminated: the 6 rows of its left null space, Manocha-Canny; block by block
+ * where Q's rows fall apart by the columns they touch), half-angle tangents of the two other hidden-side joints and
+ * the x4 multiple -> the 12 x 12 matrix N(theta) = S0 + Sc cos theta + Ss sin theta of the hidden joint's angle;
+ * det N at n = D + 1 equispaced real angles, none 0 or pi (real LU), times
  * z^(12-k) with z = e^(i theta) and divided by the spurious factors the derivation identified exactly ((z - 1)^m for
  * x^m, (z + 1)^drop for roots at x = infinity; (1 + x^2)^k is the trigonometric degree 12 - k), an inverse DFT
  * (orthogonal, well conditioned) gives the degree-D polynomial R(z) whose roots on the unit circle are the real
  * solutions (theta = arg z: a joint at pi is no special case); its real roots alone, certified simple and isolated by
- * Bernstein subdivision of the real trigonometric polynomial e^(-i D theta / 2) R (mg_roots_trig_real, roots.h), or
+ * Bernstein subdivision of the real trigonometric polynomial e^(-i D theta / 2) R, its coefficients a real DFT of
+ * the samples (mg_roots_trig_real, roots.h), or
  * where that cannot certify them (a near-multiple root, a complex pair near the circle) all roots by Ehrlich-Aberth
  * (roots.h), which are real then decided by inclusion discs (below); per real root the
  * null vector of N(theta) (two solutions sharing the angle: the 2-D null space split by the monomials' rank-one

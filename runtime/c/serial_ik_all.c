@@ -99,8 +99,9 @@ static void pose_parameters(const double *T, double *w)
 }
 
 /* Householder reflections of the m x k block B (rows of stride QW: k columns of Q, then P's 27, zero pad), in place:
- * R on its first k rows, H^T P below. The row sweeps run over the whole padded row (a fixed trip count, which
- * vectorises); the columns left of j then hold rounding-level values below R's diagonal, never read. */
+ * R on its first k rows, H^T P below. Each reflection sweeps the columns from the even one at or left of j (the
+ * sweeps stay aligned and vectorise): those left of j are zero in rows >= j but for rounding-level entries below
+ * R's diagonal, never read. */
 static void householder_block(double *B, int m, int k)
 {
     int j, i, c;
@@ -209,13 +210,12 @@ static void build_n(const work_t *W, double c, double s, double *N)
         }
 }
 
-/* y -= f x over the whole padded row: a fixed trip count, which the compiler vectorises (faster than starting right
- * of the pivot). The columns at and left of the pivot get values no one reads (or, in eliminate_x, x is 0 there and
- * the pivot column is zeroed after); the pad stays 0. Not skipped when f is 0: a data-dependent branch costs more
- * than the update. */
+/* y -= f x over the whole padded row (RW = 10), written out: vectorised in pairs, no loop counter (a third fewer
+ * instructions than the loop; faster than starting right of the pivot). The columns at and left of the pivot get
+ * values no one reads (or, in eliminate_x, x is 0 there and the pivot column is zeroed after); the pad stays 0. Not
+ * skipped when f is 0: a data-dependent branch costs more than the update. */
 static void row_update(double *restrict y, const double *restrict x, double f)
 {
-    /* RW = 10, written out: vectorised in pairs with no loop counter (a third fewer instructions than the loop) */
     y[0] -= f * x[0]; y[1] -= f * x[1];
     y[2] -= f * x[2]; y[3] -= f * x[3];
     y[4] -= f * x[4]; y[5] -= f * x[5];

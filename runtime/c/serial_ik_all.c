@@ -572,7 +572,7 @@ static double lu6(double *A, double *b)
     if (!(scale > 0.0) || !isfinite(scale)) return 0.0;
     for (k = 0; k < 6; k++) {
         int p = k;
-        double a;
+        double a, inv;
         a = fabs(A[7 * k]);
         for (i = k + 1; i < 6; i++) {   /* branch-free select: the comparison is data */
             const double v = fabs(A[6 * i + k]);
@@ -588,8 +588,9 @@ static double lu6(double *A, double *b)
             A[6 * p + j] = t;
         }
         if (b) { double t = b[k]; b[k] = b[p]; b[p] = t; }
+        inv = 1.0 / A[7 * k];
         for (i = k + 1; i < 6; i++) {
-            const double f = A[6 * i + k] / A[7 * k];
+            const double f = A[6 * i + k] * inv;
             for (j = k + 1; j < 6; j++) A[6 * i + j] -= f * A[6 * k + j];
             if (b) b[i] -= f * b[k];
         }

@@ -972,9 +972,6 @@ static int circle_real_roots(work_t *W, const cx *d, const cx *tw, int n, int D,
     return count;
 }
 
-/* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
- * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
- * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
 /* atan2(y, x), and its cos and sin as x and y over their length (no trigonometric calls); 0 and (1, 0) when that
  * length is 0 or not finite (x, y here are monomials of unit vectors: no overflow to guard against, as hypot does) */
 static double angle_cs(double x, double y, double *c, double *s)
@@ -990,6 +987,9 @@ static double angle_cs(double x, double y, double *c, double *s)
     return atan2(y, x);
 }
 
+/* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
+ * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
+ * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
 static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients_fn coefficients,
                        mg_ik6r_last_joint_fn last_joint, mg_ik6r_last_joint_cs_fn last_joint_cs, const double *T,
                        double tol, work_t *W, mg_serial_ik_all_result *result, int *flags, int *hard, int *degree)

@@ -272,18 +272,28 @@ static int eliminate_x(const work_t *W, double c, double s, double *restrict A, 
     return 1;
 }
 
-/* M9 = [Z 0; U1 W; 0 Z] (9 x 9, stride RW) from eliminate_x's rows a */
-static void build_m9(double *const *a, double *M)
+/* M9 = [Z 0; U1 W; 0 Z] (9 x 9, stride RW) over row pointers m, from eliminate_x's rows a: [U1 W] and [0 Z] are
+ * A's rows as they are (eliminate_x zeroes X's columns of the Z rows), [Z 0] is Z moved left, into Z0 (3 rows) */
+static void m9_rows(double *const *a, double *Z0, double **m)
 {
     int r, j;
     for (r = 0; r < 3; r++) {
-        double *z0 = M + RW * r, *u = M + RW * (3 + r), *z1 = M + RW * (6 + r);
-        const double *zr = a[3 + r] + 3, *ur = a[r];
-        for (j = 0; j < 6; j++) { z0[j] = zr[j]; z1[3 + j] = zr[j]; }
-        for (j = 0; j < 3; j++) { z0[6 + j] = 0.0; z1[j] = 0.0; }
-        for (j = 0; j < 9; j++) u[j] = ur[j];
-        z0[9] = u[9] = z1[9] = 0.0;
+        double *z0 = Z0 + RW * r;
+        for (j = 0; j < 6; j++) z0[j] = a[3 + r][3 + j];
+        for (j = 6; j < RW; j++) z0[j] = 0.0;
+        m[r] = z0;
+        m[3 + r] = a[r];
+        m[6 + r] = a[3 + r];
     }
+}
+
+/* M9 as one array (stride RW), for the null vectors */
+static void build_m9(double *const *a, double *M)
+{
+    double Z0[3 * RW], *m[9];
+    int r;
+    m9_rows(a, Z0, m);
+    for (r = 0; r < 9; r++) memcpy(M + RW * r, m[r], RW * sizeof(double));
 }
 
 /* N = [A 0; 0 A] with A = [X Y] (6 x 9, the second copy shifted by 3 columns). Partial pivoting on X's 3 columns
@@ -309,18 +319,11 @@ static double reduce_n(const work_t *W, double c, double s, double *U, double *M
 static double det_n(const work_t *W, double c, double s, double *ratio)
 {
     double A[6 * RW], Z0[3 * RW], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
-    int r, k, j;
+    int r, k;
     *ratio = 0.0;
     if (!eliminate_x(W, c, s, A, a, NULL, &pmin, &pmax)) return 0.0;
     det = a[0][0] * a[1][1] * a[2][2];
-    for (r = 0; r < 3; r++) {   /* M9 (build_m9's) over row pointers: [U1 W] and [0 Z] are A's rows as they are */
-        double *z0 = Z0 + RW * r;
-        for (j = 0; j < 6; j++) z0[j] = a[3 + r][3 + j];
-        for (j = 6; j < RW; j++) z0[j] = 0.0;
-        m[r] = z0;
-        m[3 + r] = a[r];
-        m[6 + r] = a[3 + r];        /* zero on columns 0-2: eliminate_x zeroes them */
-    }
+    m9_rows(a, Z0, m);
     for (k = 0; k < 9; k++) {
         const int last = k < 3 ? 6 : 9;
         double best, inv, *t;
@@ -987,6 +990,30 @@ static double angle_cs(double x, double y, double *c, double *s)
     return atan2(y, x);
 }
 
+/* R's coefficients W->coef[0..D] from its n samples d (c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (4k + 1)
+ * mod 4n]^*, the index stepped by 4l), their moduli cabs; returns the largest modulus. For Aberth only: the real
+ * roots alone need h's (circle_real_roots). */
+static double r_coefficients(work_t *W, const cx *d, const cx *tw, int n, int D, double *cabs)
+{
+    double big = 0.0;
+    int j, k;
+    for (j = 0; j <= D; j++) {
+        cx acc = cx_make(0.0, 0.0);
+        int at = j % (4 * n);
+        const int step = (4 * j) % (4 * n);
+        for (k = 0; k < n; k++) {
+            cx e = tw[at];
+            acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
+            at += step;
+            if (at >= 4 * n) at -= 4 * n;
+        }
+        W->coef[j] = cx_scale(acc, 1.0 / n);
+        cabs[j] = cx_abs(W->coef[j]);
+        if (cabs[j] > big) big = cabs[j];
+    }
+    return big;
+}
+
 /* Every solution one split gives (coefficients / last_joint of that split), added to result (de-duplicated);
  * flags |= MG_IK_ALL_*; *hard = 1 when the pose is ill-conditioned for this split: a root cluster near the
  * unit circle (a real root may be computed off it, or a null vector be a mixture of several solutions'). */
@@ -1030,7 +1057,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     n = D + 1;
     {
         cx d[MAXSAMP], tw[4 * MAXSAMP];
-        double big = 0.0, hada = 0.0, cabs[MAXDEG + 1], ratios[MAXSAMP];
+        double big, hada = 0.0, cabs[MAXDEG + 1], ratios[MAXSAMP];
         int j, lo, hi;
         for (j = 0; 2 * j <= n; j++) {  /* e^(i pi j / (2n)): an eighth by sincos, the rest by symmetry */
             tw[j] = cx_make(cos(MG_PI_ * j / (2 * n)), sin(MG_PI_ * j / (2 * n)));
@@ -1068,20 +1095,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
                 atol[i] = 1e-8 + 2.0 * rho[i];
             }
         } else {
-            for (j = 0; j <= D; j++) {      /* c_l = (1/n) sum_k R(z_k) z_k^(-l), z_k^(-l) = tw[l (4k + 1) mod 4n]^* */
-                cx acc = cx_make(0.0, 0.0);
-                int k, at = j % (4 * n);     /* j (4k + 1) mod 4n, stepped by 4j (mod 4n) */
-                const int step = (4 * j) % (4 * n);
-                for (k = 0; k < n; k++) {
-                    cx e = tw[at];
-                    acc = cx_add(acc, cx_mul(d[k], cx_make(e.re, -e.im)));
-                    at += step;
-                    if (at >= 4 * n) at -= 4 * n;
-                }
-                W->coef[j] = cx_scale(acc, 1.0 / n);
-                cabs[j] = cx_abs(W->coef[j]);
-                if (cabs[j] > big) big = cabs[j];
-            }
+            big = r_coefficients(W, d, tw, n, D, cabs);
             nroots = 0;
             lo = 0;
             hi = D;

@@ -479,20 +479,40 @@ int mg_roots_poly_complex_rounding_mirror(int deg, const double *c, int *pair, d
 }
 
 /* h and h' of the trigonometric polynomial (a, b; ka = k a_k, kb = k b_k) at the angle whose cosine and sine are c, s:
- * cos k t, sin k t by the rotation recurrence (error ~ k eps) */
+ * cos k t, sin k t by the rotation recurrence (error ~ k eps), odd and even k in two chains stepped by 2t (half the
+ * latency of one chain: a zero's Newton steps are a chain of these) */
 static void trig_eval(int K, const double *a, const double *b, const double *ka, const double *kb, double c,
                       double s, double *h, double *hd)
 {
-    double ck = c, sk = s, v = a[0] + a[1] * c + b[1] * s, d = kb[1] * c - ka[1] * s;
-    for (int k = 2; k <= K; k++) {
-        double t = ck * c - sk * s;
-        sk = sk * c + ck * s;
-        ck = t;
-        v += a[k] * ck + b[k] * sk;
-        d += kb[k] * ck - ka[k] * sk;
+    const double c2 = c * c - s * s, s2 = 2.0 * c * s;
+    double co = c, so = s, ce = c2, se = s2;            /* k = 1 and k = 2 */
+    double vo = a[1] * c + b[1] * s, d_o = kb[1] * c - ka[1] * s, ve = a[0], de = 0.0;
+    int k;
+    if (K >= 2) {
+        ve += a[2] * ce + b[2] * se;
+        de += kb[2] * ce - ka[2] * se;
     }
-    *h = v;
-    *hd = d;
+    for (k = 3; k + 1 <= K; k += 2) {
+        double t = co * c2 - so * s2;                   /* k odd */
+        so = so * c2 + co * s2;
+        co = t;
+        t = ce * c2 - se * s2;                          /* k + 1 even */
+        se = se * c2 + ce * s2;
+        ce = t;
+        vo += a[k] * co + b[k] * so;
+        d_o += kb[k] * co - ka[k] * so;
+        ve += a[k + 1] * ce + b[k + 1] * se;
+        de += kb[k + 1] * ce - ka[k + 1] * se;
+    }
+    if (k == K) {                                       /* K odd: the last odd k */
+        double t = co * c2 - so * s2;
+        so = so * c2 + co * s2;
+        co = t;
+        vo += a[k] * co + b[k] * so;
+        d_o += kb[k] * co - ka[k] * so;
+    }
+    *h = vo + ve;
+    *hd = d_o + de;
 }
 
 /* cos and sin of t = 2 atan x + pi half (rational in x: no libm) */
@@ -506,13 +526,17 @@ static void half_angle_point(double x, int half, double *c, double *s)
 
 /* The zero of h in t = 2 atan x + pi half, x in (xl, xr), where h has exactly one zero and h(xl) < 0 iff neg_left:
  * safeguarded Newton in x (a bisection when a step leaves the bracket) from the secant point x0, to a step below
- * 5e-12. Writes the zero's cos, sin and |h'| there. */
+ * 5e-12, or to one whose successor, by the last two Newton steps' quadratic convergence (next ~ step^3 / previous^2),
+ * is below 1e-17, rounding level (the evaluation that would only confirm it saved). Writes the zero's cos, sin and
+ * |h'| there. */
 static void trig_refine(int K, const double *a, const double *b, const double *ka, const double *kb, int half,
                         double xl, double xr, double x0, int neg_left, double *c, double *s, double *hd)
 {
-    double x = x0, h, d;
+    double x = x0, h, d, last = HUGE_VAL;
+    int newton_last = 0;
     for (int it = 0; it < 100; it++) {
-        double xn;
+        double xn, step;
+        int newton;
         if (!(x > xl && x < xr)) x = 0.5 * (xl + xr);
         half_angle_point(x, half, c, s);
         trig_eval(K, a, b, ka, kb, *c, *s, &h, &d);
@@ -524,11 +548,16 @@ static void trig_refine(int K, const double *a, const double *b, const double *k
             xr = left ? xr : x;
         }
         xn = x - h * (1.0 + x * x) / (2.0 * d);      /* dh/dx = h'(t) 2 / (1 + x^2) */
-        if (!(xn > xl && xn < xr)) xn = 0.5 * (xl + xr);
-        if (fabs(xn - x) < 5e-12 || xr - xl < 4.0 * DBL_EPSILON) {
+        newton = xn > xl && xn < xr;
+        if (!newton) xn = 0.5 * (xl + xr);
+        step = fabs(xn - x);
+        if (step < 5e-12 || xr - xl < 4.0 * DBL_EPSILON ||
+            (newton && newton_last && step < last && step * step * step < 1e-17 * last * last)) {
             if (xn != x) half_angle_point(xn, half, c, s);
             return;
         }
+        last = step;
+        newton_last = newton;
         x = xn;
     }
 }
@@ -589,10 +618,15 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
     E1 = K * E;
     /* kappa[k][i]: the coefficient of y^i in (1 - y)^(K + k) (1 + y)^(K - k), integers (exact): from (1 - y^2)^K,
      * times (1 - y) / (1 + y) per k (the division exact) */
-    for (int i = 0; i <= D; i++) kappa[0][i] = 0.0;
-    for (int j = 0, c = 1; j <= K; j++) {
-        kappa[0][2 * j] = (j % 2 ? -1.0 : 1.0) * c;
-        c = c * (K - j) / (j + 1);
+    /* binom: Pascal's triangle to row D by additions (exact; no chain of divisions), row K giving (1 - y^2)^K */
+    binom[0] = 1.0;
+    for (int r = 1; r <= D; r++) {
+        binom[r] = 1.0;
+        for (int i = r - 1; i > 0; i--) binom[i] += binom[i - 1];
+        if (r == K) {
+            for (int i = 0; i <= D; i++) kappa[0][i] = 0.0;
+            for (int j = 0; j <= K; j++) kappa[0][2 * j] = (j % 2 ? -1.0 : 1.0) * binom[j];
+        }
     }
     for (int k = 1; k <= K; k++) {
         double t[MAXD + 1], r = 0.0;
@@ -600,8 +634,6 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
         for (int i = 1; i <= D; i++) t[i] = kappa[k - 1][i] - kappa[k - 1][i - 1];   /* times (1 - y) */
         for (int i = 0; i <= D; i++) { r = t[i] - r; kappa[k][i] = r; }             /* over (1 + y) */
     }
-    binom[0] = 1.0;
-    for (int i = 1; i <= D; i++) binom[i] = binom[i - 1] * (D - i + 1) / i;
     scale = 1.0;
     for (int k = 0; k < K; k++) scale *= 2.0;
     /* The half t in [pi half - pi/2, pi half + pi/2]: x = tan((t - pi half) / 2) in [-1, 1], u = (x + 1) / 2, and
@@ -615,17 +647,28 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
      * coefficient's own error: at most Ec, the first piece's (its coefficients are linear in the turned a_k, b_k,
      * each off by at most sqrt 2 err), on every piece (de Casteljau's coefficients are convex combinations). No sign
      * change, every coefficient beyond Ec: no zero; one: exactly one (a third fewer pieces on the Toz arm than the
-     * derivative's test alone). SL: the coefficients' rounding, growing by 2 D eps max |c| per de Casteljau split. */
+     * derivative's test alone). The derivative's test only where Descartes' rule is unsure (a coefficient within its
+     * error): with two sign changes or more, every coefficient certain, it settled 2 of 217 000 such pieces (20 000
+     * Toz poses), against 4849 of 44 000 unsure ones; a split settles those. SL: the coefficients' rounding, growing
+     * by 2 D eps max |c| per de Casteljau split. */
     {   /* the even and odd k parts of the coefficients (g_k (-1)^k flips the odd ones for half 1), and the rounding */
-        double sl = 0.0;
+        double sl = 0.0, sv[MAXK + 1][4], wa[MAXK + 1], we[MAXK + 1];
+        for (int k = 0; k <= K; k++) {  /* Re((a - i b) (-i)^m), m = 0..3: a, -b, -a, b */
+            const double bk = k > 0 ? b[k] : 0.0;
+            sv[k][0] = a[k];
+            sv[k][1] = -bk;
+            sv[k][2] = -a[k];
+            sv[k][3] = bk;
+            wa[k] = fabs(a[k]) + fabs(bk);
+            we[k] = (k > 0 ? 2.0 : 1.0) * err;   /* turned a_k, b_k: off by sqrt 2 err each */
+        }
         for (int i = 0; i <= D; i++) {
             double v[2] = {0.0, 0.0}, e = 0.0, ec = 0.0;
             for (int k = 0; k <= K; k++) {
-                const double f = kappa[k][i], bk = k > 0 ? b[k] : 0.0;
-                const int m = (k + i) % 4;      /* Re((a - i b) (-i)^m): a, -b, -a, b */
-                v[k % 2] += (m == 0 ? a[k] : m == 1 ? -bk : m == 2 ? -a[k] : bk) * f;
-                e += (fabs(a[k]) + fabs(bk)) * fabs(f);
-                ec += (k > 0 ? 2.0 : 1.0) * err * fabs(f);   /* turned a_k, b_k: off by sqrt 2 err each */
+                const double f = kappa[k][i], af = fabs(f);
+                v[k & 1] += sv[k][(k + i) & 3] * f;
+                e += wa[k] * af;
+                ec += we[k] * af;
             }
             const double sb = scale / binom[i];
             even[i] = sb * v[0];
@@ -672,7 +715,7 @@ int mg_roots_trig_real(int K, const double *a, const double *b, double err, doub
                 if (var != 1) chg = -1;
                 if (var == 0) continue;
             }
-            if (var != 1) {
+            if (var < 0) {      /* unsure */
                 Md = w * 8.0 * K * M + 2.0 * D * sl;
                 for (int i = 0; i <= D; i++) {
                     double d0 = i > 0 ? c[i] - c[i - 1] : 0.0, d1 = i < D ? c[i + 1] - c[i] : 0.0;

@@ -1,6 +1,7 @@
 /* Every IK solution of a 6R arm: see serial_ik_all.h for the method. */
 #include "serial_ik_all.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -15,6 +16,7 @@
 #define MAXSAMP 28
 #define LAYOUT 15
 #define QW 36           /* row stride of [Q P 0] */
+#define TINY (DBL_MIN * DBL_EPSILON)   /* the smallest positive double, 2^-1074: a pivot at least this is not 0 */
 #define RW 10           /* row stride of S and of the 6 x 9, 9 x 9 eliminations (9 columns and a zero pad) */
 
 typedef struct {
@@ -150,7 +152,8 @@ static void householder(work_t *W)
                 }
             }
     }
-    for (r = 0; r < 14 * QW; r++) W->QP[r] = 0.0;
+    for (r = 0; r < 14; r++)            /* [R; 0]: zero off the blocks' columns (the blocks write H^T P whole) */
+        for (c = 0; c < 8; c++) W->QP[QW * r + c] = 0.0;
     for (b = 0; b < 8 && !dense; b++) {
         int m = 0, k = 0;
         for (c = 0; c < 8; c++)
@@ -224,6 +227,21 @@ static void row_update(double *restrict y, const double *restrict x, double f)
 }
 typedef char rw_is_ten[RW == 10 ? 1 : -1];   /* row_update's unrolling */
 
+/* row_update on columns from..9 alone, from = 4, 6 (even: the pairs stay aligned): M9's steps past column from - 1
+ * no longer read the columns left of it. Written out per start; a start varying at run time was slower. */
+static void row_update_from4(double *restrict y, const double *restrict x, double f)
+{
+    y[4] -= f * x[4]; y[5] -= f * x[5];
+    y[6] -= f * x[6]; y[7] -= f * x[7];
+    y[8] -= f * x[8]; y[9] -= f * x[9];
+}
+
+static void row_update_from6(double *restrict y, const double *restrict x, double f)
+{
+    y[6] -= f * x[6]; y[7] -= f * x[7];
+    y[8] -= f * x[8]; y[9] -= f * x[9];
+}
+
 /* The row r in k..last-1 with the largest |m[r][k]| (the first of equals), *best that value: branch-free selects
  * (the comparisons are data-dependent, their branches mispredicted more often than not) */
 static inline int pivot_row(double *const *m, int k, int last, double *best)
@@ -240,36 +258,83 @@ static inline int pivot_row(double *const *m, int k, int last, double *best)
     return p;
 }
 
-/* A = S0 + c Sc + s Ss (6 x 9, stride RW, pad 0) and partial pivoting on its first 3 columns (X) over the row
- * pointers a: a[0..2] = [U1 W] (U1 upper triangular, exact zeros below), a[3..5] the eliminated rows (Z on columns
- * 3-8). *amax (nullable): the largest |A| entry; *pmin, *pmax: the smallest and largest |pivot| so far. Returns 0
- * when a pivot is zero (X rank deficient), else 1. Shared by det_n and reduce_n: the same arithmetic in both. */
-static int eliminate_x(const work_t *W, double c, double s, double *restrict A, double **a, double *amax, double *pmin,
-                       double *pmax)
+/* Lanes: up to LANES angles eliminated in lockstep, each step for every lane before the next. One lane's
+ * elimination is a chain (pivot search, division, the pivot column's update, the next search); the lanes' chains
+ * are independent and overlap: a quarter less time per determinant sample on the Toz arm than one at a time. Each
+ * lane's arithmetic is the one-lane arithmetic, bit for bit. */
+#define LANES 4
+
+/* Lane l: A_l = S0 + c[l] Sc + s[l] Ss (6 x 9, stride RW, pad 0) and partial pivoting on its first 3 columns (X)
+ * over the row pointers a[l]: a[l][0..2] = [U1 W] (U1 upper triangular, exact zeros below), a[l][3..5] the
+ * eliminated rows (Z on columns 3-8). amax (nullable): the largest |A_l| entry; pmin, pmax: the smallest and largest
+ * |pivot| so far; ok[l] cleared when a pivot is zero (X rank deficient; that lane's numbers are then garbage, not
+ * read). Shared by det_n and reduce_n: the same arithmetic in both. */
+static inline void eliminate_x(const work_t *W, int nl, const double *c, const double *s, double (*A)[6 * RW],
+                               double *(*a)[6], double *amax, double *pmin, double *pmax, int *ok)
 {
     const double *restrict S0 = W->S[0], *restrict S1 = W->S[1], *restrict S2 = W->S[2];
-    int r, j, k;
-    for (j = 0; j < 6 * RW; j++) A[j] = S0[j] + c * S1[j] + s * S2[j];
-    for (r = 0; r < 6; r++) a[r] = A + RW * r;
-    if (amax) {
-        double big = 0.0;
-        for (j = 0; j < 6 * RW; j++) big = fabs(A[j]) > big ? fabs(A[j]) : big;
-        *amax = big;
-    }
-    for (k = 0; k < 3; k++) {
-        double best, inv, *t;
-        const int p = pivot_row(a, k, 6, &best);
-        if (!(best > 0.0)) return 0;
-        *pmin = best < *pmin ? best : *pmin;
-        *pmax = best > *pmax ? best : *pmax;
-        t = a[k]; a[k] = a[p]; a[p] = t;
-        inv = 1.0 / a[k][k];
-        for (r = k + 1; r < 6; r++) {
-            row_update(a[r], a[k], a[r][k] * inv);
-            a[r][k] = 0.0;
+    int r, j, k, l;
+    for (l = 0; l < nl; l++) {
+        double *restrict Al = A[l];
+        for (j = 0; j < 6 * RW; j++) Al[j] = S0[j] + c[l] * S1[j] + s[l] * S2[j];
+        for (r = 0; r < 6; r++) a[l][r] = Al + RW * r;
+        if (amax) {
+            double big = 0.0;
+            for (j = 0; j < 6 * RW; j++) big = fabs(Al[j]) > big ? fabs(Al[j]) : big;
+            amax[l] = big;
         }
     }
-    return 1;
+    for (k = 0; k < 3; k++) {
+        double inv[LANES];
+        for (l = 0; l < nl; l++) {
+            double best, *t;
+            const int p = pivot_row(a[l], k, 6, &best);
+            ok[l] &= best > 0.0;
+            pmin[l] = best < pmin[l] ? best : pmin[l];
+            pmax[l] = best > pmax[l] ? best : pmax[l];
+            t = a[l][k]; a[l][k] = a[l][p]; a[l][p] = t;
+            inv[l] = 1.0 / a[l][k][k];
+        }
+        for (r = k + 1; r < 6; r++)
+            for (l = 0; l < nl; l++) {
+                row_update(a[l][r], a[l][k], a[l][r][k] * inv[l]);
+                a[l][r][k] = 0.0;
+            }
+    }
+}
+
+/* Steps 0..steps-1 of M9's partial pivoting over the row pointers m[l] (rows 6-8 are zero on the first 3 columns,
+ * and stay so: the pivots of those columns come from rows 0-5), lanes in lockstep as eliminate_x's. Lane l: det[l]
+ * times each pivot (the sign flipped per swap), pmin, pmax the extreme |pivots|, ok[l] cleared when one is below
+ * floor[l]. */
+static inline void m9_lu(double *(*m)[9], int nl, int steps, const double *floor, double *det, double *pmin,
+                         double *pmax, int *ok)
+{
+    int k, r, l;
+    for (k = 0; k < steps; k++) {
+        const int last = k < 3 ? 6 : 9;
+        double inv[LANES];
+        for (l = 0; l < nl; l++) {
+            double best, *t;
+            const int p = pivot_row(m[l], k, last, &best);
+            ok[l] &= best >= floor[l];
+            pmin[l] = best < pmin[l] ? best : pmin[l];
+            pmax[l] = best > pmax[l] ? best : pmax[l];
+            t = m[l][k]; m[l][k] = m[l][p]; m[l][p] = t;
+            det[l] = p != k ? -det[l] : det[l];
+            det[l] *= m[l][k][k];
+            inv[l] = 1.0 / m[l][k][k];
+        }
+        if (k < 3)      /* columns k + 1.. alone (from the even one at or left of it) from step 3 on */
+            for (r = k + 1; r < last; r++)
+                for (l = 0; l < nl; l++) row_update(m[l][r], m[l][k], m[l][r][k] * inv[l]);
+        else if (k < 5)
+            for (r = k + 1; r < last; r++)
+                for (l = 0; l < nl; l++) row_update_from4(m[l][r], m[l][k], m[l][r][k] * inv[l]);
+        else
+            for (r = k + 1; r < last; r++)
+                for (l = 0; l < nl; l++) row_update_from6(m[l][r], m[l][k], m[l][r][k] * inv[l]);
+    }
 }
 
 /* M9 = [Z 0; U1 W; 0 Z] (9 x 9, stride RW) over row pointers m, from eliminate_x's rows a: [U1 W] and [0 Z] are
@@ -305,40 +370,38 @@ static void build_m9(double *const *a, double *M)
  * deficient). */
 static double reduce_n(const work_t *W, double c, double s, double *U, double *M9, double *amax)
 {
-    double A[6 * RW], *a[6], pmin = HUGE_VAL, pmax = 0.0;
-    int r;
-    if (!eliminate_x(W, c, s, A, a, amax, &pmin, &pmax)) return 0.0;
-    for (r = 0; r < 3; r++) memcpy(U + RW * r, a[r], RW * sizeof(double));
-    build_m9(a, M9);
+    double A[1][6 * RW], *a[1][6], pmin = HUGE_VAL, pmax = 0.0;
+    int r, ok = 1;
+    eliminate_x(W, 1, &c, &s, A, a, amax, &pmin, &pmax, &ok);
+    if (!ok) return 0.0;
+    for (r = 0; r < 3; r++) memcpy(U + RW * r, a[0][r], RW * sizeof(double));
+    build_m9(a[0], M9);
     return *amax > 0.0 ? pmin / *amax : 0.0;
 }
 
-/* det N(theta): reduce_n's elimination and partial pivoting on M9, over row pointers (no row copies), the zero
- * blocks skipped (rows 6-8 of M9 are zero on its first 3 columns, and stay there: the pivots of those columns
- * come from rows 0-5). *ratio: smallest pivot / largest */
-static double det_n(const work_t *W, double c, double s, double *ratio)
+/* det N at the nl (<= LANES) angles (c[l], s[l]): reduce_n's elimination and partial pivoting on M9, over row
+ * pointers (no row copies), the zero blocks skipped. ratio[l]: smallest pivot / largest; det and ratio 0 where a
+ * pivot is zero. */
+static inline void det_n(const work_t *W, int nl, const double *c, const double *s, double *det, double *ratio)
 {
-    double A[6 * RW], Z0[3 * RW], *a[6], *m[9], det, pmin = HUGE_VAL, pmax = 0.0;
-    int r, k;
-    *ratio = 0.0;
-    if (!eliminate_x(W, c, s, A, a, NULL, &pmin, &pmax)) return 0.0;
-    det = a[0][0] * a[1][1] * a[2][2];
-    m9_rows(a, Z0, m);
-    for (k = 0; k < 9; k++) {
-        const int last = k < 3 ? 6 : 9;
-        double best, inv, *t;
-        const int p = pivot_row(m, k, last, &best);
-        if (!(best > 0.0)) return 0.0;
-        pmin = best < pmin ? best : pmin;
-        pmax = best > pmax ? best : pmax;
-        t = m[k]; m[k] = m[p]; m[p] = t;
-        det = p != k ? -det : det;
-        det *= m[k][k];
-        inv = 1.0 / m[k][k];
-        for (r = k + 1; r < last; r++) row_update(m[r], m[k], m[r][k] * inv);
+    double A[LANES][6 * RW], Z0[LANES][3 * RW], *a[LANES][6], *m[LANES][9], pmin[LANES], pmax[LANES], tiny[LANES];
+    int ok[LANES], l;
+    for (l = 0; l < nl; l++) {
+        pmin[l] = HUGE_VAL;
+        pmax[l] = 0.0;
+        tiny[l] = TINY;
+        ok[l] = 1;
     }
-    *ratio = pmin / pmax;
-    return det;
+    eliminate_x(W, nl, c, s, A, a, NULL, pmin, pmax, ok);
+    for (l = 0; l < nl; l++) {
+        det[l] = a[l][0][0] * a[l][1][1] * a[l][2][2];
+        m9_rows(a[l], Z0[l], m[l]);
+    }
+    m9_lu(m, nl, 9, tiny, det, pmin, pmax, ok);
+    for (l = 0; l < nl; l++) {
+        ratio[l] = ok[l] ? pmin[l] / pmax[l] : 0.0;
+        det[l] = ok[l] ? det[l] : 0.0;
+    }
 }
 
 /* Null space of the real 12 x 12 M by Gaussian elimination with complete pivoting (M overwritten): returns its
@@ -417,32 +480,31 @@ static void split_pair(double *v1, double *v2)
     }
 }
 
-/* The null vector w[9] (w[8] = 1) of M9 (reduce_n) by partial pivoting over row pointers (M9 kept), when each of
- * its first 8 pivots is at least 1e-4 of the largest |N| entry amax: the first 8 columns are then clearly
- * independent, the null space one-dimensional (complete pivoting, the rank-revealing path, would not find an 8th
- * pivot below dim2 amax, dim2 <= 1e-5). Returns 0 (w unset) otherwise. */
-static int null_partial(const double *M9, double amax, double *w)
+/* w[9] (w[8] = 1) with U w = 0, U (rows m[0..7], upper triangular on columns 0-7) from M9's first 8 pivots */
+static void null_back(double *const *m, double *w)
 {
-    double M[9 * RW], *m[9];
-    int r, j, k;
-    memcpy(M, M9, sizeof M);
-    for (r = 0; r < 9; r++) m[r] = M + RW * r;
-    for (k = 0; k < 8; k++) {
-        const int last = k < 3 ? 6 : 9;    /* rows 6-8 are zero on the first 3 columns (det_n) */
-        double best, inv, *t;
-        const int p = pivot_row(m, k, last, &best);
-        if (!(best >= 1e-4 * amax)) return 0;
-        t = m[k]; m[k] = m[p]; m[p] = t;
-        inv = 1.0 / m[k][k];
-        for (r = k + 1; r < last; r++) row_update(m[r], m[k], m[r][k] * inv);
-    }
+    int j, k;
     w[8] = 1.0;
     for (k = 7; k >= 0; k--) {
         double t = 0.0;
         for (j = k + 1; j < 9; j++) t += m[k][j] * w[j];
         w[k] = -t / m[k][k];
     }
-    return 1;
+}
+
+/* The null vector w[9] (w[8] = 1) of M9 (reduce_n) by partial pivoting over row pointers (M9 kept), when each of
+ * its first 8 pivots is at least 1e-4 of the largest |N| entry amax: the first 8 columns are then clearly
+ * independent, the null space one-dimensional (complete pivoting, the rank-revealing path, would not find an 8th
+ * pivot below dim2 amax, dim2 <= 1e-5). Returns 0 (w unset) otherwise. */
+static int null_partial(const double *M9, double amax, double *w)
+{
+    double M[9 * RW], *m[1][9], det = 1.0, pmin = HUGE_VAL, pmax = 0.0, floor = 1e-4 * amax;
+    int r, ok = 1;
+    memcpy(M, M9, sizeof M);
+    for (r = 0; r < 9; r++) m[0][r] = M + RW * r;
+    m9_lu(m, 1, 8, &floor, &det, &pmin, &pmax, &ok);
+    if (ok) null_back(m[0], w);
+    return ok;
 }
 
 /* Null vectors of N(theta): 1 (v1, the monomial vector) or 2 (two solutions share the hidden angle: a double
@@ -513,22 +575,59 @@ static int null_vectors(work_t *W, double c, double s, double *v1, double *v2, d
     return dim;
 }
 
+/* null_vectors' common path at nl (<= LANES) angles in lockstep: reduce_n and null_partial, no copies of M9. Lane
+ * l's results go to index at[l]: ok[at[l]] when the path applies (X's pivots above 1e-6 of amax, M9's first 8 above
+ * 1e-4 amax), v[at[l]] then the monomial vector, the same numbers as null_vectors' (dim2 < 1e-5); else
+ * null_vectors itself. */
+static void null_lanes(const work_t *W, int nl, const double *c, const double *s, const int *at, double (*v)[12],
+                       int *ok_at)
+{
+    double A[LANES][6 * RW], Z0[LANES][3 * RW], U[LANES][3 * RW], *a[LANES][6], *m[LANES][9], amax[LANES],
+        pmin[LANES], pmax[LANES], det[LANES], floor[LANES] = {0.0};
+    int l, k, r, ok[LANES];
+    for (l = 0; l < nl; l++) {
+        pmin[l] = HUGE_VAL;
+        pmax[l] = 0.0;
+        ok[l] = 1;
+    }
+    eliminate_x(W, nl, c, s, A, a, amax, pmin, pmax, ok);
+    for (l = 0; l < nl; l++) {
+        ok[l] &= (amax[l] > 0.0 ? pmin[l] / amax[l] : 0.0) > 1e-6;   /* reduce_n's ratio */
+        for (r = 0; r < 3; r++) memcpy(U[l] + RW * r, a[l][r], RW * sizeof(double));
+        m9_rows(a[l], Z0[l], m[l]);
+        floor[l] = 1e-4 * amax[l];
+        pmin[l] = HUGE_VAL;
+        pmax[l] = 0.0;
+        det[l] = 1.0;
+    }
+    m9_lu(m, nl, 8, floor, det, pmin, pmax, ok);
+    for (l = 0; l < nl; l++) {
+        double *u = v[at[l]];
+        ok_at[at[l]] = ok[l];
+        if (!ok[l]) continue;
+        null_back(m[l], u + 3);
+        for (k = 2; k >= 0; k--) {      /* U1 v[0..2] = -W v[3..8] */
+            double t = 0.0;
+            for (r = k + 1; r < 9; r++) t += U[l][RW * k + r] * u[r];
+            u[k] = -t / U[l][(RW + 1) * k];
+        }
+    }
+}
+
 /* 2 atan(num/den) from the monomial pair with the largest magnitude among `pairs`; *c, *s its cos and sin
  * (rational in num, den: no trigonometric calls) */
 static double half_angle(const double *v, int di, double *c, double *s)
 {
-    int i, j, best_i = 0;
+    /* the pairs (i, i + di): x4's (di = 3) i = 0..8, x5's (di = 1) i = 3 a + b, b <= 1: n / 2 * 3 + n % 2 */
+    const int pairs = di == 3 ? 9 : 8;
+    int n, best_i = 0;
     double best = -1.0;
-    for (i = 0; i < 12; i++) {
-        int a = i / 3, b = i % 3;
-        if ((di == 3 && a >= 3) || (di == 1 && b >= 2)) continue;
-        j = i + di;
-        {   /* branch-free select: the comparison is data */
-            const double m = fabs(v[i]) + fabs(v[j]);
-            const int gt = m > best;
-            best_i = gt ? i : best_i;
-            best = gt ? m : best;
-        }
+    for (n = 0; n < pairs; n++) {      /* branch-free select: the comparison is data */
+        const int i = di == 3 ? n : n / 2 * 3 + n % 2;
+        const double m = fabs(v[i]) + fabs(v[i + di]);
+        const int gt = m > best;
+        best_i = gt ? i : best_i;
+        best = gt ? m : best;
     }
     {
         double den = v[best_i], num = v[best_i + di], h;
@@ -569,13 +668,21 @@ static void residual(const double *Tt, const double *T, double *e, double *pe, d
  * (rank deficient: b then partly eliminated) or A is not finite */
 static double lu6(double *A, double *b)
 {
-    double scale = 0.0, pmin = HUGE_VAL;
-    int i, j, k;
-    for (i = 0; i < 36; i++) scale = !(fabs(A[i]) <= scale) ? fabs(A[i]) : scale;   /* NaN: taken, caught below */
-    if (!(scale > 0.0) || !isfinite(scale)) return 0.0;
+    double scale = 0.0, pmin = HUGE_VAL, inv[6], m[4] = {0.0, 0.0, 0.0, 0.0};
+    int i, j, k, finite = 1;
+    for (i = 0; i < 36; i += 4)        /* four running maxima: four short chains, not one of 36 */
+        for (j = 0; j < 4; j++) {
+            const double v = fabs(A[i + j]);
+            m[j] = v > m[j] ? v : m[j];
+            finite &= isfinite(v);
+        }
+    scale = m[0] > m[1] ? m[0] : m[1];
+    scale = m[2] > scale ? m[2] : scale;
+    scale = m[3] > scale ? m[3] : scale;
+    if (!(scale > 0.0) || !finite) return 0.0;
     for (k = 0; k < 6; k++) {
         int p = k;
-        double a, inv;
+        double a;
         a = fabs(A[7 * k]);
         for (i = k + 1; i < 6; i++) {   /* branch-free select: the comparison is data */
             const double v = fabs(A[6 * i + k]);
@@ -591,18 +698,18 @@ static double lu6(double *A, double *b)
             A[6 * p + j] = t;
         }
         if (b) { double t = b[k]; b[k] = b[p]; b[p] = t; }
-        inv = 1.0 / A[7 * k];
+        inv[k] = 1.0 / A[7 * k];
         for (i = k + 1; i < 6; i++) {
-            const double f = A[6 * i + k] * inv;
+            const double f = A[6 * i + k] * inv[k];
             for (j = k + 1; j < 6; j++) A[6 * i + j] -= f * A[6 * k + j];
             if (b) b[i] -= f * b[k];
         }
     }
     if (b) {
-        for (i = 5; i >= 0; i--) {
+        for (i = 5; i >= 0; i--) {      /* times the pivots' reciprocals: no division in the chain */
             double t = b[i];
             for (j = i + 1; j < 6; j++) t -= A[6 * i + j] * b[j];
-            b[i] = t / A[7 * i];
+            b[i] = t * inv[i];
         }
         for (i = 0; i < 6; i++)
             if (!isfinite(b[i])) return 0.0;
@@ -734,14 +841,15 @@ static void store_solution(const mg_serial_ik_all_robot *robot, mg_serial_ik_all
             const double lo = robot->lower[i], hi = robot->upper[i];
             int k, in = (v >= lo) & (v <= hi);
             double best = v;
-            /* v itself when within (|v| <= pi: no other representative is nearer 0); else v + 2 pi k, |k| <= 2,
-             * nearest 0 within. Branch-free selects: the comparisons are data */
-            for (k = -2; k <= 2; k++) {
-                const double c = v + 2.0 * MG_PI_ * k;
-                const int take = (c >= lo) & (c <= hi) & (!in | (fabs(c) < fabs(best)));
-                best = take ? c : best;
-                in |= take;
-            }
+            /* v itself when within (|v| <= pi: no other representative is nearer 0, the common case); else
+             * v + 2 pi k, |k| <= 2, nearest 0 within (branch-free selects: the comparisons are data) */
+            if (!in)
+                for (k = -2; k <= 2; k++) {
+                    const double c = v + 2.0 * MG_PI_ * k;
+                    const int take = (c >= lo) & (c <= hi) & (!in | (fabs(c) < fabs(best)));
+                    best = take ? c : best;
+                    in |= take;
+                }
             if (!in) ok = 0;
             v = best;
         }
@@ -786,15 +894,17 @@ static void sort_by_seed(mg_serial_ik_all_result *res, const double *seed)
             key[a] += t * t;
         }
     }
-    for (a = 1; a < res->count; a++)   /* insertion sort: stable, ties keep their order */
-        for (b = a; b > 0 && key[b] < key[b - 1]; b--) {
-            mg_serial_ik_all_solution t = res->solutions[b];
-            double k = key[b];
-            res->solutions[b] = res->solutions[b - 1];
-            res->solutions[b - 1] = t;
-            key[b] = key[b - 1];
-            key[b - 1] = k;
+    {   /* insertion sort of the indices (stable: ties keep their order), then the solutions moved once */
+        mg_serial_ik_all_solution sorted[MG_SERIAL_IK_ALL_MAX];
+        int order[MG_SERIAL_IK_ALL_MAX];
+        for (a = 0; a < res->count; a++) {
+            const int o = a;
+            for (b = a; b > 0 && key[o] < key[order[b - 1]]; b--) order[b] = order[b - 1];
+            order[b] = o;
         }
+        for (a = 0; a < res->count; a++) sorted[a] = res->solutions[order[a]];
+        for (a = 0; a < res->count; a++) res->solutions[a] = sorted[a];
+    }
 }
 
 /* scale each of the 6 eliminated equations to unit largest coefficient (det N changes by a constant) */
@@ -802,9 +912,11 @@ static void scale_rows(work_t *W)
 {
     int r, k, t;
     for (r = 0; r < 6; r++) {
-        double big = 0.0;
-        for (t = 0; t < 3; t++)
-            for (k = 0; k < 9; k++) big = fabs(W->S[t][RW * r + k]) > big ? fabs(W->S[t][RW * r + k]) : big;
+        double m[3] = {0.0, 0.0, 0.0}, big;
+        for (k = 0; k < 9; k++)         /* three running maxima: short chains */
+            for (t = 0; t < 3; t++) m[t] = fabs(W->S[t][RW * r + k]) > m[t] ? fabs(W->S[t][RW * r + k]) : m[t];
+        big = m[0] > m[1] ? m[0] : m[1];
+        big = m[2] > big ? m[2] : big;
         if (big > 0.0) {
             const double inv = 1.0 / big;
             for (t = 0; t < 3; t++)
@@ -1025,7 +1137,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     const int use_cs = robot->fk_pose_jacobian_cs && last_joint_cs;
     int jn[6], sg[6], D, kk, mm, drop, i, r, n, nroots = 0, mask[MAXDEG];
     int comp[MAXDEG], csize[MAXDEG], ctouch[MAXDEG], coff[MAXDEG], found[MAXDEG];
-    double rho[MAXDEG], atol[MAXDEG];
+    double rho[MAXDEG], atol[MAXDEG], rc[MAXDEG], rs[MAXDEG], nvec[MAXDEG][12], rinv[4];
+    int on[MAXDEG], clustered[MAXDEG], nok[MAXDEG];
     pose_parameters(T, w);
     if (coefficients(w, W->P, W->Q, W->layout) != 0) return MG_E_EVALUATION;
     for (i = 0; i < 6; i++) {
@@ -1040,6 +1153,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     drop = MAXDEG - D - 2 * kk - mm;   /* spurious roots at x = infinity (hidden angle pi) */
     *degree = D;
     householder(W);
+    for (r = 4; r < 8; r++)             /* R's pivots for J1, J2 (0 where zero: X2 then 0 there) */
+        rinv[r - 4] = W->QP[(QW + 1) * r] != 0.0 ? 1.0 / W->QP[(QW + 1) * r] : 0.0;
     /* S_t = rows 8..13 of H^T P_t times the half-angle map HALF (25 of its 81 entries are nonzero) */
     for (r = 0; r < 6; r++) {
         int t;
@@ -1068,17 +1183,23 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             tw[2 * n + j] = cx_make(-tw[j].re, -tw[j].im);
             tw[3 * n + j] = cx_make(tw[j].im, -tw[j].re);
         }
-        for (j = 0; j < n; j++) {
-            cx z = tw[4 * j + 1], f = cx_make(1.0, 0.0), zm1 = cx_make(z.re - 1.0, z.im),
-               zp1 = cx_make(z.re + 1.0, z.im);
-            double det, ratio;
-            det = det_n(W, z.re, z.im, &ratio);
-            for (i = 0; i < 12 - kk; i++) f = cx_mul(f, z);
-            for (i = 0; i < mm; i++) f = cx_div(f, zm1);
-            for (i = 0; i < drop; i++) f = cx_div(f, zp1);
-            d[j] = cx_scale(f, det);
-            ratios[j] = ratio;
-            if (ratio > hada) hada = ratio;
+        for (j = 0; j < n; j += LANES) {   /* LANES samples at a time */
+            double c[LANES], s[LANES], det[LANES];
+            const int nl = n - j < LANES ? n - j : LANES;
+            int l;
+            for (l = 0; l < nl; l++) {
+                c[l] = tw[4 * (j + l) + 1].re;
+                s[l] = tw[4 * (j + l) + 1].im;
+            }
+            det_n(W, nl, c, s, det, ratios + j);
+            for (l = 0; l < nl; l++) {   /* R = z^(12 - k) det N / ((z - 1)^m (z + 1)^drop), z^(12 - k) from the table */
+                const cx z = tw[4 * (j + l) + 1], zm1 = cx_make(z.re - 1.0, z.im), zp1 = cx_make(z.re + 1.0, z.im);
+                cx v = cx_make(1.0, 0.0);
+                for (i = 0; i < mm; i++) v = cx_mul(v, zm1);
+                for (i = 0; i < drop; i++) v = cx_mul(v, zp1);
+                d[j + l] = cx_scale(cx_div(tw[((12 - kk) * (4 * (j + l) + 1)) % (4 * n)], v), det[l]);
+                if (ratios[j + l] > hada) hada = ratios[j + l];
+            }
         }
         /* a continuum of solutions makes N singular at every angle: the LU's smallest pivot relative to its
          * largest stays at rounding level on every sample */
@@ -1158,24 +1279,52 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             }
         }
     }
+    {   /* each root on the circle: its (cos, sin), whether it lies in a cluster, and the null vectors of the
+         * roots outside clusters, LANES at a time */
+        double c[LANES], s[LANES];
+        int at[LANES], nl = 0;
+        for (i = 0; i < nroots; i++) {
+            const cx z = W->roots[i];
+            int k;
+            on[i] = cx_finite(z) && fabs(cx_abs(z) - 1.0) <= 2e-3;
+            nok[i] = 0;
+            if (!on[i]) continue;
+            /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
+             * ~eps^(1/k)): its solutions may merge in the back-substitution; say so */
+            clustered[i] = 0;
+            for (k = 0; k < nroots; k++) {
+                double dr = W->roots[k].re - z.re, di = W->roots[k].im - z.im;
+                if (k != i && dr * dr + di * di < 4e-6) clustered[i] = 1;
+            }
+            rc[i] = z.re / cx_abs(z);   /* cos and sin of arg z: no trigonometric calls */
+            rs[i] = z.im / cx_abs(z);
+            if (clustered[i]) continue;
+            c[nl] = rc[i];
+            s[nl] = rs[i];
+            at[nl++] = i;
+            if (nl == LANES) {
+                null_lanes(W, nl, c, s, at, nvec, nok);
+                nl = 0;
+            }
+        }
+        if (nl > 0) null_lanes(W, nl, c, s, at, nvec, nok);
+    }
     for (i = 0; i < nroots; i++) {
         cx z = W->roots[i];
         double v[12], v2[12], q[6], qcs[12], th[6], X1[9], X2[8], y[8], pe, oe, cs[2], c3, s3;
         int k, t, nv, vi, cluster;
         found[i] = 0;
-        if (!cx_finite(z) || fabs(cx_abs(z) - 1.0) > 2e-3) continue;
+        if (!on[i]) continue;
         result->real_roots++;
-        /* a cluster of roots about a near-real one is a multiple root (rounding splits a k-fold root by
-         * ~eps^(1/k)): its solutions may merge in the back-substitution; say so */
-        cluster = 0;
-        for (k = 0; k < nroots; k++) {
-            double dr = W->roots[k].re - z.re, di = W->roots[k].im - z.im;
-            if (k != i && dr * dr + di * di < 4e-6) cluster = 1;
-        }
+        cluster = clustered[i];
         th[2] = atan2(z.im, z.re);
-        c3 = z.re / cx_abs(z);          /* cos and sin of arg z: no trigonometric calls */
-        s3 = z.im / cx_abs(z);
-        nv = null_vectors(W, c3, s3, v, v2, cluster ? 1e-3 : 1e-7);
+        c3 = rc[i];
+        s3 = rs[i];
+        if (nok[i]) {
+            memcpy(v, nvec[i], sizeof v);
+            nv = 1;
+        } else
+            nv = null_vectors(W, c3, s3, v, v2, cluster ? 1e-3 : 1e-7);
         if (nv == 2) *flags |= MG_IK_ALL_REPEATED;   /* two or more solutions share this hidden angle */
         for (vi = 0; vi < nv; vi++) {
         const double *u = vi == 0 ? v : v2;
@@ -1196,7 +1345,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         for (r = 7; r >= 4; r--) {
             double s = y[r];
             for (t = r + 1; t < 8; t++) s -= W->QP[QW * r + t] * X2[t];
-            X2[r] = W->QP[QW * r + r] != 0.0 ? s / W->QP[QW * r + r] : 0.0;
+            X2[r] = s * rinv[r - 4];
         }
         {   /* q and the joints' (cos, sin), consistent (a joint not finite: 0 and (1, 0)); the kernels take either */
             double pc[5], ps[5];
@@ -1425,7 +1574,8 @@ int mg_serial_ik_all_solve(const mg_serial_ik_all_robot *robot, const double *T,
         for (i = 0; i < 6; i++)
             if (!isfinite(q_seed[i])) return MG_E_ARGUMENT;
     tol = robot->tol > 0.0 && isfinite(robot->tol) ? robot->tol : 1e-10;
-    if (robot->reach > 0.0 && isfinite(robot->reach) && hypot(hypot(T[3], T[7]), T[11]) > robot->reach) {
+    if (robot->reach > 0.0 && isfinite(robot->reach) &&   /* T finite (rigid): overflow to inf is out of reach too */
+        sqrt(T[3] * T[3] + T[7] * T[7] + T[11] * T[11]) > robot->reach) {
         result->status = MG_OK;             /* out of reach: no solution (the elimination is ill-conditioned
                                              * there: M's condition grows with the distance's fourth power) */
         return MG_OK;

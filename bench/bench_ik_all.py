@@ -82,9 +82,10 @@ def chain_transforms(m):
 
 
 def c_timing(m, alls, lm, Ts) -> dict:
-    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass; and two
-    baselines of the all-solutions solver in the same pass: every_root (every root by Ehrlich-Aberth, not the
-    certified real roots) and the previous route (every_root and the angle kernels, not the (cos, sin) ones)."""
+    """Both solvers timed in C (bench/c/ik_all_timing.c), alternately on each pose after a warm-up pass; then the
+    all-solutions solver against its two baselines, alternately on each pose, in a pass of their own: every_root
+    (every root by Ehrlich-Aberth, not the certified real roots) and the previous route (every_root and the angle
+    kernels, not the (cos, sin) ones). The previous route against LM goes through ours (timed in both passes)."""
     src = ROOT / "runtime" / "c"
     flags = [f for f in CFLAGS if f not in ("-fPIC", "-shared")]
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,12 +99,13 @@ def c_timing(m, alls, lm, Ts) -> dict:
         np.concatenate([alls.lower, alls.upper, lm.home, [alls.reach, 1e-10],
                         np.asarray(Ts, dtype=float).ravel()]).astype(np.float64).tofile(inp)
         subprocess.run([str(exe), str(len(Ts)), str(inp), str(out)], check=True)
-        r = np.fromfile(out).reshape(len(Ts), 8)
+        r = np.fromfile(out).reshape(len(Ts), 9)
     return {"all": stats(r[:, 0]), "lm": stats(r[:, 1]), "every_root": stats(r[:, 4]), "previous": stats(r[:, 6]),
             "ratio_all_to_lm_median": float(np.median(r[:, 0]) / np.median(r[:, 1])),
-            "ratio_all_to_every_root_median": float(np.median(r[:, 0]) / np.median(r[:, 4])),
-            "ratio_all_to_previous_median": float(np.median(r[:, 0]) / np.median(r[:, 6])),
-            "ratio_previous_to_lm_median": float(np.median(r[:, 6]) / np.median(r[:, 1])),
+            "ratio_all_to_every_root_median": float(np.median(r[:, 8]) / np.median(r[:, 4])),
+            "ratio_all_to_previous_median": float(np.median(r[:, 8]) / np.median(r[:, 6])),
+            "ratio_previous_to_lm_median": float(np.median(r[:, 6]) / np.median(r[:, 8]) *
+                                                 np.median(r[:, 0]) / np.median(r[:, 1])),
             "mean_count": float(np.mean(r[:, 2])), "lm_success": float(np.mean(r[:, 3])),
             "every_root_same_counts": bool(np.all(r[:, 2] == r[:, 5])),
             "previous_same_counts": bool(np.all(r[:, 2] == r[:, 7]))}

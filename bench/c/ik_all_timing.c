@@ -1,17 +1,18 @@
-/* Per-pose wall time of mg_serial_ik_all_solve (every solution), of one mg_serial_ik_solve (LM, full pose, from
- * the home configuration), of mg_serial_ik_all_solve with every_root = 1 (every root by Ehrlich-Aberth instead of
- * the certified real roots), and of the previous route (every_root = 1 and the angle kernels, not the (cos, sin)
- * ones), alternately on each pose as bench/bench_ik_all.py does through Python,
- * but timed here in C: the solves themselves, without the interpreter's call overhead (driver for
- * bench/bench_ik_all.py).
+/* Per-pose wall time of mg_serial_ik_all_solve (every solution) against one mg_serial_ik_solve (LM, full pose, from
+ * the home configuration), the two alternately on each pose; then, in a second pass, mg_serial_ik_all_solve against
+ * its two baselines alternately on each pose: every_root = 1 (every root by Ehrlich-Aberth instead of the certified
+ * real roots) and the previous route (every_root = 1 and the angle kernels, not the (cos, sin) ones). Each
+ * comparison shares the caches and predictors with its own pair only (the baselines' code run between two solves
+ * made them ~3 % slower on the Toz arm). Timed here in C: the solves themselves, without the interpreter's call
+ * overhead (driver for bench/bench_ik_all.py).
  *
  * Compiled with the model's generated C and runtime/c/{serial_ik_all,serial_ik,roots,linalg,rng,mg_status}.c, with
  * -DMODEL=<model> and -DN_ALT=<fallback splits, 0..3>.
  * Usage: ik_all_timing COUNT in.bin out.bin
  *   in.bin: lower[6] upper[6] home[6] reach tol poses[COUNT * 16]   (doubles)
  *   out.bin: per pose seconds_all, seconds_lm, count (all), success (LM), seconds_every_root, count (every root),
- *   seconds_previous, count (previous)   (doubles)
- * Every pose is solved once untimed by both (warm-up), then timed one solve at a time.
+ *   seconds_previous, count (previous), seconds_all in the baselines' pass   (doubles)
+ * Each pass solves every pose once untimed (warm-up), then times one solve at a time.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -74,7 +75,7 @@ int main(int argc, char **argv)
         return 2;
     }
     poses = malloc(sizeof(double) * 16 * (size_t)count);
-    out = malloc(sizeof(double) * 8 * (size_t)count);
+    out = malloc(sizeof(double) * 9 * (size_t)count);
     f = fopen(argv[2], "rb");
     if (!poses || !out || !f || fread(head, sizeof(double), 20, f) != 20 ||
         fread(poses, sizeof(double), 16 * (size_t)count, f) != 16 * (size_t)count) {
@@ -121,29 +122,39 @@ int main(int argc, char **argv)
     lm.upper = head + 6;
     lm.revolute = revolute;
     mg_serial_ik_default_options(&options);
+    /* ALL against LM, alternately on each pose (the judged ratio): only the two of them share the caches */
     for (pass = 0; pass < 2; ++pass)
         for (i = 0; i < count; ++i) {
             const double *T = poses + 16 * i;
-            double t0 = now(), t1, t2, t3, t4;
+            double t0 = now(), t1, t2;
             mg_serial_ik_all_solve(&all, T, NULL, work, &res);
             t1 = now();
             mg_serial_ik_solve(&lm, &options, 6, T, head + 12, q, &lres);
             t2 = now();
-            out[8 * i] = t1 - t0;
-            out[8 * i + 1] = t2 - t1;
-            out[8 * i + 2] = res.status == MG_OK ? res.count : -1;
-            out[8 * i + 3] = lres.success;
+            out[9 * i] = t1 - t0;
+            out[9 * i + 1] = t2 - t1;
+            out[9 * i + 2] = res.status == MG_OK ? res.count : -1;
+            out[9 * i + 3] = lres.success;
+        }
+    /* ALL against the two baselines, alternately on each pose */
+    for (pass = 0; pass < 2; ++pass)
+        for (i = 0; i < count; ++i) {
+            const double *T = poses + 16 * i;
+            double t0 = now(), t1, t2, t3;
+            mg_serial_ik_all_solve(&all, T, NULL, work, &res);
+            t1 = now();
             mg_serial_ik_all_solve(&every, T, NULL, work, &res);
-            t3 = now();
-            out[8 * i + 4] = t3 - t2;
-            out[8 * i + 5] = res.status == MG_OK ? res.count : -1;
+            t2 = now();
+            out[9 * i + 4] = t2 - t1;
+            out[9 * i + 5] = res.status == MG_OK ? res.count : -1;
             mg_serial_ik_all_solve(&previous, T, NULL, work, &res);
-            t4 = now();
-            out[8 * i + 6] = t4 - t3;
-            out[8 * i + 7] = res.status == MG_OK ? res.count : -1;
+            t3 = now();
+            out[9 * i + 6] = t3 - t2;
+            out[9 * i + 7] = res.status == MG_OK ? res.count : -1;
+            out[9 * i + 8] = t1 - t0;
         }
     f = fopen(argv[3], "wb");
-    if (!f || fwrite(out, sizeof(double), 8 * (size_t)count, f) != 8 * (size_t)count) return 2;
+    if (!f || fwrite(out, sizeof(double), 9 * (size_t)count, f) != 9 * (size_t)count) return 2;
     fclose(f);
     return 0;
 }

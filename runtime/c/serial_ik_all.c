@@ -106,6 +106,7 @@ static void pose_parameters(const double *T, double *w)
  * R's diagonal, never read. */
 static void householder_block(double *B, int m, int k)
 {
+    const int width = (k + NP + 1) & ~1;   /* the block's columns and P's, to an even count; the rest is pad */
     int j, i, c;
     for (j = 0; j < k; j++) {
         double norm = 0.0, alpha, vtv = 0.0, beta, v[14], sc[QW];
@@ -117,12 +118,12 @@ static void householder_block(double *B, int m, int k)
         v[j] -= alpha;
         for (i = j; i < m; i++) vtv += v[i] * v[i];
         beta = vtv > 0.0 ? 2.0 / vtv : 0.0;
-        for (c = c0; c < QW; c++) sc[c] = 0.0;
+        for (c = c0; c < width; c++) sc[c] = 0.0;
         for (i = j; i < m; i++)
-            for (c = c0; c < QW; c++) sc[c] += v[i] * B[QW * i + c];
+            for (c = c0; c < width; c++) sc[c] += v[i] * B[QW * i + c];
         for (i = j; i < m; i++) {
             double f = beta * v[i];
-            for (c = c0; c < QW; c++) B[QW * i + c] -= f * sc[c];
+            for (c = c0; c < width; c++) B[QW * i + c] -= f * sc[c];
         }
     }
 }
@@ -189,6 +190,17 @@ static void householder(work_t *W)
         for (c = 8 + NP; c < QW; c++) W->QP[QW * i + c] = 0.0;
     }
     householder_block(W->QP, 14, 8);
+}
+
+/* z^n, n >= 0, by squaring */
+static cx cx_pow(cx z, int n)
+{
+    cx r = cx_make(1.0, 0.0);
+    for (; n > 0; n >>= 1) {
+        if (n & 1) r = cx_mul(r, z);
+        z = cx_mul(z, z);
+    }
+    return r;
 }
 
 static cx cx_div(cx a, cx b)
@@ -1194,9 +1206,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             det_n(W, nl, c, s, det, ratios + j);
             for (l = 0; l < nl; l++) {   /* R = z^(12 - k) det N / ((z - 1)^m (z + 1)^drop), z^(12 - k) from the table */
                 const cx z = tw[4 * (j + l) + 1], zm1 = cx_make(z.re - 1.0, z.im), zp1 = cx_make(z.re + 1.0, z.im);
-                cx v = cx_make(1.0, 0.0);
-                for (i = 0; i < mm; i++) v = cx_mul(v, zm1);
-                for (i = 0; i < drop; i++) v = cx_mul(v, zp1);
+                const cx v = cx_mul(cx_pow(zm1, mm), cx_pow(zp1, drop));
                 d[j + l] = cx_scale(cx_div(tw[((12 - kk) * (4 * (j + l) + 1)) % (4 * n)], v), det[l]);
                 if (ratios[j + l] > hada) hada = ratios[j + l];
             }

@@ -101,8 +101,9 @@ enum { MG_ROOTS_TRIG_MAX_K = 12, MG_ROOTS_TRIG_DEPTH = 16, MG_ROOTS_TRIG_WORK_DO
  * off 0, +-pi/2, pi, where symmetric problems put zeros), x = tan((t - c) / 2) in [-1, 1] and h (1 + x^2)^K is a
  * polynomial of degree 2K in x, exactly. In Bernstein form it is bisected (de Casteljau) until each piece has no zero
  * (every coefficient beyond the error bound: the range lies in their hull; or no sign change among coefficients all
- * beyond their own error bound) or exactly one (one such sign change: Descartes' rule in Bernstein form; or the
- * derivative's coefficients of one sign beyond its error bound, the ends' values of opposite signs), at most
+ * beyond their own error bound) or exactly one (one such sign change: Descartes' rule in Bernstein form; or, where
+ * a coefficient is within its error bound, the derivative's coefficients of one sign beyond theirs and the ends'
+ * values of opposite signs), at most
  * MG_ROOTS_TRIG_DEPTH levels and 48 K splits; a piece's zero is refined by safeguarded Newton on h. No libm call.
  * work: MG_ROOTS_TRIG_WORK_DOUBLES doubles. cs[4K] out: (cos, sin) of each zero, ascending in t from 0.3 - pi/2.
  * rad[2K] out: a bound on each one's distance (rad) to h_exact's zero (to first order, its value error over |h'|,

@@ -272,8 +272,8 @@ static inline int pivot_row(double *const *m, int k, int last, double *best)
 
 /* Lanes: up to LANES angles eliminated in lockstep, each step for every lane before the next. One lane's
  * elimination is a chain (pivot search, division, the pivot column's update, the next search); the lanes' chains
- * are independent and overlap: a quarter less time per determinant sample on the Toz arm than one at a time. Each
- * lane's arithmetic is the one-lane arithmetic, bit for bit. */
+ * are independent and overlap (a fifth off the Toz arm's 17 samples, counted in cycles). Each lane's arithmetic is
+ * the one-lane arithmetic, bit for bit. */
 #define LANES 4
 
 /* Lane l: A_l = S0 + c[l] Sc + s[l] Ss (6 x 9, stride RW, pad 0) and partial pivoting on its first 3 columns (X)
@@ -337,7 +337,7 @@ static inline void m9_lu(double *(*m)[9], int nl, int steps, const double *floor
             det[l] *= m[l][k][k];
             inv[l] = 1.0 / m[l][k][k];
         }
-        if (k < 3)      /* columns k + 1.. alone (from the even one at or left of it) from step 3 on */
+        if (k < 3)      /* from step 3 on, the columns right of the pivot alone (from the even one at or left) */
             for (r = k + 1; r < last; r++)
                 for (l = 0; l < nl; l++) row_update(m[l][r], m[l][k], m[l][r][k] * inv[l]);
         else if (k < 5)
@@ -1161,7 +1161,7 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
     D = (int)W->layout[12];
     kk = (int)W->layout[13];
     mm = (int)W->layout[14];
-    if (D < 1 || D > MAXDEG || D + 2 * kk + mm > MAXDEG) return MG_E_EVALUATION;
+    if (D < 1 || D > MAXDEG || kk < 0 || kk > 12 || mm < 0 || D + 2 * kk + mm > MAXDEG) return MG_E_EVALUATION;
     drop = MAXDEG - D - 2 * kk - mm;   /* spurious roots at x = infinity (hidden angle pi) */
     *degree = D;
     householder(W);

@@ -1290,9 +1290,8 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
         }
     }
     {   /* each root on the circle: its (cos, sin), whether it lies in a cluster, and the null vectors of the
-         * roots outside clusters, LANES at a time */
-        double c[LANES], s[LANES];
-        int at[LANES], nl = 0;
+         * roots outside clusters, in groups of LANES or fewer, as even as can be (a lone lane waits on its chain) */
+        int el[MAXDEG], ne = 0, g, groups, done;
         for (i = 0; i < nroots; i++) {
             const cx z = W->roots[i];
             int k;
@@ -1308,16 +1307,20 @@ static int solve_split(const mg_serial_ik_all_robot *robot, mg_ik6r_coefficients
             }
             rc[i] = z.re / cx_abs(z);   /* cos and sin of arg z: no trigonometric calls */
             rs[i] = z.im / cx_abs(z);
-            if (clustered[i]) continue;
-            c[nl] = rc[i];
-            s[nl] = rs[i];
-            at[nl++] = i;
-            if (nl == LANES) {
-                null_lanes(W, nl, c, s, at, nvec, nok);
-                nl = 0;
-            }
+            if (!clustered[i]) el[ne++] = i;
         }
-        if (nl > 0) null_lanes(W, nl, c, s, at, nvec, nok);
+        groups = (ne + LANES - 1) / LANES;
+        for (g = 0, done = 0; g < groups; g++) {
+            const int nl = ne / groups + (g < ne % groups);
+            double c[LANES], s[LANES];
+            int l;
+            for (l = 0; l < nl; l++) {
+                c[l] = rc[el[done + l]];
+                s[l] = rs[el[done + l]];
+            }
+            null_lanes(W, nl, c, s, el + done, nvec, nok);
+            done += nl;
+        }
     }
     for (i = 0; i < nroots; i++) {
         cx z = W->roots[i];

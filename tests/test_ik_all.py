@@ -542,11 +542,9 @@ def test_bench_c_timing_driver():
     assert 0 < r["all"]["median_us"] < 1e5 and 0 < r["lm"]["median_us"] < 1e5 and 0 < r["every_root"]["median_us"] < 1e5
 
 
-def test_householder_blocks(tmp_path):
-    """Q's QR block by block (and densely when a block has fewer rows than columns) is an orthogonal elimination:
-    tests/c/householder_check.c (serial_ik_all.c included, its static QR called on Q's zero patterns: the Toz arm's,
-    dense, a zero column, interleaved blocks) checks the Gram matrix of [Q P] kept, R upper triangular, the
-    eliminated rows free of Q; under the sanitizers."""
+def _run_c_check(tmp_path, name):
+    """Build tests/c/<name>.c (serial_ik_all.c included, its statics called) under the sanitizers and run it: it
+    prints "ok" or what failed."""
     import shutil
     import subprocess
     from c_objects import SANITIZED, compiled
@@ -555,14 +553,29 @@ def test_householder_blocks(tmp_path):
         pytest.skip("no C compiler")
     objects = [str(compiled(cc, ROOT / "runtime/c" / f)) for f in
                ("roots.c", "linalg.c", "serial_ik.c", "mg_status.c", "rng.c")]
-    exe = tmp_path / "householder_check"
-    build = subprocess.run([cc, *SANITIZED, f"-I{ROOT / 'runtime/c'}", str(ROOT / "tests/c/householder_check.c"),
+    exe = tmp_path / name
+    build = subprocess.run([cc, *SANITIZED, f"-I{ROOT / 'runtime/c'}", str(ROOT / "tests/c" / f"{name}.c"),
                             *objects, "-o", str(exe), "-lm"], capture_output=True, text=True)
     if build.returncode != 0 and "sanitize" in build.stderr:
         pytest.skip("the C compiler has no sanitizers")
     assert build.returncode == 0, build.stderr[-3000:]
     res = subprocess.run([str(exe)], capture_output=True, text=True)
     assert res.returncode == 0 and res.stdout.strip() == "ok", res.stdout[-3000:] + res.stderr[-3000:]
+
+
+def test_householder_blocks(tmp_path):
+    """Q's QR block by block (and densely when a block has fewer rows than columns) is an orthogonal elimination:
+    tests/c/householder_check.c (serial_ik_all.c included, its static QR called on Q's zero patterns: the Toz arm's,
+    dense, a zero column, interleaved blocks) checks the Gram matrix of [Q P] kept, R upper triangular, the
+    eliminated rows free of Q; under the sanitizers."""
+    _run_c_check(tmp_path, "householder_check")
+
+
+def test_lanes_bitwise(tmp_path):
+    """The eliminations in lockstep (det_n's and null_lanes' LANES angles) give, lane by lane and bit for bit, what
+    one angle alone gives, for every group size and a lane's verdict where only its angle fails the floors
+    (tests/c/lanes_check.c, under the sanitizers); a zero pivot in one lane leaves the others untouched."""
+    _run_c_check(tmp_path, "lanes_check")
 
 
 def test_bad_input():

@@ -2,9 +2,9 @@
  * the home configuration), the two alternately on each pose; then, in a second pass, mg_serial_ik_all_solve against
  * its two baselines alternately on each pose: every_root = 1 (every root by Ehrlich-Aberth instead of the certified
  * real roots) and the previous route (every_root = 1 and the angle kernels, not the (cos, sin) ones). Each
- * comparison shares the caches and predictors with its own pair only (the baselines' code run between two solves
- * made them ~3 % slower on the Toz arm). Timed here in C: the solves themselves, without the interpreter's call
- * overhead (driver for bench/bench_ik_all.py).
+ * comparison shares the caches and predictors with its own pair only (the baselines' code run between two of ours
+ * had cost 2.5 % of ours on the Toz arm in one scratch comparison, within the noise in another). Timed here in C:
+ * the solves themselves, without the interpreter's call overhead (driver for bench/bench_ik_all.py).
  *
  * Compiled with the model's generated C and runtime/c/{serial_ik_all,serial_ik,roots,linalg,rng,mg_status}.c, with
  * -DMODEL=<model> and -DN_ALT=<fallback splits, 0..3>.

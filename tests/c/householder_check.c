@@ -7,14 +7,13 @@
 
 #include <stdio.h>
 
-static unsigned long long state = 88172645463325252ULL;
+#include "rng.h"
 
-static double uniform(void)     /* xorshift64: reproducible, in [-1, 1) */
+static mg_rng rng;                /* the runtime's generator (rng.h), seeded in main */
+
+static double uniform(void)     /* reproducible, in [-1, 1) */
 {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return (double)(state >> 11) / 4503599627370496.0 - 1.0;
+    return 2.0 * mg_rng_uniform(&rng) - 1.0;
 }
 
 /* Q's pattern: the rows' column sets (bit c: column c nonzero), P dense */
@@ -74,6 +73,7 @@ int main(void)
     static const unsigned interleaved[14] = {0x29, 0x42, 0x94, 0x00, 0x29, 0x42, 0x94, 0x29, 0x42, 0x94, 0x29, 0x01,
                                              0x04, 0x80};
     int bad = 0, rep;
+    mg_rng_seed(&rng, 88172645463325252ULL, 0);
     for (rep = 0; rep < 20; rep++) {
         bad |= check("toz", toz);
         bad |= check("dense", dense);

@@ -1,22 +1,21 @@
 /* serial_ik_all.c's lanes (LANES angles eliminated in lockstep) held against one angle at a time: det_n's
  * determinants and pivot ratios, null_lanes' null vectors and its verdicts, bit for bit, for every group size
- * 1..LANES and every position in the group, on random eliminated equations S (one row made to vanish at one
- * lane's angle, so that its pivots fail the null vectors' floors there alone): the verdict against reduce_n and null_partial, the vector against
- * null_vectors itself where null_lanes applies (the same numbers). Also
- * a zero pivot in one lane: that lane's determinant 0, the others untouched. Prints "ok" and exits 0, or says which
- * case differs. */
+ * 1..LANES and every position in the group, on random eliminated equations S (one row made to vanish at one lane's
+ * angle, so that its pivots fail the null vectors' floors there alone): the verdict against reduce_n and
+ * null_partial (both verdicts must occur), the vector against null_vectors itself where null_lanes applies (the same
+ * numbers). Also a zero pivot in one lane: that lane's determinant 0, the others untouched. Prints "ok" and exits 0,
+ * or says which case differs. */
 #include "serial_ik_all.c"
 
 #include <stdio.h>
 
-static unsigned long long state = 88172645463325252ULL;
+#include "rng.h"
 
-static double uniform(void)     /* xorshift64: reproducible, in [-1, 1) */
+static mg_rng rng;                /* the runtime's generator (rng.h), seeded in main */
+
+static double uniform(void)     /* reproducible, in [-1, 1) */
 {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return (double)(state >> 11) / 4503599627370496.0 - 1.0;
+    return 2.0 * mg_rng_uniform(&rng) - 1.0;
 }
 
 /* random S; row `weak` (< 6) made to vanish near the angle WEAK_ANGLE only: S0 = -(cos Sc + sin Ss) there */
@@ -40,13 +39,16 @@ static int same(const double *a, const double *b, int n)
     return memcmp(a, b, sizeof(double) * (size_t)n) == 0;
 }
 
+static int verdicts[2];          /* null_lanes' verdicts seen by check: not applied, applied */
+
 static int check(work_t *W, const char *name)
 {
     double c[LANES], s[LANES], det[LANES], ratio[LANES], v[MAXDEG][12];
     int nl, l, ok[MAXDEG], at[LANES];
     for (nl = 1; nl <= LANES; nl++) {
+        const int weak_lane = (int)(mg_rng_next(&rng) % (unsigned)nl);
         for (l = 0; l < nl; l++) {      /* one lane (its place varying) near the weak row's angle */
-            const double a = l == (nl * 7 + (int)(state & 3)) % nl ? WEAK_ANGLE + 1e-9 * uniform() : 3.0 * uniform();
+            const double a = l == weak_lane ? WEAK_ANGLE + 1e-9 * uniform() : 3.0 * uniform();
             c[l] = cos(a);
             s[l] = sin(a);
             at[l] = 2 * l + 1;          /* scattered result slots */
@@ -70,6 +72,7 @@ static int check(work_t *W, const char *name)
                     return 1;
                 }
             }
+            verdicts[ok[at[l]] != 0]++;
             if (ok[at[l]]) {   /* null_vectors' partial path: the same numbers */
                 if (null_vectors(W, c[l], s[l], v1, v2, 1e-7) != 1 || !same(v1, v[at[l]], 12)) {
                     printf("%s: null_lanes lane %d of %d differs from null_vectors\n", name, l, nl);
@@ -85,19 +88,11 @@ int main(void)
 {
     static work_t W;
     double c[LANES], s[LANES], det[LANES], ratio[LANES], alone[LANES], r1;
-    int rep, l, bad = 0, fails = 0, lanes_ok = 0, at[LANES], ok[MAXDEG];
-    double v[MAXDEG][12];
+    int rep, l, bad = 0;
+    mg_rng_seed(&rng, 88172645463325252ULL, 0);
     for (rep = 0; rep < 200; rep++) {
         random_s(&W, rep % 7);          /* rows 0-5 weak in turn; 6: none */
         bad |= check(&W, rep % 7 < 6 ? "a weak row" : "random");
-        for (l = 0; l < LANES; l++) {   /* how often null_lanes' path applies (both verdicts must occur) */
-            const double a = 3.0 * uniform();
-            c[l] = cos(a);
-            s[l] = sin(a);
-            at[l] = l;
-        }
-        null_lanes(&W, LANES, c, s, at, v, ok);
-        for (l = 0; l < LANES; l++) lanes_ok += ok[l], fails += !ok[l];
     }
     /* a zero pivot in lane 1: X's first column zero at that angle only (S0's column 0 cancels c Sc's there) */
     random_s(&W, 6);
@@ -120,8 +115,8 @@ int main(void)
                det[1], ratio[1], det[0], det[2], det[3], alone[0], alone[2], alone[3]);
         bad = 1;
     }
-    if (!lanes_ok || !fails) {
-        printf("null_lanes' verdicts: %d applied, %d not: both must occur\n", lanes_ok, fails);
+    if (!verdicts[0] || !verdicts[1]) {   /* both compared, or the verdict check proved nothing */
+        printf("null_lanes' verdicts: %d applied, %d not: both must occur\n", verdicts[1], verdicts[0]);
         bad = 1;
     }
     if (bad) return 1;
